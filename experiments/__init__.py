@@ -1,0 +1,1 @@
+"""Experiments: paper reproduction, benchmarks, demos and the ``uav-nav`` command line."""

@@ -1,0 +1,114 @@
+"""Controller gains and limits as data, with the RotorS gains for each vehicle preset."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from uav_nav_env.vehicle.params import VehicleParams
+
+__all__ = ["ROTORS_GAINS", "ControllerLimits", "LeeGains", "gains_for"]
+
+Vec3 = tuple[float, float, float]
+
+
+def _positive_triple(name: str, value: Vec3) -> Vec3:
+    out = tuple(float(v) for v in value)
+    if len(out) != 3 or not all(math.isfinite(v) and v > 0 for v in out):
+        raise ValueError(f"{name} gains must be three positive numbers, got {value!r}")
+    return out  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class LeeGains:
+    """Gains of the geometric controller, per body or world axis, in RotorS's units.
+
+    RotorS divides the position and velocity gains by the mass and scales the attitude and
+    rate gains by the inverse inertia before multiplying by the inertia again, so in effect:
+
+    Attributes:
+        position: Force per metre of position error, N/m.
+        velocity: Force per m/s of velocity error, N s/m.
+        attitude: Moment per unit attitude error e_R, N m.
+        angular_rate: Moment per rad/s of body-rate error, N m s/rad.
+    """
+
+    position: Vec3
+    velocity: Vec3
+    attitude: Vec3
+    angular_rate: Vec3
+
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "attitude", "angular_rate"):
+            object.__setattr__(self, name, _positive_triple(name, getattr(self, name)))
+
+
+ROTORS_GAINS: dict[str, LeeGains] = {
+    "firefly": LeeGains(
+        position=(6.0, 6.0, 6.0),
+        velocity=(4.7, 4.7, 4.7),
+        attitude=(3.0, 3.0, 0.15),
+        angular_rate=(0.52, 0.52, 0.18),
+    ),
+    "hummingbird": LeeGains(
+        position=(4.0, 4.0, 4.0),
+        velocity=(2.2, 2.2, 2.2),
+        attitude=(0.7, 0.7, 0.035),
+        angular_rate=(0.1, 0.1, 0.025),
+    ),
+}
+"""The gains RotorS ships for its Lee position controller, by vehicle preset name."""
+
+
+def gains_for(vehicle: VehicleParams) -> LeeGains:
+    """RotorS gains for a preset vehicle; other vehicles must bring their own gains."""
+    try:
+        return ROTORS_GAINS[vehicle.name]
+    except KeyError:
+        raise ValueError(
+            f"no default gains for vehicle {vehicle.name!r} (presets: {sorted(ROTORS_GAINS)}); "
+            "pass LeeGains explicitly"
+        ) from None
+
+
+@dataclass(frozen=True)
+class ControllerLimits:
+    """Limits the controller enforces on its own references (RotorS has none of these).
+
+    Saturation, in this order, on the desired specific force ``f`` (the acceleration the rotors
+    must produce, gravity included):
+
+    1. Position mode only: the position error entering the law is clipped so that, far from the
+       setpoint, the vehicle cruises at ``max_speed_xy`` horizontally and ``max_speed_z``
+       vertically instead of accelerating without bound (``|e| <= k_v v_max / k_p``).
+    2. Altitude first: the vertical part ``f_z`` is clipped to
+       [``min_vertical_accel``, ``thrust_margin * max_thrust / mass``].
+    3. Then tilt: the horizontal part is scaled down, keeping its direction, to at most
+       ``f_z tan(max_tilt)`` and to what is left of the thrust budget after ``f_z``.
+
+    So a far or impossible setpoint tilts the vehicle to at most ``max_tilt`` and never trades
+    altitude for horizontal acceleration.
+
+    Attributes:
+        max_tilt: Largest commanded tilt, rad.
+        max_speed_xy: Horizontal cruise speed toward a far position setpoint, m/s.
+        max_speed_z: Vertical cruise speed toward a far position setpoint, m/s.
+        min_vertical_accel: Least upward specific force commanded, m/s^2 (limits descent).
+        thrust_margin: Fraction of the maximum total thrust the position loop may use.
+    """
+
+    max_tilt: float = math.radians(35.0)
+    max_speed_xy: float = 5.0
+    max_speed_z: float = 3.0
+    min_vertical_accel: float = 2.0
+    thrust_margin: float = 0.9
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.max_tilt < math.radians(80.0)):
+            raise ValueError(f"max_tilt must lie in (0, 80 deg) as radians, got {self.max_tilt!r}")
+        for name in ("max_speed_xy", "max_speed_z", "min_vertical_accel"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        if not (0.0 < self.thrust_margin <= 1.0):
+            raise ValueError(f"thrust_margin must lie in (0, 1], got {self.thrust_margin!r}")

@@ -1,0 +1,343 @@
+"""Lee, Leok & McClamroch's geometric tracking controller on SE(3), as RotorS implements it.
+
+World frame z up. With position error ``e_p = p - p_d`` and velocity error ``e_v = v - v_d``, the
+desired specific force is ``f = a_d + g e_3 - (k_p e_p + k_v e_v) / m`` (saturated as
+``ControllerLimits`` documents). The desired body z axis is ``f / |f|``, the desired body x axis
+follows the commanded yaw, and the collective thrust is ``m f . R e_3``. Attitude errors
+``e_R = 1/2 vee(R_d^T R - R^T R_d)`` and ``e_W = W - R^T R_d W_d`` give the moments
+``M = -k_R e_R - k_W e_W + W x J W - J (W^ R^T R_d W_d - R^T R_d dW_d)``, with the desired
+rates ``W_d = (0, 0, yaw rate)`` and their derivative from the yaw feed-forward. Rotor speeds
+follow from the pseudo-inverse of the allocation matrix. RotorS drops the gyroscopic term (its
+``W x W`` is zero) and the feed-forward term; we keep both, as Lee et al.'s law has them. Both
+vanish in hover, so hover and step responses are RotorS's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uav_nav_env._jit import kernel
+from uav_nav_env.control.allocation import allocation_pseudo_inverse
+from uav_nav_env.control.gains import ControllerLimits, LeeGains, gains_for
+from uav_nav_env.state import (
+    SP_ACCELERATION,
+    SP_ATTITUDE,
+    SP_POSITION,
+    SP_RATES,
+    SP_THRUST,
+    SP_VELOCITY,
+    SP_YAW,
+    SP_YAW_ACCELERATION,
+    SP_YAW_RATE,
+    ControlMode,
+    RotorCommand,
+    Setpoint,
+    VehicleState,
+)
+from uav_nav_env.vehicle.params import GRAVITY, VehicleParams
+
+__all__ = ["LeeController"]
+
+# Layout of the packed parameter vector the kernel reads.
+_P_MASS = 0
+_P_GRAVITY = 1
+_P_INERTIA = 2
+_P_KP = 5
+_P_KV = 8
+_P_KR = 11
+_P_KW = 14
+_P_TAN_TILT = 17
+_P_FZ_MIN = 18
+_P_F_MAX = 19
+_P_EXY_MAX = 20
+_P_EZ_MAX = 21
+_P_MAX_SPEED = 22
+_P_DRAG_LIN = 23
+_P_DRAG_YAW = 24
+_P_SIZE = 25
+
+_POSITION = int(ControlMode.POSITION)
+_VELOCITY = int(ControlMode.VELOCITY)
+_ATTITUDE = int(ControlMode.ATTITUDE)
+_RATE = int(ControlMode.RATE)
+
+
+@kernel
+def lee_kernel(
+    mode: int,
+    sp: np.ndarray,
+    prm: np.ndarray,
+    alloc: np.ndarray,
+    out: np.ndarray,
+    px: float,
+    py: float,
+    pz: float,
+    vx: float,
+    vy: float,
+    vz: float,
+    qx: float,
+    qy: float,
+    qz: float,
+    qw: float,
+    wx: float,
+    wy: float,
+    wz: float,
+) -> tuple[float, float, float, float]:
+    """One controller update; writes rotor speed references to ``out``.
+
+    Returns (thrust N, Mx, My, Mz N m), the wrench the references were allocated for.
+    """
+    # Body-to-world rotation R from the unit quaternion.
+    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+    r01 = 2.0 * (qx * qy - qz * qw)
+    r02 = 2.0 * (qx * qz + qy * qw)
+    r10 = 2.0 * (qx * qy + qz * qw)
+    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+    r12 = 2.0 * (qy * qz - qx * qw)
+    r20 = 2.0 * (qx * qz - qy * qw)
+    r21 = 2.0 * (qy * qz + qx * qw)
+    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+
+    wdx = 0.0
+    wdy = 0.0
+    wdz = 0.0
+    adz = 0.0
+    if mode == 0 or mode == 1:  # position or velocity
+        m = prm[_P_MASS]
+        ex = 0.0
+        ey = 0.0
+        ez = 0.0
+        if mode == 0:
+            ex = px - sp[SP_POSITION]
+            ey = py - sp[SP_POSITION + 1]
+            ez = pz - sp[SP_POSITION + 2]
+            exy = math.sqrt(ex * ex + ey * ey)
+            if exy > prm[_P_EXY_MAX]:
+                s = prm[_P_EXY_MAX] / exy
+                ex *= s
+                ey *= s
+            ez = min(max(ez, -prm[_P_EZ_MAX]), prm[_P_EZ_MAX])
+        evx = vx - sp[SP_VELOCITY]
+        evy = vy - sp[SP_VELOCITY + 1]
+        evz = vz - sp[SP_VELOCITY + 2]
+        # Rotor drag feed-forward at the reference velocity, in the rotor plane (zero if off).
+        vdx = sp[SP_VELOCITY]
+        vdy = sp[SP_VELOCITY + 1]
+        vdz = sp[SP_VELOCITY + 2]
+        vd_axial = vdx * r02 + vdy * r12 + vdz * r22
+        kd = prm[_P_DRAG_LIN] / m
+        fx = kd * (vdx - vd_axial * r02)
+        fy = kd * (vdy - vd_axial * r12)
+        fz = kd * (vdz - vd_axial * r22)
+        fx += sp[SP_ACCELERATION] - (prm[_P_KP] * ex + prm[_P_KV] * evx) / m
+        fy += sp[SP_ACCELERATION + 1] - (prm[_P_KP + 1] * ey + prm[_P_KV + 1] * evy) / m
+        fz += (
+            sp[SP_ACCELERATION + 2]
+            + prm[_P_GRAVITY]
+            - (prm[_P_KP + 2] * ez + prm[_P_KV + 2] * evz) / m
+        )
+        # Saturation: altitude first, then tilt and the remaining thrust budget.
+        f_max = prm[_P_F_MAX]
+        fz = min(max(fz, prm[_P_FZ_MIN]), f_max)
+        fh_max = min(fz * prm[_P_TAN_TILT], math.sqrt(max(f_max * f_max - fz * fz, 0.0)))
+        fh = math.sqrt(fx * fx + fy * fy)
+        if fh > fh_max:
+            s = fh_max / fh
+            fx *= s
+            fy *= s
+        fn = math.sqrt(fx * fx + fy * fy + fz * fz)
+        b3x = fx / fn
+        b3y = fy / fn
+        b3z = fz / fn
+        yaw = sp[SP_YAW]
+        c1x = math.cos(yaw)
+        c1y = math.sin(yaw)
+        # b2 = b3 x b1c (b1c has no z component), normalised; b1 = b2 x b3.
+        b2x = -b3z * c1y
+        b2y = b3z * c1x
+        b2z = b3x * c1y - b3y * c1x
+        n2 = math.sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
+        b2x /= n2
+        b2y /= n2
+        b2z /= n2
+        b1x = b2y * b3z - b2z * b3y
+        b1y = b2z * b3x - b2x * b3z
+        b1z = b2x * b3y - b2y * b3x
+        d00, d10, d20 = b1x, b1y, b1z
+        d01, d11, d21 = b2x, b2y, b2z
+        d02, d12, d22 = b3x, b3y, b3z
+        thrust = max(m * (fx * r02 + fy * r12 + fz * r22), 0.0)
+        wdz = sp[SP_YAW_RATE]
+        adz = sp[SP_YAW_ACCELERATION]
+    elif mode == 2:  # attitude
+        hx = sp[SP_ATTITUDE]
+        hy = sp[SP_ATTITUDE + 1]
+        hz = sp[SP_ATTITUDE + 2]
+        hw = sp[SP_ATTITUDE + 3]
+        d00 = 1.0 - 2.0 * (hy * hy + hz * hz)
+        d01 = 2.0 * (hx * hy - hz * hw)
+        d02 = 2.0 * (hx * hz + hy * hw)
+        d10 = 2.0 * (hx * hy + hz * hw)
+        d11 = 1.0 - 2.0 * (hx * hx + hz * hz)
+        d12 = 2.0 * (hy * hz - hx * hw)
+        d20 = 2.0 * (hx * hz - hy * hw)
+        d21 = 2.0 * (hy * hz + hx * hw)
+        d22 = 1.0 - 2.0 * (hx * hx + hy * hy)
+        thrust = sp[SP_THRUST]
+    else:  # rate
+        d00 = d11 = d22 = 1.0
+        d01 = d02 = d10 = d12 = d20 = d21 = 0.0
+        thrust = sp[SP_THRUST]
+        wdx = sp[SP_RATES]
+        wdy = sp[SP_RATES + 1]
+        wdz = sp[SP_RATES + 2]
+
+    jx = prm[_P_INERTIA]
+    jy = prm[_P_INERTIA + 1]
+    jz = prm[_P_INERTIA + 2]
+    # Gyroscopic term W x J W.
+    gx = wy * jz * wz - wz * jy * wy
+    gy = wz * jx * wx - wx * jz * wz
+    gz = wx * jy * wy - wy * jx * wx
+    if mode == 3:
+        mx = -prm[_P_KW] * (wx - wdx) + gx
+        my = -prm[_P_KW + 1] * (wy - wdy) + gy
+        mz = -prm[_P_KW + 2] * (wz - wdz) + gz
+    else:
+        # E = R_d^T R; e_R = 1/2 vee(E - E^T); e_W = W - E^T W_d.
+        e01 = d00 * r01 + d10 * r11 + d20 * r21
+        e02 = d00 * r02 + d10 * r12 + d20 * r22
+        e10 = d01 * r00 + d11 * r10 + d21 * r20
+        e12 = d01 * r02 + d11 * r12 + d21 * r22
+        e20 = d02 * r00 + d12 * r10 + d22 * r20
+        e21 = d02 * r01 + d12 * r11 + d22 * r21
+        erx = 0.5 * (e21 - e12)
+        ery = 0.5 * (e02 - e20)
+        erz = 0.5 * (e10 - e01)
+        e00 = d00 * r00 + d10 * r10 + d20 * r20
+        e11 = d01 * r01 + d11 * r11 + d21 * r21
+        e22 = d02 * r02 + d12 * r12 + d22 * r22
+        # Desired rates and their derivative seen in the body frame: a = E^T W_d, b = E^T dW_d.
+        ax = e00 * wdx + e10 * wdy + e20 * wdz
+        ay = e01 * wdx + e11 * wdy + e21 * wdz
+        az = e02 * wdx + e12 * wdy + e22 * wdz
+        bx = e20 * adz
+        by = e21 * adz
+        bz = e22 * adz
+        ewx = wx - ax
+        ewy = wy - ay
+        ewz = wz - az
+        # Lee's feed-forward -J (W x a - b); zero when the reference has no yaw motion.
+        mx = -prm[_P_KR] * erx - prm[_P_KW] * ewx + gx - jx * ((wy * az - wz * ay) - bx)
+        my = -prm[_P_KR + 1] * ery - prm[_P_KW + 1] * ewy + gy - jy * ((wz * ax - wx * az) - by)
+        mz = -prm[_P_KR + 2] * erz - prm[_P_KW + 2] * ewz + gz - jz * ((wx * ay - wy * ax) - bz)
+        mz += prm[_P_DRAG_YAW] * az  # rotor drag opposes yaw rotation (hubs move in-plane)
+
+    w_max = prm[_P_MAX_SPEED]
+    for i in range(out.shape[0]):
+        w2 = alloc[i, 0] * mx + alloc[i, 1] * my + alloc[i, 2] * mz + alloc[i, 3] * thrust
+        out[i] = min(math.sqrt(max(w2, 0.0)), w_max)
+    return thrust, mx, my, mz
+
+
+class LeeController:
+    """Geometric SE(3) tracking controller for one vehicle.
+
+    Args:
+        vehicle: Vehicle parameters (mass, inertia, rotor geometry).
+        gains: Controller gains; defaults to RotorS's gains for the preset.
+        limits: Saturation limits; see ``ControllerLimits``.
+        gravity: Gravity the controller compensates, m/s^2.
+        rotor_drag_feedforward: Add the rotor drag that the reference motion will meet (at hover
+            rotor speed) to the feed-forward: the in-plane drag force at the reference velocity
+            and the yaw drag torque at the reference yaw rate. Beyond RotorS (which has no such
+            term); it only acts while the reference moves, so hover and steps are unchanged.
+
+    >>> from uav_nav_env.vehicle import FIREFLY
+    >>> ctrl = LeeController(FIREFLY)
+    >>> at_rest = VehicleState((0, 0, 2), (0, 0, 0), (0, 0, 0, 1), (0, 0, 0))
+    >>> cmd = ctrl.compute(at_rest, Setpoint.hold_position((0, 0, 2)))
+    >>> round(cmd.thrust / (FIREFLY.mass * 9.81), 6)
+    1.0
+    """
+
+    def __init__(
+        self,
+        vehicle: VehicleParams,
+        gains: LeeGains | None = None,
+        limits: ControllerLimits | None = None,
+        gravity: float = GRAVITY,
+        rotor_drag_feedforward: bool = True,
+    ) -> None:
+        self.vehicle = vehicle
+        self.gains = gains if gains is not None else gains_for(vehicle)
+        self.limits = limits if limits is not None else ControllerLimits()
+        if not (math.isfinite(gravity) and gravity > 0):
+            raise ValueError(f"gravity must be a positive number of m/s^2, got {gravity!r}")
+        self.gravity = float(gravity)
+        g, lim = self.gains, self.limits
+        f_max = lim.thrust_margin * vehicle.max_thrust / vehicle.mass
+        if f_max <= lim.min_vertical_accel or f_max <= self.gravity:
+            raise ValueError(
+                f"vehicle {vehicle.name!r} cannot hover: usable thrust gives {f_max:.2f} m/s^2, "
+                f"gravity is {self.gravity} m/s^2"
+            )
+        prm = np.zeros(_P_SIZE)
+        prm[_P_MASS] = vehicle.mass
+        prm[_P_GRAVITY] = self.gravity
+        prm[_P_INERTIA : _P_INERTIA + 3] = vehicle.inertia
+        prm[_P_KP : _P_KP + 3] = g.position
+        prm[_P_KV : _P_KV + 3] = g.velocity
+        prm[_P_KR : _P_KR + 3] = g.attitude
+        prm[_P_KW : _P_KW + 3] = g.angular_rate
+        prm[_P_TAN_TILT] = math.tan(lim.max_tilt)
+        prm[_P_FZ_MIN] = lim.min_vertical_accel
+        prm[_P_F_MAX] = f_max
+        prm[_P_EXY_MAX] = lim.max_speed_xy * min(g.velocity[:2]) / max(g.position[:2])
+        prm[_P_EZ_MAX] = lim.max_speed_z * g.velocity[2] / g.position[2]
+        prm[_P_MAX_SPEED] = vehicle.max_rotor_speed
+        self.rotor_drag_feedforward = bool(rotor_drag_feedforward)
+        if self.rotor_drag_feedforward:
+            w_hover = math.sqrt(vehicle.mass * self.gravity / vehicle.max_thrust) * (
+                vehicle.max_rotor_speed
+            )
+            c_d = vehicle.rotor_drag_coefficient
+            hub_r2 = float(np.sum(vehicle.rotor_positions[:, :2] ** 2))
+            prm[_P_DRAG_LIN] = vehicle.num_rotors * w_hover * c_d
+            prm[_P_DRAG_YAW] = w_hover * c_d * hub_r2
+        prm.setflags(write=False)
+        self._params = prm
+        self._alloc = allocation_pseudo_inverse(vehicle)
+        self._out = np.zeros(vehicle.num_rotors)
+
+    @property
+    def rotor_speed_refs(self) -> np.ndarray:
+        """The buffer ``update`` writes rotor speed references into (rad/s); read, don't keep."""
+        return self._out
+
+    def update(
+        self,
+        setpoint: Setpoint,
+        position: tuple[float, float, float],
+        velocity: tuple[float, float, float],
+        orientation: tuple[float, float, float, float],
+        body_rates: tuple[float, float, float],
+    ) -> tuple[float, float, float, float]:
+        """Hot-path update from plain tuples; references land in ``rotor_speed_refs``.
+
+        Returns the (thrust, Mx, My, Mz) the references were allocated for.
+        """
+        p, v, q, w = position, velocity, orientation, body_rates
+        return lee_kernel(
+            int(setpoint.mode), setpoint.packed, self._params, self._alloc, self._out,
+            p[0], p[1], p[2], v[0], v[1], v[2], q[0], q[1], q[2], q[3], w[0], w[1], w[2],
+        )  # fmt: skip
+
+    def compute(self, state: VehicleState, setpoint: Setpoint) -> RotorCommand:
+        """Rotor speed references for ``state`` to track ``setpoint``."""
+        thrust, mx, my, mz = self.update(
+            setpoint, state.position, state.velocity, state.orientation, state.body_rates
+        )
+        return RotorCommand(tuple(float(w) for w in self._out), float(thrust), (mx, my, mz))

@@ -1,0 +1,81 @@
+"""Smooth references for the controller: minimum-jerk moves in position and yaw.
+
+A raw step asks the controller for an instant change; real autopilots shape it. A minimum-jerk
+move (quintic, zero velocity and acceleration at both ends) gives position, velocity and
+acceleration, and yaw, yaw rate and yaw acceleration, so the controller's feed-forward terms do
+the work and the feedback only corrects.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from uav_nav_env.geometry.rotations import wrap_angle
+from uav_nav_env.state import Setpoint
+
+__all__ = ["MinimumJerkMove", "minimum_jerk_profile"]
+
+
+def minimum_jerk_profile(t: float, duration: float) -> tuple[float, float, float]:
+    """Progress s(t) in [0, 1] of a minimum-jerk move and its first two time derivatives.
+
+    >>> minimum_jerk_profile(1.0, 2.0)
+    (0.5, 0.9375, 0.0)
+    """
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0
+    if t >= duration:
+        return 1.0, 0.0, 0.0
+    u = t / duration
+    s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+    ds = 30.0 * u * u * (1.0 - u) ** 2 / duration
+    dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / duration**2
+    return s, ds, dds
+
+
+@dataclass(frozen=True)
+class MinimumJerkMove:
+    """A position and yaw move from rest to rest, as a reference callable ``t -> Setpoint``.
+
+    Yaw moves the short way round.
+
+    Attributes:
+        start: Start position, m.
+        goal: Goal position, m.
+        duration: Time the move takes, s.
+        start_yaw: Start heading, rad.
+        goal_yaw: Goal heading, rad.
+        t0: Time the move starts, s.
+    """
+
+    start: Sequence[float]
+    goal: Sequence[float]
+    duration: float
+    start_yaw: float = 0.0
+    goal_yaw: float = 0.0
+    t0: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise ValueError(f"duration must be a positive number of seconds, got {self.duration}")
+        for name in ("start", "goal"):
+            value = tuple(float(v) for v in getattr(self, name))
+            if len(value) != 3 or not all(math.isfinite(v) for v in value):
+                raise ValueError(f"{name} must be 3 finite numbers, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
+
+    def __call__(self, t: float) -> Setpoint:
+        """The setpoint at time ``t``, s."""
+        s, ds, dds = minimum_jerk_profile(t - self.t0, self.duration)
+        d = [g - a for a, g in zip(self.start, self.goal, strict=True)]
+        dyaw = wrap_angle(self.goal_yaw - self.start_yaw)
+        return Setpoint.hold_position(
+            [a + s * e for a, e in zip(self.start, d, strict=True)],
+            yaw=self.start_yaw + s * dyaw,
+            velocity=[ds * e for e in d],
+            acceleration=[dds * e for e in d],
+            yaw_rate=ds * dyaw,
+            yaw_acceleration=dds * dyaw,
+        )

@@ -1,0 +1,240 @@
+"""Closing the loop: odometry -> geometric controller -> rotor model -> PyBullet body.
+
+``Multirotor`` binds one vehicle's parts to its body in a ``SimWorld`` and applies the rotor
+wrench for the next physics step; several can share a world (the dynamic-obstacle scenario
+flies a second one). ``FlightSim`` is a world with one multirotor and a logging run loop, for
+demos, tests and benchmarks.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from uav_nav_env.control.gains import ControllerLimits, LeeGains
+from uav_nav_env.control.lee import LeeController
+from uav_nav_env.geometry.rotations import quat_from_yaw
+from uav_nav_env.sensors.odometry import Odometry
+from uav_nav_env.sim.world import SimConfig, SimWorld
+from uav_nav_env.state import Setpoint, VehicleState
+from uav_nav_env.vehicle.params import VehicleParams, get_vehicle
+from uav_nav_env.vehicle.rotor_model import RotorModel
+
+__all__ = ["FlightLog", "FlightSim", "Multirotor"]
+
+Reference = Setpoint | Callable[[float], Setpoint]
+"""A fixed setpoint, or a function of simulated time (s) returning the setpoint to track."""
+
+
+class Multirotor:
+    """One vehicle flying in a world under its own geometric controller.
+
+    Args:
+        world: The world the body lives in.
+        vehicle: Vehicle parameters or a preset name.
+        position: Initial centre-of-gravity position, m.
+        yaw: Initial heading, rad.
+        controller: Controller; defaults to ``LeeController`` with RotorS gains.
+        odometry: What the controller sees; defaults to ideal odometry.
+        control_every: Run the controller every this many physics steps (1 = every step).
+    """
+
+    def __init__(
+        self,
+        world: SimWorld,
+        vehicle: VehicleParams | str = "firefly",
+        position: Sequence[float] = (0.0, 0.0, 0.0),
+        yaw: float = 0.0,
+        controller: LeeController | None = None,
+        odometry: Odometry | None = None,
+        control_every: int = 1,
+    ) -> None:
+        self.vehicle = get_vehicle(vehicle)
+        if not (isinstance(control_every, int) and control_every >= 1):
+            raise ValueError(f"control_every must be a positive int, got {control_every!r}")
+        self.world = world
+        self.controller = controller if controller is not None else LeeController(self.vehicle)
+        if self.controller.vehicle is not self.vehicle:
+            raise ValueError("the controller was built for a different vehicle")
+        self.odometry = odometry if odometry is not None else Odometry()
+        self.rotors = RotorModel(self.vehicle, world.dt)
+        self.control_every = control_every
+        self._tick = 0
+        self.body = world.add_multirotor(self.vehicle, position, quat_from_yaw(yaw))
+        self.last_command: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+    def reset(
+        self,
+        position: Sequence[float],
+        yaw: float = 0.0,
+        rotor_speed: float | None = 0.0,
+    ) -> None:
+        """Put the vehicle at rest at ``position`` with heading ``yaw``.
+
+        Args:
+            position: Centre of gravity, m.
+            yaw: Heading, rad.
+            rotor_speed: Initial speed of every rotor, rad/s; ``None`` starts at hover speed.
+        """
+        self.world.set_pose(self.body, position, quat_from_yaw(yaw))
+        self.rotors.reset(self.vehicle.hover_rotor_speed if rotor_speed is None else rotor_speed)
+        self._tick = 0
+
+    def act(self, setpoint: Setpoint) -> None:
+        """Run odometry, controller and rotor model, and apply the wrench for the next step."""
+        world, body = self.world, self.body
+        pos, orn = world.pose(body)
+        vel, ang = world.velocity(body)
+        if self._tick % self.control_every == 0:
+            p, v, q, w = self.odometry.measure_raw(pos, orn, vel, ang)
+            self.last_command = self.controller.update(setpoint, p, v, q, w)
+        self._tick += 1
+        f = self.rotors.step(self.controller.rotor_speed_refs, orn, vel, ang)
+        world.apply_body_wrench(body, (f[0], f[1], f[2]), (f[3], f[4], f[5]))
+
+    def state(self) -> VehicleState:
+        """What odometry reports now."""
+        return self.odometry.measure(self.world.kinematics(self.body))
+
+    def true_state(self) -> VehicleState:
+        """Ground-truth state (no odometry noise)."""
+        return Odometry().measure(self.world.kinematics(self.body))
+
+
+@dataclass(frozen=True)
+class FlightLog:
+    """Samples of a flight, one row per physics step (after the step).
+
+    Attributes:
+        time: Simulated time, s, shape (N,).
+        position: World position, m, (N, 3).
+        velocity: World velocity, m/s, (N, 3).
+        orientation: Quaternion (x, y, z, w), (N, 4).
+        body_rates: Body rates, rad/s, (N, 3).
+        rotor_speeds: Rotor speeds, rad/s, (N, n_rotors).
+        reference: Reference position of the setpoint in force, m, (N, 3) (NaN where none).
+    """
+
+    time: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    orientation: np.ndarray
+    body_rates: np.ndarray
+    rotor_speeds: np.ndarray
+    reference: np.ndarray
+
+    @property
+    def tilt(self) -> np.ndarray:
+        """Tilt (angle of body z from world z) per sample, rad."""
+        q = self.orientation
+        c = 1.0 - 2.0 * (q[:, 0] ** 2 + q[:, 1] ** 2)
+        return np.arccos(np.clip(c, -1.0, 1.0))
+
+    @property
+    def yaw(self) -> np.ndarray:
+        """Heading per sample, rad."""
+        q = self.orientation
+        return np.arctan2(
+            2.0 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]), 1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2)
+        )
+
+    def after(self, t: float) -> FlightLog:
+        """The samples at or after time ``t``."""
+        keep = self.time >= t - 1e-12
+        return FlightLog(*(getattr(self, f)[keep] for f in self.__dataclass_fields__))
+
+
+class FlightSim:
+    """A world with one multirotor: fly references and log the flight.
+
+    Args:
+        vehicle: Vehicle parameters or preset name (``"firefly"``, ``"hummingbird"``).
+        start: Initial position of the centre of gravity, m; defaults to standing on the
+            ground at the origin.
+        yaw: Initial heading, rad.
+        gains: Controller gains (RotorS's by default).
+        limits: Controller saturation limits.
+        config: Physics settings.
+        odometry: Odometry model (ideal by default).
+        control_every: Controller period in physics steps.
+
+    >>> sim = FlightSim("hummingbird")
+    >>> log = sim.run(Setpoint.hold_position((0.0, 0.0, 1.0)), duration=4.0)
+    >>> bool(abs(log.position[-1, 2] - 1.0) < 0.03)
+    True
+    >>> sim.close()
+    """
+
+    def __init__(
+        self,
+        vehicle: VehicleParams | str = "firefly",
+        start: Sequence[float] | None = None,
+        yaw: float = 0.0,
+        gains: LeeGains | None = None,
+        limits: ControllerLimits | None = None,
+        config: SimConfig | None = None,
+        odometry: Odometry | None = None,
+        control_every: int = 1,
+    ) -> None:
+        params = get_vehicle(vehicle)
+        self.world = SimWorld(config)
+        start = (0.0, 0.0, params.rest_height) if start is None else start
+        try:
+            self.uav = Multirotor(
+                self.world,
+                params,
+                start,
+                yaw,
+                controller=LeeController(params, gains, limits, self.world.config.gravity),
+                odometry=odometry,
+                control_every=control_every,
+            )
+        except Exception:
+            self.world.close()
+            raise
+
+    @property
+    def time(self) -> float:
+        """Simulated time, s."""
+        return self.world.time
+
+    def step(self, setpoint: Setpoint) -> None:
+        """One physics step tracking ``setpoint``."""
+        self.uav.act(setpoint)
+        self.world.step()
+
+    def run(self, reference: Reference, duration: float) -> FlightLog:
+        """Track ``reference`` for ``duration`` seconds and return the log of every step."""
+        if not (math.isfinite(duration) and duration >= 0):
+            raise ValueError(f"duration must be a non-negative number of seconds, got {duration!r}")
+        world, uav = self.world, self.uav
+        n = round(duration / world.dt)
+        nr = uav.vehicle.num_rotors
+        t = np.empty(n)
+        pos, vel, rates, ref = (np.empty((n, 3)) for _ in range(4))
+        orn = np.empty((n, 4))
+        speeds = np.empty((n, nr))
+        fixed = reference if isinstance(reference, Setpoint) else None
+        for k in range(n):
+            sp = fixed if fixed is not None else reference(world.time)  # type: ignore[operator]
+            uav.act(sp)
+            world.step()
+            s = uav.true_state()
+            t[k] = world.time
+            pos[k], vel[k], orn[k], rates[k] = s.position, s.velocity, s.orientation, s.body_rates
+            speeds[k] = uav.rotors.speeds
+            ref[k] = sp.position if sp.mode == 0 else np.nan
+        return FlightLog(t, pos, vel, orn, rates, speeds, ref)
+
+    def close(self) -> None:
+        """Release the physics client (safe to call twice)."""
+        self.world.close()
+
+    def __enter__(self) -> FlightSim:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

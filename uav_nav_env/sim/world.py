@@ -1,0 +1,387 @@
+"""The PyBullet world: one ``DIRECT`` client per instance, and the only module that calls PyBullet.
+
+It holds a ground plane, multirotor bodies built from ``VehicleParams``, static boxes and
+cylinders, and kinematic moving bodies. It knows nothing about control or tasks: callers apply
+body-frame wrenches and step it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import pybullet as pb
+
+from uav_nav_env.vehicle.params import GRAVITY, VehicleParams
+
+__all__ = ["BodyKinematics", "Contact", "SimConfig", "SimWorld"]
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Settings of the physics world.
+
+    Attributes:
+        physics_hz: Physics steps per simulated second, Hz.
+        gravity: Gravitational acceleration (acting along -z), m/s^2.
+        ground: Whether a ground plane at z = 0 exists.
+        solver_iterations: Bullet constraint solver iterations per step.
+    """
+
+    physics_hz: float = 240.0
+    gravity: float = GRAVITY
+    ground: bool = True
+    solver_iterations: int = 50
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.physics_hz) and 10.0 <= self.physics_hz <= 10000.0):
+            raise ValueError(f"physics_hz must lie in [10, 10000] Hz, got {self.physics_hz!r}")
+        if not (math.isfinite(self.gravity) and self.gravity >= 0):
+            raise ValueError(f"gravity must be a non-negative m/s^2, got {self.gravity!r}")
+        if not (isinstance(self.solver_iterations, int) and self.solver_iterations > 0):
+            raise ValueError(
+                f"solver_iterations must be a positive int, got {self.solver_iterations!r}"
+            )
+
+    @property
+    def dt(self) -> float:
+        """Physics step, s."""
+        return 1.0 / self.physics_hz
+
+
+@dataclass(frozen=True)
+class BodyKinematics:
+    """Ground-truth kinematics of a body, as PyBullet reports them (all in the world frame).
+
+    Attributes:
+        position: Centre of mass, m.
+        orientation: Quaternion (x, y, z, w).
+        velocity: Linear velocity, m/s.
+        angular_velocity: Angular velocity in the world frame, rad/s.
+    """
+
+    position: Vec3
+    orientation: Quat
+    velocity: Vec3
+    angular_velocity: Vec3
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One contact point between a body and another.
+
+    Attributes:
+        other: Id of the other body (``SimWorld.ground_id`` for the ground).
+        position: Contact point on the queried body, world frame, m.
+        distance: Signed separation (negative is penetration), m.
+        normal_force: Normal force at the point, N.
+    """
+
+    other: int
+    position: Vec3
+    distance: float
+    normal_force: float
+
+
+def _vec(name: str, value: Sequence[float], size: int = 3) -> tuple[float, ...]:
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {size} numbers, got {value!r}") from None
+    if len(out) != size or not all(math.isfinite(v) for v in out):
+        raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
+    return out
+
+
+def _positive(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return v
+
+
+class SimWorld:
+    """A headless PyBullet world.
+
+    Args:
+        config: Physics settings.
+
+    >>> from uav_nav_env.vehicle import FIREFLY
+    >>> with SimWorld() as world:
+    ...     uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 1.0))
+    ...     world.step()
+    ...     round(world.kinematics(uav).velocity[2], 4)  # falls freely
+    -0.0409
+    """
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        self.config = config if config is not None else SimConfig()
+        self._client: int | None = pb.connect(pb.DIRECT)
+        self._bodies: set[int] = set()
+        self.ground_id = -1
+        self._time = 0.0
+        self._steps = 0
+        self._configure()
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def _configure(self) -> None:
+        c = self._cid
+        pb.resetSimulation(physicsClientId=c)
+        pb.setGravity(0.0, 0.0, -self.config.gravity, physicsClientId=c)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=self.config.dt,
+            numSubSteps=0,
+            numSolverIterations=self.config.solver_iterations,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
+        self._bodies.clear()
+        self.ground_id = -1
+        if self.config.ground:
+            plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
+            self.ground_id = pb.createMultiBody(0.0, plane, physicsClientId=c)
+            self._bodies.add(self.ground_id)
+        self._time = 0.0
+        self._steps = 0
+
+    @property
+    def _cid(self) -> int:
+        if self._client is None:
+            raise RuntimeError("this SimWorld is closed")
+        return self._client
+
+    @property
+    def closed(self) -> bool:
+        """Whether ``close()`` has been called."""
+        return self._client is None
+
+    def reset(self) -> None:
+        """Remove every body and shape, rebuild the ground and restart the clock.
+
+        This resets the whole PyBullet simulation: unlike removing bodies one by one, it also
+        frees their shapes, so memory stays flat over any number of resets. Body ids restart.
+        """
+        self._configure()
+
+    def close(self) -> None:
+        """Disconnect from PyBullet; calling it again does nothing."""
+        if self._client is not None:
+            try:
+                pb.disconnect(physicsClientId=self._client)
+            finally:
+                self._client = None
+                self._bodies.clear()
+
+    def __enter__(self) -> SimWorld:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        # At interpreter shutdown pybullet may already be torn down.
+        with contextlib.suppress(Exception):
+            self.close()
+
+    # -- time --------------------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        """Simulated time since the last reset, s."""
+        return self._time
+
+    @property
+    def dt(self) -> float:
+        """Physics step, s."""
+        return self.config.dt
+
+    def step(self) -> None:
+        """Advance the physics by one step; applied wrenches are cleared afterwards."""
+        pb.stepSimulation(physicsClientId=self._cid)
+        self._steps += 1
+        self._time = self._steps * self.config.dt
+
+    # -- bodies ------------------------------------------------------------------------------
+
+    def add_multirotor(
+        self,
+        vehicle: VehicleParams,
+        position: Sequence[float],
+        orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+    ) -> int:
+        """Add a free multirotor body with the vehicle's mass and inertia.
+
+        Its collision shape is a flat cylinder of the frame's size (arm plus propeller radius,
+        airframe height) centred on the centre of gravity. Bullet's default damping is turned
+        off: all aerodynamic effects come from the rotor model.
+        """
+        c = self._cid
+        pos = _vec("position", position)
+        orn = _vec("orientation", orientation, 4)
+        shape = pb.createCollisionShape(
+            pb.GEOM_CYLINDER, radius=vehicle.radius, height=vehicle.body_height, physicsClientId=c
+        )
+        visual = pb.createVisualShape(
+            pb.GEOM_CYLINDER,
+            radius=vehicle.radius,
+            length=vehicle.body_height,
+            rgbaColor=(0.2, 0.3, 0.9, 1.0),
+            physicsClientId=c,
+        )
+        body = pb.createMultiBody(
+            vehicle.mass, shape, visual, basePosition=pos, baseOrientation=orn, physicsClientId=c
+        )
+        pb.changeDynamics(
+            body,
+            -1,
+            linearDamping=0.0,
+            angularDamping=0.0,
+            localInertiaDiagonal=vehicle.inertia,
+            lateralFriction=0.8,
+            restitution=0.0,
+            physicsClientId=c,
+        )
+        self._bodies.add(body)
+        return body
+
+    def add_box(
+        self,
+        center: Sequence[float],
+        half_extents: Sequence[float],
+        rgba: Sequence[float] = (0.6, 0.6, 0.6, 1.0),
+    ) -> int:
+        """Add a static axis-aligned box by centre and half extents (m)."""
+        c = self._cid
+        ctr = _vec("center", center)
+        half = _vec("half_extents", half_extents)
+        if min(half) <= 0:
+            raise ValueError(f"half_extents must be positive, got {half}")
+        shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
+        visual = pb.createVisualShape(
+            pb.GEOM_BOX, halfExtents=half, rgbaColor=_vec("rgba", rgba, 4), physicsClientId=c
+        )
+        body = pb.createMultiBody(0.0, shape, visual, basePosition=ctr, physicsClientId=c)
+        self._bodies.add(body)
+        return body
+
+    def add_cylinder(
+        self,
+        center: Sequence[float],
+        radius: float,
+        height: float,
+        rgba: Sequence[float] = (0.6, 0.6, 0.6, 1.0),
+    ) -> int:
+        """Add a static upright cylinder by centre, radius and height (m)."""
+        c = self._cid
+        ctr = _vec("center", center)
+        r = _positive("radius", radius)
+        h = _positive("height", height)
+        shape = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=h, physicsClientId=c)
+        visual = pb.createVisualShape(
+            pb.GEOM_CYLINDER, radius=r, length=h, rgbaColor=_vec("rgba", rgba, 4),
+            physicsClientId=c,
+        )  # fmt: skip
+        body = pb.createMultiBody(0.0, shape, visual, basePosition=ctr, physicsClientId=c)
+        self._bodies.add(body)
+        return body
+
+    def add_moving_sphere(
+        self,
+        center: Sequence[float],
+        radius: float,
+        rgba: Sequence[float] = (0.9, 0.3, 0.2, 1.0),
+    ) -> int:
+        """Add a kinematic sphere that callers move with ``set_pose`` (m)."""
+        c = self._cid
+        r = _positive("radius", radius)
+        shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=r, physicsClientId=c)
+        visual = pb.createVisualShape(
+            pb.GEOM_SPHERE, radius=r, rgbaColor=_vec("rgba", rgba, 4), physicsClientId=c
+        )
+        body = pb.createMultiBody(
+            0.0, shape, visual, basePosition=_vec("center", center), physicsClientId=c
+        )
+        self._bodies.add(body)
+        return body
+
+    def remove_body(self, body: int) -> None:
+        """Remove a body from the simulation.
+
+        PyBullet keeps the body's shapes until the next ``reset()``; build scenes anew with
+        ``reset()`` rather than by removing and re-adding bodies in a loop.
+        """
+        if body == self.ground_id or body not in self._bodies:
+            raise ValueError(f"no removable body with id {body!r} in this world")
+        pb.removeBody(body, physicsClientId=self._cid)
+        self._bodies.discard(body)
+
+    @property
+    def bodies(self) -> tuple[int, ...]:
+        """Ids of every body in the world, the ground included."""
+        return tuple(sorted(self._bodies))
+
+    def _check_body(self, body: int) -> None:
+        if body not in self._bodies:
+            raise ValueError(f"no body with id {body!r} in this world")
+
+    # -- state -------------------------------------------------------------------------------
+
+    def pose(self, body: int) -> tuple[Vec3, Quat]:
+        """Position (m) and orientation (x, y, z, w) of a body's centre of mass."""
+        return pb.getBasePositionAndOrientation(body, physicsClientId=self._cid)
+
+    def velocity(self, body: int) -> tuple[Vec3, Vec3]:
+        """Linear (m/s) and angular (rad/s) velocity of a body, both in the world frame."""
+        return pb.getBaseVelocity(body, physicsClientId=self._cid)
+
+    def kinematics(self, body: int) -> BodyKinematics:
+        """Ground-truth pose and velocities of a body."""
+        self._check_body(body)
+        pos, orn = self.pose(body)
+        vel, ang = self.velocity(body)
+        return BodyKinematics(pos, orn, vel, ang)
+
+    def set_pose(
+        self,
+        body: int,
+        position: Sequence[float],
+        orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+        velocity: Sequence[float] = (0.0, 0.0, 0.0),
+        angular_velocity: Sequence[float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        """Teleport a body (for resets and kinematic bodies; never to fly a vehicle)."""
+        c = self._cid
+        self._check_body(body)
+        pb.resetBasePositionAndOrientation(
+            body, _vec("position", position), _vec("orientation", orientation, 4),
+            physicsClientId=c,
+        )  # fmt: skip
+        pb.resetBaseVelocity(
+            body, _vec("velocity", velocity), _vec("angular_velocity", angular_velocity),
+            physicsClientId=c,
+        )  # fmt: skip
+
+    def apply_body_wrench(self, body: int, force: Sequence[float], torque: Sequence[float]) -> None:
+        """Apply a force (N) and a torque (N m), both in the body frame, at the centre of mass.
+
+        The wrench acts during the next ``step()`` only.
+        """
+        c = self._cid
+        pb.applyExternalForce(body, -1, force, (0.0, 0.0, 0.0), pb.LINK_FRAME, physicsClientId=c)
+        pb.applyExternalTorque(body, -1, torque, pb.LINK_FRAME, physicsClientId=c)
+
+    def contacts(self, body: int) -> list[Contact]:
+        """Contact points of a body with anything else, from the last step."""
+        self._check_body(body)
+        points = pb.getContactPoints(bodyA=body, physicsClientId=self._cid)
+        return [Contact(int(p[2]), tuple(p[5]), float(p[8]), float(p[9])) for p in points]
+
+    def touching(self, body: int) -> set[int]:
+        """Ids of the bodies touching ``body`` after the last step."""
+        return {c.other for c in self.contacts(body)}

@@ -1,0 +1,198 @@
+"""Multirotor parameters as data, with the RotorS presets the paper's simulator used.
+
+Every field carries its unit. Rotor positions are given as RotorS gives them: an angle in the
+body x-y plane (from body x toward body y), an arm length, and a height of the rotor plane above
+the centre of gravity. Spin directions follow RotorS: +1 is counter-clockwise seen from above
+(its drag torque acts about -z), -1 is clockwise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+__all__ = [
+    "FIREFLY",
+    "HUMMINGBIRD",
+    "PRESETS",
+    "VehicleParams",
+    "get_vehicle",
+]
+
+GRAVITY = 9.81
+"""Standard gravity used by the presets' hover figures, m/s^2 (RotorS uses 9.81)."""
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Physical parameters of a multirotor with coplanar, vertical rotors.
+
+    Attributes:
+        name: Preset name, for logs and plots.
+        mass: Total mass, kg.
+        inertia: Principal moments of inertia (Ixx, Iyy, Izz) about the body axes, kg m^2.
+        arm_length: Distance from the centre of gravity to each rotor axis, m.
+        rotor_angles: Angle of each rotor arm in the body x-y plane, rad, counter-clockwise from +x.
+        rotor_directions: Spin direction of each rotor, +1 counter-clockwise, -1 clockwise.
+        rotor_height: Height of the rotor plane above the centre of gravity, m.
+        rotor_radius: Propeller radius, m (sets the collision footprint).
+        body_height: Height of the airframe's collision volume, m.
+        motor_constant: Thrust per squared rotor speed k_f, N/(rad/s)^2.
+        moment_constant: Drag torque per thrust k_m, m (torque = k_m * thrust).
+        time_constant_up: Motor time constant while speeding up, s.
+        time_constant_down: Motor time constant while slowing down, s.
+        max_rotor_speed: Rotor speed limit, rad/s.
+        rotor_drag_coefficient: Rotor drag per rotor speed and in-plane airspeed c_d, N s/(m rad).
+        rolling_moment_coefficient: Rolling moment per rotor speed and in-plane airspeed c_r,
+            N m s/(m rad).
+    """
+
+    name: str
+    mass: float
+    inertia: tuple[float, float, float]
+    arm_length: float
+    rotor_angles: tuple[float, ...]
+    rotor_directions: tuple[int, ...]
+    rotor_height: float = 0.0
+    rotor_radius: float = 0.1
+    body_height: float = 0.12
+    motor_constant: float = 8.54858e-6
+    moment_constant: float = 0.016
+    time_constant_up: float = 0.0125
+    time_constant_down: float = 0.025
+    max_rotor_speed: float = 838.0
+    rotor_drag_coefficient: float = 8.06428e-5
+    rolling_moment_coefficient: float = 1e-6
+    _positions: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _check_positive(self, "mass", "arm_length", "rotor_radius", "body_height")
+        _check_positive(self, "motor_constant", "moment_constant", "max_rotor_speed")
+        _check_positive(self, "time_constant_up", "time_constant_down")
+        _check_non_negative(self, "rotor_drag_coefficient", "rolling_moment_coefficient")
+        if len(self.inertia) != 3 or not all(math.isfinite(i) and i > 0 for i in self.inertia):
+            raise ValueError(f"inertia must be three positive moments (kg m^2), got {self.inertia}")
+        n = len(self.rotor_angles)
+        if n < 4:
+            raise ValueError(f"a multirotor needs at least 4 rotors, got {n} rotor_angles")
+        if len(self.rotor_directions) != n:
+            raise ValueError(
+                f"rotor_directions has {len(self.rotor_directions)} entries, rotor_angles has {n}"
+            )
+        if any(d not in (-1, 1) for d in self.rotor_directions):
+            raise ValueError(f"rotor_directions must be +1 or -1, got {self.rotor_directions}")
+        if sum(self.rotor_directions) != 0:
+            raise ValueError(
+                f"rotor_directions {self.rotor_directions} do not cancel: the vehicle could not "
+                "hold its yaw"
+            )
+        if not math.isfinite(self.rotor_height):
+            raise ValueError(f"rotor_height must be finite, got {self.rotor_height}")
+        angles = np.asarray(self.rotor_angles, dtype=float)
+        pos = np.stack(
+            [
+                self.arm_length * np.cos(angles),
+                self.arm_length * np.sin(angles),
+                np.full(n, self.rotor_height),
+            ],
+            axis=1,
+        )
+        pos.setflags(write=False)
+        object.__setattr__(self, "_positions", pos)
+
+    @property
+    def num_rotors(self) -> int:
+        """Number of rotors."""
+        return len(self.rotor_angles)
+
+    @property
+    def rotor_positions(self) -> np.ndarray:
+        """Rotor hub positions in the body frame, shape (n, 3), m (read-only)."""
+        return self._positions
+
+    @property
+    def max_thrust(self) -> float:
+        """Total thrust with every rotor at its speed limit, N."""
+        return self.num_rotors * self.motor_constant * self.max_rotor_speed**2
+
+    @property
+    def hover_rotor_speed(self) -> float:
+        """Rotor speed at which the rotors together carry the weight, rad/s."""
+        return math.sqrt(self.mass * GRAVITY / (self.num_rotors * self.motor_constant))
+
+    @property
+    def radius(self) -> float:
+        """Radius of the vehicle's footprint (arm plus propeller), m."""
+        return self.arm_length + self.rotor_radius
+
+    @property
+    def rest_height(self) -> float:
+        """Height of the centre of gravity above the ground when the vehicle stands on it, m."""
+        return 0.5 * self.body_height
+
+    def with_changes(self, **changes: object) -> VehicleParams:
+        """Return a copy with some fields replaced (validated like a new instance)."""
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+
+def _check_positive(obj: VehicleParams, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+
+
+def _check_non_negative(obj: VehicleParams, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
+
+
+_DEG = math.pi / 180.0
+
+FIREFLY = VehicleParams(
+    name="firefly",
+    mass=1.56779,
+    inertia=(0.0347563, 0.0458929, 0.0977),
+    arm_length=0.215,
+    rotor_angles=tuple(a * _DEG for a in (30.0, 90.0, 150.0, -150.0, -90.0, -30.0)),
+    rotor_directions=(1, -1, 1, -1, 1, -1),
+    rotor_height=0.037,
+    rotor_radius=0.1,
+    body_height=0.16,
+)
+"""AscTec Firefly hexacopter as RotorS models it (the airframe of its standard examples)."""
+
+HUMMINGBIRD = VehicleParams(
+    name="hummingbird",
+    mass=0.716,
+    inertia=(0.007, 0.007, 0.012),
+    arm_length=0.17,
+    rotor_angles=tuple(a * _DEG for a in (0.0, 90.0, 180.0, -90.0)),
+    rotor_directions=(-1, 1, -1, 1),
+    rotor_height=0.01,
+    rotor_radius=0.1,
+    body_height=0.12,
+)
+"""AscTec Hummingbird quadrotor in "+" layout as RotorS models it."""
+
+PRESETS: dict[str, VehicleParams] = {"firefly": FIREFLY, "hummingbird": HUMMINGBIRD}
+
+
+def get_vehicle(name: str | VehicleParams) -> VehicleParams:
+    """Return a preset by name (``"firefly"`` or ``"hummingbird"``), or pass parameters through.
+
+    >>> get_vehicle("hummingbird").num_rotors
+    4
+    """
+    if isinstance(name, VehicleParams):
+        return name
+    try:
+        return PRESETS[name]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"unknown vehicle {name!r}; choose one of {sorted(PRESETS)} or pass VehicleParams"
+        ) from None
