@@ -74,7 +74,6 @@ def test_rate_error_gives_damping_and_gyroscopic_term():
     ctrl = LeeController(HUMMINGBIRD)
     w = (0.5, 0.2, 0.0)
     cmd = ctrl.compute(state(w=w), Setpoint.hold_position((0, 0, 2)))
-    jx, jy, jz = HUMMINGBIRD.inertia
     gyro = np.cross(w, np.multiply(HUMMINGBIRD.inertia, w))
     expected = -np.multiply((0.1, 0.1, 0.025), w) + gyro
     assert np.allclose(cmd.moments, expected, atol=1e-12)

@@ -75,7 +75,7 @@ def test_single_rotor_thrust_and_moments():
     v = HUMMINGBIRD
     rotors = RotorModel(v, DT)
     rotors.reset([500.0, 0.0, 0.0, 0.0])  # the front rotor (+x, clockwise) alone
-    fx, fy, fz, tx, ty, tz = rotors.wrench(LEVEL, ZERO, ZERO)
+    _, _, fz, tx, ty, tz = rotors.wrench(LEVEL, ZERO, ZERO)
     thrust = v.motor_constant * 500.0**2
     assert fz == pytest.approx(thrust)
     assert ty == pytest.approx(-v.arm_length * thrust)  # nose-up thrust pitches nose up (-y)
@@ -89,7 +89,7 @@ def test_rotor_drag_opposes_in_plane_airspeed():
     rotors = RotorModel(v, DT)
     w = v.hover_rotor_speed
     rotors.reset(w)
-    fx, fy, fz, tx, ty, tz = rotors.wrench(LEVEL, (2.0, 0.0, 5.0), ZERO)
+    fx, fy, _, tx, ty, _ = rotors.wrench(LEVEL, (2.0, 0.0, 5.0), ZERO)
     # Drag -|w| c_d v_perp summed over rotors; the axial 5 m/s adds nothing.
     assert fx == pytest.approx(-v.num_rotors * w * v.rotor_drag_coefficient * 2.0)
     assert fy == pytest.approx(0.0, abs=1e-12)

@@ -51,7 +51,7 @@ def test_derived_quantities(v):
 def test_get_vehicle_names_and_errors():
     assert get_vehicle("firefly") is FIREFLY
     assert get_vehicle(HUMMINGBIRD) is HUMMINGBIRD
-    with pytest.raises(ValueError, match="unknown vehicle 'pelican'.*firefly"):
+    with pytest.raises(ValueError, match=r"unknown vehicle 'pelican'.*firefly"):
         get_vehicle("pelican")
 
 

@@ -71,16 +71,23 @@ class Multirotor:
         position: Sequence[float],
         yaw: float = 0.0,
         rotor_speed: float | None = 0.0,
+        velocity: Sequence[float] = (0.0, 0.0, 0.0),
     ) -> None:
-        """Put the vehicle at rest at ``position`` with heading ``yaw``.
+        """Put the vehicle level at ``position`` with heading ``yaw``.
 
         Args:
             position: Centre of gravity, m.
             yaw: Heading, rad.
-            rotor_speed: Initial speed of every rotor, rad/s; ``None`` starts at hover speed.
+            rotor_speed: Initial speed of every rotor, rad/s; ``None`` starts at the speed
+                that carries the weight under the world's gravity.
+            velocity: Initial world velocity, m/s.
         """
-        self.world.set_pose(self.body, position, quat_from_yaw(yaw))
-        self.rotors.reset(self.vehicle.hover_rotor_speed if rotor_speed is None else rotor_speed)
+        self.world.set_pose(self.body, position, quat_from_yaw(yaw), velocity=velocity)
+        if rotor_speed is None:
+            g = self.world.config.gravity
+            k_f = self.vehicle.motor_constant
+            rotor_speed = math.sqrt(self.vehicle.mass * g / (self.vehicle.num_rotors * k_f))
+        self.rotors.reset(rotor_speed)
         self._tick = 0
 
     def act(self, setpoint: Setpoint) -> None:
@@ -115,7 +122,8 @@ class FlightLog:
         orientation: Quaternion (x, y, z, w), (N, 4).
         body_rates: Body rates, rad/s, (N, 3).
         rotor_speeds: Rotor speeds, rad/s, (N, n_rotors).
-        reference: Reference position of the setpoint in force, m, (N, 3) (NaN where none).
+        reference: Position of the setpoint tracked during the step that ended at ``time``
+            (sampled at that step's start), m, (N, 3); NaN where the setpoint has none.
     """
 
     time: np.ndarray
@@ -140,6 +148,19 @@ class FlightLog:
         return np.arctan2(
             2.0 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]), 1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2)
         )
+
+    def error_to(self, target: Sequence[float]) -> np.ndarray:
+        """Distance from a fixed ``target`` position per sample, m."""
+        return np.linalg.norm(self.position - np.asarray(target, dtype=float), axis=1)
+
+    def yaw_error(self, yaw: float) -> np.ndarray:
+        """Absolute heading error to ``yaw`` per sample, wrapped to [0, pi], rad."""
+        return np.abs(np.angle(np.exp(1j * (self.yaw - yaw))))
+
+    def settle_time(self, target: Sequence[float], tolerance: float) -> float:
+        """Time of the last sample at least ``tolerance`` (m) from ``target`` (0 if none), s."""
+        outside = np.flatnonzero(self.error_to(target) >= tolerance)
+        return float(self.time[outside[-1]]) if outside.size else 0.0
 
     def after(self, t: float) -> FlightLog:
         """The samples at or after time ``t``."""
@@ -195,6 +216,21 @@ class FlightSim:
         except Exception:
             self.world.close()
             raise
+
+    @classmethod
+    def hovering(
+        cls,
+        vehicle: VehicleParams | str = "firefly",
+        position: Sequence[float] = (0.0, 0.0, 2.0),
+        **kwargs: object,
+    ) -> FlightSim:
+        """A sim whose vehicle starts level at ``position`` with its rotors at hover speed.
+
+        Keyword arguments go to the constructor.
+        """
+        sim = cls(vehicle, start=position, **kwargs)  # type: ignore[arg-type]
+        sim.uav.reset(position, rotor_speed=None)
+        return sim
 
     @property
     def time(self) -> float:

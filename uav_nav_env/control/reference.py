@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from uav_nav_env.geometry.rotations import wrap_angle
 from uav_nav_env.state import Setpoint
 
-__all__ = ["MinimumJerkMove", "minimum_jerk_profile"]
+__all__ = ["CircleReference", "MinimumJerkMove", "minimum_jerk_profile"]
 
 
 def minimum_jerk_profile(t: float, duration: float) -> tuple[float, float, float]:
@@ -78,4 +78,52 @@ class MinimumJerkMove:
             acceleration=[dds * e for e in d],
             yaw_rate=ds * dyaw,
             yaw_acceleration=dds * dyaw,
+        )
+
+
+@dataclass(frozen=True)
+class CircleReference:
+    """Constant-speed horizontal circle, counter-clockwise, as a reference ``t -> Setpoint``.
+
+    Carries velocity and centripetal acceleration feed-forward; at ``t = 0`` it is at
+    ``center + (radius, 0, 0)`` moving along +y.
+
+    Attributes:
+        radius: Circle radius, m.
+        speed: Speed along the circle, m/s.
+        center: Centre of the circle (its z is the altitude), m.
+        yaw: Constant heading, rad.
+    """
+
+    radius: float
+    speed: float
+    center: tuple[float, float, float] = (0.0, 0.0, 2.0)
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("radius", "speed"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+
+    @property
+    def period(self) -> float:
+        """Time for one lap, s."""
+        return 2.0 * math.pi * self.radius / self.speed
+
+    def position(self, t: float) -> tuple[float, float, float]:
+        """Reference position at time ``t``, m."""
+        a = self.speed / self.radius * t
+        cx, cy, cz = self.center
+        return (cx + self.radius * math.cos(a), cy + self.radius * math.sin(a), cz)
+
+    def __call__(self, t: float) -> Setpoint:
+        """The setpoint at time ``t``, s."""
+        v, w = self.speed, self.speed / self.radius
+        c, s = math.cos(w * t), math.sin(w * t)
+        return Setpoint.hold_position(
+            self.position(t),
+            yaw=self.yaw,
+            velocity=(-v * s, v * c, 0.0),
+            acceleration=(-v * w * c, -v * w * s, 0.0),
         )

@@ -1,0 +1,52 @@
+"""The ``uav-nav`` command line: one entry point for the experiments.
+
+Subcommands hand everything after their name to the experiment's own parser, so
+``uav-nav demo --help`` and ``uav-nav benchmark --help`` show each experiment's options:
+
+* ``uav-nav demo [...]``: fly the standard manoeuvres (``experiments.flight_demo``).
+* ``uav-nav benchmark SECTION [...]``: time the hot paths (``experiments.benchmark``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from collections.abc import Callable
+
+__all__ = ["COMMANDS", "main"]
+
+COMMANDS: dict[str, tuple[str, str]] = {
+    "demo": ("experiments.flight_demo", "fly the standard manoeuvres and print tracking figures"),
+    "benchmark": ("experiments.benchmark", "time the simulator's hot paths"),
+}
+"""Subcommand name -> (module with a ``main(argv)``, one-line help)."""
+
+
+def _entry(module: str) -> Callable[..., int]:
+    # Imported on demand so ``uav-nav --help`` does not load PyBullet and Numba.
+    return importlib.import_module(module).main
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The top-level parser: a required subcommand; what follows it is the experiment's."""
+    parser = argparse.ArgumentParser(
+        prog="uav-nav", description="uav-nav-env experiments: demos and benchmarks."
+    )
+    sub = parser.add_subparsers(title="commands", dest="command", required=True)
+    for name, (_, help_text) in COMMANDS.items():
+        # No -h of its own: ``uav-nav demo --help`` must reach the experiment's parser.
+        sub.add_parser(name, help=help_text, add_help=False)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``uav-nav``; returns the process exit status."""
+    # The subcommand's parser knows no options, so every argument after the subcommand comes
+    # back unparsed, in order, and is forwarded as is.
+    args, rest = build_parser().parse_known_args(argv)
+    module, _ = COMMANDS[args.command]
+    return _entry(module)(rest, prog=f"uav-nav {args.command}")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
