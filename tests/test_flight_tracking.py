@@ -122,3 +122,29 @@ def test_lower_control_rate_still_tracks():
         sim.uav.reset(HOVER, rotor_speed=None)
         log = sim.run(Setpoint.hold_position((1.0, 1.0, 2.5)), duration=6.0)
     assert log.error_to((1.0, 1.0, 2.5))[-1] < 0.02
+
+
+def test_two_vehicles_share_a_world_without_interfering():
+    """The dynamic-obstacle scenario flies a second multirotor under its own controller."""
+    from uav_nav_env.flight import Multirotor
+
+    with FlightSim.hovering("firefly", (0.0, 0.0, 2.0)) as sim:
+        other = Multirotor(sim.world, "hummingbird", (5.0, 0.0, 2.0))
+        other.reset((5.0, 0.0, 2.0), rotor_speed=None)
+        a, b = Setpoint.hold_position((0.0, 3.0, 2.0)), Setpoint.hold_position((5.0, -3.0, 3.0))
+        for _ in range(6 * 240):
+            sim.uav.act(a)
+            other.act(b)
+            sim.world.step()
+        assert np.linalg.norm(np.subtract(sim.uav.state().position, a.position)) < 0.02
+        assert np.linalg.norm(np.subtract(other.state().position, b.position)) < 0.02
+
+
+def test_bad_references_raise():
+    with FlightSim.hovering("firefly") as sim:
+        with pytest.raises(TypeError, match="reference must be a Setpoint"):
+            sim.run((0, 0, 2), 1.0)  # type: ignore[arg-type]
+        with pytest.raises(TypeError, match="not a Setpoint"):
+            sim.run(lambda t: (0, 0, 2), 1.0)  # type: ignore[arg-type,return-value]
+        with pytest.raises(ValueError, match="duration must be"):
+            sim.run(Setpoint.hold_position(HOVER), -1.0)

@@ -254,8 +254,16 @@ class FlightSim:
         orn = np.empty((n, 4))
         speeds = np.empty((n, nr))
         fixed = reference if isinstance(reference, Setpoint) else None
+        if fixed is None and not callable(reference):
+            raise TypeError(
+                f"reference must be a Setpoint or a function of time, got {reference!r}"
+            )
         for k in range(n):
             sp = fixed if fixed is not None else reference(world.time)  # type: ignore[operator]
+            if not isinstance(sp, Setpoint):
+                raise TypeError(
+                    f"the reference returned {sp!r} at t = {world.time}, not a Setpoint"
+                )
             uav.act(sp)
             world.step()
             s = uav.true_state()

@@ -21,6 +21,7 @@ import numpy as np
 from uav_nav_env._jit import kernel
 from uav_nav_env.control.allocation import allocation_pseudo_inverse
 from uav_nav_env.control.gains import ControllerLimits, LeeGains, gains_for
+from uav_nav_env.geometry.rotations import rotation_matrix_kernel
 from uav_nav_env.state import (
     SP_ACCELERATION,
     SP_ATTITUDE,
@@ -89,16 +90,7 @@ def lee_kernel(
 
     Returns (thrust N, Mx, My, Mz N m), the wrench the references were allocated for.
     """
-    # Body-to-world rotation R from the unit quaternion.
-    r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
-    r01 = 2.0 * (qx * qy - qz * qw)
-    r02 = 2.0 * (qx * qz + qy * qw)
-    r10 = 2.0 * (qx * qy + qz * qw)
-    r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-    r12 = 2.0 * (qy * qz - qx * qw)
-    r20 = 2.0 * (qx * qz - qy * qw)
-    r21 = 2.0 * (qy * qz + qx * qw)
-    r22 = 1.0 - 2.0 * (qx * qx + qy * qy)
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_matrix_kernel(qx, qy, qz, qw)
 
     wdx = 0.0
     wdy = 0.0
@@ -172,19 +164,9 @@ def lee_kernel(
         wdz = sp[SP_YAW_RATE]
         adz = sp[SP_YAW_ACCELERATION]
     elif mode == 2:  # attitude
-        hx = sp[SP_ATTITUDE]
-        hy = sp[SP_ATTITUDE + 1]
-        hz = sp[SP_ATTITUDE + 2]
-        hw = sp[SP_ATTITUDE + 3]
-        d00 = 1.0 - 2.0 * (hy * hy + hz * hz)
-        d01 = 2.0 * (hx * hy - hz * hw)
-        d02 = 2.0 * (hx * hz + hy * hw)
-        d10 = 2.0 * (hx * hy + hz * hw)
-        d11 = 1.0 - 2.0 * (hx * hx + hz * hz)
-        d12 = 2.0 * (hy * hz - hx * hw)
-        d20 = 2.0 * (hx * hz - hy * hw)
-        d21 = 2.0 * (hy * hz + hx * hw)
-        d22 = 1.0 - 2.0 * (hx * hx + hy * hy)
+        d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotation_matrix_kernel(
+            sp[SP_ATTITUDE], sp[SP_ATTITUDE + 1], sp[SP_ATTITUDE + 2], sp[SP_ATTITUDE + 3]
+        )
         thrust = sp[SP_THRUST]
     else:  # rate
         d00 = d11 = d22 = 1.0

@@ -21,10 +21,29 @@ __all__ = [
     "quat_from_yaw",
     "quat_to_rotation_matrix",
     "rotate_to_body_kernel",
+    "rotation_matrix_kernel",
     "tilt_angle",
     "wrap_angle",
     "yaw_from_quat",
 ]
+
+
+@kernel
+def rotation_matrix_kernel(
+    qx: float, qy: float, qz: float, qw: float
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """Row-major entries of the body-to-world rotation of a unit quaternion (x, y, z, w)."""
+    return (
+        1.0 - 2.0 * (qy * qy + qz * qz),
+        2.0 * (qx * qy - qz * qw),
+        2.0 * (qx * qz + qy * qw),
+        2.0 * (qx * qy + qz * qw),
+        1.0 - 2.0 * (qx * qx + qz * qz),
+        2.0 * (qy * qz - qx * qw),
+        2.0 * (qx * qz - qy * qw),
+        2.0 * (qy * qz + qx * qw),
+        1.0 - 2.0 * (qx * qx + qy * qy),
+    )
 
 
 @kernel

@@ -257,18 +257,10 @@ class SimWorld:
         rgba: Sequence[float] = (0.6, 0.6, 0.6, 1.0),
     ) -> int:
         """Add a static axis-aligned box by centre and half extents (m)."""
-        c = self._cid
-        ctr = _vec("center", center)
         half = _vec("half_extents", half_extents)
         if min(half) <= 0:
             raise ValueError(f"half_extents must be positive, got {half}")
-        shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=c)
-        visual = pb.createVisualShape(
-            pb.GEOM_BOX, halfExtents=half, rgbaColor=_vec("rgba", rgba, 4), physicsClientId=c
-        )
-        body = pb.createMultiBody(0.0, shape, visual, basePosition=ctr, physicsClientId=c)
-        self._bodies.add(body)
-        return body
+        return self._add_fixed(center, rgba, pb.GEOM_BOX, {"halfExtents": half}, {})
 
     def add_cylinder(
         self,
@@ -278,18 +270,11 @@ class SimWorld:
         rgba: Sequence[float] = (0.6, 0.6, 0.6, 1.0),
     ) -> int:
         """Add a static upright cylinder by centre, radius and height (m)."""
-        c = self._cid
-        ctr = _vec("center", center)
-        r = _positive("radius", radius)
-        h = _positive("height", height)
-        shape = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=h, physicsClientId=c)
-        visual = pb.createVisualShape(
-            pb.GEOM_CYLINDER, radius=r, length=h, rgbaColor=_vec("rgba", rgba, 4),
-            physicsClientId=c,
-        )  # fmt: skip
-        body = pb.createMultiBody(0.0, shape, visual, basePosition=ctr, physicsClientId=c)
-        self._bodies.add(body)
-        return body
+        r, h = _positive("radius", radius), _positive("height", height)
+        # PyBullet names the cylinder's height "height" for collision and "length" for visuals.
+        return self._add_fixed(
+            center, rgba, pb.GEOM_CYLINDER, {"radius": r}, {"height": h}, {"length": h}
+        )
 
     def add_moving_sphere(
         self,
@@ -298,15 +283,27 @@ class SimWorld:
         rgba: Sequence[float] = (0.9, 0.3, 0.2, 1.0),
     ) -> int:
         """Add a kinematic sphere that callers move with ``set_pose`` (m)."""
-        c = self._cid
         r = _positive("radius", radius)
-        shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=r, physicsClientId=c)
+        return self._add_fixed(center, rgba, pb.GEOM_SPHERE, {"radius": r}, {})
+
+    def _add_fixed(
+        self,
+        center: Sequence[float],
+        rgba: Sequence[float],
+        geom: int,
+        dims: dict[str, object],
+        collision_only: dict[str, object],
+        visual_only: dict[str, object] | None = None,
+    ) -> int:
+        """A massless (static or kinematic) body with one collision shape and its visual twin."""
+        c = self._cid
+        ctr = _vec("center", center)
+        color = _vec("rgba", rgba, 4)
+        shape = pb.createCollisionShape(geom, **dims, **collision_only, physicsClientId=c)
         visual = pb.createVisualShape(
-            pb.GEOM_SPHERE, radius=r, rgbaColor=_vec("rgba", rgba, 4), physicsClientId=c
+            geom, **dims, **(visual_only or {}), rgbaColor=color, physicsClientId=c
         )
-        body = pb.createMultiBody(
-            0.0, shape, visual, basePosition=_vec("center", center), physicsClientId=c
-        )
+        body = pb.createMultiBody(0.0, shape, visual, basePosition=ctr, physicsClientId=c)
         self._bodies.add(body)
         return body
 
