@@ -16,7 +16,7 @@ def _positive_triple(name: str, value: Vec3) -> Vec3:
     out = tuple(float(v) for v in value)
     if len(out) != 3 or not all(math.isfinite(v) and v > 0 for v in out):
         raise ValueError(f"{name} gains must be three positive numbers, got {value!r}")
-    return out  # type: ignore[return-value]
+    return out[0], out[1], out[2]
 
 
 @dataclass(frozen=True)
