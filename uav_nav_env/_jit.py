@@ -19,3 +19,12 @@ F = TypeVar("F", bound=Callable[..., Any])
 def kernel(func: F) -> F:
     """Compile ``func`` as a cached, GIL-free Numba kernel."""
     return numba.njit(cache=True, nogil=True, fastmath=False)(func)  # type: ignore[return-value]
+
+
+def inline_kernel(func: F) -> F:
+    """Compile ``func`` as a kernel that Numba inlines into its callers.
+
+    For small helpers called per cell or per step: a call between compiled functions that
+    passes arrays costs reference-count updates on each of them, more than the work itself.
+    """
+    return numba.njit(cache=True, nogil=True, fastmath=False, inline="always")(func)  # type: ignore[return-value]

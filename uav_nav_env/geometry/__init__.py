@@ -1,5 +1,6 @@
-"""Geometry shared by the simulator, the controller and the planners."""
+"""Geometry shared by the simulator, the controller, the mapper and the planners."""
 
+from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.geometry.rotations import (
     quat_from_rotation_matrix,
     quat_from_yaw,
@@ -10,6 +11,7 @@ from uav_nav_env.geometry.rotations import (
 )
 
 __all__ = [
+    "AABB",
     "quat_from_rotation_matrix",
     "quat_from_yaw",
     "quat_to_rotation_matrix",

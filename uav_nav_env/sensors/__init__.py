@@ -1,5 +1,17 @@
-"""On-board sensors: odometry (this module's only sensor so far)."""
+"""On-board sensors: odometry and depth cameras (alone or in rigs), and their point clouds."""
 
+from uav_nav_env.sensors.depth_camera import DepthCamera, DepthCameraConfig
 from uav_nav_env.sensors.odometry import Odometry, OdometryNoise
+from uav_nav_env.sensors.pointcloud import PointCloud
+from uav_nav_env.sensors.rig import RIG_PRESETS, SensorRig, rig_configs
 
-__all__ = ["Odometry", "OdometryNoise"]
+__all__ = [
+    "RIG_PRESETS",
+    "DepthCamera",
+    "DepthCameraConfig",
+    "Odometry",
+    "OdometryNoise",
+    "PointCloud",
+    "SensorRig",
+    "rig_configs",
+]

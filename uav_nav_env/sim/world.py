@@ -12,6 +12,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import pybullet as pb
 
 from uav_nav_env.vehicle.params import GRAVITY, VehicleParams
@@ -123,6 +124,7 @@ class SimWorld:
         self.config = config if config is not None else SimConfig()
         self._client: int | None = pb.connect(pb.DIRECT)
         self._bodies: set[int] = set()
+        self._rgba: dict[int, tuple[float, ...]] = {}
         self.ground_id = -1
         self._time = 0.0
         self._steps = 0
@@ -142,6 +144,7 @@ class SimWorld:
             physicsClientId=c,
         )
         self._bodies.clear()
+        self._rgba.clear()
         self.ground_id = -1
         if self.config.ground:
             plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
@@ -177,6 +180,7 @@ class SimWorld:
             finally:
                 self._client = None
                 self._bodies.clear()
+                self._rgba.clear()
 
     def __enter__(self) -> SimWorld:
         return self
@@ -227,11 +231,12 @@ class SimWorld:
         shape = pb.createCollisionShape(
             pb.GEOM_CYLINDER, radius=vehicle.radius, height=vehicle.body_height, physicsClientId=c
         )
+        color = (0.2, 0.3, 0.9, 1.0)
         visual = pb.createVisualShape(
             pb.GEOM_CYLINDER,
             radius=vehicle.radius,
             length=vehicle.body_height,
-            rgbaColor=(0.2, 0.3, 0.9, 1.0),
+            rgbaColor=color,
             physicsClientId=c,
         )
         body = pb.createMultiBody(
@@ -248,6 +253,7 @@ class SimWorld:
             physicsClientId=c,
         )
         self._bodies.add(body)
+        self._rgba[body] = color
         return body
 
     def add_box(
@@ -305,6 +311,7 @@ class SimWorld:
         )
         body = pb.createMultiBody(0.0, shape, visual, basePosition=ctr, physicsClientId=c)
         self._bodies.add(body)
+        self._rgba[body] = color
         return body
 
     def remove_body(self, body: int) -> None:
@@ -317,6 +324,7 @@ class SimWorld:
             raise ValueError(f"no removable body with id {body!r} in this world")
         pb.removeBody(body, physicsClientId=self._cid)
         self._bodies.discard(body)
+        self._rgba.pop(body, None)
 
     @property
     def bodies(self) -> tuple[int, ...]:
@@ -382,3 +390,88 @@ class SimWorld:
     def touching(self, body: int) -> set[int]:
         """Ids of the bodies touching ``body`` after the last step."""
         return {c.other for c in self.contacts(body)}
+
+    # -- rendering ---------------------------------------------------------------------------
+
+    def render_depth(
+        self,
+        view_matrix: Sequence[float],
+        projection_matrix: Sequence[float],
+        width: int,
+        height: int,
+        exclude: Sequence[int] = (),
+    ) -> np.ndarray:
+        """Render the OpenGL depth buffer of a pinhole camera with PyBullet's tiny renderer.
+
+        The tiny renderer is a CPU rasteriser, so this works headless in ``DIRECT`` mode.
+
+        Args:
+            view_matrix: 16 floats, column-major OpenGL view matrix (world to camera).
+            projection_matrix: 16 floats, column-major OpenGL projection matrix.
+            width: Image width, pixels.
+            height: Image height, pixels.
+            exclude: Bodies to leave out of the image (for example the camera's own carrier).
+                They are made fully transparent for this render only; physics is untouched.
+
+        Returns:
+            ``(height, width)`` float32 depth buffer in [0, 1], row 0 at the top of the image;
+            1 where no surface lies in front of the far plane.
+        """
+        c = self._cid
+        if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
+            raise ValueError(f"image size must be positive ints, got {width!r} x {height!r}")
+        for body in exclude:
+            if body not in self._rgba:
+                raise ValueError(f"cannot exclude body {body!r}: no such body with a visual shape")
+        for body in exclude:
+            clear = (*self._rgba[body][:3], 0.0)
+            pb.changeVisualShape(body, -1, rgbaColor=clear, physicsClientId=c)
+        try:
+            image = pb.getCameraImage(
+                width,
+                height,
+                viewMatrix=view_matrix,
+                projectionMatrix=projection_matrix,
+                renderer=pb.ER_TINY_RENDERER,
+                flags=pb.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=c,
+            )
+        finally:
+            for body in exclude:
+                pb.changeVisualShape(body, -1, rgbaColor=self._rgba[body], physicsClientId=c)
+        return np.asarray(image[3], dtype=np.float32).reshape(height, width)
+
+    def ray_test(
+        self,
+        starts: np.ndarray | Sequence[Sequence[float]],
+        ends: np.ndarray | Sequence[Sequence[float]],
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Exact ray casts against the collision shapes (ground truth, not a sensor).
+
+        Args:
+            starts: (N, 3) ray starts, m.
+            ends: (N, 3) ray ends, m.
+
+        Returns:
+            ``(fraction, body)``: (N,) fraction of each segment travelled to the first hit
+            (1 where nothing was hit) and (N,) id of the body hit (-1 for none).
+        """
+        a = np.asarray(starts, dtype=np.float64).reshape(-1, 3)
+        b = np.asarray(ends, dtype=np.float64).reshape(-1, 3)
+        if a.shape != b.shape or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            raise ValueError(
+                f"starts and ends must be finite (N, 3) arrays, got {a.shape}, {b.shape}"
+            )
+        fraction = np.ones(a.shape[0])
+        body = np.full(a.shape[0], -1, dtype=np.int64)
+        batch = pb.MAX_RAY_INTERSECTION_BATCH_SIZE
+        for first in range(0, a.shape[0], batch):
+            hits = pb.rayTestBatch(
+                a[first : first + batch].tolist(), b[first : first + batch].tolist(),
+                physicsClientId=self._cid,
+            )  # fmt: skip
+            for n, h in enumerate(hits):
+                if h[0] >= 0:
+                    body[first + n] = h[0]
+                    fraction[first + n] = h[2]
+        return fraction, body

@@ -1,0 +1,169 @@
+"""Depth camera and sensor rigs: ray geometry against exact ray casts, ranges, exclusion, noise."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uav_nav_env.geometry import quat_from_yaw
+from uav_nav_env.sensors import DepthCamera, DepthCameraConfig, SensorRig
+from uav_nav_env.sim import SimWorld
+from uav_nav_env.vehicle import FIREFLY
+
+
+@pytest.fixture
+def walled_world():
+    """A wall whose face is the plane x = 5 (y in [-20, 20], z in [0, 3])."""
+    with SimWorld() as world:
+        world.add_box((5.1, 0.0, 1.5), (0.1, 20.0, 1.5))
+        yield world
+
+
+def test_wall_points_lie_on_the_wall_and_ground(walled_world):
+    cloud = DepthCamera().capture(walled_world, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+    pts = cloud.points[cloud.hit]
+    on_wall = pts[pts[:, 2] > 0.01]
+    on_ground = pts[pts[:, 2] <= 0.01]
+    assert len(on_wall) > 1000 and len(on_ground) > 100
+    assert np.abs(on_wall[:, 0] - 5.0).max() < 1e-3
+    assert np.abs(on_ground[:, 2]).max() < 1e-3
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.4, -1.1])
+def test_points_match_exact_ray_casts(walled_world, yaw):
+    """Every pixel's ray and range agree with PyBullet's analytic ray test to 1 mm."""
+    cam = DepthCamera()
+    q = quat_from_yaw(yaw)
+    cloud = cam.capture(walled_world, (0.0, 0.3, 1.2), q)
+    directions = cloud.points - cloud.origin
+    unit = directions / np.linalg.norm(directions, axis=1)[:, None]
+    far = cloud.origin + unit * cam.config.max_range
+    fraction, body = walled_world.ray_test(np.repeat(cloud.origin[None], len(far), 0), far)
+    truth_hit = body >= 0
+    assert np.mean(truth_hit == cloud.hit) > 0.995  # only grazing pixels may differ
+    both = truth_hit & cloud.hit
+    measured = np.linalg.norm(directions[both], axis=1)
+    assert np.abs(measured - fraction[both] * cam.config.max_range).max() < 1e-3
+
+
+def test_no_return_rays_end_at_max_range():
+    with SimWorld() as world:
+        cfg = DepthCameraConfig(max_range=6.0, elevation_deg=30.0)
+        cloud = DepthCamera(cfg).capture(world, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+    ranges = np.linalg.norm(cloud.points - cloud.origin, axis=1)
+    assert not np.any(cloud.hit[: cfg.num_pixels // 2])  # the sky: upper half sees nothing
+    np.testing.assert_allclose(ranges[~cloud.hit], 6.0, rtol=1e-9)
+    assert np.all(ranges[cloud.hit] <= 6.0)
+    assert cloud.max_range == 6.0
+
+
+def test_ray_geometry_of_pixels():
+    cfg = DepthCameraConfig()
+    assert cfg.focal_px == pytest.approx(32.0)
+    assert cfg.vfov_deg == pytest.approx(math.degrees(2 * math.atan(0.75)))
+    rays = DepthCamera(cfg)._rays.reshape(48, 64, 3)
+    # Pixel (row 0, column 0) looks up and to the left; the optical axis is column 32, row 23.
+    assert rays[0, 0, 1] > 0 and rays[0, 0, 2] > 0
+    np.testing.assert_allclose(rays[23, 32], (1.0, 0.0, 0.0))
+
+
+def test_body_yaw_turns_the_camera(walled_world):
+    """Yawed 90 deg left, the forward camera looks along +y and no longer sees the wall."""
+    cam = DepthCamera()
+    cloud = cam.capture(walled_world, (0.0, 0.0, 1.0), quat_from_yaw(math.pi / 2))
+    centre = 23 * 64 + 32
+    direction = cloud.points[centre] - cloud.origin
+    np.testing.assert_allclose(direction / np.linalg.norm(direction), (0, 1, 0), atol=1e-9)
+    assert not cloud.hit[centre]
+
+
+def test_mount_pose_offsets_the_origin():
+    cfg = DepthCameraConfig(mount_position=(0.2, 0.0, -0.05), elevation_deg=-90.0)
+    eye, rot = DepthCamera(cfg).pose((1.0, 2.0, 3.0), quat_from_yaw(math.pi / 2))
+    np.testing.assert_allclose(eye, (1.0, 2.2, 2.95), atol=1e-12)
+    np.testing.assert_allclose(rot[:, 0], (0, 0, -1), atol=1e-12)  # optical axis straight down
+
+
+def test_excluded_body_is_invisible_only_to_that_render(walled_world):
+    cam = DepthCamera()
+    blocker = walled_world.add_box((2.0, 0.0, 1.0), (0.1, 0.5, 0.5))
+    pose = walled_world.kinematics(blocker)
+    centre = 23 * 64 + 32
+    seen = cam.capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1))
+    hidden = cam.capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1), exclude=(blocker,))
+    again = cam.capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1))
+    assert seen.points[centre, 0] == pytest.approx(1.9, abs=1e-3)
+    assert hidden.points[centre, 0] == pytest.approx(5.0, abs=1e-3)
+    np.testing.assert_array_equal(again.points, seen.points)
+    assert walled_world.kinematics(blocker) == pose
+
+
+def test_own_airframe_never_appears(walled_world):
+    """A camera at the centre of gravity, its carrier excluded, sees what the carrier hides."""
+    uav = walled_world.add_multirotor(FIREFLY, (0.0, 0.0, 1.0))
+    rig = SensorRig("surround")
+    clouds = rig.capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1), exclude=(uav,))
+    for cloud in clouds:
+        ranges = np.linalg.norm(cloud.points - cloud.origin, axis=1)
+        assert ranges.min() > FIREFLY.radius
+    down = clouds[-1]
+    assert down.hit.all()
+    np.testing.assert_allclose(down.points[:, 2], 0.0, atol=1e-3)
+
+
+def test_noise_has_the_configured_spread(walled_world):
+    cfg = DepthCameraConfig(noise_std=0.02)
+    cam = DepthCamera(cfg)
+    clean = DepthCamera().capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1))
+    noisy = cam.capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1), rng=np.random.default_rng(3))
+    same = cam.capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1), rng=np.random.default_rng(3))
+    np.testing.assert_array_equal(noisy.points, same.points)
+    both = clean.hit & noisy.hit
+    dz = (noisy.points[both] - clean.points[both]) @ np.array([1.0, 0, 0])
+    # Depth noise along the optical axis: the x offset of each point is the depth error.
+    assert np.std(dz) == pytest.approx(0.02, rel=0.1)
+    with pytest.raises(ValueError, match="rng"):
+        cam.capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1))
+
+
+def test_surround_rig_sees_the_whole_sphere():
+    rig = SensorRig("surround")
+    dirs = []
+    for cam in rig.cameras:
+        rot = cam.config.mount_rotation()
+        d = cam._rays @ rot.T
+        dirs.append(d / np.linalg.norm(d, axis=1)[:, None])
+    rays = np.concatenate(dirs)
+    probe = np.random.default_rng(0).normal(size=(4000, 3))
+    probe /= np.linalg.norm(probe, axis=1)[:, None]
+    nearest = np.degrees(np.arccos(np.clip((probe @ rays.T).max(axis=1), -1, 1)))
+    pixel = 90.0 / 48
+    assert nearest.max() < 1.5 * pixel  # no gap anywhere on the sphere
+    assert SensorRig("front").num_rays == 3072 and rig.num_rays == 6 * 48 * 48
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"width": 0}, "width"),
+        ({"height": 2.5}, "height"),
+        ({"hfov_deg": 180.0}, "hfov_deg"),
+        ({"min_range": 2.0, "max_range": 1.0}, "min_range"),
+        ({"max_range": float("nan")}, "max_range"),
+        ({"elevation_deg": 95.0}, "elevation_deg"),
+        ({"noise_std": -0.1}, "noise_std"),
+        ({"mount_position": (0.0, 0.0)}, "mount_position"),
+    ],
+)
+def test_bad_camera_config_raises(changes, match):
+    with pytest.raises(ValueError, match=match):
+        DepthCameraConfig(**changes)
+
+
+def test_bad_rig_raises():
+    with pytest.raises(ValueError, match="unknown sensor rig 'fisheye'"):
+        SensorRig("fisheye")
+    with pytest.raises(ValueError, match="at least one"):
+        SensorRig([])

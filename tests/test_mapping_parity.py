@@ -1,0 +1,155 @@
+"""The default map against the real OctoMap library and against the known world it maps."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import octomap
+import pytest
+
+from experiments.mapping_scene import box_world, scan_tour, tour_poses
+from uav_nav_env.mapping import Label, make_map
+from uav_nav_env.mapping.compare import all_labels, compare_maps
+from uav_nav_env.sensors import DepthCamera
+
+RES = 0.1
+
+
+@pytest.fixture(scope="module")
+def scene():
+    s = box_world()
+    yield s
+    s.world.close()
+
+
+@pytest.fixture(scope="module")
+def tour(scene):
+    return scan_tour(scene, 20)
+
+
+@pytest.fixture(scope="module")
+def maps(scene, tour):
+    ours, ref = make_map(scene.arena, RES), make_map(scene.arena, RES, backend="octomap")
+    for cloud in tour:
+        ours.insert(cloud)
+        ref.insert(cloud)
+    return ours, ref
+
+
+def test_twenty_scans_agree_with_octomap(maps):
+    agreement = compare_maps(*maps)
+    assert agreement.known_cells > 100_000 and agreement.occupied_cells > 5_000
+    assert agreement.agreement >= 0.99
+    assert agreement.occupied_agreement >= 0.99
+
+
+def test_queries_agree_with_octomap(maps):
+    ours, ref = maps
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        c = rng.uniform(ours.bounds.lo, ours.bounds.hi)
+        assert ours.classify_box(c - 0.6, c + 0.6) == ref.classify_box(c - 0.6, c + 0.6)
+        np.testing.assert_array_equal(ours.window(c, (9, 9, 5), 1), ref.window(c, (9, 9, 5), 1))
+
+
+def _solid(scene, lo: np.ndarray, tol: float) -> np.ndarray:
+    """Whether each cell [lo, lo + RES] touches a box or the ground (within tol)."""
+    hi = lo + RES
+    touch = lo[:, 2] <= tol  # the ground is the half-space z <= 0
+    for box in scene.boxes:
+        b_lo, b_hi = np.asarray(box.lo) - tol, np.asarray(box.hi) + tol
+        touch |= np.all((lo <= b_hi) & (hi >= b_lo), axis=1)
+    return touch
+
+
+def test_occupied_cells_are_true_surfaces(scene, maps):
+    ours, _ = maps
+    labels = all_labels(ours)
+    occ = np.argwhere(labels == Label.OCCUPIED)
+    lo = ours.cell_centers(occ) - RES / 2
+    precision = float(np.mean(_solid(scene, lo, tol=0.01)))
+    assert precision >= 0.95
+
+
+def test_surfaces_in_view_are_found(scene, tour, maps):
+    """Recall over the cells that exact ray casts along the camera's pixels hit.
+
+    A surface exactly on a cell boundary (the ground, z = 0) belongs to either cell: a truth
+    cell counts as found if the map marks occupied a cell within 1 cm of a hit point in it.
+    """
+    ours, _ = maps
+    cam = DepthCamera()
+    hits = []
+    for position, q in tour_poses(20):
+        eye, rot = cam.pose(position, q)
+        rays = cam._rays @ rot.T
+        ends = eye + rays / np.linalg.norm(rays, axis=1)[:, None] * cam.config.max_range
+        frac, body = scene.world.ray_test(np.repeat(eye[None], len(ends), 0), ends)
+        hits.append((eye + (ends - eye) * frac[:, None])[body >= 0])
+    points = np.concatenate(hits)
+    idx = ours.cell_index(points)
+    inside = np.all((idx >= 0) & (idx < np.asarray(ours.shape)), axis=1)
+    points, idx = points[inside], idx[inside]
+    found = np.zeros(len(points), dtype=bool)
+    for offset in np.stack(np.meshgrid(*[[-0.01, 0.0, 0.01]] * 3), -1).reshape(-1, 3):
+        found |= ours.labels_at(points + offset) == Label.OCCUPIED
+    cells, cell_of_point = np.unique(idx, axis=0, return_inverse=True)
+    cell_found = np.zeros(len(cells), dtype=bool)
+    np.logical_or.at(cell_found, cell_of_point.ravel(), found)
+    assert len(cells) > 10_000 and float(np.mean(cell_found)) >= 0.90
+
+
+def test_cells_outside_every_frustum_stay_unknown(maps):
+    ours, _ = maps
+    cfg = DepthCamera().config
+    cam = DepthCamera()
+    known = np.argwhere(all_labels(ours) != Label.UNKNOWN)
+    centers = ours.cell_centers(known)
+    half_diag = RES * math.sqrt(3) / 2
+    tan_h = math.tan(math.radians(cfg.hfov_deg) / 2)
+    tan_v = math.tan(math.radians(cfg.vfov_deg) / 2)
+    seen = np.zeros(len(centers), dtype=bool)
+    for position, q in tour_poses(20):
+        eye, rot = cam.pose(position, q)
+        v = (centers - eye) @ rot  # camera frame: forward, left, up
+        f = np.maximum(v[:, 0], 1e-9)
+        # A cell is in view if the sphere around it reaches inside the frustum's side planes.
+        in_frustum = (
+            (v[:, 0] > -half_diag)
+            & (np.abs(v[:, 1]) / f <= tan_h + half_diag * math.hypot(1.0, tan_h) / f)
+            & (np.abs(v[:, 2]) / f <= tan_v + half_diag * math.hypot(1.0, tan_v) / f)
+            & (np.linalg.norm(v, axis=1) <= cfg.max_range + half_diag)
+        )
+        seen |= in_frustum | (np.linalg.norm(v, axis=1) <= 2 * half_diag)
+    assert np.all(seen), f"{np.sum(~seen)} known cells were never in view"
+    # And there is plenty the camera never saw: it stayed unknown.
+    assert np.mean(all_labels(ours) == Label.UNKNOWN) > 0.2
+
+
+def test_space_between_the_sensor_and_a_wall_is_free(scene):
+    m = make_map(scene.arena, RES)
+    cam = DepthCamera()
+    eye = np.array([5.03, 0.02, 2.03])
+    cloud = cam.capture(scene.world, eye, (0.0, 0.0, 0.0, 1.0))
+    m.insert(cloud)
+    wall_x = 12.43 - 0.27  # the far wall's face
+    xs = np.arange(eye[0], wall_x - RES, RES / 4)
+    line = np.column_stack([xs, np.full_like(xs, eye[1]), np.full_like(xs, eye[2])])
+    assert np.all(m.labels_at(line) == Label.FREE)
+    assert m.label_at((wall_x + 0.01, eye[1], eye[2])) == Label.OCCUPIED
+    assert m.label_at((wall_x + 0.2, eye[1], eye[2])) == Label.UNKNOWN  # inside the wall
+
+
+def test_bt_export_round_trips_through_octomap(maps, tmp_path):
+    ours, ref = maps
+    path = tmp_path / "map.bt"
+    ours.export_bt(path)
+    tree = octomap.OcTree(str(path).encode())
+    assert tree.getResolution() == pytest.approx(RES)
+    idx, _ = ours.known_cells()
+    centers = ours.cell_centers(idx)
+    exported = np.asarray(tree.getLabels(np.ascontiguousarray(centers)))
+    np.testing.assert_array_equal(exported, ours.labels_at(centers))
+    ref.export_bt(tmp_path / "ref.bt")
+    assert (tmp_path / "ref.bt").stat().st_size > 1000

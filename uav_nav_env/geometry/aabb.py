@@ -1,0 +1,99 @@
+"""Axis-aligned boxes: arena bounds, obstacles, map queries."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["AABB"]
+
+
+def _triple(name: str, value: Sequence[float]) -> tuple[float, float, float]:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be 3 numbers, got {value!r}") from None
+    if arr.shape != (3,):
+        raise ValueError(f"{name} must be 3 numbers, got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {tuple(arr.tolist())}")
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+@dataclass(frozen=True)
+class AABB:
+    """A closed axis-aligned box ``[lo, hi]`` in the world frame, metres.
+
+    >>> box = AABB((0, 0, 0), (2, 1, 1))
+    >>> box.size, box.contains((1.0, 0.5, 1.0))
+    ((2.0, 1.0, 1.0), True)
+    >>> AABB((0, 0, 0), (0, 1, 1))
+    Traceback (most recent call last):
+    ...
+    ValueError: AABB needs lo < hi on every axis, got lo=(0.0, 0.0, 0.0) hi=(0.0, 1.0, 1.0)
+    """
+
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        lo, hi = _triple("lo", self.lo), _triple("hi", self.hi)
+        if not all(a < b for a, b in zip(lo, hi, strict=True)):
+            raise ValueError(f"AABB needs lo < hi on every axis, got lo={lo} hi={hi}")
+        object.__setattr__(self, "lo", lo)
+        object.__setattr__(self, "hi", hi)
+
+    @classmethod
+    def from_center(cls, center: Sequence[float], half_extents: Sequence[float]) -> AABB:
+        """The box with this centre and these (positive) half extents."""
+        c, h = _triple("center", center), _triple("half_extents", half_extents)
+        return cls((c[0] - h[0], c[1] - h[1], c[2] - h[2]), (c[0] + h[0], c[1] + h[1], c[2] + h[2]))
+
+    @property
+    def size(self) -> tuple[float, float, float]:
+        """Edge lengths, m."""
+        return (self.hi[0] - self.lo[0], self.hi[1] - self.lo[1], self.hi[2] - self.lo[2])
+
+    @property
+    def center(self) -> tuple[float, float, float]:
+        """Centre point, m."""
+        return (
+            0.5 * (self.lo[0] + self.hi[0]),
+            0.5 * (self.lo[1] + self.hi[1]),
+            0.5 * (self.lo[2] + self.hi[2]),
+        )
+
+    @property
+    def half_extents(self) -> tuple[float, float, float]:
+        """Half edge lengths, m."""
+        s = self.size
+        return (0.5 * s[0], 0.5 * s[1], 0.5 * s[2])
+
+    @property
+    def volume(self) -> float:
+        """Volume, m^3."""
+        s = self.size
+        return s[0] * s[1] * s[2]
+
+    def contains(self, point: Sequence[float]) -> bool:
+        """Whether a point lies in the closed box."""
+        return all(a <= float(p) <= b for a, p, b in zip(self.lo, point, self.hi, strict=True))
+
+    def inflate(self, margin: float | Sequence[float]) -> AABB:
+        """The box grown by ``margin`` metres on each side (per axis if a sequence)."""
+        m = (float(margin),) * 3 if isinstance(margin, int | float) else _triple("margin", margin)
+        if not all(math.isfinite(v) for v in m):
+            raise ValueError(f"margin must be finite, got {margin!r}")
+        return AABB(
+            (self.lo[0] - m[0], self.lo[1] - m[1], self.lo[2] - m[2]),
+            (self.hi[0] + m[0], self.hi[1] + m[1], self.hi[2] + m[2]),
+        )
+
+    def distance(self, point: Sequence[float]) -> float:
+        """Euclidean distance from a point to the box; 0 inside."""
+        p = _triple("point", point)
+        d = [max(a - v, 0.0, v - b) for a, v, b in zip(self.lo, p, self.hi, strict=True)]
+        return math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])

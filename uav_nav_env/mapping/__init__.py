@@ -1,0 +1,24 @@
+"""Occupancy mapping on OctoMap's model: free / occupied / unknown, learned from sensor scans only.
+
+Two backends share the ``OccupancyMap`` interface: ``"octree"`` (default), our compiled
+pointerless octree, and ``"octomap"``, the real OctoMap library through ``octomap-python``, for
+paper-faithful runs and as the reference the default is tested against.
+"""
+
+from uav_nav_env.mapping.base import BoxCounts, InsertStats, OccupancyMap
+from uav_nav_env.mapping.factory import BACKENDS, make_map
+from uav_nav_env.mapping.model import Label, SensorModel, logodds, probability
+from uav_nav_env.mapping.octree import OctreeMap
+
+__all__ = [
+    "BACKENDS",
+    "BoxCounts",
+    "InsertStats",
+    "Label",
+    "OccupancyMap",
+    "OctreeMap",
+    "SensorModel",
+    "logodds",
+    "make_map",
+    "probability",
+]

@@ -1,0 +1,297 @@
+"""The interface every occupancy-map backend implements, and the values its queries return."""
+
+from __future__ import annotations
+
+import abc
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from uav_nav_env.geometry.aabb import AABB
+from uav_nav_env.mapping.model import Label, SensorModel
+from uav_nav_env.sensors.pointcloud import PointCloud
+
+__all__ = ["MAX_CELLS", "BoxCounts", "InsertStats", "OccupancyMap"]
+
+MAX_CELLS = 400_000_000
+"""Largest number of leaf cells a map may span (the dense backend allocates ~6 bytes each)."""
+
+MIN_RESOLUTION, MAX_RESOLUTION = 0.01, 5.0
+
+
+@dataclass(frozen=True)
+class InsertStats:
+    """What one scan did to the map.
+
+    Attributes:
+        rays: Points in the scan.
+        hits: Rays whose end cell was marked occupied (hits within range inside the arena).
+        occupied_updates: Cells updated as occupied (each once per scan).
+        free_updates: Cells updated as free (each once per scan, never one marked occupied).
+        dropped_nonfinite: Points with a NaN or infinite coordinate, dropped.
+        out_of_arena: Hit end points outside the arena; ignored (their rays still clear the
+            free cells they cross inside the arena).
+    """
+
+    rays: int
+    hits: int
+    occupied_updates: int
+    free_updates: int
+    dropped_nonfinite: int
+    out_of_arena: int
+
+
+@dataclass(frozen=True)
+class BoxCounts:
+    """Leaf cells of a box query by label.
+
+    Cells beyond the arena count as unknown: nothing is known there.
+    """
+
+    occupied: int
+    unknown: int
+    free: int
+
+    @property
+    def total(self) -> int:
+        """Cells the box touches."""
+        return self.occupied + self.unknown + self.free
+
+    @property
+    def clear(self) -> bool:
+        """No occupied and no unknown cell: the paper's test for a box the UAV may enter."""
+        return self.occupied == 0 and self.unknown == 0
+
+
+def check_resolution(resolution: float) -> float:
+    """A validated leaf size, m."""
+    try:
+        res = float(resolution)
+    except (TypeError, ValueError):
+        raise ValueError(f"resolution must be a number of metres, got {resolution!r}") from None
+    if not (math.isfinite(res) and MIN_RESOLUTION <= res <= MAX_RESOLUTION):
+        raise ValueError(
+            f"resolution must lie in [{MIN_RESOLUTION}, {MAX_RESOLUTION}] m, got {resolution!r}"
+        )
+    return res
+
+
+def check_bounds(bounds: AABB | Sequence[Sequence[float]]) -> AABB:
+    """Arena bounds as an ``AABB``; ``(lo, hi)`` pairs are accepted."""
+    if isinstance(bounds, AABB):
+        return bounds
+    try:
+        lo, hi = bounds
+    except (TypeError, ValueError):
+        raise ValueError(f"bounds must be an AABB or a (lo, hi) pair, got {bounds!r}") from None
+    try:
+        return AABB(tuple(lo), tuple(hi))  # type: ignore[arg-type]
+    except ValueError as err:
+        raise ValueError(f"empty or malformed arena: {err}") from None
+
+
+def as_points(
+    points: np.ndarray | Sequence[Sequence[float]] | Sequence[float], name: str = "points"
+) -> np.ndarray:
+    """An (N, 3) float64 array, or a ``ValueError`` naming what is wrong."""
+    try:
+        arr = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numeric, got {type(points).__name__}") from None
+    if arr.ndim == 1 and arr.shape[0] == 3:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{name} must be an (N, 3) array, got shape {arr.shape}")
+    return arr
+
+
+def check_window_shape(shape: Sequence[int]) -> tuple[int, int, int]:
+    """A validated window shape of three positive ints."""
+    try:
+        s = tuple(int(v) for v in shape)
+    except (TypeError, ValueError):
+        raise ValueError(f"window shape must be 3 positive ints, got {shape!r}") from None
+    if len(s) != 3 or min(s) < 1 or any(int(v) != v for v in shape):
+        raise ValueError(f"window shape must be 3 positive ints, got {shape!r}")
+    return (s[0], s[1], s[2])
+
+
+class OccupancyMap(abc.ABC):
+    """A probabilistic occupancy map over a box-shaped arena, written only by sensor scans.
+
+    A new map is all unknown. ``insert`` applies one scan with OctoMap's update rules; every
+    other method only reads. Leaf cells are cubes of side ``resolution`` whose boundaries lie
+    at integer multiples of the resolution (OctoMap's key grid), so cell ``(i, j, k)`` spans
+    ``[i r, (i + 1) r)`` on each axis. The mapped region is the arena's bounds grown outward
+    to whole cells; queries beyond it answer unknown.
+
+    Args:
+        bounds: The arena, an ``AABB`` or ``(lo, hi)``.
+        resolution: Leaf cell size, m.
+        model: Occupancy update model (OctoMap's defaults).
+    """
+
+    backend: str = ""
+
+    def __init__(
+        self,
+        bounds: AABB | Sequence[Sequence[float]],
+        resolution: float = 0.1,
+        model: SensorModel | None = None,
+    ) -> None:
+        self.bounds = check_bounds(bounds)
+        self.resolution = check_resolution(resolution)
+        self.model = model if model is not None else SensorModel()
+        if not isinstance(self.model, SensorModel):
+            raise ValueError(f"model must be a SensorModel, got {model!r}")
+        inv = 1.0 / self.resolution
+        lo = np.floor(np.asarray(self.bounds.lo) * inv).astype(np.int64)
+        hi = np.ceil(np.asarray(self.bounds.hi) * inv).astype(np.int64)
+        self.key_lo = lo
+        self.shape = tuple(int(v) for v in np.maximum(hi - lo, 1))
+        cells = self.shape[0] * self.shape[1] * self.shape[2]
+        if cells > MAX_CELLS:
+            raise ValueError(
+                f"arena {self.bounds.size} m at {self.resolution} m spans {cells} cells, more "
+                f"than {MAX_CELLS}; use a coarser resolution or a smaller arena"
+            )
+        self.scans = 0
+
+    # -- geometry of the key grid ------------------------------------------------------------
+
+    @property
+    def num_cells(self) -> int:
+        """Leaf cells in the mapped region."""
+        return self.shape[0] * self.shape[1] * self.shape[2]
+
+    @property
+    def mapped_bounds(self) -> AABB:
+        """The mapped region: the arena grown outward to whole cells, m."""
+        r = self.resolution
+        lo = self.key_lo * r
+        hi = (self.key_lo + np.asarray(self.shape)) * r
+        return AABB(tuple(lo.tolist()), tuple(hi.tolist()))
+
+    def cell_index(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """(N, 3) int64 indices into the mapped region of the cells holding the points.
+
+        Indices may lie outside ``[0, shape)`` for points beyond the mapped region.
+        """
+        pts = as_points(points)
+        return np.floor(pts * (1.0 / self.resolution)).astype(np.int64) - self.key_lo
+
+    def cell_centers(self, index: np.ndarray) -> np.ndarray:
+        """(N, 3) world coordinates of the centres of cells given by index."""
+        idx = np.asarray(index, dtype=np.int64).reshape(-1, 3)
+        return (idx + self.key_lo + 0.5) * self.resolution
+
+    # -- writing -----------------------------------------------------------------------------
+
+    def insert(self, cloud: PointCloud) -> InsertStats:
+        """Integrate one scan: free cells along each ray, occupied end cells.
+
+        OctoMap's rules: the cells a ray crosses (the origin's cell included, the end cell
+        excluded) are updated as free, the end cell of a hit within ``max_range`` as
+        occupied; a cell is updated at most once per scan and occupied wins over free. Rays
+        longer than ``max_range`` and rays that are not hits are cut at ``max_range`` and
+        clear free space only. Non-finite points are dropped; hits outside the arena mark
+        nothing occupied.
+        """
+        if not isinstance(cloud, PointCloud):
+            raise ValueError(f"insert takes a PointCloud, got {type(cloud).__name__}")
+        stats = self._insert(cloud)
+        self.scans += 1
+        return stats
+
+    def insert_points(
+        self,
+        origin: Sequence[float],
+        points: np.ndarray | Sequence[Sequence[float]],
+        max_range: float = math.inf,
+    ) -> InsertStats:
+        """Integrate end points that are all hits, like OctoMap's ``insertPointCloud``."""
+        return self.insert(PointCloud.from_points(origin, as_points(points), max_range))
+
+    @abc.abstractmethod
+    def _insert(self, cloud: PointCloud) -> InsertStats: ...
+
+    @abc.abstractmethod
+    def reset(self) -> None:
+        """Forget everything: the map becomes all unknown."""
+
+    # -- reading -----------------------------------------------------------------------------
+
+    @abc.abstractmethod
+    def labels_at(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """(N,) int8 labels (see ``Label``) of the cells holding the points."""
+
+    def label_at(self, point: Sequence[float]) -> Label:
+        """The label of the cell holding a point."""
+        return Label(int(self.labels_at(as_points(point, "point"))[0]))
+
+    @abc.abstractmethod
+    def log_odds_at(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """(N,) float32 log-odds of the cells holding the points; NaN where unknown."""
+
+    @abc.abstractmethod
+    def classify_box(self, lo: Sequence[float], hi: Sequence[float]) -> BoxCounts:
+        """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
+
+    def box_is_clear(self, lo: Sequence[float], hi: Sequence[float]) -> bool:
+        """Whether every cell the box touches is known free."""
+        return self.classify_box(lo, hi).clear
+
+    @abc.abstractmethod
+    def window(
+        self, center: Sequence[float], shape: Sequence[int] = (21, 21, 11), level: int = 0
+    ) -> np.ndarray:
+        """A world-axis-aligned int8 block of labels around a point.
+
+        Element ``[a, b, c]`` is the label of the cell ``(a - shape[0] // 2, ...)`` cells
+        away from the cell holding ``center``. At ``level`` L > 0 the cells are blocks of
+        ``2**L`` leaves per side on the octree's grid, labelled occupied if any leaf is,
+        free if all are free and unknown otherwise.
+        """
+
+    @abc.abstractmethod
+    def known_cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """Indices (K, 3) and float32 log-odds (K,) of every known leaf cell."""
+
+    @abc.abstractmethod
+    def memory_bytes(self) -> int:
+        """Memory the map's storage takes, bytes."""
+
+    @abc.abstractmethod
+    def export_bt(self, path: str | os.PathLike[str]) -> None:
+        """Write the map as an OctoMap binary tree (``.bt``, free/occupied only)."""
+
+    # -- helpers for backends ----------------------------------------------------------------
+
+    def _box_index_range(
+        self, lo: Sequence[float], hi: Sequence[float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Inclusive cell index range ``[a, b]`` of the cells a closed box touches."""
+        box_lo, box_hi = as_points(lo, "lo")[0], as_points(hi, "hi")[0]
+        if not (np.all(np.isfinite(box_lo)) and np.all(np.isfinite(box_hi))):
+            raise ValueError(f"box corners must be finite, got lo={box_lo} hi={box_hi}")
+        if np.any(box_lo > box_hi):
+            raise ValueError(f"box needs lo <= hi on every axis, got lo={box_lo} hi={box_hi}")
+        inv = 1.0 / self.resolution
+        a = np.floor(box_lo * inv).astype(np.int64) - self.key_lo
+        # A face exactly on a cell boundary does not reach into the next cell.
+        b = np.ceil(box_hi * inv).astype(np.int64) - 1 - self.key_lo
+        return a, np.maximum(a, b)
+
+    def _check_level(self, level: int) -> int:
+        if not (isinstance(level, int) and 0 <= level <= 16):
+            raise ValueError(f"level must be an int in [0, 16], got {level!r}")
+        return level
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(bounds={self.bounds}, resolution={self.resolution}, "
+            f"shape={self.shape}, scans={self.scans})"
+        )

@@ -1,0 +1,491 @@
+"""The default map backend: a pointerless occupancy octree, compiled.
+
+Storage is a dense leaf level over the arena (float32 log-odds as OctoMap stores them, NaN for
+unknown) and coarser levels that summarise their eight children by two counts, occupied leaves
+and known leaves, packed in one int64 per node (known in the low 32 bits, occupied above) so
+that keeping them current costs one memory access per level. A box query descends from the
+root and stops at every node that lies wholly inside or outside the box, so its cost grows
+with the box's surface, not its volume; a scan keeps the counts up to date as labels change.
+
+Scan insertion follows OctoMap's ``computeUpdate`` and ``computeRayKeys`` step by step,
+including their float32 arithmetic, so both backends visit the same cells.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from uav_nav_env._jit import inline_kernel, kernel
+from uav_nav_env.geometry.aabb import AABB
+from uav_nav_env.mapping.base import (
+    BoxCounts,
+    InsertStats,
+    OccupancyMap,
+    as_points,
+    check_window_shape,
+)
+from uav_nav_env.mapping.model import SensorModel
+from uav_nav_env.sensors.pointcloud import PointCloud
+
+__all__ = ["OctreeMap"]
+
+# Per-scan statistics slots filled by the insert kernel.
+_ST_HITS, _ST_OCC, _ST_FREE, _ST_NONFINITE, _ST_OUTSIDE = range(5)
+# A node's count word: known leaves in the low 32 bits, occupied leaves above.
+_OCC_SHIFT = 32
+_KNOWN_MASK = (1 << _OCC_SHIFT) - 1
+
+
+@inline_kernel
+def _propagate(
+    i: int, j: int, k: int, d_occ: int, d_known: int,
+    counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
+) -> None:  # fmt: skip
+    """Add a leaf's label change to the counts of all its ancestors."""
+    delta = d_known + (d_occ << _OCC_SHIFT)
+    for lev in range(1, dims.shape[0]):
+        ny, nz = dims[lev, 1], dims[lev, 2]
+        counts[offsets[lev] + ((i >> lev) * ny + (j >> lev)) * nz + (k >> lev)] += delta
+
+
+@inline_kernel
+def _update_cell(
+    i: int, j: int, k: int, delta: np.float32, lo: np.ndarray,
+    l_min: np.float32, l_max: np.float32, l_occ: np.float32,
+    counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
+) -> None:  # fmt: skip
+    """OctoMap's ``updateNodeLogOdds`` on one leaf, then the ancestors' counts."""
+    old = lo[i, j, k]
+    was_known = not math.isnan(old)
+    was_occ = was_known and old >= l_occ
+    value = (old if was_known else np.float32(0.0)) + delta
+    if value < l_min:
+        value = l_min
+    elif value > l_max:
+        value = l_max
+    lo[i, j, k] = value
+    is_occ = value >= l_occ
+    d_known = 0 if was_known else 1
+    d_occ = int(is_occ) - int(was_occ)
+    if d_known != 0 or d_occ != 0:
+        _propagate(i, j, k, d_occ, d_known, counts, offsets, dims)
+
+
+@kernel
+def _insert_kernel(
+    origin: np.ndarray, points: np.ndarray, hit: np.ndarray, max_range: float,
+    res: float, key_lo: np.ndarray, lo: np.ndarray, stamp: np.ndarray, scan_id: int,
+    l_hit: np.float32, l_miss: np.float32, l_min: np.float32, l_max: np.float32,
+    l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
+    stats: np.ndarray,
+) -> None:  # fmt: skip
+    """One scan into the map (see ``OccupancyMap.insert`` for the rules)."""
+    inv = 1.0 / res
+    nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
+    kx0, ky0, kz0 = key_lo[0], key_lo[1], key_lo[2]
+    n = points.shape[0]
+    ox, oy, oz = np.float32(origin[0]), np.float32(origin[1]), np.float32(origin[2])
+    f_range = np.float32(max_range)
+    # Ends of the free-space ray of each point; NaN marks a dropped point.
+    ends = np.empty((n, 3), dtype=np.float32)
+    # Pass 1: occupied end cells. Marking them first makes occupied win over free.
+    for p in range(n):
+        px, py, pz = points[p, 0], points[p, 1], points[p, 2]
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
+            stats[_ST_NONFINITE] += 1
+            ends[p, 0] = np.nan
+            continue
+        ex, ey, ez = np.float32(px), np.float32(py), np.float32(pz)
+        dx, dy, dz = ex - ox, ey - oy, ez - oz
+        length = np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
+        ends[p, 0], ends[p, 1], ends[p, 2] = ex, ey, ez
+        if length > max_range:
+            # OctoMap: origin + direction.normalized() * (float) maxrange, free space only.
+            ends[p, 0] = ox + dx / length * f_range
+            ends[p, 1] = oy + dy / length * f_range
+            ends[p, 2] = oz + dz / length * f_range
+        elif hit[p]:
+            i = math.floor(inv * ex) - kx0
+            j = math.floor(inv * ey) - ky0
+            k = math.floor(inv * ez) - kz0
+            if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
+                stats[_ST_HITS] += 1
+                if stamp[i, j, k] != scan_id:
+                    stamp[i, j, k] = scan_id
+                    _update_cell(i, j, k, l_hit, lo, l_min, l_max, l_occ, counts, offsets, dims)
+                    stats[_ST_OCC] += 1
+            else:
+                stats[_ST_OUTSIDE] += 1
+    # Pass 2: free cells along every ray, as OctoMap's computeRayKeys walks them. The cell
+    # update is written out here rather than called: a call per step costs more than the step.
+    flat_lo = lo.reshape(-1)
+    flat_stamp = stamp.reshape(-1)
+    half = np.float32(0.5 * res)
+    n_free = 0
+    for p in range(n):
+        if math.isnan(ends[p, 0]):
+            continue
+        o_key0 = math.floor(inv * ox)
+        o_key1 = math.floor(inv * oy)
+        o_key2 = math.floor(inv * oz)
+        e_key0 = math.floor(inv * ends[p, 0])
+        e_key1 = math.floor(inv * ends[p, 1])
+        e_key2 = math.floor(inv * ends[p, 2])
+        if o_key0 == e_key0 and o_key1 == e_key1 and o_key2 == e_key2:
+            continue
+        dx = ends[p, 0] - ox
+        dy = ends[p, 1] - oy
+        dz = ends[p, 2] - oz
+        length = np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
+        d0, d1, d2 = dx / length, dy / length, dz / length
+        s0, tm0, td0 = _axis_setup(o_key0, ox, d0, res, half)
+        s1, tm1, td1 = _axis_setup(o_key1, oy, d1, res, half)
+        s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
+        c0, c1, c2 = o_key0, o_key1, o_key2
+        budget = abs(e_key0 - o_key0) + abs(e_key1 - o_key1) + abs(e_key2 - o_key2) + 3
+        first = True
+        entered = False
+        while budget > 0:
+            budget -= 1
+            if not first:
+                if tm0 < tm1:
+                    if tm0 < tm2:
+                        c0 += s0
+                        tm0 += td0
+                    else:
+                        c2 += s2
+                        tm2 += td2
+                elif tm1 < tm2:
+                    c1 += s1
+                    tm1 += td1
+                else:
+                    c2 += s2
+                    tm2 += td2
+                if c0 == e_key0 and c1 == e_key1 and c2 == e_key2:
+                    break
+                if min(tm0, tm1, tm2) > length:
+                    break
+            first = False
+            i, j, k = c0 - kx0, c1 - ky0, c2 - kz0
+            if not (0 <= i < nx and 0 <= j < ny and 0 <= k < nz):
+                if entered:
+                    break  # the arena is convex: a ray that left it never comes back
+                continue
+            entered = True
+            cell = (i * ny + j) * nz + k
+            if flat_stamp[cell] != scan_id:
+                flat_stamp[cell] = scan_id
+                n_free += 1
+                old = flat_lo[cell]
+                if math.isnan(old):
+                    value = max(l_miss, l_min)
+                    flat_lo[cell] = value
+                    _propagate(i, j, k, int(value >= l_occ), 1, counts, offsets, dims)
+                elif old > l_min:
+                    value = max(old + l_miss, l_min)
+                    flat_lo[cell] = value
+                    if old >= l_occ and value < l_occ:
+                        _propagate(i, j, k, -1, 0, counts, offsets, dims)
+    stats[_ST_FREE] += n_free
+
+
+@inline_kernel
+def _axis_setup(
+    key: int, origin: np.float32, direction: np.float32, res: float, half: np.float32
+) -> tuple[int, float, float]:
+    """Step, first boundary distance and boundary spacing along one axis (computeRayKeys)."""
+    if direction > 0.0:
+        step = 1
+    elif direction < 0.0:
+        step = -1
+    else:
+        return 0, np.inf, np.inf
+    border = (key + 0.5) * res + np.float64(np.float32(step * half))
+    return (
+        step,
+        (border - np.float64(origin)) / np.float64(direction),
+        res / abs(np.float64(direction)),
+    )
+
+
+@kernel
+def _labels_kernel(
+    points: np.ndarray, inv: float, key_lo: np.ndarray, lo: np.ndarray, l_occ: np.float32,
+    out: np.ndarray,
+) -> None:  # fmt: skip
+    nx, ny, nz = lo.shape
+    for p in range(points.shape[0]):
+        x, y, z = points[p, 0], points[p, 1], points[p, 2]
+        out[p] = -1
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            continue
+        i = math.floor(x * inv) - key_lo[0]
+        j = math.floor(y * inv) - key_lo[1]
+        k = math.floor(z * inv) - key_lo[2]
+        if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
+            v = lo[i, j, k]
+            if not math.isnan(v):
+                out[p] = 1 if v >= l_occ else 0
+
+
+@kernel
+def _box_kernel(
+    a: np.ndarray, b: np.ndarray, lo: np.ndarray, l_occ: np.float32, counts: np.ndarray,
+    offsets: np.ndarray, dims: np.ndarray, stop_early: bool,
+) -> tuple[int, int, int]:  # fmt: skip
+    """(occupied, known, cells) of the leaves within the inclusive index box [a, b].
+
+    Only leaves inside the mapped region are counted. With ``stop_early`` the walk ends at the
+    first occupied or unknown leaf (for the yes/no clear test).
+    """
+    top = dims.shape[0] - 1
+    stack = np.empty((8 * (top + 2), 4), dtype=np.int64)
+    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = top, 0, 0, 0
+    sp = 1
+    n_occ = 0
+    n_known = 0
+    n_cells = 0
+    nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
+    while sp > 0:
+        sp -= 1
+        lev, i, j, k = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
+        x0, y0, z0 = i << lev, j << lev, k << lev
+        x1 = min((i + 1) << lev, nx) - 1
+        y1 = min((j + 1) << lev, ny) - 1
+        z1 = min((k + 1) << lev, nz) - 1
+        if x0 > b[0] or x1 < a[0] or y0 > b[1] or y1 < a[1] or z0 > b[2] or z1 < a[2]:
+            continue
+        if x0 >= a[0] and x1 <= b[0] and y0 >= a[1] and y1 <= b[1] and z0 >= a[2] and z1 <= b[2]:
+            size = (x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1)
+            if lev == 0:
+                v = lo[i, j, k]
+                if not math.isnan(v):
+                    n_known += 1
+                    if v >= l_occ:
+                        n_occ += 1
+            else:
+                idx = offsets[lev] + (i * dims[lev, 1] + j) * dims[lev, 2] + k
+                word = counts[idx]
+                n_occ += word >> _OCC_SHIFT
+                n_known += word & _KNOWN_MASK
+            n_cells += size
+            if stop_early and (n_occ > 0 or n_known < n_cells):
+                return n_occ, n_known, n_cells
+            continue
+        cl = lev - 1
+        for di in range(2):
+            for dj in range(2):
+                for dk in range(2):
+                    ci, cj, ck = 2 * i + di, 2 * j + dj, 2 * k + dk
+                    if (ci << cl) < nx and (cj << cl) < ny and (ck << cl) < nz:
+                        stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = cl, ci, cj, ck
+                        sp += 1
+    return n_occ, n_known, n_cells
+
+
+@kernel
+def _window_kernel(
+    center: np.ndarray, level: int, lo: np.ndarray, l_occ: np.float32, counts: np.ndarray,
+    offsets: np.ndarray, dims: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    wx, wy, wz = out.shape
+    nx, ny, nz = dims[level, 0], dims[level, 1], dims[level, 2]
+    full = 1 << (3 * level)
+    for a in range(wx):
+        i = center[0] + a - wx // 2
+        for b in range(wy):
+            j = center[1] + b - wy // 2
+            for c in range(wz):
+                k = center[2] + c - wz // 2
+                label = -1
+                if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
+                    if level == 0:
+                        v = lo[i, j, k]
+                        if not math.isnan(v):
+                            label = 1 if v >= l_occ else 0
+                    else:
+                        word = counts[offsets[level] + (i * ny + j) * nz + k]
+                        if (word >> _OCC_SHIFT) > 0:
+                            label = 1
+                        elif (word & _KNOWN_MASK) == full:
+                            label = 0
+                out[a, b, c] = label
+
+
+class OctreeMap(OccupancyMap):
+    """The compiled pointerless occupancy octree (backend ``"octree"``, the default).
+
+    Args:
+        bounds: The arena, an ``AABB`` or ``(lo, hi)``.
+        resolution: Leaf cell size, m.
+        model: Occupancy update model (OctoMap's defaults).
+
+    >>> m = OctreeMap(((0, 0, 0), (4, 4, 2)), resolution=0.1)
+    >>> m.classify_box((1, 1, 0.5), (2, 2, 1.5)).unknown  # a new map knows nothing
+    1000
+    >>> stats = m.insert_points((0.55, 0.55, 1.05), [(3.05, 0.55, 1.05)])
+    >>> stats.occupied_updates, stats.free_updates
+    (1, 25)
+    >>> m.label_at((3.0, 0.5, 1.0)).name, m.label_at((2.0, 0.5, 1.0)).name
+    ('OCCUPIED', 'FREE')
+    """
+
+    backend = "octree"
+
+    def __init__(
+        self,
+        bounds: AABB | Sequence[Sequence[float]],
+        resolution: float = 0.1,
+        model: SensorModel | None = None,
+    ) -> None:
+        super().__init__(bounds, resolution, model)
+        levels = [np.array(self.shape, dtype=np.int64)]
+        while np.any(levels[-1] > 1):
+            levels.append((levels[-1] + 1) // 2)
+        self._dims = np.array(levels, dtype=np.int64)
+        sizes = [0] + [int(np.prod(d)) for d in levels[1:]]
+        self._offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        self._offsets[0] = 0
+        total = int(sum(sizes))
+        self._log_odds = np.empty(self.shape, dtype=np.float32)
+        self._stamp = np.zeros(self.shape, dtype=np.uint8)
+        self._counts = np.zeros(max(total, 1), dtype=np.int64)
+        self._scan_id = 0
+        m = self.model
+        self._consts = tuple(
+            np.float32(v) for v in (m.log_hit, m.log_miss, m.log_min, m.log_max, m.log_occupancy)
+        )
+        self.reset()
+
+    @property
+    def levels(self) -> int:
+        """Levels of the octree, the leaf level included."""
+        return int(self._dims.shape[0])
+
+    @property
+    def log_odds(self) -> np.ndarray:
+        """Read-only view of the leaf log-odds, shape ``self.shape``; NaN where unknown."""
+        view = self._log_odds.view()
+        view.setflags(write=False)
+        return view
+
+    def reset(self) -> None:
+        """Forget everything: the map becomes all unknown."""
+        self._log_odds.fill(np.nan)
+        self._stamp.fill(0)
+        self._counts.fill(0)
+        self._scan_id = 0
+        self.scans = 0
+
+    def _next_scan_id(self) -> int:
+        # Stamps are one byte: on wrap-around, forget the old stamps.
+        self._scan_id += 1
+        if self._scan_id > 255:
+            self._stamp.fill(0)
+            self._scan_id = 1
+        return self._scan_id
+
+    def _insert(self, cloud: PointCloud) -> InsertStats:
+        stats = np.zeros(5, dtype=np.int64)
+        l_hit, l_miss, l_min, l_max, l_occ = self._consts
+        _insert_kernel(
+            cloud.origin, cloud.points, cloud.hit, cloud.max_range, self.resolution,
+            self.key_lo, self._log_odds, self._stamp, self._next_scan_id(),
+            l_hit, l_miss, l_min, l_max, l_occ, self._counts, self._offsets,
+            self._dims, stats,
+        )  # fmt: skip
+        return InsertStats(
+            rays=len(cloud),
+            hits=int(stats[_ST_HITS]),
+            occupied_updates=int(stats[_ST_OCC]),
+            free_updates=int(stats[_ST_FREE]),
+            dropped_nonfinite=int(stats[_ST_NONFINITE]),
+            out_of_arena=int(stats[_ST_OUTSIDE]),
+        )
+
+    def labels_at(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """(N,) int8 labels (see ``Label``) of the cells holding the points."""
+        pts = as_points(points)
+        out = np.empty(pts.shape[0], dtype=np.int8)
+        _labels_kernel(
+            pts, 1.0 / self.resolution, self.key_lo, self._log_odds, self._consts[4], out
+        )
+        return out
+
+    def log_odds_at(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """(N,) float32 log-odds of the cells holding the points; NaN where unknown."""
+        idx = self.cell_index(points)
+        inside = np.all((idx >= 0) & (idx < np.asarray(self.shape)), axis=1)
+        out = np.full(idx.shape[0], np.nan, dtype=np.float32)
+        i = idx[inside]
+        out[inside] = self._log_odds[i[:, 0], i[:, 1], i[:, 2]]
+        return out
+
+    def _box(self, lo: Sequence[float], hi: Sequence[float], stop_early: bool) -> BoxCounts:
+        a, b = self._box_index_range(lo, hi)
+        total = int(np.prod(b - a + 1))
+        n_occ, n_known, _ = _box_kernel(
+            a, b, self._log_odds, self._consts[4], self._counts, self._offsets,
+            self._dims, stop_early,
+        )  # fmt: skip
+        return BoxCounts(
+            occupied=int(n_occ), unknown=total - int(n_known), free=int(n_known - n_occ)
+        )
+
+    def classify_box(self, lo: Sequence[float], hi: Sequence[float]) -> BoxCounts:
+        """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
+        return self._box(lo, hi, stop_early=False)
+
+    def box_is_clear(self, lo: Sequence[float], hi: Sequence[float]) -> bool:
+        """Whether every cell the box touches is known free (stops at the first that is not)."""
+        a, b = self._box_index_range(lo, hi)
+        if np.any(a < 0) or np.any(b >= np.asarray(self.shape)):
+            return False
+        return self._box(lo, hi, stop_early=True).clear
+
+    def window(
+        self, center: Sequence[float], shape: Sequence[int] = (21, 21, 11), level: int = 0
+    ) -> np.ndarray:
+        """A world-axis-aligned int8 block of labels around a point (see ``OccupancyMap``)."""
+        s = check_window_shape(shape)
+        lev = self._check_level(level)
+        if lev >= self.levels:
+            raise ValueError(f"level must be below {self.levels} for this map, got {level!r}")
+        c = as_points(center, "center")[0]
+        if not np.all(np.isfinite(c)):
+            raise ValueError(f"center must be finite, got {tuple(c.tolist())}")
+        leaf = np.floor(c * (1.0 / self.resolution)).astype(np.int64) - self.key_lo
+        out = np.empty(s, dtype=np.int8)
+        _window_kernel(
+            leaf >> lev, lev, self._log_odds, self._consts[4], self._counts,
+            self._offsets, self._dims, out,
+        )  # fmt: skip
+        return out
+
+    def known_cells(self) -> tuple[np.ndarray, np.ndarray]:
+        """Indices (K, 3) and float32 log-odds (K,) of every known leaf cell."""
+        idx = np.argwhere(~np.isnan(self._log_odds))
+        return idx, self._log_odds[idx[:, 0], idx[:, 1], idx[:, 2]]
+
+    def memory_bytes(self) -> int:
+        """Memory the map's storage takes, bytes."""
+        arrays = (self._log_odds, self._stamp, self._counts, self._dims, self._offsets)
+        return int(sum(a.nbytes for a in arrays))
+
+    def to_octomap(self) -> Any:
+        """The map as a real ``octomap.OcTree`` with the same leaves and log-odds."""
+        from uav_nav_env.mapping.octomap_backend import octree_from_cells
+
+        idx, values = self.known_cells()
+        return octree_from_cells(self.cell_centers(idx), values, self.resolution, self.model)
+
+    def export_bt(self, path: str | os.PathLike[str]) -> None:
+        """Write the map as an OctoMap binary tree (``.bt``) through the OctoMap library."""
+        tree = self.to_octomap()
+        if not tree.writeBinary(os.fsencode(path)):
+            raise OSError(f"OctoMap could not write {os.fspath(path)!r}")

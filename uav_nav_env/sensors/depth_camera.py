@@ -1,0 +1,257 @@
+"""A pinhole depth camera rendered by PyBullet's tiny renderer, producing world-frame point clouds.
+
+Geometry. The camera looks along its optical axis; its mount on the body is a position and an
+(azimuth, elevation) of that axis in the body frame (FLU). Square pixels: the vertical field of
+view follows from the horizontal one and the aspect ratio. The tiny renderer samples pixel
+``(row r, column u)`` of an ``H x W`` image at the image-plane point
+``((u - W/2) / f, (H/2 - 1 - r) / f)`` (pixel corners, measured against PyBullet 3.2), so the
+ray of each pixel is known exactly.
+
+Depth. The OpenGL depth buffer ``b`` converts to depth along the optical axis by
+``z = far * near / (far - (far - near) * b)``, then to the point ``z * d`` along the pixel's ray
+``d`` (forward component 1), whose range is ``z * |d|``. The far plane is the maximum range, so
+every surface within range is rendered. A pixel with no surface within ``max_range`` is a
+*no-return* ray: its end point is placed at ``max_range`` and marked as not a hit, so the map
+clears the free space up to the maximum range (OctoMap's max-range rule) without marking an
+obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Protocol
+
+import numpy as np
+
+from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
+from uav_nav_env.sensors.pointcloud import PointCloud
+
+__all__ = ["DepthCamera", "DepthCameraConfig", "DepthRenderer"]
+
+
+class DepthRenderer(Protocol):
+    """What the camera needs from the world: ``SimWorld.render_depth``."""
+
+    def render_depth(
+        self,
+        view_matrix: Sequence[float],
+        projection_matrix: Sequence[float],
+        width: int,
+        height: int,
+        exclude: Sequence[int] = (),
+    ) -> np.ndarray:
+        """``(height, width)`` OpenGL depth buffer in [0, 1]."""
+        ...
+
+
+def _finite(name: str, value: float) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class DepthCameraConfig:
+    """Intrinsics, range, mount and noise of a depth camera.
+
+    The default is the depth stream of RotorS's VI-sensor scaled down: forward-looking,
+    90 deg horizontal field of view, 64 x 48 pixels, 0.1-10 m.
+
+    Attributes:
+        width: Image width, pixels.
+        height: Image height, pixels.
+        hfov_deg: Horizontal field of view, deg, in (0, 170).
+        min_range: Near clipping plane (depth along the optical axis), m.
+        max_range: Maximum range along each ray, m; also the far clipping plane.
+        mount_position: Optical centre in the body frame (FLU), m.
+        azimuth_deg: Optical axis angle from body +x towards +y (left), deg.
+        elevation_deg: Optical axis angle above the body x-y plane, deg, in [-90, 90]
+            (90 looks straight up).
+        noise_std: Standard deviation of the depth noise at zero depth, m.
+        noise_quadratic: Growth of the depth noise std with depth squared, 1/m
+            (std = noise_std + noise_quadratic * z^2, the usual stereo/structured-light model).
+        name: Label for logs and rigs.
+    """
+
+    width: int = 64
+    height: int = 48
+    hfov_deg: float = 90.0
+    min_range: float = 0.1
+    max_range: float = 10.0
+    mount_position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    azimuth_deg: float = 0.0
+    elevation_deg: float = 0.0
+    noise_std: float = 0.0
+    noise_quadratic: float = 0.0
+    name: str = field(default="front")
+
+    def __post_init__(self) -> None:
+        for n in ("width", "height"):
+            v = getattr(self, n)
+            if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 4096):
+                raise ValueError(f"{n} must be an int in [1, 4096] pixels, got {v!r}")
+        hfov = _finite("hfov_deg", self.hfov_deg)
+        if not 0.0 < hfov < 170.0:
+            raise ValueError(f"hfov_deg must lie in (0, 170) deg, got {self.hfov_deg!r}")
+        near, far = _finite("min_range", self.min_range), _finite("max_range", self.max_range)
+        if not 0.0 < near < far:
+            raise ValueError(
+                f"need 0 < min_range < max_range, got min_range={near!r} max_range={far!r}"
+            )
+        mount = tuple(_finite("mount_position", v) for v in self.mount_position)
+        if len(mount) != 3:
+            raise ValueError(f"mount_position must be 3 numbers, got {self.mount_position!r}")
+        object.__setattr__(self, "mount_position", mount)
+        _finite("azimuth_deg", self.azimuth_deg)
+        if not -90.0 <= _finite("elevation_deg", self.elevation_deg) <= 90.0:
+            raise ValueError(f"elevation_deg must lie in [-90, 90], got {self.elevation_deg!r}")
+        for n in ("noise_std", "noise_quadratic"):
+            if _finite(n, getattr(self, n)) < 0:
+                raise ValueError(f"{n} must be >= 0, got {getattr(self, n)!r}")
+
+    @property
+    def focal_px(self) -> float:
+        """Focal length, pixels."""
+        return 0.5 * self.width / math.tan(math.radians(self.hfov_deg) / 2.0)
+
+    @property
+    def vfov_deg(self) -> float:
+        """Vertical field of view, deg (square pixels)."""
+        return math.degrees(2.0 * math.atan(0.5 * self.height / self.focal_px))
+
+    @property
+    def num_pixels(self) -> int:
+        """Rays per image."""
+        return self.width * self.height
+
+    def mount_rotation(self) -> np.ndarray:
+        """Rotation from the camera frame (x along the optical axis, y left, z up) to the body."""
+        az, el = math.radians(self.azimuth_deg), math.radians(self.elevation_deg)
+        forward = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+        up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+        left = np.cross(up, forward)
+        return np.column_stack([forward, left, up])
+
+    def with_changes(self, **changes: object) -> DepthCameraConfig:
+        """A copy with some fields replaced (validated again)."""
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+
+def _projection_matrix(cfg: DepthCameraConfig) -> tuple[float, ...]:
+    """Column-major OpenGL perspective projection for this camera."""
+    near, far = cfg.min_range, cfg.max_range
+    t = math.tan(math.radians(cfg.vfov_deg) / 2.0)
+    aspect = cfg.width / cfg.height
+    m = np.zeros((4, 4))
+    m[0, 0] = 1.0 / (aspect * t)
+    m[1, 1] = 1.0 / t
+    m[2, 2] = -(far + near) / (far - near)
+    m[2, 3] = -2.0 * far * near / (far - near)
+    m[3, 2] = -1.0
+    return tuple(m.T.reshape(-1).tolist())
+
+
+def _view_matrix(eye: np.ndarray, rot_wc: np.ndarray) -> tuple[float, ...]:
+    """Column-major OpenGL view matrix of a camera at ``eye`` with camera-to-world ``rot_wc``.
+
+    OpenGL's camera looks along its -z with y up and x right; ours looks along x with z up
+    and y left.
+    """
+    right, up, back = -rot_wc[:, 1], rot_wc[:, 2], -rot_wc[:, 0]
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = right, up, back
+    m[0, 3], m[1, 3], m[2, 3] = -right @ eye, -up @ eye, -back @ eye
+    return tuple(m.T.reshape(-1).tolist())
+
+
+class DepthCamera:
+    """Renders depth images from a body's pose and turns them into world-frame point clouds.
+
+    Args:
+        config: Intrinsics, range, mount and noise.
+
+    >>> from uav_nav_env.sim import SimWorld
+    >>> with SimWorld() as world:
+    ...     wall = world.add_box((5.1, 0.0, 1.0), (0.1, 3.0, 1.0))
+    ...     cloud = DepthCamera().capture(world, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+    >>> centre = 24 * 64 + 32  # the pixel on the optical axis
+    >>> len(cloud), bool(cloud.hit[centre]), round(float(cloud.points[centre, 0]), 3)
+    (3072, True, 5.0)
+    """
+
+    def __init__(self, config: DepthCameraConfig | None = None) -> None:
+        self.config = config if config is not None else DepthCameraConfig()
+        cfg = self.config
+        f = cfg.focal_px
+        cols = (np.arange(cfg.width) - 0.5 * cfg.width) / f
+        rows = (0.5 * cfg.height - 1.0 - np.arange(cfg.height)) / f
+        # Ray of every pixel in the camera frame, forward component 1, row-major like the image.
+        rays = np.empty((cfg.height, cfg.width, 3))
+        rays[..., 0] = 1.0
+        rays[..., 1] = -cols[None, :]
+        rays[..., 2] = rows[:, None]
+        self._rays = rays.reshape(-1, 3)
+        self._ray_norm = np.linalg.norm(self._rays, axis=1)
+        self._rot_bc = cfg.mount_rotation()
+        self._mount = np.asarray(cfg.mount_position)
+        self._proj = _projection_matrix(cfg)
+
+    def pose(
+        self, position: Sequence[float], orientation: Sequence[float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Optical centre (3,) and camera-to-world rotation (3, 3) for a body pose."""
+        rot_wb = quat_to_rotation_matrix(orientation)
+        eye = np.asarray(position, dtype=np.float64) + rot_wb @ self._mount
+        return eye, rot_wb @ self._rot_bc
+
+    def depth_to_cloud(
+        self,
+        depth_buffer: np.ndarray,
+        eye: np.ndarray,
+        rot_wc: np.ndarray,
+        rng: np.random.Generator | None = None,
+    ) -> PointCloud:
+        """Convert an OpenGL depth buffer rendered from ``(eye, rot_wc)`` into a point cloud."""
+        cfg = self.config
+        near, far = cfg.min_range, cfg.max_range
+        b = np.asarray(depth_buffer, dtype=np.float64).reshape(-1)
+        if b.shape[0] != cfg.num_pixels:
+            raise ValueError(f"depth buffer has {b.shape[0]} pixels, expected {cfg.num_pixels}")
+        z = far * near / (far - (far - near) * b)
+        if cfg.noise_std > 0 or cfg.noise_quadratic > 0:
+            if rng is None:
+                raise ValueError("a noisy camera needs an rng (numpy Generator)")
+            z = z + rng.standard_normal(z.shape) * (cfg.noise_std + cfg.noise_quadratic * z * z)
+        ranges = z * self._ray_norm
+        hit = (b < 1.0) & (ranges <= cfg.max_range) & (z > 0)
+        # No return: the ray is free up to max_range.
+        scale = np.where(hit, z, cfg.max_range / self._ray_norm)
+        points = eye + (self._rays * scale[:, None]) @ rot_wc.T
+        return PointCloud(eye, points, hit, cfg.max_range)
+
+    def capture(
+        self,
+        world: DepthRenderer,
+        position: Sequence[float],
+        orientation: Sequence[float],
+        exclude: Sequence[int] = (),
+        rng: np.random.Generator | None = None,
+    ) -> PointCloud:
+        """Render from the pose of the carrying body and return the world-frame point cloud.
+
+        Args:
+            world: The simulation to render (``SimWorld``).
+            position: Body position, m.
+            orientation: Body orientation (x, y, z, w).
+            exclude: Bodies the camera must not see (its carrier, tracked moving obstacles).
+            rng: Random generator for the depth noise (required when the noise is on).
+        """
+        eye, rot_wc = self.pose(position, orientation)
+        cfg = self.config
+        buffer = world.render_depth(
+            _view_matrix(eye, rot_wc), self._proj, cfg.width, cfg.height, exclude
+        )
+        return self.depth_to_cloud(buffer, eye, rot_wc, rng)
