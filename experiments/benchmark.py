@@ -1,4 +1,4 @@
-"""Wall-clock benchmarks of the simulator's hot paths.
+"""Wall-clock benchmarks of the simulator's hot paths: flight, sensing and mapping.
 
 These are benchmark figures for comparing machines and changes, not tests: nothing here asserts
 a speed, and the numbers vary with the machine, its load and the library versions (recorded in
@@ -23,6 +23,9 @@ Sections (``python -m experiments.benchmark SECTION``):
     * ``realtime_factor``: simulated seconds per wall second over a 10 s hover of
       ``FlightSim.step`` calls (no logging, unlike ``FlightSim.run``).
 
+``sensor`` and ``mapping``
+    The depth camera and the occupancy map; see ``experiments.bench_perception``.
+
 Options: ``--json PATH`` also writes the figures as JSON (medians at the top level, the spread
 under ``details``, the machine under ``machine``); ``--repeats N``; ``--vehicle NAME``.
 
@@ -33,23 +36,21 @@ Example:
 from __future__ import annotations
 
 import argparse
-import gc
 import json
 import math
 import os
 import platform
-import statistics
 import sys
 import time
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from experiments.bench_common import MIN_REPEATS, Metric, no_gc, time_call
+from experiments.bench_perception import bench_mapping, bench_sensor
 from uav_nav_env.control.lee import LeeController
 from uav_nav_env.flight import FlightSim
 from uav_nav_env.state import Setpoint
@@ -57,9 +58,6 @@ from uav_nav_env.vehicle.params import PRESETS, get_vehicle
 from uav_nav_env.vehicle.rotor_model import RotorModel
 
 __all__ = ["SECTIONS", "Metric", "bench_flight", "machine_info", "main"]
-
-MIN_REPEATS = 5
-"""Fewest repeats a median is taken over."""
 
 HOVER = (0.0, 0.0, 2.0)
 """Where the flight benchmarks hover, m."""
@@ -72,60 +70,6 @@ SUBSTEPS = 2_400
 
 FREE_FALL_CHUNK = 60
 """Uncontrolled steps between re-placing the body in ``pybullet_step_us`` (0.25 s, ~0.3 m)."""
-
-
-@dataclass
-class Metric:
-    """One benchmark figure: a sample per repeat.
-
-    Attributes:
-        name: Key in the table and the JSON output.
-        unit: Unit of every sample.
-        description: One line saying what one sample measures.
-        samples: One value per repeat.
-    """
-
-    name: str
-    unit: str
-    description: str
-    samples: list[float] = field(default_factory=list)
-
-    @property
-    def median(self) -> float:
-        """Median over the repeats."""
-        return statistics.median(self.samples)
-
-    def summary(self) -> dict[str, Any]:
-        """Median, minimum, maximum, repeat count, unit and description, for the JSON output."""
-        return {
-            "median": self.median,
-            "min": min(self.samples),
-            "max": max(self.samples),
-            "repeats": len(self.samples),
-            "unit": self.unit,
-            "description": self.description,
-        }
-
-
-@contextmanager
-def _no_gc() -> Iterator[None]:
-    # A collection in the middle of one repeat would show up as a spurious outlier.
-    enabled = gc.isenabled()
-    gc.collect()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
-
-
-def _time(fn: Callable[[], None]) -> float:
-    """Wall time of one ``fn()`` call, s, with the garbage collector paused."""
-    with _no_gc():
-        t0 = time.perf_counter()
-        fn()
-        return time.perf_counter() - t0
 
 
 # -- flight ----------------------------------------------------------------------------------
@@ -185,8 +129,8 @@ def bench_flight(vehicle: str, repeats: int) -> list[Metric]:
             step(refs, q, v, world_w)
 
     for _ in range(repeats):
-        controller_us.samples.append(_time(run_controller) / KERNEL_CALLS * 1e6)
-        rotor_us.samples.append(_time(run_rotors) / KERNEL_CALLS * 1e6)
+        controller_us.samples.append(time_call(run_controller) / KERNEL_CALLS * 1e6)
+        rotor_us.samples.append(time_call(run_rotors) / KERNEL_CALLS * 1e6)
 
     sim = FlightSim.hovering(vehicle, HOVER)
     try:
@@ -196,7 +140,7 @@ def bench_flight(vehicle: str, repeats: int) -> list[Metric]:
             # Uncontrolled, the body falls: re-place it every chunk (untimed) so every timed
             # step is free flight above the ground, as in the closed loop.
             total = 0.0
-            with _no_gc():
+            with no_gc():
                 for _ in range(SUBSTEPS // FREE_FALL_CHUNK):
                     world.set_pose(body, HOVER)
                     t0 = time.perf_counter()
@@ -226,9 +170,9 @@ def bench_flight(vehicle: str, repeats: int) -> list[Metric]:
         for _ in range(repeats):
             pybullet_us.samples.append(run_pybullet() / n_pybullet * 1e6)
             uav.reset(HOVER, rotor_speed=None)
-            substep_us.samples.append(_time(run_substeps) / SUBSTEPS * 1e6)
+            substep_us.samples.append(time_call(run_substeps) / SUBSTEPS * 1e6)
             uav.reset(HOVER, rotor_speed=None)
-            rtf.samples.append(simulated / _time(run_sim))
+            rtf.samples.append(simulated / time_call(run_sim))
     finally:
         sim.close()
     return [controller_us, rotor_us, pybullet_us, substep_us, rtf]
@@ -236,6 +180,8 @@ def bench_flight(vehicle: str, repeats: int) -> list[Metric]:
 
 SECTIONS: dict[str, Callable[[argparse.Namespace], list[Metric]]] = {
     "flight": lambda args: bench_flight(args.vehicle, args.repeats),
+    "sensor": lambda args: bench_sensor(args.repeats),
+    "mapping": lambda args: bench_mapping(args.repeats),
 }
 """Benchmark sections by name; each takes the parsed arguments and returns its metrics."""
 
@@ -262,6 +208,7 @@ def machine_info() -> dict[str, Any]:
         "numpy": _version("numpy"),
         "pybullet": _version("pybullet"),
         "numba": _version("numba"),
+        "octomap-python": _version("octomap-python"),
         "uav-nav-env": _version("uav-nav-env"),
     }
 
@@ -269,11 +216,12 @@ def machine_info() -> dict[str, Any]:
 def print_table(title: str, metrics: list[Metric]) -> None:
     """Print the metrics as a table of median, min and max."""
     print(title)
-    print(f"{'metric':<18} {'median':>10} {'min':>10} {'max':>10}  unit")
-    print("-" * 58)
+    width = max(18, *(len(m.name) for m in metrics))
+    print(f"{'metric':<{width}} {'median':>10} {'min':>10} {'max':>10}  unit")
+    print("-" * (width + 40))
     for m in metrics:
         lo, hi = min(m.samples), max(m.samples)
-        print(f"{m.name:<18} {m.median:>10.3f} {lo:>10.3f} {hi:>10.3f}  {m.unit}")
+        print(f"{m.name:<{width}} {m.median:>10.3f} {lo:>10.3f} {hi:>10.3f}  {m.unit}")
 
 
 def to_json(section: str, args: argparse.Namespace, metrics: list[Metric]) -> dict[str, Any]:

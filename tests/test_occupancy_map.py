@@ -217,7 +217,7 @@ def scanned_map(backend: str, seed: int = 0) -> OctreeMap:
 
 
 def brute_box(labels: np.ndarray, m, lo, hi) -> tuple[int, int, int]:
-    a, b = m._box_index_range(lo, hi)
+    a, b = (np.asarray(v) for v in m._box_index_range(lo, hi))
     total = int(np.prod(b - a + 1))
     lo_c, hi_c = np.maximum(a, 0), np.minimum(b, np.asarray(m.shape) - 1)
     if np.any(hi_c < lo_c):

@@ -14,7 +14,10 @@ from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.mapping.model import Label, SensorModel
 from uav_nav_env.sensors.pointcloud import PointCloud
 
-__all__ = ["MAX_CELLS", "BoxCounts", "InsertStats", "OccupancyMap"]
+__all__ = ["MAX_CELLS", "BoxCounts", "InsertStats", "OccupancyMap", "Point"]
+
+Point = Sequence[float] | np.ndarray
+"""A point in the world frame: three floats, m."""
 
 MAX_CELLS = 400_000_000
 """Largest number of leaf cells a map may span (the dense backend allocates ~6 bytes each)."""
@@ -108,6 +111,18 @@ def as_points(
     return arr
 
 
+def _corner(name: str, value: Point) -> tuple[float, float, float]:
+    """Three finite floats, or a ``ValueError`` naming the corner."""
+    try:
+        x, y, z = value
+        corner = (float(x), float(y), float(z))
+    except (TypeError, ValueError):
+        raise ValueError(f"box corner {name} must be 3 numbers, got {value!r}") from None
+    if not all(math.isfinite(v) for v in corner):
+        raise ValueError(f"box corner {name} must be finite, got {corner}")
+    return corner
+
+
 def check_window_shape(shape: Sequence[int]) -> tuple[int, int, int]:
     """A validated window shape of three positive ints."""
     try:
@@ -151,6 +166,7 @@ class OccupancyMap(abc.ABC):
         lo = np.floor(np.asarray(self.bounds.lo) * inv).astype(np.int64)
         hi = np.ceil(np.asarray(self.bounds.hi) * inv).astype(np.int64)
         self.key_lo = lo
+        self._key_lo = (int(lo[0]), int(lo[1]), int(lo[2]))
         self.shape = tuple(int(v) for v in np.maximum(hi - lo, 1))
         cells = self.shape[0] * self.shape[1] * self.shape[2]
         if cells > MAX_CELLS:
@@ -228,7 +244,7 @@ class OccupancyMap(abc.ABC):
     def labels_at(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
         """(N,) int8 labels (see ``Label``) of the cells holding the points."""
 
-    def label_at(self, point: Sequence[float]) -> Label:
+    def label_at(self, point: Point) -> Label:
         """The label of the cell holding a point."""
         return Label(int(self.labels_at(as_points(point, "point"))[0]))
 
@@ -237,16 +253,16 @@ class OccupancyMap(abc.ABC):
         """(N,) float32 log-odds of the cells holding the points; NaN where unknown."""
 
     @abc.abstractmethod
-    def classify_box(self, lo: Sequence[float], hi: Sequence[float]) -> BoxCounts:
+    def classify_box(self, lo: Point, hi: Point) -> BoxCounts:
         """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
 
-    def box_is_clear(self, lo: Sequence[float], hi: Sequence[float]) -> bool:
+    def box_is_clear(self, lo: Point, hi: Point) -> bool:
         """Whether every cell the box touches is known free."""
         return self.classify_box(lo, hi).clear
 
     @abc.abstractmethod
     def window(
-        self, center: Sequence[float], shape: Sequence[int] = (21, 21, 11), level: int = 0
+        self, center: Point, shape: Sequence[int] = (21, 21, 11), level: int = 0
     ) -> np.ndarray:
         """A world-axis-aligned int8 block of labels around a point.
 
@@ -271,19 +287,24 @@ class OccupancyMap(abc.ABC):
     # -- helpers for backends ----------------------------------------------------------------
 
     def _box_index_range(
-        self, lo: Sequence[float], hi: Sequence[float]
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Inclusive cell index range ``[a, b]`` of the cells a closed box touches."""
-        box_lo, box_hi = as_points(lo, "lo")[0], as_points(hi, "hi")[0]
-        if not (np.all(np.isfinite(box_lo)) and np.all(np.isfinite(box_hi))):
-            raise ValueError(f"box corners must be finite, got lo={box_lo} hi={box_hi}")
-        if np.any(box_lo > box_hi):
+        self, lo: Point, hi: Point
+    ) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+        """Inclusive cell index range ``[a, b]`` of the cells a closed box touches.
+
+        Plain-float arithmetic: planners call box queries often, and NumPy's per-call overhead
+        on three-vectors would cost more than the query itself.
+        """
+        box_lo, box_hi = _corner("lo", lo), _corner("hi", hi)
+        if not all(p <= q for p, q in zip(box_lo, box_hi, strict=True)):
             raise ValueError(f"box needs lo <= hi on every axis, got lo={box_lo} hi={box_hi}")
         inv = 1.0 / self.resolution
-        a = np.floor(box_lo * inv).astype(np.int64) - self.key_lo
+        k0, k1, k2 = self._key_lo
         # A face exactly on a cell boundary does not reach into the next cell.
-        b = np.ceil(box_hi * inv).astype(np.int64) - 1 - self.key_lo
-        return a, np.maximum(a, b)
+        a = (math.floor(box_lo[0] * inv) - k0, math.floor(box_lo[1] * inv) - k1,
+             math.floor(box_lo[2] * inv) - k2)  # fmt: skip
+        b = (math.ceil(box_hi[0] * inv) - 1 - k0, math.ceil(box_hi[1] * inv) - 1 - k1,
+             math.ceil(box_hi[2] * inv) - 1 - k2)  # fmt: skip
+        return a, (max(a[0], b[0]), max(a[1], b[1]), max(a[2], b[2]))
 
     def _check_level(self, level: int) -> int:
         if not (isinstance(level, int) and 0 <= level <= 16):

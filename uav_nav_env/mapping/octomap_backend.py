@@ -19,6 +19,7 @@ from uav_nav_env.mapping.base import (
     BoxCounts,
     InsertStats,
     OccupancyMap,
+    Point,
     as_points,
     check_window_shape,
 )
@@ -158,10 +159,10 @@ class OctoMapMap(OccupancyMap):
             out[ok] = np.asarray(self.tree.getLabels(centers), dtype=np.int8)
         return out.reshape(tuple(len(x) for x in axes))
 
-    def classify_box(self, lo: Sequence[float], hi: Sequence[float]) -> BoxCounts:
+    def classify_box(self, lo: Point, hi: Point) -> BoxCounts:
         """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
         a, b = self._box_index_range(lo, hi)
-        labels = self._index_labels(a, b)
+        labels = self._index_labels(np.asarray(a), np.asarray(b))
         return BoxCounts(
             occupied=int(np.sum(labels == Label.OCCUPIED)),
             unknown=int(np.sum(labels == Label.UNKNOWN)),
@@ -169,7 +170,7 @@ class OctoMapMap(OccupancyMap):
         )
 
     def window(
-        self, center: Sequence[float], shape: Sequence[int] = (21, 21, 11), level: int = 0
+        self, center: Point, shape: Sequence[int] = (21, 21, 11), level: int = 0
     ) -> np.ndarray:
         """A world-axis-aligned int8 block of labels around a point (see ``OccupancyMap``)."""
         s = np.asarray(check_window_shape(shape), dtype=np.int64)

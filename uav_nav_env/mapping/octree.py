@@ -26,6 +26,7 @@ from uav_nav_env.mapping.base import (
     BoxCounts,
     InsertStats,
     OccupancyMap,
+    Point,
     as_points,
     check_window_shape,
 )
@@ -39,6 +40,10 @@ _ST_HITS, _ST_OCC, _ST_FREE, _ST_NONFINITE, _ST_OUTSIDE = range(5)
 # A node's count word: known leaves in the low 32 bits, occupied leaves above.
 _OCC_SHIFT = 32
 _KNOWN_MASK = (1 << _OCC_SHIFT) - 1
+# Box queries: boxes of at most this many leaves, and partial nodes at or below this level,
+# are read leaf by leaf (measured faster than the tree walk for them).
+_DIRECT_CELLS = 4096
+_SCAN_LEVEL = 2
 
 
 @inline_kernel
@@ -46,7 +51,11 @@ def _propagate(
     i: int, j: int, k: int, d_occ: int, d_known: int,
     counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
 ) -> None:  # fmt: skip
-    """Add a leaf's label change to the counts of all its ancestors."""
+    """Add a leaf's label change to the counts of all its ancestors.
+
+    Deferring the upper levels to one rebuild per scan was measured no faster: the cost is in
+    the first levels' cache misses, and the upper levels are small enough to stay in cache.
+    """
     delta = d_known + (d_occ << _OCC_SHIFT)
     for lev in range(1, dims.shape[0]):
         ny, nz = dims[lev, 1], dims[lev, 2]
@@ -148,49 +157,48 @@ def _insert_kernel(
         s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
         c0, c1, c2 = o_key0, o_key1, o_key2
         budget = abs(e_key0 - o_key0) + abs(e_key1 - o_key1) + abs(e_key2 - o_key2) + 3
-        first = True
         entered = False
-        while budget > 0:
+        while True:
+            # The current cell (the origin's first) is free; then step to the next one.
+            i, j, k = c0 - kx0, c1 - ky0, c2 - kz0
+            if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
+                entered = True
+                cell = (i * ny + j) * nz + k
+                if flat_stamp[cell] != scan_id:
+                    flat_stamp[cell] = scan_id
+                    n_free += 1
+                    old = flat_lo[cell]
+                    if old > l_min:
+                        value = max(old + l_miss, l_min)
+                        flat_lo[cell] = value
+                        if old >= l_occ and value < l_occ:
+                            _propagate(i, j, k, -1, 0, counts, offsets, dims)
+                    elif math.isnan(old):
+                        value = max(l_miss, l_min)
+                        flat_lo[cell] = value
+                        _propagate(i, j, k, int(value >= l_occ), 1, counts, offsets, dims)
+            elif entered:
+                break  # the arena is convex: a ray that left it never comes back
             budget -= 1
-            if not first:
-                if tm0 < tm1:
-                    if tm0 < tm2:
-                        c0 += s0
-                        tm0 += td0
-                    else:
-                        c2 += s2
-                        tm2 += td2
-                elif tm1 < tm2:
-                    c1 += s1
-                    tm1 += td1
+            if budget <= 0:
+                break
+            if tm0 < tm1:
+                if tm0 < tm2:
+                    c0 += s0
+                    tm0 += td0
                 else:
                     c2 += s2
                     tm2 += td2
-                if c0 == e_key0 and c1 == e_key1 and c2 == e_key2:
-                    break
-                if min(tm0, tm1, tm2) > length:
-                    break
-            first = False
-            i, j, k = c0 - kx0, c1 - ky0, c2 - kz0
-            if not (0 <= i < nx and 0 <= j < ny and 0 <= k < nz):
-                if entered:
-                    break  # the arena is convex: a ray that left it never comes back
-                continue
-            entered = True
-            cell = (i * ny + j) * nz + k
-            if flat_stamp[cell] != scan_id:
-                flat_stamp[cell] = scan_id
-                n_free += 1
-                old = flat_lo[cell]
-                if math.isnan(old):
-                    value = max(l_miss, l_min)
-                    flat_lo[cell] = value
-                    _propagate(i, j, k, int(value >= l_occ), 1, counts, offsets, dims)
-                elif old > l_min:
-                    value = max(old + l_miss, l_min)
-                    flat_lo[cell] = value
-                    if old >= l_occ and value < l_occ:
-                        _propagate(i, j, k, -1, 0, counts, offsets, dims)
+            elif tm1 < tm2:
+                c1 += s1
+                tm1 += td1
+            else:
+                c2 += s2
+                tm2 += td2
+            if c0 == e_key0 and c1 == e_key1 and c2 == e_key2:
+                break
+            if min(tm0, tm1, tm2) > length:
+                break
     stats[_ST_FREE] += n_free
 
 
@@ -233,24 +241,61 @@ def _labels_kernel(
                 out[p] = 1 if v >= l_occ else 0
 
 
+@inline_kernel
+def _scan_leaves(
+    x0: int, x1: int, y0: int, y1: int, z0: int, z1: int, lo: np.ndarray, l_occ: np.float32
+) -> tuple[int, int]:
+    """(occupied, known) leaves of the inclusive index block, read one by one."""
+    n_occ = 0
+    n_known = 0
+    for i in range(x0, x1 + 1):
+        for j in range(y0, y1 + 1):
+            row = lo[i, j]
+            # Branch-free so the compiler can vectorise the contiguous z run; NaN (unknown)
+            # compares false both ways.
+            for k in range(z0, z1 + 1):
+                v = row[k]
+                n_known += v == v
+                n_occ += v >= l_occ
+    return n_occ, n_known
+
+
 @kernel
 def _box_kernel(
-    a: np.ndarray, b: np.ndarray, lo: np.ndarray, l_occ: np.float32, counts: np.ndarray,
-    offsets: np.ndarray, dims: np.ndarray, stop_early: bool,
+    a0: int, a1: int, a2: int, b0: int, b1: int, b2: int, lo: np.ndarray, l_occ: np.float32,
+    counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray, stop_early: bool,
 ) -> tuple[int, int, int]:  # fmt: skip
     """(occupied, known, cells) of the leaves within the inclusive index box [a, b].
 
-    Only leaves inside the mapped region are counted. With ``stop_early`` the walk ends at the
-    first occupied or unknown leaf (for the yes/no clear test).
+    Only leaves inside the mapped region are counted. Small boxes are read leaf by leaf. For
+    larger ones the walk starts at the level whose nodes are as large as the box (at most two
+    per axis overlap it), takes each node that lies wholly inside from its counts, and reads
+    the partial nodes of the lowest levels leaf by leaf, which is cheaper than descending
+    into them. With ``stop_early`` the walk ends at the first occupied or unknown leaf.
     """
-    top = dims.shape[0] - 1
+    nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
+    ax, ay, az = max(a0, 0), max(a1, 0), max(a2, 0)
+    bx, by, bz = min(b0, nx - 1), min(b1, ny - 1), min(b2, nz - 1)
+    if ax > bx or ay > by or az > bz:
+        return 0, 0, 0
+    n_cells = (bx - ax + 1) * (by - ay + 1) * (bz - az + 1)
+    if n_cells <= _DIRECT_CELLS:
+        n_occ, n_known = _scan_leaves(ax, bx, ay, by, az, bz, lo, l_occ)
+        return n_occ, n_known, n_cells
+    extent = max(bx - ax, by - ay, bz - az) + 1
+    top = 0
+    while (1 << top) < extent and top < dims.shape[0] - 1:
+        top += 1
     stack = np.empty((8 * (top + 2), 4), dtype=np.int64)
-    stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = top, 0, 0, 0
-    sp = 1
+    sp = 0
+    for i in range(ax >> top, (bx >> top) + 1):
+        for j in range(ay >> top, (by >> top) + 1):
+            for k in range(az >> top, (bz >> top) + 1):
+                stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = top, i, j, k
+                sp += 1
     n_occ = 0
     n_known = 0
-    n_cells = 0
-    nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
+    n_seen = 0
     while sp > 0:
         sp -= 1
         lev, i, j, k = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
@@ -258,33 +303,40 @@ def _box_kernel(
         x1 = min((i + 1) << lev, nx) - 1
         y1 = min((j + 1) << lev, ny) - 1
         z1 = min((k + 1) << lev, nz) - 1
-        if x0 > b[0] or x1 < a[0] or y0 > b[1] or y1 < a[1] or z0 > b[2] or z1 < a[2]:
+        cx0, cy0, cz0 = max(x0, ax), max(y0, ay), max(z0, az)
+        cx1, cy1, cz1 = min(x1, bx), min(y1, by), min(z1, bz)
+        if cx0 > cx1 or cy0 > cy1 or cz0 > cz1:
             continue
-        if x0 >= a[0] and x1 <= b[0] and y0 >= a[1] and y1 <= b[1] and z0 >= a[2] and z1 <= b[2]:
-            size = (x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1)
-            if lev == 0:
-                v = lo[i, j, k]
-                if not math.isnan(v):
-                    n_known += 1
-                    if v >= l_occ:
-                        n_occ += 1
-            else:
-                idx = offsets[lev] + (i * dims[lev, 1] + j) * dims[lev, 2] + k
-                word = counts[idx]
-                n_occ += word >> _OCC_SHIFT
-                n_known += word & _KNOWN_MASK
-            n_cells += size
-            if stop_early and (n_occ > 0 or n_known < n_cells):
-                return n_occ, n_known, n_cells
+        size = (cx1 - cx0 + 1) * (cy1 - cy0 + 1) * (cz1 - cz0 + 1)
+        if (
+            lev > 0
+            and cx0 == x0
+            and cx1 == x1
+            and cy0 == y0
+            and cy1 == y1
+            and cz0 == z0
+            and cz1 == z1
+        ):
+            word = counts[offsets[lev] + (i * dims[lev, 1] + j) * dims[lev, 2] + k]
+            n_occ += word >> _OCC_SHIFT
+            n_known += word & _KNOWN_MASK
+        elif lev <= _SCAN_LEVEL:
+            d_occ, d_known = _scan_leaves(cx0, cx1, cy0, cy1, cz0, cz1, lo, l_occ)
+            n_occ += d_occ
+            n_known += d_known
+        else:
+            cl = lev - 1
+            for di in range(2):
+                for dj in range(2):
+                    for dk in range(2):
+                        ci, cj, ck = 2 * i + di, 2 * j + dj, 2 * k + dk
+                        if (ci << cl) < nx and (cj << cl) < ny and (ck << cl) < nz:
+                            stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = cl, ci, cj, ck
+                            sp += 1
             continue
-        cl = lev - 1
-        for di in range(2):
-            for dj in range(2):
-                for dk in range(2):
-                    ci, cj, ck = 2 * i + di, 2 * j + dj, 2 * k + dk
-                    if (ci << cl) < nx and (cj << cl) < ny and (ck << cl) < nz:
-                        stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = cl, ci, cj, ck
-                        sp += 1
+        n_seen += size
+        if stop_early and (n_occ > 0 or n_known < n_seen):
+            return n_occ, n_known, n_seen
     return n_occ, n_known, n_cells
 
 
@@ -355,6 +407,7 @@ class OctreeMap(OccupancyMap):
         self._log_odds = np.empty(self.shape, dtype=np.float32)
         self._stamp = np.zeros(self.shape, dtype=np.uint8)
         self._counts = np.zeros(max(total, 1), dtype=np.int64)
+
         self._scan_id = 0
         m = self.model
         self._consts = tuple(
@@ -426,30 +479,28 @@ class OctreeMap(OccupancyMap):
         out[inside] = self._log_odds[i[:, 0], i[:, 1], i[:, 2]]
         return out
 
-    def _box(self, lo: Sequence[float], hi: Sequence[float], stop_early: bool) -> BoxCounts:
+    def _box(self, lo: Point, hi: Point, stop_early: bool) -> BoxCounts:
         a, b = self._box_index_range(lo, hi)
-        total = int(np.prod(b - a + 1))
+        total = (b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1)
         n_occ, n_known, _ = _box_kernel(
-            a, b, self._log_odds, self._consts[4], self._counts, self._offsets,
-            self._dims, stop_early,
+            a[0], a[1], a[2], b[0], b[1], b[2], self._log_odds, self._consts[4], self._counts,
+            self._offsets, self._dims, stop_early,
         )  # fmt: skip
+        # After an early stop the counts are partial, but they still say "not clear".
         return BoxCounts(
             occupied=int(n_occ), unknown=total - int(n_known), free=int(n_known - n_occ)
         )
 
-    def classify_box(self, lo: Sequence[float], hi: Sequence[float]) -> BoxCounts:
+    def classify_box(self, lo: Point, hi: Point) -> BoxCounts:
         """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
         return self._box(lo, hi, stop_early=False)
 
-    def box_is_clear(self, lo: Sequence[float], hi: Sequence[float]) -> bool:
+    def box_is_clear(self, lo: Point, hi: Point) -> bool:
         """Whether every cell the box touches is known free (stops at the first that is not)."""
-        a, b = self._box_index_range(lo, hi)
-        if np.any(a < 0) or np.any(b >= np.asarray(self.shape)):
-            return False
         return self._box(lo, hi, stop_early=True).clear
 
     def window(
-        self, center: Sequence[float], shape: Sequence[int] = (21, 21, 11), level: int = 0
+        self, center: Point, shape: Sequence[int] = (21, 21, 11), level: int = 0
     ) -> np.ndarray:
         """A world-axis-aligned int8 block of labels around a point (see ``OccupancyMap``)."""
         s = check_window_shape(shape)

@@ -207,6 +207,13 @@ class DepthCamera:
         eye = np.asarray(position, dtype=np.float64) + rot_wb @ self._mount
         return eye, rot_wb @ self._rot_bc
 
+    def matrices(
+        self, position: Sequence[float], orientation: Sequence[float]
+    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Column-major OpenGL view and projection matrices for a body pose."""
+        eye, rot_wc = self.pose(position, orientation)
+        return _view_matrix(eye, rot_wc), self._proj
+
     def depth_to_cloud(
         self,
         depth_buffer: np.ndarray,

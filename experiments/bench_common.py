@@ -1,0 +1,71 @@
+"""What every benchmark section shares: the metric record and the timer."""
+
+from __future__ import annotations
+
+import gc
+import statistics
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["MIN_REPEATS", "Metric", "no_gc", "time_call"]
+
+MIN_REPEATS = 5
+"""Fewest repeats a median is taken over."""
+
+
+@dataclass
+class Metric:
+    """One benchmark figure: a sample per repeat.
+
+    Attributes:
+        name: Key in the table and the JSON output.
+        unit: Unit of every sample.
+        description: One line saying what one sample measures.
+        samples: One value per repeat.
+    """
+
+    name: str
+    unit: str
+    description: str
+    samples: list[float] = field(default_factory=list)
+
+    @property
+    def median(self) -> float:
+        """Median over the repeats."""
+        return statistics.median(self.samples)
+
+    def summary(self) -> dict[str, Any]:
+        """Median, minimum, maximum, repeat count, unit and description, for the JSON output."""
+        return {
+            "median": self.median,
+            "min": min(self.samples),
+            "max": max(self.samples),
+            "repeats": len(self.samples),
+            "unit": self.unit,
+            "description": self.description,
+        }
+
+
+@contextmanager
+def no_gc() -> Iterator[None]:
+    """Pause the garbage collector for the block (after one collection)."""
+    # A collection in the middle of one repeat would show up as a spurious outlier.
+    enabled = gc.isenabled()
+    gc.collect()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def time_call(fn: Callable[[], None]) -> float:
+    """Wall time of one ``fn()`` call, s, with the garbage collector paused."""
+    with no_gc():
+        t0 = time.perf_counter()
+        fn()
+        return time.perf_counter() - t0

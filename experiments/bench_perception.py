@@ -1,0 +1,209 @@
+"""Benchmarks of the perception hot paths: the depth sensor and the occupancy map.
+
+Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pose tour.
+
+``sensor``
+    * ``capture_ms``: one ``DepthCamera.capture`` of the default 64 x 48 camera (render plus
+      depth-to-cloud), the carrier excluded.
+    * ``render_ms``: the ``SimWorld.render_depth`` share of it.
+    * ``to_cloud_us``: the ``depth_to_cloud`` share of it.
+    * ``rig_surround_ms``: one capture of the six-camera ``surround`` rig.
+
+``mapping``
+    Clouds from a 64 x 48 (3072 rays) or 128 x 96 (12288 rays) camera with an 8 m range.
+
+    * ``insert_ms_<rays>_<res>``: one scan into the default backend, median over the tour's 20
+      scans into a new map (the map fills as it goes); ``insert_ms_3072`` is the 0.1 m case.
+    * ``insert_steady_ms_3072``: the same scans again into the full map.
+    * ``octomap_insert_ms_<rays>_<res>``: the same with the ``octomap`` backend (first 5 scans).
+    * ``label_us``, ``box_small_us`` (1 m cube), ``box_large_us`` (8 x 8 x 3 m),
+      ``box_clear_us`` (the early-exit yes/no test on the large box), ``window_us``
+      (41 x 41 x 21 cells, level 0) and ``window_l1_us`` (21 x 21 x 11, level 1): one query
+      on the full 0.1 m map, at points along the tour.
+    * ``memory_mb_<res>``: storage of a default-backend map of the scene's arena;
+      ``octomap_memory_mb_0.1``: OctoMap's own figure after the tour.
+    * ``parity_agreement`` and ``parity_occupied_agreement``: the fraction of cells labelled
+      alike by both backends after the 20 scans (3072 rays, 0.1 m), among the cells either
+      knows and among those either calls occupied.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from experiments.bench_common import Metric, time_call
+from experiments.mapping_scene import box_world, scan_tour, tour_poses
+from uav_nav_env.mapping import OccupancyMap, make_map
+from uav_nav_env.mapping.compare import compare_maps
+from uav_nav_env.sensors import DepthCamera, DepthCameraConfig, PointCloud, SensorRig
+from uav_nav_env.vehicle import FIREFLY
+
+__all__ = ["bench_mapping", "bench_sensor"]
+
+RANGE = 8.0
+"""Maximum range of the benchmark's clouds, m."""
+
+CAMERAS = {3072: (64, 48), 12288: (128, 96)}
+RESOLUTIONS = (0.05, 0.1, 0.2)
+QUERY_CALLS = 200
+OCTOMAP_SCANS = 5
+
+
+def bench_sensor(repeats: int) -> list[Metric]:
+    """Time the depth camera and the surround rig in the world of boxes."""
+    capture = Metric("capture_ms", "ms", "DepthCamera.capture, 64 x 48, carrier excluded")
+    render = Metric("render_ms", "ms", "SimWorld.render_depth, 64 x 48")
+    convert = Metric("to_cloud_us", "us", "DepthCamera.depth_to_cloud, 64 x 48")
+    rig_ms = Metric("rig_surround_ms", "ms", "SensorRig('surround').capture, 6 x 48 x 48")
+    scene = box_world()
+    try:
+        world = scene.world
+        poses = tour_poses(20)
+        uav = world.add_multirotor(FIREFLY, poses[0][0])
+        cam = DepthCamera()
+        rig = SensorRig("surround")
+        eye, rot = cam.pose(*poses[0])
+        view, proj = cam.matrices(*poses[0])
+        buffer = world.render_depth(view, proj, 64, 48, (uav,))
+
+        def run_capture() -> None:
+            for p, q in poses:
+                cam.capture(world, p, q, exclude=(uav,))
+
+        def run_render() -> None:
+            for _ in poses:
+                world.render_depth(view, proj, 64, 48, (uav,))
+
+        def run_convert() -> None:
+            for _ in poses:
+                cam.depth_to_cloud(buffer, eye, rot)
+
+        def run_rig() -> None:
+            for p, q in poses:
+                rig.capture(world, p, q, exclude=(uav,))
+
+        run_capture()
+        n = len(poses)
+        for _ in range(repeats):
+            capture.samples.append(time_call(run_capture) / n * 1e3)
+            render.samples.append(time_call(run_render) / n * 1e3)
+            convert.samples.append(time_call(run_convert) / n * 1e6)
+            rig_ms.samples.append(time_call(run_rig) / n * 1e3)
+    finally:
+        scene.world.close()
+    return [capture, render, convert, rig_ms]
+
+
+def _insert_times(m: OccupancyMap, clouds: list[PointCloud]) -> list[float]:
+    times = []
+    for cloud in clouds:
+        t0 = time.perf_counter()
+        m.insert(cloud)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def _per_call_us(fn: Callable[[int], object], calls: int) -> float:
+    def run() -> None:
+        for n in range(calls):
+            fn(n)
+
+    return time_call(run) / calls * 1e6
+
+
+def bench_mapping(repeats: int) -> list[Metric]:
+    """Time scan insertion and queries of both backends; measure memory and parity."""
+    scene = box_world()
+    try:
+        clouds = {
+            rays: scan_tour(scene, 20, DepthCameraConfig(width=w, height=h, max_range=RANGE))
+            for rays, (w, h) in CAMERAS.items()
+        }
+    finally:
+        scene.world.close()
+    arena = scene.arena
+    metrics: list[Metric] = []
+    make_map(arena, 0.2).insert(clouds[3072][0])  # compile or load the kernels
+    for rays in CAMERAS:
+        for res in RESOLUTIONS:
+            name = "insert_ms_3072" if (rays, res) == (3072, 0.1) else f"insert_ms_{rays}_{res}"
+            metric = Metric(name, "ms", f"octree insert, {rays} rays, {res} m, new map")
+            for _ in range(repeats):
+                m = make_map(arena, res)
+                metric.samples.append(float(np.median(_insert_times(m, clouds[rays]))) * 1e3)
+            metrics.append(metric)
+    steady = Metric("insert_steady_ms_3072", "ms", "octree insert, 3072 rays, 0.1 m, full map")
+    full = make_map(arena, 0.1)
+    _insert_times(full, clouds[3072])
+    for _ in range(repeats):
+        steady.samples.append(float(np.median(_insert_times(full, clouds[3072]))) * 1e3)
+    metrics.append(steady)
+    for rays in CAMERAS:
+        for res in RESOLUTIONS:
+            metric = Metric(
+                f"octomap_insert_ms_{rays}_{res}", "ms", f"octomap insert, {rays} rays, {res} m"
+            )
+            for _ in range(repeats):
+                m = make_map(arena, res, backend="octomap")
+                times = _insert_times(m, clouds[rays][:OCTOMAP_SCANS])
+                metric.samples.append(float(np.median(times)) * 1e3)
+            metrics.append(metric)
+    metrics += _bench_queries(full, repeats)
+    for res in RESOLUTIONS:
+        mem = Metric(f"memory_mb_{res}", "MB", f"octree storage, scene arena at {res} m")
+        mem.samples = [make_map(arena, res).memory_bytes() / 1e6] * repeats
+        metrics.append(mem)
+    ref = make_map(arena, 0.1, backend="octomap")
+    _insert_times(ref, clouds[3072])
+    ours = make_map(arena, 0.1)
+    _insert_times(ours, clouds[3072])
+    octo_mem = Metric("octomap_memory_mb_0.1", "MB", "OctoMap's memoryUsage after the tour")
+    octo_mem.samples = [ref.memory_bytes() / 1e6] * repeats
+    agreement = compare_maps(ours, ref)
+    parity = Metric("parity_agreement", "fraction", "same label, cells either backend knows")
+    parity.samples = [agreement.agreement] * repeats
+    parity_occ = Metric(
+        "parity_occupied_agreement", "fraction", "same label, cells either calls occupied"
+    )
+    parity_occ.samples = [agreement.occupied_agreement] * repeats
+    return [*metrics, octo_mem, parity, parity_occ]
+
+
+def _bench_queries(m: OccupancyMap, repeats: int) -> list[Metric]:
+    """Query costs on a full map at points along the tour."""
+    points = [np.asarray(p) for p, _ in tour_poses(20)]
+    k = len(points)
+    queries: dict[str, tuple[str, Callable[[int], object]]] = {
+        "label_us": ("label_at, one point", lambda n: m.label_at(points[n % k])),
+        "box_small_us": (
+            "classify_box, 1 m cube",
+            lambda n: m.classify_box(points[n % k] - 0.5, points[n % k] + 0.5),
+        ),
+        "box_large_us": (
+            "classify_box, 8 x 8 x 3 m",
+            lambda n: m.classify_box(points[n % k] - (4, 4, 1.5), points[n % k] + (4, 4, 1.5)),
+        ),
+        "box_clear_us": (
+            "box_is_clear, 8 x 8 x 3 m",
+            lambda n: m.box_is_clear(points[n % k] - (4, 4, 1.5), points[n % k] + (4, 4, 1.5)),
+        ),
+        "window_us": (
+            "window 41 x 41 x 21, level 0",
+            lambda n: m.window(points[n % k], (41, 41, 21)),
+        ),
+        "window_l1_us": (
+            "window 21 x 21 x 11, level 1",
+            lambda n: m.window(points[n % k], (21, 21, 11), 1),
+        ),
+    }
+    out = []
+    for name, (description, fn) in queries.items():
+        metric = Metric(name, "us", description)
+        fn(0)
+        for _ in range(repeats):
+            metric.samples.append(_per_call_us(fn, QUERY_CALLS))
+        out.append(metric)
+    return out
