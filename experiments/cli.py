@@ -4,6 +4,7 @@ Subcommands hand everything after their name to the experiment's own parser, so
 ``uav-nav demo --help`` and ``uav-nav benchmark --help`` show each experiment's options:
 
 * ``uav-nav demo [...]``: fly the standard manoeuvres (``experiments.flight_demo``).
+* ``uav-nav map [...]``: fly through a world of boxes and map it (``experiments.mapping_demo``).
 * ``uav-nav benchmark SECTION [...]``: time the hot paths (``experiments.benchmark``).
 """
 
@@ -17,6 +18,7 @@ __all__ = ["COMMANDS", "main"]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("experiments.flight_demo", "fly the standard manoeuvres and print tracking figures"),
+    "map": ("experiments.mapping_demo", "fly through a world of boxes and map it from the sensor"),
     "benchmark": ("experiments.benchmark", "time the simulator's hot paths"),
 }
 """Subcommand name -> (module with a ``main(argv)``, one-line help)."""

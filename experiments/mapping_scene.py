@@ -11,10 +11,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from uav_nav_env.geometry import AABB, quat_from_yaw
+from uav_nav_env.mapping import Label, OccupancyMap
+from uav_nav_env.mapping.compare import all_labels
 from uav_nav_env.sensors import DepthCamera, DepthCameraConfig, PointCloud
 from uav_nav_env.sim import SimWorld
 
-__all__ = ["BoxWorld", "box_world", "scan_tour"]
+__all__ = [
+    "ARENA",
+    "BoxWorld",
+    "add_boxes",
+    "box_world",
+    "occupied_precision",
+    "scan_tour",
+    "surface_recall",
+    "tour_poses",
+]
 
 # The arena reaches below the ground: the ground's surface z = 0 lies on a cell boundary, and
 # depth noise of a few micrometres puts its hits on either side; both must be in the map.
@@ -41,14 +52,19 @@ class BoxWorld:
     arena: AABB = ARENA
 
 
-def box_world() -> BoxWorld:
-    """Build the world of boxes (the caller closes ``world``)."""
-    world = SimWorld()
+def add_boxes(world: SimWorld) -> tuple[AABB, ...]:
+    """Put the boxes into a world; returns them as ``AABB`` for ground truth."""
     boxes = []
     for center, half in BOXES:
         world.add_box(center, half)
         boxes.append(AABB.from_center(center, half))
-    return BoxWorld(world, tuple(boxes))
+    return tuple(boxes)
+
+
+def box_world() -> BoxWorld:
+    """Build the world of boxes (the caller closes ``world``)."""
+    world = SimWorld()
+    return BoxWorld(world, add_boxes(world))
 
 
 Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
@@ -72,3 +88,50 @@ def scan_tour(
     """The point clouds a camera takes at each pose of the tour."""
     camera = DepthCamera(config)
     return [camera.capture(scene.world, p, q) for p, q in tour_poses(n)]
+
+
+def occupied_precision(m: OccupancyMap, boxes: tuple[AABB, ...], tol: float = 0.01) -> float:
+    """Fraction of the occupied cells that touch a box or the ground (z <= 0), within ``tol``."""
+    occupied = np.argwhere(all_labels(m) == Label.OCCUPIED)
+    if len(occupied) == 0:
+        return 1.0
+    lo = m.cell_centers(occupied) - m.resolution / 2
+    hi = lo + m.resolution
+    touch = lo[:, 2] <= tol
+    for box in boxes:
+        b_lo, b_hi = np.asarray(box.lo) - tol, np.asarray(box.hi) + tol
+        touch |= np.all((lo <= b_hi) & (hi >= b_lo), axis=1)
+    return float(np.mean(touch))
+
+
+def surface_recall(
+    m: OccupancyMap, world: SimWorld, views: list[tuple[np.ndarray, np.ndarray]],
+    camera: DepthCamera, tol: float = 0.01,
+) -> tuple[float, int]:  # fmt: skip
+    """Recall of the surfaces in view, against exact ray casts along the camera's pixels.
+
+    ``views`` are the (eye, camera-to-world rotation) pairs the scans were taken from. The
+    truth cells are those holding a ray-cast hit point. A surface exactly on a cell boundary
+    (the ground, z = 0) belongs to either cell, so a truth cell counts as found when the map
+    marks occupied a cell within ``tol`` of a hit point in it.
+
+    Returns:
+        The recall and the number of truth cells.
+    """
+    hits = []
+    for eye, rot in views:
+        rays = camera._rays @ rot.T
+        ends = eye + rays / np.linalg.norm(rays, axis=1)[:, None] * camera.config.max_range
+        frac, body = world.ray_test(np.repeat(eye[None], len(ends), 0), ends)
+        hits.append((eye + (ends - eye) * frac[:, None])[body >= 0])
+    points = np.concatenate(hits)
+    idx = m.cell_index(points)
+    inside = np.all((idx >= 0) & (idx < np.asarray(m.shape)), axis=1)
+    points, idx = points[inside], idx[inside]
+    found = np.zeros(len(points), dtype=bool)
+    for offset in np.stack(np.meshgrid(*[[-tol, 0.0, tol]] * 3), -1).reshape(-1, 3):
+        found |= m.labels_at(points + offset) == Label.OCCUPIED
+    cells, cell_of_point = np.unique(idx, axis=0, return_inverse=True)
+    cell_found = np.zeros(len(cells), dtype=bool)
+    np.logical_or.at(cell_found, cell_of_point.ravel(), found)
+    return float(np.mean(cell_found)) if len(cells) else 1.0, len(cells)

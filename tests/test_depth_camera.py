@@ -167,3 +167,15 @@ def test_bad_rig_raises():
         SensorRig("fisheye")
     with pytest.raises(ValueError, match="at least one"):
         SensorRig([])
+
+
+def test_bad_render_and_ray_test_inputs_raise(walled_world):
+    cam = DepthCamera()
+    with pytest.raises(ValueError, match="cannot exclude body 99"):
+        cam.capture(walled_world, (0.0, 0.0, 1.0), (0, 0, 0, 1), exclude=(99,))
+    with pytest.raises(ValueError, match="image size"):
+        walled_world.render_depth(*cam.matrices((0, 0, 1), (0, 0, 0, 1)), 0, 48)
+    with pytest.raises(ValueError, match="finite"):
+        walled_world.ray_test([(0, 0, 1)], [(np.nan, 0, 1)])
+    with pytest.raises(ValueError, match="depth buffer"):
+        cam.depth_to_cloud(np.zeros((10, 10)), np.zeros(3), np.eye(3))

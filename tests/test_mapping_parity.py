@@ -8,7 +8,13 @@ import numpy as np
 import octomap
 import pytest
 
-from experiments.mapping_scene import box_world, scan_tour, tour_poses
+from experiments.mapping_scene import (
+    box_world,
+    occupied_precision,
+    scan_tour,
+    surface_recall,
+    tour_poses,
+)
 from uav_nav_env.mapping import Label, make_map
 from uav_nav_env.mapping.compare import all_labels, compare_maps
 from uav_nav_env.sensors import DepthCamera
@@ -53,51 +59,16 @@ def test_queries_agree_with_octomap(maps):
         np.testing.assert_array_equal(ours.window(c, (9, 9, 5), 1), ref.window(c, (9, 9, 5), 1))
 
 
-def _solid(scene, lo: np.ndarray, tol: float) -> np.ndarray:
-    """Whether each cell [lo, lo + RES] touches a box or the ground (within tol)."""
-    hi = lo + RES
-    touch = lo[:, 2] <= tol  # the ground is the half-space z <= 0
-    for box in scene.boxes:
-        b_lo, b_hi = np.asarray(box.lo) - tol, np.asarray(box.hi) + tol
-        touch |= np.all((lo <= b_hi) & (hi >= b_lo), axis=1)
-    return touch
-
-
 def test_occupied_cells_are_true_surfaces(scene, maps):
-    ours, _ = maps
-    labels = all_labels(ours)
-    occ = np.argwhere(labels == Label.OCCUPIED)
-    lo = ours.cell_centers(occ) - RES / 2
-    precision = float(np.mean(_solid(scene, lo, tol=0.01)))
-    assert precision >= 0.95
+    assert occupied_precision(maps[0], scene.boxes) >= 0.95
 
 
-def test_surfaces_in_view_are_found(scene, tour, maps):
-    """Recall over the cells that exact ray casts along the camera's pixels hit.
-
-    A surface exactly on a cell boundary (the ground, z = 0) belongs to either cell: a truth
-    cell counts as found if the map marks occupied a cell within 1 cm of a hit point in it.
-    """
-    ours, _ = maps
+def test_surfaces_in_view_are_found(scene, maps):
+    """Recall over the cells that exact ray casts along the camera's pixels hit."""
     cam = DepthCamera()
-    hits = []
-    for position, q in tour_poses(20):
-        eye, rot = cam.pose(position, q)
-        rays = cam._rays @ rot.T
-        ends = eye + rays / np.linalg.norm(rays, axis=1)[:, None] * cam.config.max_range
-        frac, body = scene.world.ray_test(np.repeat(eye[None], len(ends), 0), ends)
-        hits.append((eye + (ends - eye) * frac[:, None])[body >= 0])
-    points = np.concatenate(hits)
-    idx = ours.cell_index(points)
-    inside = np.all((idx >= 0) & (idx < np.asarray(ours.shape)), axis=1)
-    points, idx = points[inside], idx[inside]
-    found = np.zeros(len(points), dtype=bool)
-    for offset in np.stack(np.meshgrid(*[[-0.01, 0.0, 0.01]] * 3), -1).reshape(-1, 3):
-        found |= ours.labels_at(points + offset) == Label.OCCUPIED
-    cells, cell_of_point = np.unique(idx, axis=0, return_inverse=True)
-    cell_found = np.zeros(len(cells), dtype=bool)
-    np.logical_or.at(cell_found, cell_of_point.ravel(), found)
-    assert len(cells) > 10_000 and float(np.mean(cell_found)) >= 0.90
+    views = [cam.pose(p, q) for p, q in tour_poses(20)]
+    recall, cells = surface_recall(maps[0], scene.world, views, cam)
+    assert cells > 10_000 and recall >= 0.90
 
 
 def test_cells_outside_every_frustum_stay_unknown(maps):

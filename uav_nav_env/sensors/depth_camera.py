@@ -25,6 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
+from uav_nav_env._jit import kernel
 from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
 from uav_nav_env.sensors.pointcloud import PointCloud
 
@@ -167,6 +168,26 @@ def _view_matrix(eye: np.ndarray, rot_wc: np.ndarray) -> tuple[float, ...]:
     return tuple(m.T.reshape(-1).tolist())
 
 
+@kernel
+def _cloud_kernel(
+    b: np.ndarray, rays: np.ndarray, ray_norm: np.ndarray, rot: np.ndarray, eye: np.ndarray,
+    near: float, far: float, max_range: float, noise: np.ndarray, noise_std: float,
+    noise_quadratic: float, points: np.ndarray, hit: np.ndarray,
+) -> None:  # fmt: skip
+    """Depth buffer to world-frame end points and hit flags (see the module docstring)."""
+    noisy = noise.shape[0] > 0
+    for n in range(b.shape[0]):
+        z = far * near / (far - (far - near) * b[n])
+        if noisy:
+            z += noise[n] * (noise_std + noise_quadratic * z * z)
+        is_hit = b[n] < 1.0 and z > 0.0 and z * ray_norm[n] <= max_range
+        hit[n] = is_hit
+        scale = z if is_hit else max_range / ray_norm[n]
+        rx, ry, rz = rays[n, 0] * scale, rays[n, 1] * scale, rays[n, 2] * scale
+        for a in range(3):
+            points[n, a] = eye[a] + rot[a, 0] * rx + rot[a, 1] * ry + rot[a, 2] * rz
+
+
 class DepthCamera:
     """Renders depth images from a body's pose and turns them into world-frame point clouds.
 
@@ -227,17 +248,19 @@ class DepthCamera:
         b = np.asarray(depth_buffer, dtype=np.float64).reshape(-1)
         if b.shape[0] != cfg.num_pixels:
             raise ValueError(f"depth buffer has {b.shape[0]} pixels, expected {cfg.num_pixels}")
-        z = far * near / (far - (far - near) * b)
+        noise = np.zeros(0)
         if cfg.noise_std > 0 or cfg.noise_quadratic > 0:
             if rng is None:
                 raise ValueError("a noisy camera needs an rng (numpy Generator)")
-            z = z + rng.standard_normal(z.shape) * (cfg.noise_std + cfg.noise_quadratic * z * z)
-        ranges = z * self._ray_norm
-        hit = (b < 1.0) & (ranges <= cfg.max_range) & (z > 0)
-        # No return: the ray is free up to max_range.
-        scale = np.where(hit, z, cfg.max_range / self._ray_norm)
-        points = eye + (self._rays * scale[:, None]) @ rot_wc.T
-        return PointCloud(eye, points, hit, cfg.max_range)
+            noise = rng.standard_normal(b.shape[0])
+        points = np.empty((b.shape[0], 3))
+        hit = np.empty(b.shape[0], dtype=np.bool_)
+        _cloud_kernel(
+            b, self._rays, self._ray_norm, np.ascontiguousarray(rot_wc),
+            np.asarray(eye, dtype=np.float64), near, far, cfg.max_range, noise,
+            cfg.noise_std, cfg.noise_quadratic, points, hit,
+        )  # fmt: skip
+        return PointCloud.trusted(np.asarray(eye, dtype=np.float64), points, hit, cfg.max_range)
 
     def capture(
         self,

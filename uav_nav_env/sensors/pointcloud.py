@@ -80,6 +80,21 @@ class PointCloud:
         n = pts.shape[0] if pts.ndim >= 1 else 0
         return cls(np.asarray(origin, dtype=np.float64), pts, np.ones(n, dtype=bool), max_range)
 
+    @classmethod
+    def trusted(
+        cls, origin: np.ndarray, points: np.ndarray, hit: np.ndarray, max_range: float
+    ) -> PointCloud:
+        """A cloud from arrays a sensor just built and owns, taken as they are.
+
+        No copies and no checks: ``origin`` float64 (3,), ``points`` C-contiguous float64
+        (N, 3), ``hit`` bool (N,). Everything else should use the constructor.
+        """
+        cloud = object.__new__(cls)
+        for name, value in (("origin", origin), ("points", points), ("hit", hit)):
+            object.__setattr__(cloud, name, _readonly(value))
+        object.__setattr__(cloud, "max_range", float(max_range))
+        return cloud
+
     def __len__(self) -> int:
         return int(self.points.shape[0])
 
