@@ -332,3 +332,28 @@ def test_nothing_but_scans_writes_into_the_map():
 def test_unknown_backend_raises():
     with pytest.raises(ValueError, match="unknown map backend 'voxblox'"):
         make_map(ARENA, 0.1, backend="voxblox")
+
+
+def test_once_per_scan_survives_the_scan_counter_wrapping():
+    """The per-scan marks are one byte; after 255 scans they restart without losing updates."""
+    m = make_map(ARENA, 0.1)
+    cell = (3.05, 1.05, 1.05)
+    m.insert_points((0.05, 1.05, 1.05), [cell])
+    for _ in range(254):
+        m.insert_points((0.05, 1.05, 1.05), np.zeros((0, 3)))
+    m.insert_points((0.05, 1.05, 1.05), [cell, cell])  # scan 256: the counter has wrapped
+    assert lo_at(m, cell) == pytest.approx(float(np.float32(np.float32(HIT) + np.float32(HIT))))
+    assert m.scans == 256
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_tiny_and_coarse_maps_work(backend):
+    one = make_map(((0, 0, 0), (0.1, 0.1, 0.1)), 0.1, backend=backend)
+    assert one.shape == (1, 1, 1)
+    one.insert_points((0.02, 0.02, 0.02), [(0.08, 0.05, 0.05)])
+    assert one.label_at((0.05, 0.05, 0.05)) == Label.OCCUPIED
+    assert one.classify_box((0, 0, 0), (0.1, 0.1, 0.1)).occupied == 1
+    assert one.window((0.05, 0.05, 0.05), (3, 3, 3))[1, 1, 1] == Label.OCCUPIED
+    coarse = make_map(((0, 0, 0), (3.3, 2.2, 1.1)), 0.5, backend=backend)
+    assert coarse.shape == (7, 5, 3)  # grown outward to whole cells
+    assert coarse.mapped_bounds.hi == (3.5, 2.5, 1.5)
