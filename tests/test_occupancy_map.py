@@ -334,14 +334,14 @@ def test_unknown_backend_raises():
         make_map(ARENA, 0.1, backend="voxblox")
 
 
-def test_once_per_scan_survives_the_scan_counter_wrapping():
-    """The per-scan marks are one byte; after 255 scans they restart without losing updates."""
+def test_once_per_scan_holds_over_hundreds_of_scans():
+    """Scan after scan, each scan updates a cell once, however many of its points land there."""
     m = make_map(ARENA, 0.1)
     cell = (3.05, 1.05, 1.05)
     m.insert_points((0.05, 1.05, 1.05), [cell])
     for _ in range(254):
         m.insert_points((0.05, 1.05, 1.05), np.zeros((0, 3)))
-    m.insert_points((0.05, 1.05, 1.05), [cell, cell])  # scan 256: the counter has wrapped
+    m.insert_points((0.05, 1.05, 1.05), [cell, cell])  # scan 256
     assert lo_at(m, cell) == pytest.approx(float(np.float32(np.float32(HIT) + np.float32(HIT))))
     assert m.scans == 256
 
@@ -357,3 +357,17 @@ def test_tiny_and_coarse_maps_work(backend):
     coarse = make_map(((0, 0, 0), (3.3, 2.2, 1.1)), 0.5, backend=backend)
     assert coarse.shape == (7, 5, 3)  # grown outward to whole cells
     assert coarse.mapped_bounds.hi == (3.5, 2.5, 1.5)
+
+
+def test_scan_from_outside_the_arena_clears_what_it_crosses_inside():
+    """A sensor outside the arena: its rays are walked in from outside, as OctoMap walks them."""
+    rng = np.random.default_rng(5)
+    origin = np.array([-1.03, 1.01, 1.02])
+    pts = rng.uniform((0.1, 0.1, 0.1), (3.9, 1.9, 1.9), size=(400, 3))
+    ours, ref = make_map(ARENA, 0.1), make_map(ARENA, 0.1, backend="octomap")
+    ours.insert_points(origin, pts)
+    ref.insert_points(origin, pts)
+    labels = all_labels(ours)
+    np.testing.assert_array_equal(labels, all_labels(ref))
+    assert np.sum(labels == Label.FREE) > 1000
+    assert labels[0, 10, 10] == Label.FREE  # the first cell inside, on the axis

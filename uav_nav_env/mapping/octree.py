@@ -3,12 +3,17 @@
 Storage is a dense leaf level over the arena (float32 log-odds as OctoMap stores them, NaN for
 unknown) and coarser levels that summarise their eight children by two counts, occupied leaves
 and known leaves, packed in one int64 per node (known in the low 32 bits, occupied above) so
-that keeping them current costs one memory access per level. A box query descends from the
-root and stops at every node that lies wholly inside or outside the box, so its cost grows
-with the box's surface, not its volume; a scan keeps the counts up to date as labels change.
+that keeping them current costs one memory access per level. A bit per leaf marks the cells
+the current scan has updated, for OctoMap's once-per-scan rule.
+
+A box query takes every node lying wholly inside the box from its counts and reads the rest
+leaf by leaf, so its cost grows with the box's surface, not its volume (about 9 us for a 1 m
+cube and 80 us for an 8 x 8 x 3 m box at 0.1 m); the yes/no ``box_is_clear`` stops at the
+first occupied or unknown leaf.
 
 Scan insertion follows OctoMap's ``computeUpdate`` and ``computeRayKeys`` step by step,
-including their float32 arithmetic, so both backends visit the same cells.
+including their float32 arithmetic, so both backends visit the same cells. Label changes
+climb the tree as they happen, summed per parent along each ray.
 """
 
 from __future__ import annotations
@@ -48,15 +53,14 @@ _SCAN_LEVEL = 2
 
 @inline_kernel
 def _propagate(
-    i: int, j: int, k: int, d_occ: int, d_known: int,
-    counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
+    i: int, j: int, k: int, delta: int, counts: np.ndarray, offsets: np.ndarray,
+    dims: np.ndarray,
 ) -> None:  # fmt: skip
-    """Add a leaf's label change to the counts of all its ancestors.
+    """Add a count word's change at leaf (i, j, k) to the counts of all its ancestors.
 
     Deferring the upper levels to one rebuild per scan was measured no faster: the cost is in
     the first levels' cache misses, and the upper levels are small enough to stay in cache.
     """
-    delta = d_known + (d_occ << _OCC_SHIFT)
     for lev in range(1, dims.shape[0]):
         ny, nz = dims[lev, 1], dims[lev, 2]
         counts[offsets[lev] + ((i >> lev) * ny + (j >> lev)) * nz + (k >> lev)] += delta
@@ -82,13 +86,13 @@ def _update_cell(
     d_known = 0 if was_known else 1
     d_occ = int(is_occ) - int(was_occ)
     if d_known != 0 or d_occ != 0:
-        _propagate(i, j, k, d_occ, d_known, counts, offsets, dims)
+        _propagate(i, j, k, d_known + (d_occ << _OCC_SHIFT), counts, offsets, dims)
 
 
 @kernel
 def _insert_kernel(
     origin: np.ndarray, points: np.ndarray, hit: np.ndarray, max_range: float,
-    res: float, key_lo: np.ndarray, lo: np.ndarray, stamp: np.ndarray, scan_id: int,
+    res: float, key_lo: np.ndarray, lo: np.ndarray, seen: np.ndarray,
     l_hit: np.float32, l_miss: np.float32, l_min: np.float32, l_max: np.float32,
     l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
     stats: np.ndarray,
@@ -124,8 +128,9 @@ def _insert_kernel(
             k = math.floor(inv * ez) - kz0
             if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
                 stats[_ST_HITS] += 1
-                if stamp[i, j, k] != scan_id:
-                    stamp[i, j, k] = scan_id
+                c = (i * ny + j) * nz + k
+                if not seen[c >> 3] & (1 << (c & 7)):
+                    seen[c >> 3] |= 1 << (c & 7)
                     _update_cell(i, j, k, l_hit, lo, l_min, l_max, l_occ, counts, offsets, dims)
                     stats[_ST_OCC] += 1
             else:
@@ -133,7 +138,6 @@ def _insert_kernel(
     # Pass 2: free cells along every ray, as OctoMap's computeRayKeys walks them. The cell
     # update is written out here rather than called: a call per step costs more than the step.
     flat_lo = lo.reshape(-1)
-    flat_stamp = stamp.reshape(-1)
     half = np.float32(0.5 * res)
     n_free = 0
     for p in range(n):
@@ -155,50 +159,96 @@ def _insert_kernel(
         s0, tm0, td0 = _axis_setup(o_key0, ox, d0, res, half)
         s1, tm1, td1 = _axis_setup(o_key1, oy, d1, res, half)
         s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
-        c0, c1, c2 = o_key0, o_key1, o_key2
         budget = abs(e_key0 - o_key0) + abs(e_key1 - o_key1) + abs(e_key2 - o_key2) + 3
-        entered = False
+        # Indices relative to the mapped region from here on.
+        i, j, k = o_key0 - kx0, o_key1 - ky0, o_key2 - kz0
+        ei, ej, ek = e_key0 - kx0, e_key1 - ky0, e_key2 - kz0
+        # A ray from outside the arena (rare: the sensor left it) is walked without updates
+        # until it enters; the walk is the same, only the first cells are skipped.
+        live = True
+        while not (0 <= i < nx and 0 <= j < ny and 0 <= k < nz):
+            budget -= 1
+            if tm0 < tm1:
+                if tm0 < tm2:
+                    i += s0
+                    tm0 += td0
+                else:
+                    k += s2
+                    tm2 += td2
+            elif tm1 < tm2:
+                j += s1
+                tm1 += td1
+            else:
+                k += s2
+                tm2 += td2
+            if budget <= 0 or (i == ei and j == ej and k == ek) or min(tm0, tm1, tm2) > length:
+                live = False
+                break
+        if not live:
+            continue
+        # Inside the arena every step moves one axis, so only that axis can leave it; the arena
+        # is convex, so a ray that left it never comes back.
+        cell = (i * ny + j) * nz + k
+        stride0, stride1 = s0 * ny * nz, s1 * nz
+        # Label changes along the ray are summed per parent before they go up the tree:
+        # consecutive cells mostly share their parents.
+        pend_parent, pend_i, pend_j, pend_k, pend_delta = -1, 0, 0, 0, 0
         while True:
-            # The current cell (the origin's first) is free; then step to the next one.
-            i, j, k = c0 - kx0, c1 - ky0, c2 - kz0
-            if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
-                entered = True
-                cell = (i * ny + j) * nz + k
-                if flat_stamp[cell] != scan_id:
-                    flat_stamp[cell] = scan_id
-                    n_free += 1
-                    old = flat_lo[cell]
-                    if old > l_min:
-                        value = max(old + l_miss, l_min)
-                        flat_lo[cell] = value
-                        if old >= l_occ and value < l_occ:
-                            _propagate(i, j, k, -1, 0, counts, offsets, dims)
-                    elif math.isnan(old):
-                        value = max(l_miss, l_min)
-                        flat_lo[cell] = value
-                        _propagate(i, j, k, int(value >= l_occ), 1, counts, offsets, dims)
-            elif entered:
-                break  # the arena is convex: a ray that left it never comes back
+            if not seen[cell >> 3] & (1 << (cell & 7)):
+                seen[cell >> 3] |= 1 << (cell & 7)
+                n_free += 1
+                old = flat_lo[cell]
+                delta = 0
+                if old > l_min:
+                    value = max(old + l_miss, l_min)
+                    flat_lo[cell] = value
+                    if old >= l_occ and value < l_occ:
+                        delta = -(1 << _OCC_SHIFT)
+                elif math.isnan(old):
+                    value = max(l_miss, l_min)
+                    flat_lo[cell] = value
+                    delta = 1 + (int(value >= l_occ) << _OCC_SHIFT)
+                if delta != 0:
+                    parent = ((i >> 1) * ny + (j >> 1)) * nz + (k >> 1)
+                    if parent != pend_parent:
+                        if pend_delta != 0:
+                            _propagate(pend_i, pend_j, pend_k, pend_delta, counts, offsets, dims)
+                        pend_parent, pend_i, pend_j, pend_k, pend_delta = parent, i, j, k, 0
+                    pend_delta += delta
             budget -= 1
             if budget <= 0:
                 break
             if tm0 < tm1:
                 if tm0 < tm2:
-                    c0 += s0
+                    i += s0
                     tm0 += td0
+                    cell += stride0
+                    if not 0 <= i < nx:
+                        break
                 else:
-                    c2 += s2
+                    k += s2
                     tm2 += td2
+                    cell += s2
+                    if not 0 <= k < nz:
+                        break
             elif tm1 < tm2:
-                c1 += s1
+                j += s1
                 tm1 += td1
+                cell += stride1
+                if not 0 <= j < ny:
+                    break
             else:
-                c2 += s2
+                k += s2
                 tm2 += td2
-            if c0 == e_key0 and c1 == e_key1 and c2 == e_key2:
+                cell += s2
+                if not 0 <= k < nz:
+                    break
+            if i == ei and j == ej and k == ek:
                 break
             if min(tm0, tm1, tm2) > length:
                 break
+        if pend_delta != 0:
+            _propagate(pend_i, pend_j, pend_k, pend_delta, counts, offsets, dims)
     stats[_ST_FREE] += n_free
 
 
@@ -405,10 +455,10 @@ class OctreeMap(OccupancyMap):
         self._offsets[0] = 0
         total = int(sum(sizes))
         self._log_odds = np.empty(self.shape, dtype=np.float32)
-        self._stamp = np.zeros(self.shape, dtype=np.uint8)
+        # One bit per leaf: updated in the current scan (cleared before each scan).
+        self._seen = np.zeros((self.num_cells + 7) // 8, dtype=np.uint8)
         self._counts = np.zeros(max(total, 1), dtype=np.int64)
 
-        self._scan_id = 0
         m = self.model
         self._consts = tuple(
             np.float32(v) for v in (m.log_hit, m.log_miss, m.log_min, m.log_max, m.log_occupancy)
@@ -430,25 +480,16 @@ class OctreeMap(OccupancyMap):
     def reset(self) -> None:
         """Forget everything: the map becomes all unknown."""
         self._log_odds.fill(np.nan)
-        self._stamp.fill(0)
         self._counts.fill(0)
-        self._scan_id = 0
         self.scans = 0
-
-    def _next_scan_id(self) -> int:
-        # Stamps are one byte: on wrap-around, forget the old stamps.
-        self._scan_id += 1
-        if self._scan_id > 255:
-            self._stamp.fill(0)
-            self._scan_id = 1
-        return self._scan_id
 
     def _insert(self, cloud: PointCloud) -> InsertStats:
         stats = np.zeros(5, dtype=np.int64)
+        self._seen.fill(0)
         l_hit, l_miss, l_min, l_max, l_occ = self._consts
         _insert_kernel(
             cloud.origin, cloud.points, cloud.hit, cloud.max_range, self.resolution,
-            self.key_lo, self._log_odds, self._stamp, self._next_scan_id(),
+            self.key_lo, self._log_odds, self._seen,
             l_hit, l_miss, l_min, l_max, l_occ, self._counts, self._offsets,
             self._dims, stats,
         )  # fmt: skip
@@ -525,7 +566,7 @@ class OctreeMap(OccupancyMap):
 
     def memory_bytes(self) -> int:
         """Memory the map's storage takes, bytes."""
-        arrays = (self._log_odds, self._stamp, self._counts, self._dims, self._offsets)
+        arrays = (self._log_odds, self._seen, self._counts, self._dims, self._offsets)
         return int(sum(a.nbytes for a in arrays))
 
     def to_octomap(self) -> Any:
