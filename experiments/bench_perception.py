@@ -16,7 +16,8 @@ Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pos
       scans into a new map (the map fills as it goes); ``insert_ms_3072`` is the 0.1 m case.
     * ``insert_steady_ms_3072``: the same scans again into the full map.
     * ``octomap_insert_ms_<rays>_<res>``: the same with the ``octomap`` backend (first 5 scans).
-    * ``label_us``, ``box_small_us`` (1 m cube), ``box_large_us`` (8 x 8 x 3 m),
+    * ``label_us``, ``box_small_us`` (1 m cube), ``box_medium_us`` (2 x 2 x 1 m),
+      ``box_large_us`` (8 x 8 x 3 m),
       ``box_clear_us`` (the early-exit yes/no test on the large box), ``window_us``
       (41 x 41 x 21 cells, level 0) and ``window_l1_us`` (21 x 21 x 11, level 1): one query
       on the full 0.1 m map, at points along the tour.
@@ -181,6 +182,10 @@ def _bench_queries(m: OccupancyMap, repeats: int) -> list[Metric]:
         "box_small_us": (
             "classify_box, 1 m cube",
             lambda n: m.classify_box(points[n % k] - 0.5, points[n % k] + 0.5),
+        ),
+        "box_medium_us": (
+            "classify_box, 2 x 2 x 1 m",
+            lambda n: m.classify_box(points[n % k] - (1, 1, 0.5), points[n % k] + (1, 1, 0.5)),
         ),
         "box_large_us": (
             "classify_box, 8 x 8 x 3 m",
