@@ -4,6 +4,7 @@ Subcommands hand everything after their name to the experiment's own parser, so
 ``uav-nav demo --help`` and ``uav-nav benchmark --help`` show each experiment's options:
 
 * ``uav-nav demo [...]``: fly the standard manoeuvres (``experiments.flight_demo``).
+* ``uav-nav evaluate [...]``: evaluate a policy on an env (``experiments.evaluate``).
 * ``uav-nav map [...]``: fly through a world of boxes and map it (``experiments.mapping_demo``).
 * ``uav-nav benchmark SECTION [...]``: time the hot paths (``experiments.benchmark``).
 """
@@ -17,6 +18,7 @@ from collections.abc import Callable
 __all__ = ["COMMANDS", "main"]
 
 COMMANDS: dict[str, tuple[str, str]] = {
+    "evaluate": ("experiments.evaluate", "evaluate a policy on the paper's cases or random seeds"),
     "demo": ("experiments.flight_demo", "fly the standard manoeuvres and print tracking figures"),
     "map": ("experiments.mapping_demo", "fly through a world of boxes and map it from the sensor"),
     "benchmark": ("experiments.benchmark", "time the simulator's hot paths"),
@@ -32,7 +34,7 @@ def _entry(module: str) -> Callable[..., int]:
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser: a required subcommand; what follows it is the experiment's."""
     parser = argparse.ArgumentParser(
-        prog="uav-nav", description="uav-nav-env experiments: demos and benchmarks."
+        prog="uav-nav", description="uav-nav-env experiments: evaluation, demos and benchmarks."
     )
     sub = parser.add_subparsers(title="commands", dest="command", required=True)
     for name, (_, help_text) in COMMANDS.items():

@@ -387,6 +387,13 @@ class SimWorld:
         points = pb.getContactPoints(bodyA=body, physicsClientId=self._cid)
         return [Contact(int(p[2]), tuple(p[5]), float(p[8]), float(p[9])) for p in points]
 
+    def touching_ids(self, body: int) -> list[int]:
+        """Ids of the bodies in contact with ``body`` after the last step (repeats possible).
+
+        The cheap form of ``touching`` for per-step checks: no validation, no objects.
+        """
+        return [p[2] for p in pb.getContactPoints(bodyA=body, physicsClientId=self._cid)]
+
     def touching(self, body: int) -> set[int]:
         """Ids of the bodies touching ``body`` after the last step."""
         return {c.other for c in self.contacts(body)}
@@ -475,3 +482,21 @@ class SimWorld:
                     body[first + n] = h[0]
                     fraction[first + n] = h[2]
         return fraction, body
+
+    def clearance(self, body: int, max_distance: float = 10.0, ignore: Sequence[int] = ()) -> float:
+        """Distance from ``body`` to the nearest other body (ground truth, for metrics).
+
+        The ground and the bodies in ``ignore`` are skipped (ground contact is judged apart).
+        Returns ``inf`` when nothing lies within ``max_distance`` metres.
+        """
+        c = self._cid
+        self._check_body(body)
+        skip = {body, self.ground_id, *ignore}
+        best = math.inf
+        for other in self._bodies:
+            if other in skip:
+                continue
+            points = pb.getClosestPoints(body, other, max_distance, physicsClientId=c)
+            for p in points:
+                best = min(best, max(float(p[8]), 0.0))
+        return best

@@ -1,0 +1,68 @@
+"""Benchmark of a whole env step: ``env`` section of ``experiments.benchmark``.
+
+``UavRestrictedArea-v0`` case 1.1, driven by the baseline for 150 decisions (15 s) after a reset;
+only ``env.step`` is timed, the policy is not.
+
+* ``step_ms``, ``realtime_factor``: the env's defaults (decisions at 10 Hz, 24 physics steps
+  each, the front depth camera and map update every second decision, 0.2 m map).
+* ``step_ms_sensor_10hz``, ``realtime_factor_sensor_10hz``: the same with the camera and map
+  at every decision (``sensor_every=1``).
+* ``step_ms_no_sensor``: physics, control, observation and reward only (a 1-pixel camera), the
+  floor under the two.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import gymnasium as gym
+
+import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments.bench_common import Metric, no_gc
+from policies import CognitionPolicy
+from uav_nav_env.sensors import DepthCameraConfig
+
+__all__ = ["bench_env"]
+
+DECISIONS = 150
+
+
+def _time_episode(kwargs: dict[str, Any]) -> tuple[float, float]:
+    """(wall seconds in env.step, simulated seconds) over one timed run."""
+    env = gym.make("UavRestrictedArea-v0", case="1.1", **kwargs)
+    try:
+        policy = CognitionPolicy(env.observation_space, env.action_space, seed=0)
+        obs, _ = env.reset(seed=0)
+        wall = 0.0
+        with no_gc():
+            for _ in range(DECISIONS):
+                action, _ = policy.predict(obs)
+                t0 = time.perf_counter()
+                obs, _, terminated, truncated, info = env.step(action)
+                wall += time.perf_counter() - t0
+                if terminated or truncated:
+                    break
+        return wall, float(info["sim_time"])
+    finally:
+        env.close()
+
+
+def bench_env(repeats: int) -> list[Metric]:
+    """Time env steps with the default sensing, sensing at 10 Hz, and no sensing."""
+    variants: dict[str, dict[str, Any]] = {
+        "": {},
+        "_sensor_10hz": {"sensor_every": 1},
+        "_no_sensor": {"rig": [DepthCameraConfig(width=1, height=1)]},
+    }
+    metrics = []
+    _time_episode({})  # compile or load every kernel first
+    for suffix, kwargs in variants.items():
+        step = Metric(f"step_ms{suffix}", "ms", f"env.step, case 1.1, {kwargs or 'defaults'}")
+        rtf = Metric(f"realtime_factor{suffix}", "x", "simulated s per wall s in env.step")
+        for _ in range(repeats):
+            wall, simulated = _time_episode(kwargs)
+            step.samples.append(wall / (simulated * 10.0) * 1e3)
+            rtf.samples.append(simulated / wall)
+        metrics += [step, rtf] if suffix != "_no_sensor" else [step]
+    return metrics

@@ -1,0 +1,389 @@
+"""Evaluate any policy on any env: the paper's cases or random seeds, as tables, files and plots.
+
+One evaluator for everything with a ``predict()`` (the rule-based baseline, a random policy,
+or a stable-baselines3 model), so every agent is measured on equal terms. Per episode it
+records the ground-truth path (from ``info``, never shown to the policy) and computes:
+
+* ``success``: the target reached within the time limit;
+* ``time_s``: simulated time to the target (NaN when not reached);
+* ``path_m``: length of the flown path, m;
+* ``ratio``: path length over the shortest path that keeps the 2 m margin around every zone
+  (a visibility graph over the extended zones' corners, with the climb spread along it);
+* ``min_zone_m``: minimum signed distance from the body to any zone, m (negative: intrusion);
+* ``in_zone_s``: time with the body inside a zone, s;
+* ``collisions``: episodes that ended in a collision or crash;
+* ``max_tilt_deg``: largest tilt, deg;
+* ``policy_ms``: wall time of one ``predict`` call, ms.
+
+Run ``python -m experiments.evaluate --help`` (or ``uav-nav evaluate --help``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import uav_nav_env  # noqa: F401  (registers the envs)
+from uav_nav_env.envs.registration import ENVS
+from uav_nav_env.geometry.planar import Rect, shortest_path_around
+from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN, TABLE_I
+
+__all__ = ["EpisodeResult", "evaluate", "main", "make_policy", "run_episode"]
+
+Predictor = Any
+
+
+@dataclass
+class EpisodeResult:
+    """One episode's figures (see the module docstring) and its path."""
+
+    label: str
+    seed: int
+    success: bool
+    time_s: float
+    path_m: float
+    shortest_m: float
+    ratio: float
+    min_zone_m: float
+    in_zone_s: float
+    collision: bool
+    max_tilt_deg: float
+    policy_ms: float
+    steps: int
+    end: str
+    scenario: dict[str, Any]
+    path: np.ndarray = field(repr=False)
+
+    def row(self) -> dict[str, Any]:
+        """The figures without the path, JSON-serialisable."""
+        d = asdict(self)
+        d.pop("path")
+        return d
+
+
+def shortest_safe_path(scenario: dict[str, Any], start: Sequence[float]) -> float:
+    """Length of the shortest path from ``start`` to the target keeping the safety margin."""
+    target = scenario["target"]
+    rects = [Rect(*z).inflate(SAFETY_MARGIN) for z in scenario.get("zones", [])]
+    # A start or target within a margin (a custom layout) is allowed the margin it has.
+    usable = [
+        r for r in rects
+        if not r.contains(start[0], start[1], strict=True)
+        and not r.contains(target[0], target[1], strict=True)
+    ]  # fmt: skip
+    flat, _ = shortest_path_around((start[0], start[1]), (target[0], target[1]), usable)
+    return math.hypot(flat, float(target[2]) - float(start[2]))
+
+
+def make_policy(spec: str, env: gym.Env[Any, Any], seed: int) -> Predictor:
+    """``baseline``, ``random`` or ``sb3:PATH`` as an object with SB3's ``predict``."""
+    if spec == "baseline":
+        from policies import CognitionPolicy
+
+        return CognitionPolicy(env.observation_space, env.action_space, seed=seed)
+    if spec == "random":
+        return _RandomPolicy(env.action_space, seed)
+    if spec.startswith("sb3:"):
+        return _load_sb3(spec[4:])
+    raise ValueError(f"unknown policy {spec!r}; use baseline, random or sb3:PATH")
+
+
+class _RandomPolicy:
+    def __init__(self, action_space: gym.Space[Any], seed: int) -> None:
+        self.space = action_space
+        self.space.seed(seed)
+
+    def predict(self, obs: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        return self.space.sample(), state
+
+
+def _load_sb3(path: str) -> Predictor:
+    try:
+        import stable_baselines3 as sb3
+    except ImportError as err:
+        raise ValueError("sb3:PATH needs stable-baselines3 (the 'learn' extra)") from err
+    if not Path(path).exists():
+        raise ValueError(f"no saved model at {path!r}")
+    errors = []
+    for algo in ("PPO", "SAC", "TD3", "A2C", "DDPG"):
+        try:
+            return getattr(sb3, algo).load(path, device="cpu")
+        except Exception as err:  # any failure: try the next algorithm
+            errors.append(f"{algo}: {err}")
+    raise ValueError(f"could not load {path!r} with any SB3 algorithm: {'; '.join(errors)}")
+
+
+def run_episode(
+    env: gym.Env[Any, Any], policy: Predictor, seed: int, label: str,
+    options: dict[str, Any] | None = None,
+) -> EpisodeResult:  # fmt: skip
+    """Run one episode to its end and compute its figures."""
+    obs, info = env.reset(seed=seed, options=options)
+    scenario = info["scenario"]
+    dt = 1.0 / env.unwrapped.decision_hz  # type: ignore[attr-defined]
+    path = [info["position"]]
+    min_zone, in_zone, max_tilt, policy_s, steps = info["zone_distance"], 0.0, info["tilt"], 0.0, 0
+    start = True
+    terminated = truncated = False
+    while not (terminated or truncated):
+        t0 = time.perf_counter()
+        action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
+        policy_s += time.perf_counter() - t0
+        start = False
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        path.append(info["position"])
+        min_zone = min(min_zone, info["zone_distance"])
+        in_zone += dt if info["intrusion"] else 0.0
+        max_tilt = max(max_tilt, info["tilt"])
+    p = np.asarray(path)
+    length = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+    shortest = shortest_safe_path(scenario, p[0]) if "zones" in scenario else math.nan
+    success = bool(info["is_success"])
+    end = next(
+        (k for k in ("is_success", "collision", "intrusion", "out_of_arena") if info.get(k)),
+        "time limit" if truncated else "other",
+    )
+    return EpisodeResult(
+        label=label, seed=seed, success=success, time_s=info["sim_time"] if success else math.nan,
+        path_m=length, shortest_m=shortest, ratio=length / shortest if success else math.nan,
+        min_zone_m=float(min_zone), in_zone_s=in_zone, collision=bool(info["collision"]),
+        max_tilt_deg=math.degrees(max_tilt), policy_ms=policy_s / max(steps, 1) * 1e3,
+        steps=steps, end="success" if end == "is_success" else end, scenario=scenario, path=p,
+    )  # fmt: skip
+
+
+def evaluate(
+    env_id: str, policy_spec: str, cases: Sequence[str] = (), seeds: int = 0,
+    seed_start: int = 0, progress: Callable[[str], None] | None = None, **env_kwargs: Any,
+) -> list[EpisodeResult]:  # fmt: skip
+    """Run the paper's ``cases`` (seed 0 each) or ``seeds`` random layouts."""
+    if bool(cases) == bool(seeds):
+        raise ValueError("give either cases or a number of seeds")
+    results = []
+    jobs: list[tuple[str, int, dict[str, Any]]] = (
+        [(c, seed_start, {"case": c}) for c in cases]
+        if cases
+        else [(f"seed {s}", s, {}) for s in range(seed_start, seed_start + seeds)]
+    )
+    for n, (label, seed, kwargs) in enumerate(jobs, 1):
+        env = gym.make(env_id, **kwargs, **env_kwargs)
+        try:
+            policy = make_policy(policy_spec, env, seed)
+            results.append(run_episode(env, policy, seed, label))
+        finally:
+            env.close()
+        if progress is not None:
+            r = results[-1]
+            progress(f"[{n}/{len(jobs)}] {label}: {r.end}, {r.steps} steps")
+    return results
+
+
+COLUMNS = (
+    ("label", "case", "{}"),
+    ("success", "success", "{}"),
+    ("time_s", "time [s]", "{:.1f}"),
+    ("path_m", "path [m]", "{:.1f}"),
+    ("ratio", "ratio", "{:.3f}"),
+    ("min_zone_m", "min zone [m]", "{:.2f}"),
+    ("in_zone_s", "in zone [s]", "{:.1f}"),
+    ("collision", "collision", "{}"),
+    ("max_tilt_deg", "max tilt [deg]", "{:.1f}"),
+    ("policy_ms", "policy [ms]", "{:.3f}"),
+)
+
+
+def format_table(results: list[EpisodeResult]) -> str:
+    """The per-episode table (one row per case or seed)."""
+    rows = [[fmt.format(getattr(r, key)) for key, _, fmt in COLUMNS] for r in results]
+    header = [title for _, title, _ in COLUMNS]
+    widths = [max(len(x) for x in col) for col in zip(header, *rows, strict=True)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
+    lines.append("-" * len(lines[0]))
+    lines += ["  ".join(c.rjust(w) for c, w in zip(row, widths, strict=True)) for row in rows]
+    return "\n".join(lines)
+
+
+def summary(results: list[EpisodeResult]) -> dict[str, Any]:
+    """Success rate, intrusions, collisions and means over the episodes; failures by seed."""
+    ok = [r for r in results if r.success]
+    return {
+        "episodes": len(results),
+        "success_rate": len(ok) / len(results) if results else math.nan,
+        "intrusions": sum(r.min_zone_m < 0 for r in results),
+        "collisions": sum(r.collision for r in results),
+        "mean_ratio": float(np.mean([r.ratio for r in ok])) if ok else math.nan,
+        "max_ratio": float(np.max([r.ratio for r in ok])) if ok else math.nan,
+        "mean_time_s": float(np.mean([r.time_s for r in ok])) if ok else math.nan,
+        "min_zone_m": float(min(r.min_zone_m for r in results)) if results else math.nan,
+        "failures": [
+            {"label": r.label, "seed": r.seed, "end": r.end} for r in results if not r.success
+        ],
+    }
+
+
+def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> list[Path]:
+    """Top-down and 3-D trajectory plots per episode, and one figure of all of them."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("evaluate: matplotlib is not installed (the 'viz' extra); no plots", file=sys.stderr)
+        return []
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def top_down(ax: Any, r: EpisodeResult) -> None:
+        for z in r.scenario.get("zones", []):
+            xmin, xmax, ymin, ymax = z
+            ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], "k--", lw=1)
+        ax.plot(r.path[:, 0], r.path[:, 1], "-", lw=1.6, color="tab:blue")
+        tx, ty, _ = r.scenario["target"]
+        ax.plot([tx], [ty], "*", ms=12, color="tab:red")
+        ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal",
+               title=f"{r.label}: {r.end}, ratio {r.ratio:.3f}")  # fmt: skip
+        ax.grid(True, alpha=0.3)
+
+    for r in results:
+        slug = r.label.replace(" ", "_").replace(".", "_")
+        fig, ax = plt.subplots(figsize=(6, 5))
+        top_down(ax, r)
+        path = directory / f"{title}_{slug}_xy.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+        fig = plt.figure(figsize=(7, 5))
+        ax3 = fig.add_subplot(projection="3d")
+        ax3.plot(r.path[:, 0], r.path[:, 1], r.path[:, 2], lw=1.5)
+        for z in r.scenario.get("zones", []):
+            xmin, xmax, ymin, ymax = z
+            top = max(3.0, float(r.path[:, 2].max()) + 1.0)
+            for x, y in ((xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)):
+                ax3.plot([x, x], [y, y], [0, top], "k--", lw=0.8)
+            ax3.plot(
+                [xmin, xmax, xmax, xmin, xmin],
+                [ymin, ymin, ymax, ymax, ymin],
+                [top] * 5,
+                "k--",
+                lw=0.8,
+            )
+        tx, ty, tz = r.scenario["target"]
+        ax3.scatter([tx], [ty], [tz], marker="*", s=120, color="tab:red")
+        ax3.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", title=f"{r.label} (3-D)")
+        path = directory / f"{title}_{slug}_3d.png"
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    if 1 < len(results) <= 9:
+        cols = 2 if len(results) <= 4 else 3
+        rows = math.ceil(len(results) / cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(6 * cols, 4.6 * rows), squeeze=False)
+        for ax, r in zip(axes.flat, results, strict=False):
+            top_down(ax, r)
+        for ax in list(axes.flat)[len(results) :]:
+            ax.axis("off")
+        fig.tight_layout()
+        path = directory / f"{title}_all.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The command-line parser."""
+    parser = argparse.ArgumentParser(
+        prog=prog or "python -m experiments.evaluate",
+        description="Evaluate a policy on an env over the paper's cases or random seeds.",
+    )
+    parser.add_argument("--env", default="UavRestrictedArea-v0", choices=sorted(ENVS))
+    parser.add_argument("--policy", default="baseline", help="baseline, random or sb3:PATH")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument(
+        "--cases", nargs="+", metavar="C", help=f"paper cases, e.g. {' '.join(TABLE_I)}"
+    )
+    which.add_argument("--seeds", type=int, metavar="N", help="N random layouts (seeds 0..N-1)")
+    parser.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
+    parser.add_argument("--json", type=Path, metavar="OUT", help="write results and summary")
+    parser.add_argument("--csv", type=Path, metavar="OUT", help="write one row per episode")
+    parser.add_argument("--plots", type=Path, metavar="DIR", help="write trajectory plots here")
+    return parser
+
+
+def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
+    """Run the evaluation; returns the process exit status."""
+    parser = build_parser(prog)
+    args = parser.parse_args(argv)
+    cases = args.cases if args.cases else ([] if args.seeds else list(TABLE_I))
+    if args.seeds is not None and args.seeds < 1:
+        parser.error(f"--seeds must be a positive count, got {args.seeds}")
+    for c in cases:
+        if c not in TABLE_I:
+            parser.error(f"unknown case {c!r}; the paper's cases are {sorted(TABLE_I)}")
+    for out in (args.json, args.csv):
+        if out is not None and not out.parent.is_dir():
+            parser.error(f"directory {str(out.parent)!r} does not exist")
+    try:
+        results = evaluate(
+            args.env, args.policy, cases, args.seeds or 0, args.seed_start,
+            progress=lambda line: print(line, file=sys.stderr, flush=True),
+        )  # fmt: skip
+    except ValueError as err:
+        parser.error(str(err))
+    title = "table_I" if cases else f"seeds_{args.seed_start}_{args.seed_start + len(results) - 1}"
+    print(f"\n{args.env}, policy {args.policy}\n")
+    print(format_table(results))
+    s = summary(results)
+    print(
+        f"\nsuccess {s['success_rate']:.0%} of {s['episodes']}, intrusions {s['intrusions']}, "
+        f"collisions {s['collisions']}, ratio mean {s['mean_ratio']:.3f} max {s['max_ratio']:.3f}, "
+        f"min zone distance {s['min_zone_m']:.2f} m"
+    )
+    for f in s["failures"]:
+        print(f"  failed: {f['label']} (seed {f['seed']}): {f['end']}")
+    if args.json is not None:
+        doc = {"env": args.env, "policy": args.policy, "summary": s,
+               "episodes": [r.row() for r in results]}  # fmt: skip
+        args.json.write_text(json.dumps(doc, indent=2, default=_jsonable) + "\n", encoding="utf-8")
+        print(f"wrote {args.json}")
+    if args.csv is not None:
+        with args.csv.open("w", newline="", encoding="utf-8") as fh:
+            rows = [r.row() for r in results]
+            writer = csv.DictWriter(fh, fieldnames=[k for k in rows[0] if k != "scenario"])
+            writer.writeheader()
+            for row in rows:
+                row.pop("scenario")
+                writer.writerow(row)
+        print(f"wrote {args.csv}")
+    if args.plots is not None:
+        for path in save_plots(results, args.plots, title):
+            print(f"wrote {path}")
+    return 0
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return str(value)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

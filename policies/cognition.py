@@ -1,0 +1,143 @@
+"""``CognitionPolicy``: the paper's rule-based cognition as an SB3-style predictor.
+
+It composes the behaviours (space awareness now; static and dynamic obstacle avoidance extend
+the same goal-then-waypoint flow) and turns the chosen goal into the env's action by the
+paper's next-waypoint rule. It reads observations only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from policies.observation import batch_size, decode, select
+from policies.space_awareness import SpaceAwareness, SpaceAwarenessMemory
+from policies.waypoints import axis_step, straight_step
+from uav_nav_env.geometry.planar import segment_rect_crossing
+
+__all__ = ["CognitionPolicy"]
+
+
+class CognitionPolicy:
+    """The paper's rule-based cognition (space awareness), from observations alone.
+
+    Args:
+        observation_space: The env's observation space (a ``Dict`` with ``state``, ``target``
+            and ``zones``).
+        action_space: The env's action space, ``Box(-1, 1, (3,))`` in waypoint mode.
+        seed: Seed of the random tie-breaks (case 1.1's two equal corners).
+        step: Next-waypoint step per axis, m (the paper's configurable step).
+        max_offset: The env's ``max_offset``, m: the action is the offset over it.
+        margin: Extension of each restricted area's box per axis, m (the paper: 2 m).
+        check_distance: Zones farther than this (from their extended box) are not checked, m.
+
+    ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``
+    takes one observation or a batch from a vector env; per-env memory is reset where
+    ``episode_start`` is true (and at the first call).
+
+    >>> import gymnasium as gym, uav_nav_env
+    >>> env = gym.make("UavRestrictedArea-v0", case="1.2")
+    >>> policy = CognitionPolicy(env.observation_space, env.action_space, seed=0)
+    >>> obs, _ = env.reset(seed=0)
+    >>> action, _ = policy.predict(obs)
+    >>> action.tolist()  # climb, and head for the corner of the extended zone at (3, 2)
+    [1.0, 1.0, 1.0]
+    >>> env.close()
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space[Any],
+        action_space: spaces.Space[Any],
+        seed: int | None = None,
+        step: float = 1.0,
+        max_offset: float = 1.0,
+        margin: float = 2.0,
+        check_distance: float = 5.0,
+    ) -> None:
+        if not isinstance(observation_space, spaces.Dict) or not {
+            "state",
+            "target",
+            "zones",
+        } <= set(observation_space.spaces):
+            raise ValueError(
+                "CognitionPolicy needs a Dict observation space with 'state', 'target' and "
+                f"'zones', got {observation_space}"
+            )
+        if not (isinstance(action_space, spaces.Box) and action_space.shape == (3,)):
+            raise ValueError(
+                f"CognitionPolicy needs a Box action space of shape (3,), got {action_space}"
+            )
+        for name, v in (("step", step), ("max_offset", max_offset)):
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number of metres, got {v!r}")
+        if step > max_offset:
+            raise ValueError(f"step ({step} m) cannot exceed the env's max_offset ({max_offset} m)")
+        self.observation_space = observation_space
+        self.action_space = action_space
+        self.step = float(step)
+        self.max_offset = float(max_offset)
+        self.space_awareness = SpaceAwareness(margin=margin, check_distance=check_distance)
+        self._seed = seed
+        self._rngs: list[np.random.Generator] = []
+        self._memories: list[SpaceAwarenessMemory] = []
+
+    def _reset_env(self, i: int) -> None:
+        while len(self._memories) <= i:
+            self._memories.append(SpaceAwarenessMemory())
+            # One stream per env index, all from the policy's seed.
+            seq = np.random.SeedSequence(self._seed, spawn_key=(len(self._rngs),))
+            self._rngs.append(np.random.default_rng(seq))
+        self._memories[i] = SpaceAwarenessMemory()
+
+    def reset(self) -> None:
+        """Forget every env's memory (the random streams continue)."""
+        for i in range(len(self._memories)):
+            self._memories[i] = SpaceAwarenessMemory()
+
+    def act(self, obs: Mapping[str, np.ndarray], i: int = 0) -> np.ndarray:
+        """The action for one env's observation."""
+        if i >= len(self._memories):
+            self._reset_env(i)
+        seen = decode(obs)
+        goal = self.space_awareness.goal(
+            seen.position, seen.target, seen.zones, self._memories[i], self._rngs[i]
+        )
+        offset = axis_step(seen.position, goal, self.step)
+        # The paper checks the next waypoint too: if the per-axis step would cut into an
+        # extended box, step straight towards the goal instead.
+        p, q = tuple(seen.position[:2]), tuple((seen.position + offset)[:2])
+        boxes = [self.space_awareness.extended(z, seen.target) for z in seen.zones]
+        if any(
+            segment_rect_crossing(p, q, b.inflate(-self.space_awareness.tolerance)) for b in boxes
+        ):
+            offset = straight_step(seen.position, goal, self.step)
+        return np.clip(offset / self.max_offset, -1.0, 1.0).astype(np.float32)
+
+    def predict(
+        self,
+        observation: Mapping[str, np.ndarray],
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """SB3's predictor interface: actions for one observation or a batch."""
+        n = batch_size(observation)
+        count = 1 if n is None else n
+        starts = (
+            np.ones(count, dtype=bool)
+            if episode_start is None
+            else np.asarray(episode_start, dtype=bool).reshape(-1)
+        )
+        if starts.shape[0] != count:
+            raise ValueError(f"episode_start has {starts.shape[0]} entries for {count} envs")
+        for i in range(count):
+            if i >= len(self._memories) or (episode_start is not None and starts[i]):
+                self._reset_env(i)
+        if n is None:
+            return self.act(observation, 0), state
+        return np.stack([self.act(select(observation, i), i) for i in range(n)]), state

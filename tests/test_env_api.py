@@ -1,0 +1,181 @@
+"""The Gymnasium contract of every registered env: checkers, determinism, vector envs,
+rendering, fresh-process registration, bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import uav_nav_env  # noqa: F401
+from uav_nav_env.envs.registration import ENVS
+
+ENV_IDS = sorted(ENVS)
+
+
+def _no_warnings(fn):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fn()
+    messages = [str(w.message) for w in caught]
+    assert not messages, messages
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasium_check_env_is_silent(env_id):
+    env = gym.make(env_id, render_mode="rgb_array").unwrapped
+    try:
+        _no_warnings(lambda: check_env(env, skip_render_check=False))
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_sb3_check_env_is_silent(env_id):
+    sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+    env = gym.make(env_id).unwrapped
+    try:
+        _no_warnings(lambda: sb3_checker.check_env(env, warn=True))
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_passive_checker_is_silent_on_make(env_id):
+    def run():
+        env = gym.make(env_id)
+        env.reset(seed=1)
+        for _ in range(3):
+            env.step(env.action_space.sample())
+        env.close()
+
+    _no_warnings(run)
+
+
+def _rollout(env, seed, steps):
+    obs, info = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    frames = [(obs, 0.0, False, False, info)]
+    for _ in range(steps):
+        out = env.step(env.action_space.sample())
+        frames.append(out)
+        if out[2] or out[3]:
+            break
+    return frames
+
+
+def _assert_same(a, b):
+    assert len(a) == len(b)
+    for (oa, ra, ta, ua, ia), (ob, rb, tb, ub, ib) in zip(a, b, strict=True):
+        for key in oa:
+            np.testing.assert_array_equal(oa[key], ob[key])
+        assert (ra, ta, ua) == (rb, tb, ub)
+        assert ia.keys() == ib.keys()
+        for key in ia:
+            assert ia[key] == ib[key] or (ia[key] != ia[key] and ib[key] != ib[key]), key
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_seeded_rollouts_of_two_instances_are_identical(env_id):
+    envs = [gym.make(env_id), gym.make(env_id)]
+    try:
+        a, b = (_rollout(e, seed=7, steps=40) for e in envs)
+        _assert_same(a, b)
+        c = _rollout(envs[0], seed=8, steps=5)  # another seed: another layout
+        assert c[0][4]["scenario"] != a[0][4]["scenario"]
+    finally:
+        for e in envs:
+            e.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_make_and_make_vec_agree_through_an_autoreset(env_id):
+    steps = 6
+    single = gym.make(env_id, max_episode_steps=steps)
+    vec = gym.make_vec(env_id, num_envs=1, vectorization_mode="sync", max_episode_steps=steps)
+    try:
+        rng = np.random.default_rng(0)
+        actions = rng.uniform(-1, 1, size=(2 * steps + 2, 3)).astype(np.float32)
+        obs, _ = single.reset(seed=3)
+        vobs, _ = vec.reset(seed=3)
+        pending_reset = False
+        for n, action in enumerate(actions):
+            for key in obs:
+                np.testing.assert_array_equal(vobs[key][0], obs[key], err_msg=f"step {n} {key}")
+            if pending_reset:
+                # Gymnasium's next-step autoreset: the vector env resets on this step.
+                obs, _ = single.reset()
+                reward, done = 0.0, False
+                pending_reset = False
+            else:
+                obs, reward, term, trunc, _ = single.step(action)
+                done = term or trunc
+                pending_reset = done
+            vobs, vreward, vterm, vtrunc, _ = vec.step(action[None])
+            assert float(vreward[0]) == reward and bool(vterm[0] or vtrunc[0]) == done
+    finally:
+        single.close()
+        vec.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_fresh_process_make_with_module_prefix(env_id):
+    code = (
+        "import gymnasium as gym\n"
+        f"env = gym.make('uav_nav_env:{env_id}')\n"
+        "obs, info = env.reset(seed=0)\n"
+        "print(sorted(obs))\n"
+        "env.close()\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "['local_map', 'obstacles', 'state', 'target', 'zones']" in out.stdout
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_rgb_array_render_is_headless_uint8(env_id):
+    env = gym.make(env_id, render_mode="rgb_array")
+    try:
+        env.reset(seed=0)
+        for _ in range(5):
+            env.step(np.array([1.0, 0.0, 1.0], dtype=np.float32))
+        frame = env.render()
+        assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+        assert frame.shape[0] >= 240 and frame.shape[1] >= 240
+        colours = {tuple(c) for c in frame.reshape(-1, 3)}
+        assert (0, 0, 0) in colours  # the target's asterisk
+        assert (200, 40, 40) in colours  # a zone's dashed outline
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_bad_actions(env_id):
+    env = gym.make(env_id)
+    try:
+        env.reset(seed=0)
+        for bad in ([np.nan, 0, 0], [0, np.inf, 0]):
+            with pytest.raises(ValueError, match="finite"):
+                env.step(np.array(bad, dtype=np.float32))
+        with pytest.raises(ValueError, match="shape"):
+            env.unwrapped.step(np.zeros(4))
+        # Finite values beyond the box are clipped, not rejected.
+        obs, *_ = env.unwrapped.step(np.array([50.0, -50.0, 3.0]))
+        assert all(np.all(np.isfinite(v)) for v in obs.values())
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_lifecycle(env_id):
+    env = gym.make(env_id).unwrapped
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(3, dtype=np.float32))
+    env.reset(seed=0)
+    env.close()
+    env.close()  # twice is fine

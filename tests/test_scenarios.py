@@ -1,0 +1,69 @@
+"""Restricted-area scenarios: the paper's Table I as data, random layouts, JSON replay."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from uav_nav_env.scenarios import TABLE_I, RestrictedAreaScenario, Zone, random_restricted_area
+from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN, _segment_hits_rect
+
+
+def test_table_i_is_the_papers():
+    rows = {c: (s.target, s.zones[0].as_tuple()) for c, s in TABLE_I.items()}
+    assert rows == {
+        "1.1": ((30.0, 0.0, 2.0), (10.0, 15.0, -4.0, 4.0)),
+        "1.2": ((10.0, 3.0, 2.0), (5.0, 15.0, -4.0, 0.0)),
+        "1.3": ((20.0, 8.0, 2.0), (10.0, 25.0, -4.0, 4.0)),
+        "1.4": ((25.0, 3.0, 2.0), (10.0, 15.0, -4.0, 4.0)),
+    }
+    assert all(s.start == (0.0, 0.0, 0.0) for s in TABLE_I.values())
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_random_layouts_are_feasible(seed):
+    s = random_restricted_area(np.random.default_rng(seed))
+    distance = math.hypot(s.target[0], s.target[1])
+    assert 15.0 <= distance <= 40.0 and 1.0 <= s.target[2] <= 4.0
+    assert 1 <= len(s.zones) <= 4
+    assert any(_segment_hits_rect((0, 0), s.target[:2], z) for z in s.zones)
+    for z in s.zones:
+        assert z.signed_distance(0, 0) > SAFETY_MARGIN + 1.0
+        assert z.signed_distance(*s.target[:2]) > SAFETY_MARGIN + 1.0
+    assert s.arena().contains(s.target) and s.arena().lo[2] < 0.0
+
+
+def test_same_seed_same_layout_and_json_round_trip():
+    a = random_restricted_area(np.random.default_rng(5))
+    b = random_restricted_area(np.random.default_rng(5))
+    assert a == b
+    assert RestrictedAreaScenario.from_dict(json.loads(json.dumps(a.to_dict()))) == a
+
+
+def test_zone_geometry():
+    z = Zone(10, 15, -4, 4)
+    assert z.signed_distance(0, 0) == 10.0 and z.signed_distance(12, 0) == -2.0
+    assert z.signed_distance(17, 7) == pytest.approx(math.hypot(2, 3))
+    assert z.inflate(2).as_tuple() == (8, 17, -6, 6)
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda: Zone(5, 5, 0, 1), "xmin < xmax"),
+        (lambda: Zone(0, 1, 2, -2), "ymin < ymax"),
+        (lambda: Zone(0, float("nan"), 0, 1), "finite"),
+        (lambda: Zone.of((1, 2, 3)), "xmin, xmax, ymin, ymax"),
+        (lambda: RestrictedAreaScenario((0, 0, 0), (5, 0, -1), ()), "below the ground"),
+        (lambda: RestrictedAreaScenario((0, 0), (5, 0, 1), ()), "start must be 3"),
+        (lambda: RestrictedAreaScenario.from_dict({"start": [0, 0, 0]}), "missing"),
+        (lambda: RestrictedAreaScenario.from_dict([1, 2]), "mapping"),
+        (lambda: random_restricted_area(np.random.default_rng(0), max_zones=0), "max_zones"),
+    ],
+)
+def test_bad_scenarios_raise(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()

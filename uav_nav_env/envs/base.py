@@ -1,0 +1,450 @@
+"""The one base every scenario env shares: it owns ``reset()`` and ``step()`` and their order.
+
+One step: action -> setpoint -> physics substeps (controller, rotor model, PyBullet, moving
+bodies) -> sensors -> map update -> observation -> named reward terms -> termination. A scenario
+subclass supplies its scene, its scenario observation (zones, obstacle tracks), and its extra
+reward terms and termination reasons; it never touches the loop.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from uav_nav_env.control import LeeController
+from uav_nav_env.flight import Multirotor
+from uav_nav_env.geometry import AABB, wrap_angle
+from uav_nav_env.mapping import OccupancyMap, make_map
+from uav_nav_env.sensors import DepthCameraConfig, Odometry, OdometryNoise, SensorRig
+from uav_nav_env.sim import SimConfig, SimWorld
+from uav_nav_env.state import Setpoint, VehicleState
+from uav_nav_env.vehicle import get_vehicle
+
+__all__ = ["ACTION_MODES", "YAW_MODES", "RewardWeights", "StepEvents", "UavNavEnv"]
+
+ACTION_MODES = ("waypoint", "velocity")
+YAW_MODES = ("travel", "fixed")
+
+POSITION_BOUND = 1000.0
+"""Bound of every position-like observation, m (arenas are far smaller)."""
+VELOCITY_BOUND = 50.0
+"""Bound of the velocity observations, m/s."""
+RATE_BOUND = 50.0
+"""Bound of the body-rate observations, rad/s."""
+CRASH_TILT = math.pi / 2
+"""Tilt beyond which the vehicle counts as crashed, rad."""
+TAKEOFF_HEIGHT = 0.1
+"""Height above its resting height at which the vehicle counts as airborne, m."""
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the named reward terms (each term is reported in ``info``).
+
+    Attributes:
+        progress: Per metre of distance to the target gained (potential-based shaping).
+        goal: Bonus on reaching the target.
+        intrusion: Penalty per step with the body inside a restricted zone.
+        collision: Penalty on a collision or crash.
+        time: Penalty per step.
+        smoothness: Penalty per unit squared change of the action between steps.
+    """
+
+    progress: float = 1.0
+    goal: float = 10.0
+    intrusion: float = 10.0
+    collision: float = 10.0
+    time: float = 0.01
+    smoothness: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("progress", "goal", "intrusion", "collision", "time", "smoothness"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"reward weight {name} must be a finite number >= 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class StepEvents:
+    """What happened in a step, from ground truth: the input to rewards and termination."""
+
+    success: bool
+    collision: bool
+    crash: bool
+    out_of_arena: bool
+    intrusion: bool
+    distance: float
+    zone_distance: float
+
+
+def _check_choice(name: str, value: object, choices: Sequence[str]) -> str:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
+    return str(value)
+
+
+def _check_positive(name: str, value: object) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+    return v
+
+
+class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
+    """Base of the UAV navigation envs (see the module docstring for the step order).
+
+    Subclasses implement ``_build_scene``, ``_zone_observation`` (and may override
+    ``_obstacle_observation``, ``_zone_distance``, ``_extra_terms``, ``_draw``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 (Gymnasium's)
+
+    def __init__(
+        self,
+        *,
+        vehicle: str = "firefly",
+        action_mode: str = "waypoint",
+        yaw_mode: str = "travel",
+        max_offset: float = 1.0,
+        max_speed: float = 2.0,
+        decision_hz: float = 10.0,
+        physics_hz: float = 240.0,
+        rig: str | Sequence[DepthCameraConfig] = "front",
+        sensor_every: int = 1,
+        map_resolution: float = 0.2,
+        map_backend: str = "octree",
+        map_window: tuple[float, float, float] | None = None,
+        goal_radius: float = 0.3,
+        max_zones: int = 4,
+        max_obstacles: int = 1,
+        obstacle_history: int = 5,
+        odometry_noise: OdometryNoise | None = None,
+        reward_weights: RewardWeights | None = None,
+        terminate_on_intrusion: bool = True,
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__()
+        self.vehicle = get_vehicle(vehicle)
+        self.action_mode = _check_choice("action_mode", action_mode, ACTION_MODES)
+        self.yaw_mode = _check_choice("yaw_mode", yaw_mode, YAW_MODES)
+        self.max_offset = _check_positive("max_offset", max_offset)
+        self.max_speed = _check_positive("max_speed", max_speed)
+        self.decision_hz = _check_positive("decision_hz", decision_hz)
+        self.goal_radius = _check_positive("goal_radius", goal_radius)
+        for name, value in (("max_zones", max_zones), ("max_obstacles", max_obstacles),
+                            ("obstacle_history", obstacle_history),
+                            ("sensor_every", sensor_every)):  # fmt: skip
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"{name} must be a positive int, got {value!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self.max_zones, self.max_obstacles = max_zones, max_obstacles
+        self.obstacle_history = obstacle_history
+        self.sim_config = SimConfig(physics_hz=physics_hz)
+        self.substeps = round(self.sim_config.physics_hz / self.decision_hz)
+        if self.substeps < 1 or abs(self.substeps / physics_hz - 1 / decision_hz) > 1e-9:
+            raise ValueError(
+                f"physics_hz ({physics_hz}) must be a whole multiple of decision_hz ({decision_hz})"
+            )
+        self.rig = SensorRig(rig)
+        self.sensor_every = sensor_every
+        self.map_backend = map_backend
+        self.map_resolution = float(map_resolution)
+        make_map(((0, 0, 0), (1, 1, 1)), self.map_resolution, map_backend)  # validate early
+        if map_window is None:
+            h = self.max_offset + 1.0
+            map_window = (h, h, 1.0)
+        half = tuple(_check_positive("map_window", v) for v in map_window)
+        if len(half) != 3:
+            raise ValueError(f"map_window must be 3 half extents, m, got {map_window!r}")
+        self.window_shape = tuple(2 * math.ceil(v / self.map_resolution) + 1 for v in half)
+        self.odometry_noise = odometry_noise
+        self.weights = reward_weights if reward_weights is not None else RewardWeights()
+        self.terminate_on_intrusion = bool(terminate_on_intrusion)
+
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        n_window = int(np.prod(self.window_shape))
+        p, v, r = POSITION_BOUND, VELOCITY_BOUND, RATE_BOUND
+        state_lo = np.array([-p] * 3 + [-v] * 3 + [-1.0] * 4 + [-r] * 3, dtype=np.float32)
+        self._obs_boxes: dict[str, spaces.Box] = {}
+        self.observation_space = spaces.Dict(  # type: ignore[assignment]
+            {
+                "state": spaces.Box(state_lo, -state_lo, dtype=np.float32),
+                "target": spaces.Box(-p, p, shape=(3,), dtype=np.float32),
+                "local_map": spaces.Box(-1.0, 1.0, shape=(n_window,), dtype=np.float32),
+                "zones": spaces.Box(-p, p, shape=(self.max_zones * 5,), dtype=np.float32),
+                "obstacles": spaces.Box(
+                    -p, p, shape=(self.max_obstacles * self.obstacle_history * 4,),
+                    dtype=np.float32,
+                ),
+            }
+        )  # fmt: skip
+
+        self._obs_boxes = dict(self.observation_space.spaces)  # type: ignore[attr-defined]
+        self.world: SimWorld | None = None
+        self.uav: Multirotor | None = None
+        self.map: OccupancyMap | None = None
+        self.arena: AABB | None = None
+        self.target = np.zeros(3)
+        self._prev_action = np.zeros(3, dtype=np.float32)
+        self._prev_distance = 0.0
+        self._airborne = False
+        self._trail: list[tuple[float, float, float]] = []
+        self._steps = 0
+
+    # -- hooks for scenarios -------------------------------------------------------------------
+
+    def _build_scene(
+        self, world: SimWorld, options: dict[str, Any] | None
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
+        """Add the scenario's bodies; return (start, target, arena, JSON-serialisable scenario)."""
+        raise NotImplementedError
+
+    def _zone_observation(self, position: np.ndarray) -> np.ndarray:
+        """(max_zones, 5) zone block relative to ``position``."""
+        return np.zeros((self.max_zones, 5))
+
+    def _obstacle_observation(self, position: np.ndarray) -> np.ndarray:
+        """(max_obstacles, obstacle_history, 4) obstacle tracks relative to ``position``."""
+        return np.zeros((self.max_obstacles, self.obstacle_history, 4))
+
+    def _zone_distance(self, position: np.ndarray) -> float:
+        """Signed horizontal distance from the body to the nearest zone, m (inf: none)."""
+        return math.inf
+
+    def _advance_scene(self, dt: float) -> None:
+        """Move the scenario's moving bodies by one physics step."""
+
+    def _draw(self, canvas: Any) -> None:
+        """Draw the scenario on the top-down canvas."""
+
+    # -- Gymnasium API -------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Start an episode; ``info["scenario"]`` replays it via ``options={"scenario": ...}``."""
+        super().reset(seed=seed)
+        if self.world is None:
+            self.world = SimWorld(self.sim_config)
+        else:
+            self.world.reset()
+        start, target, arena, scenario = self._build_scene(self.world, options)
+        self.arena, self.target = arena, np.asarray(target, dtype=np.float64)
+        feet = np.asarray(start, dtype=np.float64)
+        cog = feet + np.array([0.0, 0.0, self.vehicle.rest_height])
+        yaw = math.atan2(self.target[1] - cog[1], self.target[0] - cog[0])
+        noise_rng = None
+        if self.odometry_noise is not None:
+            noise_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
+        odometry = Odometry(self.odometry_noise, noise_rng)
+        controller = LeeController(self.vehicle, gravity=self.sim_config.gravity)
+        self.uav = Multirotor(self.world, self.vehicle, cog, yaw, controller, odometry)
+        self.uav.reset(cog, yaw, rotor_speed=None)
+        self.map = make_map(arena, self.map_resolution, self.map_backend)
+        self._setpoint_yaw = yaw
+        self._airborne = False
+        self._prev_action = np.zeros(3, dtype=np.float32)
+        self._steps = 0
+        state = self.uav.state()
+        self._sense()
+        self._prev_distance = float(np.linalg.norm(self.target - self._true_position()))
+        self._trail = [tuple(self._true_position())]
+        info = self._info(self._events(state, collision=False), {})
+        info["scenario"] = scenario
+        return self._observation(state), info
+
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        """One decision period: see the module docstring for the order."""
+        if self.uav is None or self.world is None:
+            raise RuntimeError("call reset() before step()")
+        act = self._check_action(action)
+        setpoint = self._setpoint(act)
+        collision = False
+        world, uav, body = self.world, self.uav, self.uav.body
+        for _ in range(self.substeps):
+            uav.act(setpoint)
+            self._advance_scene(world.dt)
+            world.step()
+            collision = collision or self._collided(body)
+        state = uav.state()
+        self._steps += 1
+        if self._steps % self.sensor_every == 0:
+            self._sense()
+        self._trail.append(tuple(self._true_position()))
+        events = self._events(state, collision)
+        terms = self._reward_terms(events, act)
+        reward = float(sum(terms.values()))
+        terminated = bool(
+            events.success or events.collision or events.crash or events.out_of_arena
+            or (events.intrusion and self.terminate_on_intrusion)
+        )  # fmt: skip
+        self._prev_action = act
+        self._prev_distance = events.distance
+        return self._observation(state), reward, terminated, False, self._info(events, terms)
+
+    def render(self) -> np.ndarray | None:
+        """A top-down ``rgb_array`` image: the arena, the scenario, the target and the path."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        from uav_nav_env.envs.raster import Canvas
+
+        if self.arena is None:
+            raise RuntimeError("call reset() before render()")
+        lo, hi = self.arena.lo, self.arena.hi
+        canvas = Canvas(480, 480, (lo[0], hi[0], lo[1], hi[1]))
+        self._draw(canvas)
+        if len(self._trail) > 1:
+            canvas.polyline([p[:2] for p in self._trail], (30, 90, 200), width=2)
+        canvas.marker(tuple(self.target[:2]), (0, 0, 0), size_px=11, kind="asterisk")
+        x, y, _ = self._trail[-1]
+        canvas.circle((x, y), self.vehicle.radius, (30, 90, 200))
+        return canvas.image
+
+    def close(self) -> None:
+        """Release the PyBullet client; closing twice is fine."""
+        if self.world is not None:
+            self.world.close()
+        self.world, self.uav, self.map = None, None, None
+
+    # -- the loop's parts ----------------------------------------------------------------------
+
+    def _check_action(self, action: np.ndarray) -> np.ndarray:
+        try:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be 3 numbers in [-1, 1], got {action!r}") from None
+        if a.shape != (3,):
+            raise ValueError(f"action must have shape (3,), got {np.shape(action)}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        # Finite out-of-range actions are clipped to the box, as the docstring says.
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+    def _true_position(self) -> np.ndarray:
+        assert self.world is not None and self.uav is not None
+        return np.asarray(self.world.pose(self.uav.body)[0], dtype=np.float64)
+
+    def _setpoint(self, action: np.ndarray) -> Setpoint:
+        assert self.uav is not None
+        state = self.uav.state()
+        p = np.asarray(state.position)
+        if self.action_mode == "waypoint":
+            offset = action.astype(np.float64) * self.max_offset
+            direction = offset[:2]
+        else:
+            velocity = action.astype(np.float64) * self.max_speed
+            direction = velocity[:2]
+        if self.yaw_mode == "travel" and float(np.hypot(*direction)) > 0.05:
+            self._setpoint_yaw = math.atan2(direction[1], direction[0])
+        yaw = wrap_angle(self._setpoint_yaw)
+        if self.action_mode == "waypoint":
+            return Setpoint.hold_position(tuple(p + offset), yaw=yaw)
+        return Setpoint.track_velocity(tuple(velocity), yaw=yaw)
+
+    def _sense(self) -> None:
+        assert self.world is not None and self.uav is not None and self.map is not None
+        pos, orn = self.world.pose(self.uav.body)
+        for cloud in self.rig.capture(self.world, pos, orn, exclude=(self.uav.body,)):
+            self.map.insert(cloud)
+
+    def _collided(self, body: int) -> bool:
+        assert self.world is not None
+        if not self._airborne:
+            z = self.world.pose(body)[0][2]
+            self._airborne = z > self.vehicle.rest_height + TAKEOFF_HEIGHT
+        ground = self.world.ground_id
+        return any(o != ground or self._airborne for o in self.world.touching_ids(body))
+
+    def _events(self, state: VehicleState, collision: bool) -> StepEvents:
+        p = self._true_position()
+        orn = self.world.pose(self.uav.body)[1] if self.world and self.uav else (0, 0, 0, 1)
+        distance = float(np.linalg.norm(self.target - p))
+        finite = bool(np.all(np.isfinite(p))) and all(math.isfinite(v) for v in orn)
+        crash = not finite or _tilt(orn) > CRASH_TILT
+        zone_distance = self._zone_distance(p)
+        assert self.arena is not None
+        return StepEvents(
+            success=finite and distance <= self.goal_radius,
+            collision=collision,
+            crash=crash,
+            out_of_arena=not (finite and self.arena.contains(tuple(p.tolist()))),
+            intrusion=zone_distance < 0.0,
+            distance=distance if finite else math.inf,
+            zone_distance=zone_distance,
+        )
+
+    def _reward_terms(self, events: StepEvents, action: np.ndarray) -> dict[str, float]:
+        w = self.weights
+        progress = self._prev_distance - events.distance if math.isfinite(events.distance) else 0.0
+        change = action - self._prev_action
+        return {
+            "reward_progress": w.progress * progress,
+            "reward_goal": w.goal if events.success else 0.0,
+            "reward_intrusion": -w.intrusion if events.intrusion else 0.0,
+            "reward_collision": -w.collision if (events.collision or events.crash) else 0.0,
+            "reward_time": -w.time,
+            "reward_smoothness": -w.smoothness * float(change @ change),
+        }
+
+    def _observation(self, state: VehicleState) -> dict[str, np.ndarray]:
+        assert self.map is not None
+        p = np.asarray(state.position, dtype=np.float64)
+        vec = np.concatenate([state.position, state.velocity, state.orientation, state.body_rates])
+        window = self.map.window(p, self.window_shape)
+        space = self._obs_boxes
+        obs = {
+            "state": vec,
+            "target": self.target - p,
+            "zones": self._zone_observation(p).reshape(-1),
+            "obstacles": self._obstacle_observation(p).reshape(-1),
+        }
+        # Keep every value inside its box; a non-finite state ends the episode (a crash).
+        out = {
+            key: np.clip(np.nan_to_num(v, nan=0.0), space[key].low, space[key].high).astype(
+                np.float32
+            )
+            for key, v in obs.items()
+        }
+        out["local_map"] = window.reshape(-1).astype(np.float32)
+        return out
+
+    def _info(self, events: StepEvents, terms: dict[str, float]) -> dict[str, Any]:
+        assert self.world is not None and self.uav is not None
+        info: dict[str, Any] = {
+            "sim_time": self.world.time,
+            "distance_to_target": events.distance,
+            "zone_distance": events.zone_distance,
+            "intrusion": events.intrusion,
+            "collision": events.collision or events.crash,
+            "crash": events.crash,
+            "out_of_arena": events.out_of_arena,
+            "min_clearance": self.world.clearance(self.uav.body),
+            "is_success": events.success,
+            # Ground truth for metrics only; never part of the observation.
+            "position": tuple(self._true_position().tolist()),
+            "tilt": _tilt(self.world.pose(self.uav.body)[1]),
+        }
+        info.update(terms)
+        return info
+
+
+def _tilt(q: Sequence[float]) -> float:
+    x, y = float(q[0]), float(q[1])
+    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))

@@ -1,0 +1,172 @@
+"""``UavRestrictedArea-v0``: reach a target without entering known restricted areas."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from uav_nav_env.envs.base import UavNavEnv
+from uav_nav_env.geometry import AABB
+from uav_nav_env.scenarios.restricted_area import (
+    SAFETY_MARGIN,
+    TABLE_I,
+    RestrictedAreaScenario,
+    Zone,
+    random_restricted_area,
+)
+from uav_nav_env.sim import SimWorld
+
+__all__ = ["UavRestrictedAreaEnv"]
+
+
+class UavRestrictedAreaEnv(UavNavEnv):
+    """Fly from a start on the ground to a 3-D target without entering restricted areas.
+
+    ## Description
+    The paper's space-awareness scenario (Li, He, Tiwari, section IV-A): restricted areas are
+    vertical prisms over ``[xmin, xmax] x [ymin, ymax]`` whose size and position the UAV knows
+    in advance. A firefly hexacopter (RotorS parameters) flies under Lee's geometric controller
+    on PyBullet; every step also renders the forward depth camera and updates the occupancy map,
+    which starts all unknown and is never given to the policy in advance.
+
+    ## Action Space
+    ``Box(-1, 1, (3,), float32)``. With ``action_mode="waypoint"`` (default) the action is a
+    waypoint offset from the current position, scaled by ``max_offset`` metres per axis, that
+    the controller tracks in position mode; with ``"velocity"`` it is a velocity scaled by
+    ``max_speed``. Finite actions outside the box are clipped; NaN or infinite actions raise
+    ``ValueError``. ``yaw_mode="travel"`` (default) faces the direction of travel so the front
+    camera looks ahead; ``"fixed"`` keeps the initial heading (towards the target).
+
+    ## Observation Space
+    A ``Dict`` of flat float32 boxes (SB3's ``MultiInputPolicy`` takes it as is):
+
+    | key | shape | meaning | unit | bounds |
+    | --- | --- | --- | --- | --- |
+    | ``state`` | (13,) | position, velocity, quaternion, body rates (1) | m, m/s, -, rad/s | (2) |
+    | ``target`` | (3,) | target minus position | m | +-1000 |
+    | ``local_map`` | (nx * ny * nz,) | map labels around the UAV (3) | - | [-1, 1] |
+    | ``zones`` | (max_zones * 5,) | restricted areas relative to the UAV (4) | m, - | +-1000 |
+    | ``obstacles`` | (max_obstacles * history * 4,) | obstacle tracks, zeros here | m, s | +-1000 |
+
+    (1) From odometry; world-frame velocity, quaternion (x, y, z, w), body-frame rates.
+    (2) +-1000 m, +-50 m/s, +-1, +-50 rad/s.
+    (3) A world-axis-aligned window, C order over (x, y, z): -1 unknown, 0 free, 1 occupied.
+    (4) Per zone (xmin - x, xmax - x, ymin - y, ymax - y, valid), padded with zeros.
+
+    The window covers +-(max_offset + 1) m horizontally and +-1 m vertically by default
+    (``map_window``) at ``map_resolution`` (0.2 m): 21 x 21 x 11 cells.
+
+    ## Rewards
+    Named terms, each in ``info``: ``reward_progress`` (distance to the target gained, m, times
+    ``progress``), ``reward_goal`` (+``goal`` on success), ``reward_intrusion`` (-``intrusion``
+    while the body is inside a zone), ``reward_collision`` (-``collision`` on a collision or
+    crash), ``reward_time`` (-``time`` per step), ``reward_smoothness`` (-``smoothness`` times the
+    squared change of the action). Weights: ``reward_weights=RewardWeights(...)``.
+
+    ## Starting State
+    Standing on the ground at ``start`` (default (0, 0, 0)), level, facing the target, rotors
+    at hover speed.
+
+    ## Episode End
+    Terminated: within ``goal_radius`` (0.3 m) of the target (``info["is_success"]``); the body
+    enters a zone (unless ``terminate_on_intrusion=False``); a collision (any contact except
+    resting on the ground before take-off); a crash (tilt beyond 90 deg or a non-finite state);
+    leaving the arena (the layout's bounds plus 10 m). Truncated: the time limit only
+    (``max_episode_steps`` = 1200, 120 s).
+
+    ## Arguments
+    ``case`` ("1.1" to "1.4", the paper's Table I), or ``target=(x, y, z)`` with
+    ``zones=[(xmin, xmax, ymin, ymax), ...]`` (up to ``max_zones``, default 4; an empty list is
+    allowed) and ``start``; with neither, every reset draws a layout from ``np_random`` (1 to
+    ``max_zones`` zones across the straight path, the target 15-40 m away, always feasible).
+    ``reset(options={"scenario": info["scenario"]})`` replays an episode. The base arguments
+    (``vehicle``, ``action_mode``, ``yaw_mode``, ``max_offset``, ``max_speed``, ``decision_hz``,
+    ``physics_hz``, ``rig``, ``map_resolution``, ``map_backend``, ``map_window``,
+    ``goal_radius``, ``odometry_noise``, ``reward_weights``, ``terminate_on_intrusion``,
+    ``render_mode``) are documented on ``UavNavEnv``.
+
+    ## Version History
+    * v0: first release.
+
+    >>> import gymnasium as gym
+    >>> import uav_nav_env
+    >>> env = gym.make("UavRestrictedArea-v0", case="1.2")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs["zones"][:5].tolist()  # (xmin - x, xmax - x, ymin - y, ymax - y, valid)
+    [5.0, 15.0, -4.0, 0.0, 1.0]
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    >>> round(info["sim_time"], 3), terminated
+    (0.1, False)
+    >>> env.close()
+    """
+
+    def __init__(
+        self,
+        case: str | None = None,
+        target: Sequence[float] | None = None,
+        zones: Sequence[Sequence[float]] | None = None,
+        start: Sequence[float] = (0.0, 0.0, 0.0),
+        sensor_every: int = 2,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(sensor_every=sensor_every, **kwargs)
+        self.fixed: RestrictedAreaScenario | None = None
+        if case is not None:
+            if target is not None or zones is not None:
+                raise ValueError("give either case or target and zones, not both")
+            if case not in TABLE_I:
+                raise ValueError(f"unknown case {case!r}; the paper's cases are {sorted(TABLE_I)}")
+            self.fixed = TABLE_I[case]
+        elif target is not None or zones is not None:
+            if target is None or zones is None:
+                raise ValueError("a custom layout needs both target and zones")
+            self.fixed = RestrictedAreaScenario(
+                tuple(start),  # type: ignore[arg-type]
+                tuple(target),  # type: ignore[arg-type]
+                tuple(Zone.of(z) for z in zones),
+            )
+        if self.fixed is not None and len(self.fixed.zones) > self.max_zones:
+            raise ValueError(
+                f"{len(self.fixed.zones)} zones but max_zones is {self.max_zones}; raise max_zones"
+            )
+        self.scenario: RestrictedAreaScenario | None = None
+
+    def _build_scene(
+        self, world: SimWorld, options: dict[str, Any] | None
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
+        if options and "scenario" in options:
+            scenario = RestrictedAreaScenario.from_dict(options["scenario"])
+            if len(scenario.zones) > self.max_zones:
+                raise ValueError(f"{len(scenario.zones)} zones but max_zones is {self.max_zones}")
+        elif self.fixed is not None:
+            scenario = self.fixed
+        else:
+            scenario = random_restricted_area(self.np_random, self.max_zones)
+        self.scenario = scenario
+        return scenario.start, scenario.target, scenario.arena(), scenario.to_dict()
+
+    def _zone_observation(self, position: np.ndarray) -> np.ndarray:
+        out = np.zeros((self.max_zones, 5))
+        assert self.scenario is not None
+        x, y = float(position[0]), float(position[1])
+        for n, z in enumerate(self.scenario.zones):
+            out[n] = (z.xmin - x, z.xmax - x, z.ymin - y, z.ymax - y, 1.0)
+        return out
+
+    def _zone_distance(self, position: np.ndarray) -> float:
+        assert self.scenario is not None
+        if not self.scenario.zones:
+            return math.inf
+        x, y = float(position[0]), float(position[1])
+        nearest = min(z.signed_distance(x, y) for z in self.scenario.zones)
+        return nearest - self.vehicle.radius
+
+    def _draw(self, canvas: Any) -> None:
+        assert self.scenario is not None
+        for z in self.scenario.zones:
+            canvas.rect(z.xmin, z.xmax, z.ymin, z.ymax, (200, 40, 40), width=2, dash=8)
+            m = z.inflate(SAFETY_MARGIN)
+            canvas.rect(m.xmin, m.xmax, m.ymin, m.ymax, (235, 170, 170), width=1, dash=4)

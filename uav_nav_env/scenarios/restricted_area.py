@@ -1,0 +1,259 @@
+"""The restricted-area scenario: known no-fly zones between a start and a target.
+
+A zone is a vertical prism over ``[xmin, xmax] x [ymin, ymax]`` (all heights), known to the UAV
+in advance. The paper's Table I cases are data here; random layouts are drawn from a generator
+the env passes (its ``np_random``). A scenario is JSON-serialisable so that any episode can be
+replayed exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uav_nav_env.geometry.aabb import AABB
+
+__all__ = [
+    "TABLE_I",
+    "RestrictedAreaScenario",
+    "Zone",
+    "random_restricted_area",
+]
+
+SAFETY_MARGIN = 2.0
+"""The paper's extension of each zone's bounding box per axis, m."""
+
+
+def _finite(name: str, value: object) -> float:
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def _point(name: str, value: Sequence[float]) -> tuple[float, float, float]:
+    try:
+        items = list(value)
+    except TypeError:
+        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}") from None
+    if len(items) != 3:
+        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}")
+    x, y, z = (_finite(f"{name}[{i}]", v) for i, v in enumerate(items))
+    return (x, y, z)
+
+
+@dataclass(frozen=True)
+class Zone:
+    """A restricted area: the vertical prism over ``[xmin, xmax] x [ymin, ymax]``, m."""
+
+    xmin: float
+    xmax: float
+    ymin: float
+    ymax: float
+
+    def __post_init__(self) -> None:
+        for name in ("xmin", "xmax", "ymin", "ymax"):
+            object.__setattr__(self, name, _finite(f"zone {name}", getattr(self, name)))
+        if not self.xmin < self.xmax:
+            raise ValueError(f"zone needs xmin < xmax, got xmin={self.xmin} xmax={self.xmax}")
+        if not self.ymin < self.ymax:
+            raise ValueError(f"zone needs ymin < ymax, got ymin={self.ymin} ymax={self.ymax}")
+
+    @classmethod
+    def of(cls, value: Zone | Sequence[float]) -> Zone:
+        """A zone from itself or from ``(xmin, xmax, ymin, ymax)``."""
+        if isinstance(value, Zone):
+            return value
+        try:
+            xmin, xmax, ymin, ymax = value
+        except (TypeError, ValueError):
+            raise ValueError(f"a zone is (xmin, xmax, ymin, ymax), got {value!r}") from None
+        return cls(xmin, xmax, ymin, ymax)
+
+    def as_tuple(self) -> tuple[float, float, float, float]:
+        """``(xmin, xmax, ymin, ymax)``."""
+        return (self.xmin, self.xmax, self.ymin, self.ymax)
+
+    def inflate(self, margin: float) -> Zone:
+        """The zone grown by ``margin`` metres on every side."""
+        return Zone(self.xmin - margin, self.xmax + margin, self.ymin - margin, self.ymax + margin)
+
+    def contains(self, x: float, y: float) -> bool:
+        """Whether the point lies in the closed zone."""
+        return self.xmin <= x <= self.xmax and self.ymin <= y <= self.ymax
+
+    def signed_distance(self, x: float, y: float) -> float:
+        """Horizontal distance from a point to the zone's boundary, negative inside, m."""
+        dx = max(self.xmin - x, 0.0, x - self.xmax)
+        dy = max(self.ymin - y, 0.0, y - self.ymax)
+        if dx > 0.0 or dy > 0.0:
+            return math.hypot(dx, dy)
+        return -min(x - self.xmin, self.xmax - x, y - self.ymin, self.ymax - y)
+
+
+@dataclass(frozen=True)
+class RestrictedAreaScenario:
+    """Start, target and the known restricted areas of one episode.
+
+    Attributes:
+        start: Where the vehicle stands (its feet), m; z = 0 is on the ground.
+        target: Where it must go, m.
+        zones: The restricted areas.
+        name: The paper's case number, or "random".
+    """
+
+    start: tuple[float, float, float]
+    target: tuple[float, float, float]
+    zones: tuple[Zone, ...]
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        start, target = _point("start", self.start), _point("target", self.target)
+        zones = tuple(Zone.of(z) for z in self.zones)
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "target", target)
+        object.__setattr__(self, "zones", zones)
+        for n, zone in enumerate(zones):
+            for what, p in (("start", start), ("target", target)):
+                if zone.contains(p[0], p[1]):
+                    raise ValueError(
+                        f"{what} {p} lies inside restricted zone {n} {zone.as_tuple()}"
+                    )
+        if target[2] < 0:
+            raise ValueError(f"target must not be below the ground, got z = {target[2]}")
+        if start[2] < 0:
+            raise ValueError(f"start must not be below the ground, got z = {start[2]}")
+
+    def arena(self, margin: float = 10.0, ceiling: float = 6.0) -> AABB:
+        """The region the episode may use: start, target and zones plus ``margin`` around.
+
+        It reaches half a metre below the ground so the ground's surface is mapped (see
+        ``uav_nav_env.mapping``), and ``ceiling`` metres above the highest of start and target.
+        """
+        xs = [self.start[0], self.target[0]] + [v for z in self.zones for v in (z.xmin, z.xmax)]
+        ys = [self.start[1], self.target[1]] + [v for z in self.zones for v in (z.ymin, z.ymax)]
+        top = max(self.start[2], self.target[2]) + ceiling
+        return AABB(
+            (min(xs) - margin, min(ys) - margin, -0.5), (max(xs) + margin, max(ys) + margin, top)
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable form; ``from_dict`` reads it back."""
+        return {
+            "name": self.name,
+            "start": list(self.start),
+            "target": list(self.target),
+            "zones": [list(z.as_tuple()) for z in self.zones],
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> RestrictedAreaScenario:
+        """Read a scenario written by ``to_dict``; unknown or missing keys raise ``ValueError``."""
+        if not isinstance(data, Mapping):
+            raise ValueError(f"a scenario is a mapping, got {type(data).__name__}")
+        keys = {"name", "start", "target", "zones"}
+        if set(data) - keys:
+            raise ValueError(
+                f"unknown scenario keys {sorted(set(data) - keys)}; allowed {sorted(keys)}"
+            )
+        missing = {"start", "target", "zones"} - set(data)
+        if missing:
+            raise ValueError(f"scenario is missing {sorted(missing)}")
+        return cls(
+            tuple(data["start"]),
+            tuple(data["target"]),
+            tuple(Zone.of(z) for z in data["zones"]),
+            str(data.get("name", "custom")),
+        )
+
+
+TABLE_I: dict[str, RestrictedAreaScenario] = {
+    case: RestrictedAreaScenario((0.0, 0.0, 0.0), target, (Zone(*zone),), case)
+    for case, target, zone in (
+        ("1.1", (30.0, 0.0, 2.0), (10.0, 15.0, -4.0, 4.0)),
+        ("1.2", (10.0, 3.0, 2.0), (5.0, 15.0, -4.0, 0.0)),
+        ("1.3", (20.0, 8.0, 2.0), (10.0, 25.0, -4.0, 4.0)),
+        ("1.4", (25.0, 3.0, 2.0), (10.0, 15.0, -4.0, 4.0)),
+    )
+}
+"""The paper's Table I: target and restricted area per case; the start is (0, 0, 0)."""
+
+
+def _segment_hits_rect(p: tuple[float, float], q: tuple[float, float], z: Zone) -> bool:
+    """Whether the segment p-q meets the closed rectangle (slab test)."""
+    t0, t1 = 0.0, 1.0
+    for a, b, lo, hi in ((p[0], q[0], z.xmin, z.xmax), (p[1], q[1], z.ymin, z.ymax)):
+        d = b - a
+        if abs(d) < 1e-12:
+            if not lo <= a <= hi:
+                return False
+            continue
+        ta, tb = (lo - a) / d, (hi - a) / d
+        t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
+        if t0 > t1:
+            return False
+    return True
+
+
+def random_restricted_area(
+    rng: np.random.Generator, max_zones: int = 4, margin: float = SAFETY_MARGIN
+) -> RestrictedAreaScenario:
+    """A feasible random layout drawn from ``rng``.
+
+    The target lies 15-40 m from the start at 1-4 m height; 1 to ``max_zones`` zones of 3-12 m
+    sides are placed so that the straight path crosses at least one. Start and target keep
+    more than the safety margin (plus 1 m) from every zone, and the zones' inflated boxes stay
+    at least 1 m apart, so a path that keeps the margin always exists.
+    """
+    if not (isinstance(max_zones, int) and max_zones >= 1):
+        raise ValueError(f"max_zones must be a positive int, got {max_zones!r}")
+    clearance = margin + 1.0
+    for _ in range(1000):
+        distance = float(rng.uniform(15.0, 40.0))
+        heading = float(rng.uniform(-math.pi, math.pi))
+        start = (0.0, 0.0, 0.0)
+        target = (
+            distance * math.cos(heading),
+            distance * math.sin(heading),
+            float(rng.uniform(1.0, 4.0)),
+        )
+        n_zones = int(rng.integers(1, max_zones + 1))
+        zones: list[Zone] = []
+        for k in range(50 * n_zones):
+            if len(zones) == n_zones:
+                break
+            if k == 0 or not zones:
+                # The first zone sits on the straight path.
+                s = float(rng.uniform(0.3, 0.7))
+                cx, cy = s * target[0], s * target[1]
+            else:
+                cx = float(rng.uniform(min(0.0, target[0]) - 5, max(0.0, target[0]) + 5))
+                cy = float(rng.uniform(min(0.0, target[1]) - 5, max(0.0, target[1]) + 5))
+            w, h = (float(v) for v in rng.uniform(3.0, 12.0, size=2))
+            cx += float(rng.uniform(-0.4, 0.4)) * w
+            cy += float(rng.uniform(-0.4, 0.4)) * h
+            zone = Zone(cx - w / 2, cx + w / 2, cy - h / 2, cy + h / 2)
+            grown = zone.inflate(clearance)
+            if grown.contains(start[0], start[1]) or grown.contains(target[0], target[1]):
+                continue
+            spaced = zone.inflate(margin + 0.5)
+            if any(_overlap(spaced, other.inflate(margin + 0.5)) for other in zones):
+                continue
+            zones.append(zone)
+        if not zones:
+            continue
+        path = ((start[0], start[1]), (target[0], target[1]))
+        if any(_segment_hits_rect(*path, z) for z in zones):
+            return RestrictedAreaScenario(start, target, tuple(zones), "random")
+    raise RuntimeError("could not draw a feasible restricted-area layout")  # pragma: no cover
+
+
+def _overlap(a: Zone, b: Zone) -> bool:
+    return a.xmin < b.xmax and b.xmin < a.xmax and a.ymin < b.ymax and b.ymin < a.ymax
