@@ -148,3 +148,43 @@ def test_bad_replayed_scenario_raises():
             )
     finally:
         env.close()
+
+
+def test_velocity_mode_and_fixed_yaw():
+    env = gym.make(ENV, case="1.1", action_mode="velocity", yaw_mode="fixed", max_speed=1.5)
+    try:
+        env.reset(seed=0)
+        for _ in range(40):
+            _, _, terminated, _, _ = env.step(np.array([1.0, 0.0, 0.5], np.float32))
+            assert not terminated
+        obs, *_ = env.step(np.array([1.0, 0.0, 0.5], np.float32))
+        velocity = obs["state"][3:6]
+        assert velocity[0] == pytest.approx(1.5, abs=0.1)  # the commanded 1.5 m/s
+        assert velocity[2] == pytest.approx(0.75, abs=0.1)
+        quat = obs["state"][6:10]
+        assert abs(quat[2]) < 0.01  # still facing +x, the initial heading
+    finally:
+        env.close()
+
+
+def test_many_resets_and_remakes_keep_memory_flat():
+    import subprocess
+    import sys
+
+    code = (
+        "import resource, gymnasium as gym, uav_nav_env\n"
+        "def rss():\n"
+        "    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "env = gym.make('UavRestrictedArea-v0')\n"
+        "for s in range(5): env.reset(seed=s)\n"
+        "env.close()\n"
+        "base = rss()\n"
+        "for s in range(40):\n"
+        "    env = gym.make('UavRestrictedArea-v0')\n"
+        "    env.reset(seed=s); env.step(env.action_space.sample())\n"
+        "    env.close()\n"
+        "print(rss() - base)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout.strip().splitlines()[-1]) < 60_000  # KiB over 40 make/close cycles
