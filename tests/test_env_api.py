@@ -149,7 +149,9 @@ def test_rgb_array_render_is_headless_uint8(env_id):
         assert frame.shape[0] >= 240 and frame.shape[1] >= 240
         colours = {tuple(c) for c in frame.reshape(-1, 3)}
         assert (0, 0, 0) in colours  # the target's asterisk
-        assert (200, 40, 40) in colours  # a zone's dashed outline
+        assert (30, 90, 200) in colours  # the UAV and its path
+        scene = {"UavRestrictedArea-v0": (200, 40, 40), "UavStaticObstacles-v0": (170, 170, 170)}
+        assert scene[env_id] in colours  # zones dashed, or obstacles filled
     finally:
         env.close()
 

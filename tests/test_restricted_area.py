@@ -188,3 +188,22 @@ def test_many_resets_and_remakes_keep_memory_flat():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert int(out.stdout.strip().splitlines()[-1]) < 60_000  # KiB over 40 make/close cycles
+
+
+def test_intrusion_can_be_flown_through_when_not_terminating():
+    env = gym.make(
+        ENV, target=(12.0, 0.0, 2.0), zones=[(4.0, 8.0, -3.0, 3.0)], terminate_on_intrusion=False
+    )
+    try:
+        obs, _ = env.reset(seed=0)
+        inside = 0
+        for _ in range(300):
+            # Straight at the target, zone or not.
+            obs, _, terminated, _, info = env.step(np.clip(obs["target"], -1, 1))
+            inside += info["intrusion"]
+            assert info["reward_intrusion"] == (-10.0 if info["intrusion"] else 0.0)
+            if terminated:
+                break
+        assert inside > 10 and info["is_success"]  # straight through the zone to the target
+    finally:
+        env.close()

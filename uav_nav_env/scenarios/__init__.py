@@ -6,5 +6,24 @@ from uav_nav_env.scenarios.restricted_area import (
     Zone,
     random_restricted_area,
 )
+from uav_nav_env.scenarios.static_obstacles import (
+    DENSITIES,
+    STATIC_CASES,
+    BoxObstacle,
+    CylinderObstacle,
+    StaticObstacleScenario,
+    random_static_obstacles,
+)
 
-__all__ = ["TABLE_I", "RestrictedAreaScenario", "Zone", "random_restricted_area"]
+__all__ = [
+    "DENSITIES",
+    "STATIC_CASES",
+    "TABLE_I",
+    "BoxObstacle",
+    "CylinderObstacle",
+    "RestrictedAreaScenario",
+    "StaticObstacleScenario",
+    "Zone",
+    "random_restricted_area",
+    "random_static_obstacles",
+]

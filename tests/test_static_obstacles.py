@@ -1,0 +1,114 @@
+"""UavStaticObstacles-v0: scenarios, named layouts, random feasible worlds, and a map that starts
+unknown and learns only from the sensor."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uav_nav_env  # noqa: F401
+from uav_nav_env.mapping import make_map
+from uav_nav_env.scenarios.static_obstacles import (
+    STATIC_CASES,
+    BoxObstacle,
+    StaticObstacleScenario,
+    random_static_obstacles,
+)
+
+ENV = "UavStaticObstacles-v0"
+
+
+@pytest.mark.parametrize("case", sorted(STATIC_CASES))
+def test_named_layouts_build_and_render(case):
+    env = gym.make(ENV, case=case, render_mode="rgb_array")
+    try:
+        _, info = env.reset(seed=0)
+        assert info["scenario"]["name"] == case
+        assert env.unwrapped.world is not None
+        n_bodies = len(env.unwrapped.world.bodies)
+        s = STATIC_CASES[case]
+        assert n_bodies == 2 + len(s.boxes) + len(s.cylinders)  # ground, UAV, obstacles
+        assert env.render().dtype == np.uint8
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_worlds_are_feasible_and_replayable(seed):
+    from uav_nav_env.scenarios.feasibility import GroundTruthGrid, plan
+
+    s = random_static_obstacles(np.random.default_rng(seed))
+    assert 10.0 <= np.hypot(*s.target[:2]) <= 30.0 and 1.0 <= s.target[2] <= 4.0
+    assert len(s.boxes) + len(s.cylinders) > 0
+    grid = GroundTruthGrid(
+        s.arena(), 0.25, 0.55, [(b.center, b.half_extents) for b in s.boxes],
+        [(c.center, c.radius, c.height) for c in s.cylinders],
+    )  # fmt: skip
+    assert plan(grid, (0.0, 0.0, 1.0), s.target) is not None
+    assert StaticObstacleScenario.from_dict(json.loads(json.dumps(s.to_dict()))) == s
+    assert random_static_obstacles(np.random.default_rng(seed)) == s
+
+
+def test_the_map_starts_unknown_and_holds_only_the_first_capture():
+    """After reset the env's map is exactly a new map plus one capture from the start pose."""
+    env = gym.make(ENV, case="wall").unwrapped
+    try:
+        env.reset(seed=0)
+        world, body = env.world, env.uav.body
+        fresh = make_map(env.arena, env.map_resolution)
+        assert np.all(np.isnan(fresh.log_odds))
+        pos, orn = world.pose(body)
+        for cloud in env.rig.capture(world, pos, orn, exclude=(body,)):
+            fresh.insert(cloud)
+        np.testing.assert_array_equal(env.map.log_odds, fresh.log_odds)
+        # A second reset starts over: nothing carries from the previous episode.
+        for _ in range(10):
+            env.step(np.array([1.0, 0.0, 1.0], np.float32))
+        env.reset(seed=0)
+        np.testing.assert_array_equal(env.map.log_odds, fresh.log_odds)
+    finally:
+        env.close()
+
+
+def test_crashing_into_the_wall_is_a_collision():
+    env = gym.make(ENV, obstacles=[((4.0, 0.0, 2.0), (0.2, 5.0, 2.0))], target=(8.0, 0.0, 2.0))
+    try:
+        env.reset(seed=0)
+        for _ in range(200):
+            *_, terminated, _, info = env.step(np.array([1.0, 0.0, 0.5], np.float32))
+            if terminated:
+                break
+        assert terminated and info["collision"] and not info["is_success"]
+        assert info["min_clearance"] == 0.0
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"case": "maze"}, "unknown case 'maze'"),
+        ({"density": "crowded"}, "unknown density 'crowded'"),
+        ({"density": 0.9}, "fraction"),
+        ({"obstacles": [((4, 0, 2), (0.2, 5, 2))]}, "needs a target"),
+        ({"obstacles": [((4, 0, 2), (0.0, 5, 2))], "target": (8, 0, 2)}, "positive"),
+        (
+            {"obstacles": [((8, 0, 2), (1, 1, 2))], "target": (8, 0, 2)},
+            "target .* from an obstacle",
+        ),
+        ({"obstacles": [((0, 0, 1), (1, 1, 1))], "target": (8, 0, 2)}, "start .* from an obstacle"),
+        ({"obstacles": [((4, np.nan, 2), (1, 1, 1))], "target": (8, 0, 2)}, "finite"),
+        ({"case": "wall", "target": (8, 0, 2)}, "either case"),
+    ],
+)
+def test_bad_kwargs_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make(ENV, **kwargs)
+
+
+def test_box_geometry():
+    b = BoxObstacle((0, 0, 1), (1, 2, 1))
+    assert b.distance((3, 0, 1)) == 2.0 and b.distance((0, 0, 1)) == 0.0 and b.top == 2.0

@@ -1,0 +1,149 @@
+"""``UavStaticObstacles-v0``: reach a target through static obstacles the UAV has never seen."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from uav_nav_env.envs.base import UavNavEnv
+from uav_nav_env.geometry import AABB
+from uav_nav_env.scenarios.static_obstacles import (
+    STATIC_CASES,
+    StaticObstacleScenario,
+    density_fraction,
+    random_static_obstacles,
+)
+from uav_nav_env.sim import SimWorld
+
+__all__ = ["UavStaticObstaclesEnv"]
+
+
+class UavStaticObstaclesEnv(UavNavEnv):
+    """Fly from a start on the ground to a 3-D target through unseen static obstacles.
+
+    ## Description
+    The paper's static-obstacle scenario (Li, He, Tiwari, sections III-C and IV-B): boxes,
+    pillars, walls with gaps and overhangs stand between the start and the target. The UAV knows
+    nothing of them in advance: the occupancy map starts all unknown in every episode and learns
+    only from the onboard depth cameras (the ``surround`` rig by default, so free space is seen
+    on every side); the policy sees the map through the ``local_map`` window, where unknown
+    counts as blocked.
+
+    ## Action Space
+    As ``UavRestrictedArea-v0``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
+    ``max_offset`` (default 1 m) or a velocity scaled by ``max_speed``; finite actions are
+    clipped, NaN or infinite ones raise ``ValueError``.
+
+    ## Observation Space
+    The same ``Dict`` as every env (see ``UavRestrictedArea-v0``'s table): ``state`` (13),
+    ``target`` (3), ``local_map`` (the window around the UAV, flat, C order over x, y, z: -1
+    unknown, 0 free, 1 occupied), ``zones`` (all zeros here) and ``obstacles`` (zeros here).
+
+    ## Rewards
+    The base's named terms (progress, goal, intrusion (never here), collision, time,
+    smoothness), each in ``info``; weights via ``reward_weights``.
+
+    ## Starting State
+    Standing on the ground at ``start`` (default (0, 0, 0)), level, facing the target.
+
+    ## Episode End
+    Terminated: within ``goal_radius`` of the target; a collision with an obstacle or the ground
+    after take-off; a crash; leaving the arena (everything plus 4 m around, 3 m above the
+    highest obstacle or the target). Truncated: the time limit (``max_episode_steps`` = 1200).
+
+    ## Arguments
+    ``case`` (``"wall"``, ``"pillars"``, ``"overhang"``, ``"corridor"``), or ``obstacles=[((cx,
+    cy, cz), (hx, hy, hz)), ...]`` boxes with ``target`` (and ``start``), or neither: a random
+    world per reset at ``density`` (``"sparse"``, ``"medium"`` (default), ``"dense"`` or a
+    footprint fraction), start and target 10-30 m apart, proven feasible by a ground-truth
+    planner at generation time. ``reset(options={"scenario": info["scenario"]})`` replays an
+    episode. The base arguments are documented on ``UavNavEnv``.
+
+    ## Version History
+    * v0: first release.
+
+    >>> import gymnasium as gym
+    >>> import uav_nav_env
+    >>> env = gym.make("UavStaticObstacles-v0", case="wall")
+    >>> obs, info = env.reset(seed=0)
+    >>> bool((obs["local_map"] == -1).all())  # nothing known yet beyond what the rig saw
+    False
+    >>> len(info["scenario"]["boxes"])
+    2
+    >>> env.close()
+    """
+
+    def __init__(
+        self,
+        case: str | None = None,
+        obstacles: Sequence[Sequence[Sequence[float]]] | None = None,
+        target: Sequence[float] | None = None,
+        start: Sequence[float] = (0.0, 0.0, 0.0),
+        density: str | float = "medium",
+        rig: Any = "surround",
+        map_resolution: float = 0.2,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(rig=rig, map_resolution=map_resolution, **kwargs)
+        self.density = density
+        density_fraction(density)  # validate early
+        self.fixed: StaticObstacleScenario | None = None
+        if case is not None:
+            if obstacles is not None or target is not None:
+                raise ValueError("give either case or obstacles and target, not both")
+            if case not in STATIC_CASES:
+                raise ValueError(
+                    f"unknown case {case!r}; the named layouts are {sorted(STATIC_CASES)}"
+                )
+            self.fixed = STATIC_CASES[case]
+        elif obstacles is not None or target is not None:
+            if target is None:
+                raise ValueError("a custom layout needs a target")
+            self.fixed = StaticObstacleScenario(
+                tuple(start),  # type: ignore[arg-type]
+                tuple(target),  # type: ignore[arg-type]
+                tuple(obstacles or ()),  # type: ignore[arg-type]
+            )
+        self.scenario: StaticObstacleScenario | None = None
+        self._obstacle_ids: tuple[int, ...] = ()
+
+    def _build_scene(
+        self, world: SimWorld, options: dict[str, Any] | None
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
+        if options and "scenario" in options:
+            scenario = StaticObstacleScenario.from_dict(options["scenario"])
+        elif self.fixed is not None:
+            scenario = self.fixed
+        else:
+            radius = self.vehicle.radius + 0.25
+            scenario = random_static_obstacles(self.np_random, self.density, clearance=radius)
+        self.scenario = scenario
+        ids = [world.add_box(b.center, b.half_extents) for b in scenario.boxes]
+        ids += [world.add_cylinder(c.center, c.radius, c.height) for c in scenario.cylinders]
+        self._obstacle_ids = tuple(ids)
+        return scenario.start, scenario.target, scenario.arena(), scenario.to_dict()
+
+    def _draw(self, canvas: Any) -> None:
+        assert self.scenario is not None
+        for b in self.scenario.boxes:
+            lo, hi = b.aabb.lo, b.aabb.hi
+            canvas.rect(lo[0], hi[0], lo[1], hi[1], (90, 90, 90), width=1, fill=(170, 170, 170))
+        for c in self.scenario.cylinders:
+            canvas.circle(c.center[:2], c.radius, (120, 120, 120))
+        if self.map is not None and self.uav is not None:
+            self._draw_map_slice(canvas)
+
+    def _draw_map_slice(self, canvas: Any) -> None:
+        """Occupied cells of the map at the UAV's height, as small dark dots."""
+        assert self.map is not None and self.world is not None and self.uav is not None
+        z = float(self.world.pose(self.uav.body)[0][2])
+        idx, values = self.map.known_cells()
+        if len(idx) == 0:
+            return
+        centers = self.map.cell_centers(idx)
+        keep = (values >= self.map.model.log_occupancy) & (np.abs(centers[:, 2] - z) < 0.5)
+        for x, y in centers[keep][:, :2][:: max(1, math.ceil(keep.sum() / 4000))]:
+            canvas.marker((float(x), float(y)), (30, 30, 30), size_px=1, kind="dot")
