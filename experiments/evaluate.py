@@ -91,7 +91,7 @@ def make_policy(spec: str, env: gym.Env[Any, Any], seed: int) -> Predictor:
     if spec == "baseline":
         from policies import CognitionPolicy
 
-        return CognitionPolicy(env.observation_space, env.action_space, seed=seed)
+        return CognitionPolicy.for_env(env, seed=seed)
     if spec == "random":
         return _RandomPolicy(env.action_space, seed)
     if spec.startswith("sb3:"):

@@ -16,6 +16,7 @@ from gymnasium import spaces
 
 from policies.observation import batch_size, decode, select
 from policies.space_awareness import SpaceAwareness, SpaceAwarenessMemory
+from policies.static_avoidance import MapWindow, StaticAvoidance, StaticAvoidanceMemory
 from policies.waypoints import axis_step, straight_step
 from uav_nav_env.geometry.planar import segment_rect_crossing
 
@@ -34,6 +35,12 @@ class CognitionPolicy:
         max_offset: The env's ``max_offset``, m: the action is the offset over it.
         margin: Extension of each restricted area's box per axis, m (the paper: 2 m).
         check_distance: Zones farther than this (from their extended box) are not checked, m.
+        static_avoidance: Check each move against the ``local_map`` window (section III-C).
+            It treats unknown space as blocked, so it needs a rig that sees all round (the
+            static-obstacle env's ``surround``); ``for_env`` turns it on for such envs.
+        map_resolution: The env's map cell size, m (to place the window in the world).
+        window_shape: The env's window shape (nx, ny, nz).
+        obstacle_margin: Extension of the checked box both ways in each axis, m.
 
     ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``
     takes one observation or a batch from a vector env; per-env memory is reset where
@@ -58,6 +65,10 @@ class CognitionPolicy:
         max_offset: float = 1.0,
         margin: float = 2.0,
         check_distance: float = 5.0,
+        static_avoidance: bool = False,
+        map_resolution: float = 0.2,
+        window_shape: tuple[int, int, int] = (21, 21, 11),
+        obstacle_margin: float = 0.6,
     ) -> None:
         if not isinstance(observation_space, spaces.Dict) or not {
             "state",
@@ -82,11 +93,41 @@ class CognitionPolicy:
         self.step = float(step)
         self.max_offset = float(max_offset)
         self.space_awareness = SpaceAwareness(margin=margin, check_distance=check_distance)
+        self.static_avoidance = (
+            StaticAvoidance(margin=obstacle_margin) if static_avoidance else None
+        )
+        self.map_resolution = float(map_resolution)
+        self.window_shape = tuple(int(v) for v in window_shape)
+        if static_avoidance:
+            n = observation_space.spaces["local_map"].shape
+            if n is None or int(np.prod(n)) != int(np.prod(self.window_shape)):
+                raise ValueError(
+                    f"local_map of shape {n} does not hold a {self.window_shape} window; pass "
+                    "the env's window_shape (CognitionPolicy.for_env does)"
+                )
         self._seed = seed
         self._rngs: list[np.random.Generator] = []
         self._memories: list[SpaceAwarenessMemory] = []
+        self._static_memories: list[StaticAvoidanceMemory] = []
+
+    @classmethod
+    def for_env(cls, env: Any, seed: int | None = None, **params: Any) -> CognitionPolicy:
+        """A policy set up for an env's configuration (its map and sensor, not its state)."""
+        base = getattr(env, "unwrapped", env)
+        sees_all_round = len(getattr(getattr(base, "rig", None), "cameras", ())) >= 6
+        defaults: dict[str, Any] = {
+            "max_offset": getattr(base, "max_offset", 1.0),
+            "map_resolution": getattr(base, "map_resolution", 0.2),
+            "window_shape": getattr(base, "window_shape", (21, 21, 11)),
+            "static_avoidance": sees_all_round,
+        }
+        defaults.update(params)
+        return cls(env.observation_space, env.action_space, seed=seed, **defaults)
 
     def _reset_env(self, i: int) -> None:
+        while len(self._static_memories) <= i:
+            self._static_memories.append(StaticAvoidanceMemory())
+        self._static_memories[i] = StaticAvoidanceMemory()
         while len(self._memories) <= i:
             self._memories.append(SpaceAwarenessMemory())
             # One stream per env index, all from the policy's seed.
@@ -116,6 +157,19 @@ class CognitionPolicy:
             segment_rect_crossing(p, q, b.inflate(-self.space_awareness.tolerance)) for b in boxes
         ):
             offset = straight_step(seen.position, goal, self.step)
+        if self.static_avoidance is not None:
+            window = MapWindow.from_observation(
+                obs["local_map"], seen.position, self.window_shape, self.map_resolution
+            )
+            offset = self.static_avoidance.choose(
+                window,
+                seen.position,
+                seen.target,
+                offset,
+                self.step,
+                self._static_memories[i],
+                seen.velocity,
+            )
         return np.clip(offset / self.max_offset, -1.0, 1.0).astype(np.float32)
 
     def predict(

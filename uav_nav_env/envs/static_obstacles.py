@@ -85,9 +85,10 @@ class UavStaticObstaclesEnv(UavNavEnv):
         density: str | float = "medium",
         rig: Any = "surround",
         map_resolution: float = 0.2,
+        map_window: tuple[float, float, float] = (2.0, 2.0, 2.0),
         **kwargs: Any,
     ) -> None:
-        super().__init__(rig=rig, map_resolution=map_resolution, **kwargs)
+        super().__init__(rig=rig, map_resolution=map_resolution, map_window=map_window, **kwargs)
         self.density = density
         density_fraction(density)  # validate early
         self.fixed: StaticObstacleScenario | None = None

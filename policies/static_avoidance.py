@@ -1,0 +1,176 @@
+"""Static obstacle avoidance (the paper's section III-C), on the observation's map window.
+
+The next waypoint comes from the per-axis step rule. The box from the UAV to that waypoint,
+extended both ways in each axis by a margin (vehicle radius plus system error), is checked in
+the ``local_map`` window: any occupied or unknown cell, or any part outside the window, blocks
+it. When blocked, the search first tries the box above the UAV, then the five boxes "front",
+"back", "left", "right" and "down" (front is the horizontal direction to the goal) in the order
+of their distance to the target.
+
+Beyond the paper: a short memory of visited cells (1 m) breaks loops and stalls. Every
+candidate's distance to the target is increased by a penalty per earlier visit of the cell it
+leads to, so a UAV that keeps returning to the same few waypoints in front of an obstacle is
+pushed to try the others. The lowest cell layer is the ground's surface: boxes are cut off one
+cell above z = 0, and "down" is never taken below ``min_height`` unless the target lies lower.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["MapWindow", "StaticAvoidance", "StaticAvoidanceMemory"]
+
+UNKNOWN, FREE, OCCUPIED = -1, 0, 1
+
+
+@dataclass(frozen=True)
+class MapWindow:
+    """The ``local_map`` window of one observation, placed in the world.
+
+    Attributes:
+        labels: (nx, ny, nz) labels (-1 unknown, 0 free, 1 occupied).
+        position: The UAV position the window is centred on, m.
+        resolution: Cell size, m.
+    """
+
+    labels: np.ndarray
+    position: np.ndarray
+    resolution: float
+
+    @classmethod
+    def from_observation(
+        cls, flat: np.ndarray, position: np.ndarray, shape: tuple[int, int, int], resolution: float
+    ) -> MapWindow:
+        """Reshape the flat ``local_map`` (C order over x, y, z)."""
+        arr = np.asarray(flat)
+        if arr.size != shape[0] * shape[1] * shape[2]:
+            raise ValueError(
+                f"local_map has {arr.size} cells but the window shape {shape} holds "
+                f"{shape[0] * shape[1] * shape[2]}; pass the env's window_shape"
+            )
+        return cls(np.rint(arr).astype(np.int8).reshape(shape), np.asarray(position), resolution)
+
+    def blocked(self, lo: np.ndarray, hi: np.ndarray) -> bool:
+        """Whether the closed box [lo, hi] touches an occupied or unknown cell.
+
+        A box reaching beyond the window is blocked too: nothing is known there.
+        """
+        r = self.resolution
+        center = np.floor(self.position / r).astype(np.int64)
+        half = np.asarray(self.labels.shape) // 2
+        a = np.floor(np.asarray(lo) / r).astype(np.int64) - center + half
+        b = np.ceil(np.asarray(hi) / r).astype(np.int64) - 1 - center + half
+        b = np.maximum(a, b)
+        if np.any(a < 0) or np.any(b >= np.asarray(self.labels.shape)):
+            return True
+        block = self.labels[a[0] : b[0] + 1, a[1] : b[1] + 1, a[2] : b[2] + 1]
+        return bool(np.any(block != FREE))
+
+
+@dataclass
+class StaticAvoidanceMemory:
+    """Visits per 1 m cell within one episode."""
+
+    visits: Counter[tuple[int, int, int]] = field(default_factory=Counter)
+
+
+@dataclass(frozen=True)
+class StaticAvoidance:
+    """Choose a collision-free waypoint offset from the map window.
+
+    Attributes:
+        margin: Extension of the checked box both ways in each axis, m: the vehicle radius
+            (firefly: 0.315 m) plus system error.
+        revisit_penalty: Added to a candidate's distance to the target per earlier visit of
+            the cell it leads to, m.
+        min_height: "Down" never takes the UAV below this height unless the target is lower, m.
+        braking_time: The checked box also covers where the current velocity carries the UAV
+            in this time, s: a new waypoint does not stop it at once (beyond the paper).
+    """
+
+    margin: float = 0.6
+    revisit_penalty: float = 1.5
+    min_height: float = 0.6
+    braking_time: float = 0.6
+
+    def __post_init__(self) -> None:
+        for name in ("margin", "revisit_penalty", "min_height", "braking_time"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+
+    def box_blocked(
+        self, window: MapWindow, p: np.ndarray, offset: np.ndarray, velocity: np.ndarray
+    ) -> bool:
+        """The paper's collision check of the move ``p -> p + offset`` (and of the drift)."""
+        q = p + offset
+        drift = p + velocity * self.braking_time
+        lo = np.minimum(np.minimum(p, q), drift) - self.margin
+        hi = np.maximum(np.maximum(p, q), drift) + self.margin
+        # The lowest layer holds the ground's surface; the UAV never flies in it.
+        lo[2] = max(lo[2], window.resolution * 1.0001)
+        hi[2] = max(hi[2], lo[2])
+        return window.blocked(lo, hi)
+
+    def choose(
+        self,
+        window: MapWindow,
+        p: np.ndarray,
+        target: np.ndarray,
+        proposed: np.ndarray,
+        step: float,
+        memory: StaticAvoidanceMemory,
+        velocity: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The proposed offset if its box is clear, else the best clear alternative (or hold)."""
+        v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=np.float64)
+        floor = min(self.min_height, float(target[2]))
+        if p[2] + proposed[2] < floor:
+            # Keep off the ground: no waypoint below the floor height.
+            proposed = proposed.copy()
+            proposed[2] = max(proposed[2], floor - p[2])
+        here = _cell(p)
+        memory.visits[here] += 1
+        if not self.box_blocked(window, p, proposed, v) and memory.visits[_cell(p + proposed)] <= 3:
+            return proposed
+        up = np.array([0.0, 0.0, step])
+        heading = target[:2] - p[:2]
+        norm = float(np.hypot(*heading))
+        f = heading / norm if norm > 1e-6 else np.array([1.0, 0.0])
+        front = np.array([f[0], f[1], 0.0]) * step
+        left = np.array([-f[1], f[0], 0.0]) * step
+        options = {
+            "up": up,
+            "front": front,
+            "back": -front,
+            "left": left,
+            "right": -left,
+            "down": -up,
+        }
+        if p[2] - step < min(self.min_height, float(target[2])):
+            options.pop("down")
+
+        def score(offset: np.ndarray) -> float:
+            q = p + offset
+            return (
+                float(np.linalg.norm(target - q)) + self.revisit_penalty * memory.visits[_cell(q)]
+            )
+
+        # The paper: "up" first; then the others by their distance to the target. The visit
+        # penalty reorders them once the UAV has been going round in circles.
+        ordered = ["up"] if memory.visits[_cell(p + up)] == 0 else []
+        ordered += sorted((k for k in options if k not in ordered), key=lambda k: score(options[k]))
+        for name in ordered:
+            if not self.box_blocked(window, p, options[name], v):
+                return options[name]
+        # Boxed in: brake. A zero offset would only hold the moving position the UAV is at;
+        # a waypoint against the velocity stops it.
+        return np.clip(-v * self.braking_time, -step, step)
+
+
+def _cell(p: np.ndarray) -> tuple[int, int, int]:
+    return (math.floor(p[0]), math.floor(p[1]), math.floor(p[2]))
