@@ -97,7 +97,8 @@ class CognitionPolicy:
             StaticAvoidance(margin=obstacle_margin) if static_avoidance else None
         )
         self.map_resolution = float(map_resolution)
-        self.window_shape = tuple(int(v) for v in window_shape)
+        nx, ny, nz = (int(v) for v in window_shape)
+        self.window_shape = (nx, ny, nz)
         if static_avoidance:
             n = observation_space.spaces["local_map"].shape
             if n is None or int(np.prod(n)) != int(np.prod(self.window_shape)):
