@@ -9,6 +9,8 @@ only ``env.step`` is timed, the policy is not.
   at every decision (``sensor_every=1``).
 * ``step_ms_no_sensor``: physics, control, observation and reward only (a 1-pixel camera), the
   floor under the two.
+* ``step_ms_static``, ``realtime_factor_static``: ``UavStaticObstacles-v0`` case ``wall`` with
+  its defaults (the six-camera ``surround`` rig and the map at every decision, 0.2 m).
 """
 
 from __future__ import annotations
@@ -28,11 +30,13 @@ __all__ = ["bench_env"]
 DECISIONS = 150
 
 
-def _time_episode(kwargs: dict[str, Any]) -> tuple[float, float]:
+def _time_episode(
+    kwargs: dict[str, Any], env_id: str = "UavRestrictedArea-v0", case: str = "1.1"
+) -> tuple[float, float]:
     """(wall seconds in env.step, simulated seconds) over one timed run."""
-    env = gym.make("UavRestrictedArea-v0", case="1.1", **kwargs)
+    env = gym.make(env_id, case=case, **kwargs)
     try:
-        policy = CognitionPolicy(env.observation_space, env.action_space, seed=0)
+        policy = CognitionPolicy.for_env(env, seed=0)
         obs, _ = env.reset(seed=0)
         wall = 0.0
         with no_gc():
@@ -65,4 +69,10 @@ def bench_env(repeats: int) -> list[Metric]:
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
         metrics += [step, rtf] if suffix != "_no_sensor" else [step]
-    return metrics
+    step = Metric("step_ms_static", "ms", "env.step, UavStaticObstacles-v0 wall, defaults")
+    rtf = Metric("realtime_factor_static", "x", "simulated s per wall s in env.step")
+    for _ in range(repeats):
+        wall, simulated = _time_episode({}, "UavStaticObstacles-v0", "wall")
+        step.samples.append(wall / (simulated * 10.0) * 1e3)
+        rtf.samples.append(simulated / wall)
+    return [*metrics, step, rtf]

@@ -112,3 +112,38 @@ def test_bad_kwargs_raise(kwargs, match):
 def test_box_geometry():
     b = BoxObstacle((0, 0, 1), (1, 2, 1))
     assert b.distance((3, 0, 1)) == 2.0 and b.distance((0, 0, 1)) == 0.0 and b.top == 2.0
+
+
+@pytest.mark.parametrize("case", sorted(STATIC_CASES))
+def test_the_baseline_gets_through_every_named_layout(case):
+    from experiments.evaluate import run_episode
+    from policies import CognitionPolicy
+
+    env = gym.make(ENV, case=case)
+    try:
+        r = run_episode(env, CognitionPolicy.for_env(env, seed=0), 0, case)
+    finally:
+        env.close()
+    assert r.success and not r.collision, r.end
+
+
+def test_the_baseline_in_random_medium_worlds():
+    from experiments.evaluate import evaluate, summary
+
+    s = summary(evaluate(ENV, "baseline", seeds=5, seed_start=20))
+    assert s["success_rate"] >= 0.8 and s["collisions"] == 0, s["failures"]
+
+
+def test_decisions_depend_only_on_the_observation():
+    """The same observation gives the same action, whatever world the env hides."""
+    from policies import CognitionPolicy
+
+    envs = [gym.make(ENV, case="wall"), gym.make(ENV, case="pillars")]
+    try:
+        obs, _ = envs[0].reset(seed=0)
+        envs[1].reset(seed=0)
+        actions = [CognitionPolicy.for_env(e, seed=0).predict(obs)[0] for e in envs]
+        np.testing.assert_array_equal(actions[0], actions[1])
+    finally:
+        for e in envs:
+            e.close()

@@ -116,6 +116,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         yaw_mode: str = "travel",
         max_offset: float = 1.0,
         max_speed: float = 2.0,
+        max_yaw_rate: float = math.pi,
         decision_hz: float = 10.0,
         physics_hz: float = 240.0,
         rig: str | Sequence[DepthCameraConfig] = "front",
@@ -138,6 +139,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.yaw_mode = _check_choice("yaw_mode", yaw_mode, YAW_MODES)
         self.max_offset = _check_positive("max_offset", max_offset)
         self.max_speed = _check_positive("max_speed", max_speed)
+        self.max_yaw_rate = _check_positive("max_yaw_rate", max_yaw_rate)
         self.decision_hz = _check_positive("decision_hz", decision_hz)
         self.goal_radius = _check_positive("goal_radius", goal_radius)
         for name, value in (("max_zones", max_zones), ("max_obstacles", max_obstacles),
@@ -352,7 +354,13 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             velocity = action.astype(np.float64) * self.max_speed
             direction = velocity[:2]
         if self.yaw_mode == "travel" and float(np.hypot(*direction)) > 0.05:
-            self._setpoint_yaw = math.atan2(direction[1], direction[0])
+            # Turn towards the direction of travel at a bounded rate: a heading step near
+            # 180 deg sits on the geometric controller's attitude-error singularity (the paper
+            # notes the controller needs attitude errors below 90 deg).
+            wanted = math.atan2(direction[1], direction[0])
+            turn = wrap_angle(wanted - self._setpoint_yaw)
+            limit = self.max_yaw_rate / self.decision_hz
+            self._setpoint_yaw += max(-limit, min(limit, turn))
         yaw = wrap_angle(self._setpoint_yaw)
         if self.action_mode == "waypoint":
             return Setpoint.hold_position(tuple(p + offset), yaw=yaw)

@@ -35,7 +35,9 @@ class UavStaticObstaclesEnv(UavNavEnv):
     ## Action Space
     As ``UavRestrictedArea-v0``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
     ``max_offset`` (default 1 m) or a velocity scaled by ``max_speed``; finite actions are
-    clipped, NaN or infinite ones raise ``ValueError``.
+    clipped, NaN or infinite ones raise ``ValueError``. The heading stays fixed by default
+    (``yaw_mode="fixed"``): the surround rig sees all round, and sharp turns of heading while
+    dodging unsettle the controller (measured: a crash at seed 5 with ``"travel"``).
 
     ## Observation Space
     The same ``Dict`` as every env (see ``UavRestrictedArea-v0``'s table): ``state`` (13),
@@ -86,9 +88,13 @@ class UavStaticObstaclesEnv(UavNavEnv):
         rig: Any = "surround",
         map_resolution: float = 0.2,
         map_window: tuple[float, float, float] = (2.0, 2.0, 2.0),
+        yaw_mode: str = "fixed",
         **kwargs: Any,
     ) -> None:
-        super().__init__(rig=rig, map_resolution=map_resolution, map_window=map_window, **kwargs)
+        super().__init__(
+            rig=rig, map_resolution=map_resolution, map_window=map_window, yaw_mode=yaw_mode,
+            **kwargs,
+        )  # fmt: skip
         self.density = density
         density_fraction(density)  # validate early
         self.fixed: StaticObstacleScenario | None = None
