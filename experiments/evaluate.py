@@ -7,13 +7,18 @@ records the ground-truth path (from ``info``, never shown to the policy) and com
 * ``success``: the target reached within the time limit;
 * ``time_s``: simulated time to the target (NaN when not reached);
 * ``path_m``: length of the flown path, m;
-* ``ratio``: path length over the shortest path that keeps the 2 m margin around every zone
-  (a visibility graph over the extended zones' corners, with the climb spread along it);
+* ``ratio``: path length over the shortest safe path: for restricted areas the one that keeps
+  the 2 m margin around every zone (a visibility graph over the extended zones' corners, with
+  the climb spread along it); among obstacles the grid-A* path on the ground truth for the
+  airframe's radius (0.25 m cells, so slightly long: ratios can dip a little below 1);
 * ``min_zone_m``: minimum signed distance from the body to any zone, m (negative: intrusion);
 * ``in_zone_s``: time with the body inside a zone, s;
 * ``collisions``: episodes that ended in a collision or crash;
 * ``max_tilt_deg``: largest tilt, deg;
 * ``policy_ms``: wall time of one ``predict`` call, ms.
+
+Plots show the zones dashed and the target as an asterisk (as the paper's Fig. 9), the
+obstacles (grey) and the occupied cells of the final map (dots), top-down and in 3-D.
 
 Run ``python -m experiments.evaluate --help`` (or ``uav-nav evaluate --help``).
 """
@@ -38,6 +43,13 @@ import uav_nav_env  # noqa: F401  (registers the envs)
 from uav_nav_env.envs.registration import ENVS
 from uav_nav_env.geometry.planar import Rect, shortest_path_around
 from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN, TABLE_I
+from uav_nav_env.scenarios.static_obstacles import STATIC_CASES
+
+CASES: dict[str, tuple[str, ...]] = {
+    "UavRestrictedArea-v0": tuple(TABLE_I),
+    "UavStaticObstacles-v0": tuple(STATIC_CASES),
+}
+"""The named cases of each env (the paper's Table I for the restricted area)."""
 
 __all__ = ["EpisodeResult", "evaluate", "main", "make_policy", "run_episode"]
 
@@ -64,11 +76,13 @@ class EpisodeResult:
     end: str
     scenario: dict[str, Any]
     path: np.ndarray = field(repr=False)
+    occupied: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
 
     def row(self) -> dict[str, Any]:
-        """The figures without the path, JSON-serialisable."""
+        """The figures without the path and map cells, JSON-serialisable."""
         d = asdict(self)
         d.pop("path")
+        d.pop("occupied")
         return d
 
 
@@ -84,6 +98,28 @@ def shortest_safe_path(scenario: dict[str, Any], start: Sequence[float]) -> floa
     ]  # fmt: skip
     flat, _ = shortest_path_around((start[0], start[1]), (target[0], target[1]), usable)
     return math.hypot(flat, float(target[2]) - float(start[2]))
+
+
+def shortest_obstacle_path(
+    scenario: dict[str, Any], start: Sequence[float], radius: float
+) -> float:
+    """Length of the shortest path around the obstacles for a body of ``radius``.
+
+    A* on a 0.25 m grid of the ground truth, so a little longer than the true shortest path.
+    """
+    from uav_nav_env.scenarios.feasibility import GroundTruthGrid, path_length, plan
+    from uav_nav_env.scenarios.static_obstacles import StaticObstacleScenario
+
+    s = StaticObstacleScenario.from_dict(scenario)
+    grid = GroundTruthGrid(
+        s.arena(), 0.25, radius, [(b.center, b.half_extents) for b in s.boxes],
+        [(c.center, c.radius, c.height) for c in s.cylinders],
+    )  # fmt: skip
+    lift = (float(start[0]), float(start[1]), max(float(start[2]), radius + 0.3))
+    path = plan(grid, lift, s.target)
+    if path is None:
+        return math.nan
+    return path_length(path) + (lift[2] - float(start[2]))
 
 
 def make_policy(spec: str, env: gym.Env[Any, Any], seed: int) -> Predictor:
@@ -149,8 +185,15 @@ def run_episode(
         in_zone += dt if info["intrusion"] else 0.0
         max_tilt = max(max_tilt, info["tilt"])
     p = np.asarray(path)
+    occupied = _occupied_cells(env)
     length = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
-    shortest = shortest_safe_path(scenario, p[0]) if "zones" in scenario else math.nan
+    if "zones" in scenario:
+        shortest = shortest_safe_path(scenario, p[0])
+    elif "boxes" in scenario:
+        radius = float(env.unwrapped.vehicle.radius)  # type: ignore[attr-defined]
+        shortest = shortest_obstacle_path(scenario, p[0], radius)
+    else:
+        shortest = math.nan
     success = bool(info["is_success"])
     end = next(
         (k for k in ("is_success", "collision", "intrusion", "out_of_arena") if info.get(k)),
@@ -162,7 +205,19 @@ def run_episode(
         min_zone_m=float(min_zone), in_zone_s=in_zone, collision=bool(info["collision"]),
         max_tilt_deg=math.degrees(max_tilt), policy_ms=policy_s / max(steps, 1) * 1e3,
         steps=steps, end="success" if end == "is_success" else end, scenario=scenario, path=p,
+        occupied=occupied,
     )  # fmt: skip
+
+
+def _occupied_cells(env: gym.Env[Any, Any], limit: int = 20_000) -> np.ndarray:
+    """Centres of the occupied cells of the env's final map above the ground (for plots)."""
+    m = getattr(env.unwrapped, "map", None)
+    if m is None:
+        return np.zeros((0, 3))
+    idx, values = m.known_cells()
+    centers = m.cell_centers(idx[values >= m.model.log_occupancy])
+    centers = centers[centers[:, 2] > m.resolution]
+    return centers[:: max(1, math.ceil(len(centers) / limit))]
 
 
 def evaluate(
@@ -251,6 +306,14 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
         for z in r.scenario.get("zones", []):
             xmin, xmax, ymin, ymax = z
             ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], "k--", lw=1)
+        from matplotlib.patches import Circle, Rectangle
+
+        for (cx, cy, _), (hx, hy, _) in r.scenario.get("boxes", []):
+            ax.add_patch(Rectangle((cx - hx, cy - hy), 2 * hx, 2 * hy, color="0.6", alpha=0.6))
+        for (cx, cy, _), radius, _ in r.scenario.get("cylinders", []):
+            ax.add_patch(Circle((cx, cy), radius, color="0.4", alpha=0.7))
+        if len(r.occupied):
+            ax.scatter(r.occupied[:, 0], r.occupied[:, 1], s=0.3, c="k", alpha=0.3, lw=0)
         ax.plot(r.path[:, 0], r.path[:, 1], "-", lw=1.6, color="tab:blue")
         tx, ty, _ = r.scenario["target"]
         ax.plot([tx], [ty], "*", ms=12, color="tab:red")
@@ -270,6 +333,9 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
         fig = plt.figure(figsize=(7, 5))
         ax3 = fig.add_subplot(projection="3d")
         ax3.plot(r.path[:, 0], r.path[:, 1], r.path[:, 2], lw=1.5)
+        if len(r.occupied):
+            o = r.occupied[:: max(1, len(r.occupied) // 4000)]
+            ax3.scatter(o[:, 0], o[:, 1], o[:, 2], s=0.5, c="0.3", alpha=0.3, lw=0)
         for z in r.scenario.get("zones", []):
             xmin, xmax, ymin, ymax = z
             top = max(3.0, float(r.path[:, 2].max()) + 1.0)
@@ -330,12 +396,13 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     """Run the evaluation; returns the process exit status."""
     parser = build_parser(prog)
     args = parser.parse_args(argv)
-    cases = args.cases if args.cases else ([] if args.seeds else list(TABLE_I))
+    known = CASES.get(args.env, ())
+    cases = args.cases if args.cases else ([] if args.seeds else list(known))
     if args.seeds is not None and args.seeds < 1:
         parser.error(f"--seeds must be a positive count, got {args.seeds}")
     for c in cases:
-        if c not in TABLE_I:
-            parser.error(f"unknown case {c!r}; the paper's cases are {sorted(TABLE_I)}")
+        if c not in known:
+            parser.error(f"unknown case {c!r} for {args.env}; its cases are {sorted(known)}")
     for out in (args.json, args.csv):
         if out is not None and not out.parent.is_dir():
             parser.error(f"directory {str(out.parent)!r} does not exist")
@@ -346,7 +413,10 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         )  # fmt: skip
     except ValueError as err:
         parser.error(str(err))
-    title = "table_I" if cases else f"seeds_{args.seed_start}_{args.seed_start + len(results) - 1}"
+    if cases:
+        title = "table_I" if args.env == "UavRestrictedArea-v0" else "cases"
+    else:
+        title = f"seeds_{args.seed_start}_{args.seed_start + len(results) - 1}"
     print(f"\n{args.env}, policy {args.policy}\n")
     print(format_table(results))
     s = summary(results)
