@@ -38,7 +38,7 @@ class CognitionPolicy:
         static_avoidance: Check each move against the ``local_map`` window (section III-C).
             It treats unknown space as blocked, so it needs a rig that sees all round (the
             static-obstacle env's ``surround``); ``for_env`` turns it on for such envs.
-        map_resolution: The env's map cell size, m (to place the window in the world).
+        map_resolution: The cell size of the env's map window, m (to place it in the world).
         window_shape: The env's window shape (nx, ny, nz).
         obstacle_margin: Extension of the checked box both ways in each axis, m.
 
@@ -118,7 +118,7 @@ class CognitionPolicy:
         sees_all_round = len(getattr(getattr(base, "rig", None), "cameras", ())) >= 6
         defaults: dict[str, Any] = {
             "max_offset": getattr(base, "max_offset", 1.0),
-            "map_resolution": getattr(base, "map_resolution", 0.2),
+            "map_resolution": getattr(base, "window_cell", getattr(base, "map_resolution", 0.2)),
             "window_shape": getattr(base, "window_shape", (21, 21, 11)),
             "static_avoidance": sees_all_round,
         }

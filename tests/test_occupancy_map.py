@@ -144,7 +144,9 @@ def test_cells_lie_on_the_key_grid(new_map):
     assert m.label_at((-0.49, 0.1, 0.1)) == Label.OCCUPIED
     assert m.label_at((-0.25, 0.1, 0.1)) == Label.FREE  # [-0.25, 0): free
     assert m.label_at((-0.51, 0.1, 0.1)) == Label.UNKNOWN
-    assert m.mapped_bounds == AABB((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
+    # The low corner goes down to a multiple of 16 cells (coarse windows' world-fixed grid).
+    assert m.mapped_bounds == AABB((-4.0, -4.0, -4.0), (1.0, 1.0, 1.0))
+    assert np.all(m.key_lo % 16 == 0)
 
 
 def test_nonfinite_points_are_dropped_and_counted(new_map):

@@ -147,3 +147,21 @@ def test_decisions_depend_only_on_the_observation():
     finally:
         for e in envs:
             e.close()
+
+
+def test_a_finer_map_behind_a_coarse_window():
+    """A 0.1 m map seen through a 0.2 m window: the observation keeps its size."""
+    from experiments.evaluate import run_episode
+    from policies import CognitionPolicy
+
+    fine = gym.make(ENV, case="wall", map_resolution=0.1, map_window_cell=0.2)
+    coarse = gym.make(ENV, case="wall")
+    try:
+        assert fine.observation_space == coarse.observation_space
+        r = run_episode(fine, CognitionPolicy.for_env(fine, seed=0), 0, "wall")
+        assert r.success and not r.collision
+    finally:
+        fine.close()
+        coarse.close()
+    with pytest.raises(ValueError, match="map_window_cell"):
+        gym.make(ENV, map_resolution=0.1, map_window_cell=0.3)

@@ -21,6 +21,7 @@ from uav_nav_env.control import LeeController
 from uav_nav_env.flight import Multirotor
 from uav_nav_env.geometry import AABB, wrap_angle
 from uav_nav_env.mapping import OccupancyMap, make_map
+from uav_nav_env.mapping.base import WINDOW_LEVELS
 from uav_nav_env.sensors import DepthCameraConfig, Odometry, OdometryNoise, SensorRig
 from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint, VehicleState
@@ -124,6 +125,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         map_resolution: float = 0.2,
         map_backend: str = "octree",
         map_window: tuple[float, float, float] | None = None,
+        map_window_cell: float | None = None,
         goal_radius: float = 0.3,
         max_zones: int = 4,
         max_obstacles: int = 1,
@@ -172,7 +174,19 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         half = tuple(_check_positive("map_window", v) for v in map_window)
         if len(half) != 3:
             raise ValueError(f"map_window must be 3 half extents, m, got {map_window!r}")
-        self.window_shape = tuple(2 * math.ceil(v / self.map_resolution) + 1 for v in half)
+        # The window may be coarser than the map (a power-of-two multiple of its cells), so
+        # fine maps keep a compact observation.
+        cell = self.map_resolution if map_window_cell is None else float(map_window_cell)
+        ratio = cell / self.map_resolution
+        level = round(math.log2(ratio)) if ratio >= 1 else -1
+        if not (0 <= level <= WINDOW_LEVELS and abs(ratio - 2**level) < 1e-6):
+            raise ValueError(
+                f"map_window_cell must be the map resolution ({self.map_resolution} m) times "
+                f"1, 2, 4, 8 or 16, got {map_window_cell!r}"
+            )
+        self.window_level = level
+        self.window_cell = cell
+        self.window_shape = tuple(2 * math.ceil(v / cell - 1e-9) + 1 for v in half)
         self.odometry_noise = odometry_noise
         self.weights = reward_weights if reward_weights is not None else RewardWeights()
         self.terminate_on_intrusion = bool(terminate_on_intrusion)
@@ -415,7 +429,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         assert self.map is not None
         p = np.asarray(state.position, dtype=np.float64)
         vec = np.concatenate([state.position, state.velocity, state.orientation, state.body_rates])
-        window = self.map.window(p, self.window_shape)
+        window = self.map.window(p, self.window_shape, self.window_level)
         space = self._obs_boxes
         obs = {
             "state": vec,

@@ -24,6 +24,9 @@ MAX_CELLS = 400_000_000
 
 MIN_RESOLUTION, MAX_RESOLUTION = 0.01, 5.0
 
+WINDOW_LEVELS = 4
+"""Coarsest window level whose cells lie on a world-fixed grid (2**4 = 16 leaves a side)."""
+
 
 @dataclass(frozen=True)
 class InsertStats:
@@ -141,7 +144,8 @@ class OccupancyMap(abc.ABC):
     other method only reads. Leaf cells are cubes of side ``resolution`` whose boundaries lie
     at integer multiples of the resolution (OctoMap's key grid), so cell ``(i, j, k)`` spans
     ``[i r, (i + 1) r)`` on each axis. The mapped region is the arena's bounds grown outward
-    to whole cells; queries beyond it answer unknown.
+    to whole cells (its low corner to a multiple of 16 cells); queries beyond it answer
+    unknown. Window cells of level L span ``[k 2^L r, (k + 1) 2^L r)`` for L up to 4.
 
     Args:
         bounds: The arena, an ``AABB`` or ``(lo, hi)``.
@@ -164,6 +168,9 @@ class OccupancyMap(abc.ABC):
             raise ValueError(f"model must be a SensorModel, got {model!r}")
         inv = 1.0 / self.resolution
         lo = np.floor(np.asarray(self.bounds.lo) * inv).astype(np.int64)
+        # The mapped region starts on a multiple of 2**WINDOW_LEVELS cells, so coarse windows
+        # (levels up to WINDOW_LEVELS) fall on a grid fixed in the world, not in the arena.
+        lo = (lo >> WINDOW_LEVELS) << WINDOW_LEVELS
         hi = np.ceil(np.asarray(self.bounds.hi) * inv).astype(np.int64)
         self.key_lo = lo
         self._key_lo = (int(lo[0]), int(lo[1]), int(lo[2]))
@@ -307,8 +314,8 @@ class OccupancyMap(abc.ABC):
         return a, (max(a[0], b[0]), max(a[1], b[1]), max(a[2], b[2]))
 
     def _check_level(self, level: int) -> int:
-        if not (isinstance(level, int) and 0 <= level <= 16):
-            raise ValueError(f"level must be an int in [0, 16], got {level!r}")
+        if not (isinstance(level, int) and 0 <= level <= WINDOW_LEVELS):
+            raise ValueError(f"level must be an int in [0, {WINDOW_LEVELS}], got {level!r}")
         return level
 
     def __repr__(self) -> str:
