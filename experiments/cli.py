@@ -5,6 +5,7 @@ Subcommands hand everything after their name to the experiment's own parser, so
 
 * ``uav-nav demo [...]``: fly the standard manoeuvres (``experiments.flight_demo``).
 * ``uav-nav evaluate [...]``: evaluate a policy on an env (``experiments.evaluate``).
+* ``uav-nav static-study [...]``: the static-obstacle study (``experiments.static_study``).
 * ``uav-nav map [...]``: fly through a world of boxes and map it (``experiments.mapping_demo``).
 * ``uav-nav benchmark SECTION [...]``: time the hot paths (``experiments.benchmark``).
 """
@@ -20,6 +21,10 @@ __all__ = ["COMMANDS", "main"]
 COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("experiments.evaluate", "evaluate a policy on the paper's cases or random seeds"),
     "demo": ("experiments.flight_demo", "fly the standard manoeuvres and print tracking figures"),
+    "static-study": (
+        "experiments.static_study",
+        "step size x map resolution x density, static obstacles",
+    ),
     "map": ("experiments.mapping_demo", "fly through a world of boxes and map it from the sensor"),
     "benchmark": ("experiments.benchmark", "time the simulator's hot paths"),
 }

@@ -1,0 +1,255 @@
+"""The static-obstacle study: waypoint step size x map resolution x obstacle density.
+
+The paper expects a trade-off: "in an open space with fewer obstacles, large waypoint step size
+results in faster converging to the target position. However, in a crowded working environment,
+a small step size is needed to detect all obstacles"; and "higher map resolution gives a better
+representation of the complicated part of the working environment" at a computational cost.
+Its own table for this case is missing from our copy, so this study is the reference.
+
+For every (step, resolution, density) the baseline flies the same ``--seeds`` random worlds of
+``UavStaticObstacles-v0`` (seeds 0..N-1 per density). The map resolution is the octree's; the
+policy sees it through a 0.2 m window (``map_window_cell``), large enough for the step plus the
+check margin, so only what the map knows changes with the resolution. Figures per cell:
+success rate, time to target and path length (successful episodes), collisions, policy
+milliseconds per decision and mapper milliseconds per scan (one camera's cloud).
+
+Run ``python -m experiments.static_study --help`` (or ``uav-nav static-study --help``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments.evaluate import run_episode
+from policies import CognitionPolicy
+from uav_nav_env.scenarios.static_obstacles import DENSITIES
+
+__all__ = ["StudyCell", "main", "run_cell"]
+
+STEPS = (0.5, 1.0, 2.0)
+RESOLUTIONS = (0.05, 0.1, 0.2)
+WINDOW_CELL = 0.2
+CHECK_ROOM = 1.5
+"""Window half extent beyond the step: the check margin plus the velocity drift, m."""
+
+
+class _InsertTimer(gym.Wrapper[Any, Any, Any, Any]):
+    """Times every map insert of the wrapped env (the map is new at every reset)."""
+
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        self.seconds = 0.0
+        self.scans = 0
+
+    def reset(self, **kwargs: Any) -> Any:
+        out = self.env.reset(**kwargs)
+        occupancy = self.env.unwrapped.map  # type: ignore[attr-defined]
+        insert = occupancy.insert
+
+        def timed(cloud: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return insert(cloud)
+            finally:
+                self.seconds += time.perf_counter() - t0
+                self.scans += 1
+
+        occupancy.insert = timed
+        return out
+
+
+@dataclass
+class StudyCell:
+    """The figures of one (step, resolution, density) over its seeds."""
+
+    step: float
+    resolution: float
+    density: str
+    episodes: int
+    success_rate: float
+    time_s: float
+    path_m: float
+    collisions: int
+    policy_ms: float
+    mapper_ms: float
+    failures: list[int]
+
+
+def run_cell(step: float, resolution: float, density: str, seeds: Sequence[int]) -> StudyCell:
+    """Fly the seeds at one setting of the study."""
+    half = max(2.0, step + CHECK_ROOM)
+    results, insert_s, scans = [], 0.0, 0
+    for seed in seeds:
+        env = _InsertTimer(
+            gym.make(
+                "UavStaticObstacles-v0", density=density, map_resolution=resolution,
+                map_window_cell=max(WINDOW_CELL, resolution), map_window=(half, half, half),
+                max_offset=max(1.0, step),
+            )
+        )  # fmt: skip
+        try:
+            policy = CognitionPolicy.for_env(env, seed=seed, step=step)
+            results.append(run_episode(env, policy, seed, f"seed {seed}"))
+            insert_s, scans = insert_s + env.seconds, scans + env.scans
+        finally:
+            env.close()
+    ok = [r for r in results if r.success]
+    return StudyCell(
+        step=step, resolution=resolution, density=density, episodes=len(results),
+        success_rate=len(ok) / len(results),
+        time_s=float(np.mean([r.time_s for r in ok])) if ok else math.nan,
+        path_m=float(np.mean([r.path_m for r in ok])) if ok else math.nan,
+        collisions=sum(r.collision for r in results),
+        policy_ms=float(np.mean([r.policy_ms for r in results])),
+        mapper_ms=insert_s / max(scans, 1) * 1e3,
+        failures=[r.seed for r in results if not r.success],
+    )  # fmt: skip
+
+
+def format_table(cells: list[StudyCell]) -> str:
+    """One row per setting."""
+    header = ("density", "step [m]", "res [m]", "success", "time [s]", "path [m]", "collisions",
+              "policy [ms]", "mapper [ms/scan]")  # fmt: skip
+    rows = [
+        (c.density, f"{c.step:g}", f"{c.resolution:g}", f"{c.success_rate:.0%}", f"{c.time_s:.1f}",
+         f"{c.path_m:.1f}", str(c.collisions), f"{c.policy_ms:.2f}", f"{c.mapper_ms:.2f}")
+        for c in cells
+    ]  # fmt: skip
+    widths = [max(len(x) for x in col) for col in zip(header, *rows, strict=True)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
+    lines.append("-" * len(lines[0]))
+    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in rows]
+    return "\n".join(lines)
+
+
+def save_heatmaps(cells: list[StudyCell], directory: Path) -> list[Path]:
+    """Success rate and time to target over step x resolution, one panel per density."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print(
+            "static_study: matplotlib is not installed (the 'viz' extra); no plots", file=sys.stderr
+        )
+        return []
+    directory.mkdir(parents=True, exist_ok=True)
+    densities = sorted({c.density for c in cells}, key=lambda d: DENSITIES.get(d, 0.0))
+    steps = sorted({c.step for c in cells})
+    resolutions = sorted({c.resolution for c in cells})
+    written = []
+    for key, title, fmt in (
+        ("success_rate", "success rate", "{:.0%}"),
+        ("time_s", "time to target [s]", "{:.1f}"),
+    ):
+        fig, axes = plt.subplots(
+            1, len(densities), figsize=(4.2 * len(densities), 3.8), squeeze=False
+        )
+        for ax, d in zip(axes[0], densities, strict=True):
+            grid = np.full((len(steps), len(resolutions)), np.nan)
+            for c in cells:
+                if c.density == d:
+                    grid[steps.index(c.step), resolutions.index(c.resolution)] = getattr(c, key)
+            rate = key == "success_rate"
+            im = ax.imshow(grid, origin="lower", cmap="viridis" if rate else "magma_r",
+                           vmin=0.0 if rate else None, vmax=1.0 if rate else None)  # fmt: skip
+            for (i, j), v in np.ndenumerate(grid):
+                ax.text(j, i, "-" if math.isnan(v) else fmt.format(v), ha="center", va="center",
+                        color="w" if key == "success_rate" and v < 0.6 else "k")  # fmt: skip
+            ax.set(xticks=range(len(resolutions)), xticklabels=[f"{r:g}" for r in resolutions],
+                   yticks=range(len(steps)), yticklabels=[f"{s:g}" for s in steps],
+                   xlabel="map resolution [m]", ylabel="step [m]")  # fmt: skip
+            ax.set_title(f"{d}: {title}")
+            fig.colorbar(im, ax=ax, shrink=0.8)
+        fig.tight_layout()
+        path = directory / f"static_study_{key}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, got {text!r}"
+        ) from None
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise argparse.ArgumentTypeError(f"values must be positive, got {text!r}")
+    return values
+
+
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The command-line parser."""
+    parser = argparse.ArgumentParser(
+        prog=prog or "python -m experiments.static_study",
+        description="Step size x map resolution x density for the static-obstacle baseline.",
+    )
+    parser.add_argument("--seeds", type=int, default=5, help="worlds per setting (default 5)")
+    parser.add_argument("--steps", type=_floats, default=list(STEPS), help="e.g. 0.5,1,2")
+    parser.add_argument(
+        "--resolutions", type=_floats, default=list(RESOLUTIONS), help="e.g. 0.05,0.1,0.2"
+    )
+    parser.add_argument("--densities", default="sparse,medium,dense", help="names, comma-separated")
+    parser.add_argument("--json", type=Path, metavar="OUT")
+    parser.add_argument("--csv", type=Path, metavar="OUT")
+    parser.add_argument("--plots", type=Path, metavar="DIR", help="write the heatmaps here")
+    return parser
+
+
+def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
+    """Run the study; returns the process exit status."""
+    parser = build_parser(prog)
+    args = parser.parse_args(argv)
+    densities = [d.strip() for d in args.densities.split(",") if d.strip()]
+    for d in densities:
+        if d not in DENSITIES:
+            parser.error(f"unknown density {d!r}; use {sorted(DENSITIES)}")
+    if args.seeds < 1:
+        parser.error(f"--seeds must be a positive count, got {args.seeds}")
+    cells = []
+    grid = list(itertools.product(densities, args.steps, args.resolutions))
+    for n, (d, step, res) in enumerate(grid, 1):
+        t0 = time.perf_counter()
+        cells.append(run_cell(step, res, d, range(args.seeds)))
+        c = cells[-1]
+        print(f"[{n}/{len(grid)}] {d} step {step:g} res {res:g}: {c.success_rate:.0%} "
+              f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)  # fmt: skip
+    print(format_table(cells))
+    if args.json is not None:
+        args.json.write_text(
+            json.dumps([asdict(c) for c in cells], indent=2) + "\n", encoding="utf-8"
+        )
+        print(f"wrote {args.json}")
+    if args.csv is not None:
+        with args.csv.open("w", newline="", encoding="utf-8") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(asdict(cells[0])))
+            writer.writeheader()
+            for c in cells:
+                writer.writerow(asdict(c))
+        print(f"wrote {args.csv}")
+    if args.plots is not None:
+        for path in save_heatmaps(cells, args.plots):
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
