@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uav_nav_env._validate import check_non_negative_fields
 from uav_nav_env.geometry.planar import (
     Crossing,
     Rect,
@@ -71,10 +72,7 @@ class SpaceAwareness:
     reach: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("margin", "check_distance", "tolerance", "tie", "reach"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        check_non_negative_fields(self, ("margin", "check_distance", "tolerance", "tie", "reach"))
         if self.tolerance >= self.margin > 0:
             raise ValueError(
                 f"tolerance ({self.tolerance}) must be below the margin ({self.margin})"

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uav_nav_env._validate import check_non_negative_fields
+
 __all__ = ["MapWindow", "StaticAvoidance", "StaticAvoidanceMemory"]
 
 UNKNOWN, FREE, OCCUPIED = -1, 0, 1
@@ -98,10 +100,7 @@ class StaticAvoidance:
     braking_time: float = 0.6
 
     def __post_init__(self) -> None:
-        for name in ("margin", "revisit_penalty", "min_height", "braking_time"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        check_non_negative_fields(self, ("margin", "revisit_penalty", "min_height", "braking_time"))
 
     def box_blocked(
         self, window: MapWindow, p: np.ndarray, offset: np.ndarray, velocity: np.ndarray

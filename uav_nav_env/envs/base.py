@@ -17,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from uav_nav_env._validate import check_non_negative_fields, positive_number
 from uav_nav_env.control import LeeController
 from uav_nav_env.flight import Multirotor
 from uav_nav_env.geometry import AABB, wrap_angle
@@ -65,10 +66,9 @@ class RewardWeights:
     smoothness: float = 0.01
 
     def __post_init__(self) -> None:
-        for name in ("progress", "goal", "intrusion", "collision", "time", "smoothness"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
-                raise ValueError(f"reward weight {name} must be a finite number >= 0, got {v!r}")
+        check_non_negative_fields(
+            self, ("progress", "goal", "intrusion", "collision", "time", "smoothness")
+        )
 
 
 @dataclass(frozen=True)
@@ -88,16 +88,6 @@ def _check_choice(name: str, value: object, choices: Sequence[str]) -> str:
     if value not in choices:
         raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
     return str(value)
-
-
-def _check_positive(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
-    return v
 
 
 class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
@@ -139,11 +129,11 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.vehicle = get_vehicle(vehicle)
         self.action_mode = _check_choice("action_mode", action_mode, ACTION_MODES)
         self.yaw_mode = _check_choice("yaw_mode", yaw_mode, YAW_MODES)
-        self.max_offset = _check_positive("max_offset", max_offset)
-        self.max_speed = _check_positive("max_speed", max_speed)
-        self.max_yaw_rate = _check_positive("max_yaw_rate", max_yaw_rate)
-        self.decision_hz = _check_positive("decision_hz", decision_hz)
-        self.goal_radius = _check_positive("goal_radius", goal_radius)
+        self.max_offset = positive_number("max_offset", max_offset)
+        self.max_speed = positive_number("max_speed", max_speed)
+        self.max_yaw_rate = positive_number("max_yaw_rate", max_yaw_rate)
+        self.decision_hz = positive_number("decision_hz", decision_hz)
+        self.goal_radius = positive_number("goal_radius", goal_radius)
         for name, value in (("max_zones", max_zones), ("max_obstacles", max_obstacles),
                             ("obstacle_history", obstacle_history),
                             ("sensor_every", sensor_every)):  # fmt: skip
@@ -171,7 +161,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if map_window is None:
             h = self.max_offset + 1.0
             map_window = (h, h, 1.0)
-        half = tuple(_check_positive("map_window", v) for v in map_window)
+        half = tuple(positive_number("map_window", v) for v in map_window)
         if len(half) != 3:
             raise ValueError(f"map_window must be 3 half extents, m, got {map_window!r}")
         # The window may be coarser than the map (a power-of-two multiple of its cells), so

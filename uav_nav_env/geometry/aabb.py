@@ -6,21 +6,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
+from uav_nav_env._validate import finite_triple
 
 __all__ = ["AABB"]
-
-
-def _triple(name: str, value: Sequence[float]) -> tuple[float, float, float]:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 numbers, got {value!r}") from None
-    if arr.shape != (3,):
-        raise ValueError(f"{name} must be 3 numbers, got {value!r}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {tuple(arr.tolist())}")
-    return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
 @dataclass(frozen=True)
@@ -40,7 +28,7 @@ class AABB:
     hi: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        lo, hi = _triple("lo", self.lo), _triple("hi", self.hi)
+        lo, hi = finite_triple("lo", self.lo), finite_triple("hi", self.hi)
         if not all(a < b for a, b in zip(lo, hi, strict=True)):
             raise ValueError(f"AABB needs lo < hi on every axis, got lo={lo} hi={hi}")
         object.__setattr__(self, "lo", lo)
@@ -49,7 +37,7 @@ class AABB:
     @classmethod
     def from_center(cls, center: Sequence[float], half_extents: Sequence[float]) -> AABB:
         """The box with this centre and these (positive) half extents."""
-        c, h = _triple("center", center), _triple("half_extents", half_extents)
+        c, h = finite_triple("center", center), finite_triple("half_extents", half_extents)
         return cls((c[0] - h[0], c[1] - h[1], c[2] - h[2]), (c[0] + h[0], c[1] + h[1], c[2] + h[2]))
 
     @property
@@ -84,9 +72,11 @@ class AABB:
 
     def inflate(self, margin: float | Sequence[float]) -> AABB:
         """The box grown by ``margin`` metres on each side (per axis if a sequence)."""
-        m = (float(margin),) * 3 if isinstance(margin, int | float) else _triple("margin", margin)
-        if not all(math.isfinite(v) for v in m):
-            raise ValueError(f"margin must be finite, got {margin!r}")
+        m = (
+            (float(margin),) * 3
+            if isinstance(margin, int | float)
+            else finite_triple("margin", margin)
+        )
         return AABB(
             (self.lo[0] - m[0], self.lo[1] - m[1], self.lo[2] - m[2]),
             (self.hi[0] + m[0], self.hi[1] + m[1], self.hi[2] + m[2]),
@@ -94,6 +84,6 @@ class AABB:
 
     def distance(self, point: Sequence[float]) -> float:
         """Euclidean distance from a point to the box; 0 inside."""
-        p = _triple("point", point)
+        p = finite_triple("point", point)
         d = [max(a - v, 0.0, v - b) for a, v, b in zip(self.lo, p, self.hi, strict=True)]
         return math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uav_nav_env._validate import finite_triple
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.mapping.model import Label, SensorModel
 from uav_nav_env.sensors.pointcloud import PointCloud
@@ -112,18 +113,6 @@ def as_points(
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"{name} must be an (N, 3) array, got shape {arr.shape}")
     return arr
-
-
-def _corner(name: str, value: Point) -> tuple[float, float, float]:
-    """Three finite floats, or a ``ValueError`` naming the corner."""
-    try:
-        x, y, z = value
-        corner = (float(x), float(y), float(z))
-    except (TypeError, ValueError):
-        raise ValueError(f"box corner {name} must be 3 numbers, got {value!r}") from None
-    if not all(math.isfinite(v) for v in corner):
-        raise ValueError(f"box corner {name} must be finite, got {corner}")
-    return corner
 
 
 def check_window_shape(shape: Sequence[int]) -> tuple[int, int, int]:
@@ -301,7 +290,8 @@ class OccupancyMap(abc.ABC):
         Plain-float arithmetic: planners call box queries often, and NumPy's per-call overhead
         on three-vectors would cost more than the query itself.
         """
-        box_lo, box_hi = _corner("lo", lo), _corner("hi", hi)
+        box_lo = finite_triple("box corner lo", lo)
+        box_hi = finite_triple("box corner hi", hi)
         if not all(p <= q for p, q in zip(box_lo, box_hi, strict=True)):
             raise ValueError(f"box needs lo <= hi on every axis, got lo={box_lo} hi={box_hi}")
         inv = 1.0 / self.resolution

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from uav_nav_env._jit import inline_kernel, kernel
+from uav_nav_env._validate import finite_triple, positive_number
 from uav_nav_env.geometry.aabb import AABB
 
 __all__ = ["GroundTruthGrid", "is_feasible", "path_length", "plan"]
@@ -42,35 +43,6 @@ Point3 = tuple[float, float, float]
 _EPS = 1e-9
 
 
-def _number(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def _positive(name: str, value: object) -> float:
-    v = _number(name, value)
-    if not v > 0:
-        raise ValueError(f"{name} must be positive, got {value!r}")
-    return v
-
-
-def _vec3(name: str, value: object) -> Point3:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}") from None
-    if arr.shape != (3,):
-        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return (float(arr[0]), float(arr[1]), float(arr[2]))
-
-
 def _bounds(value: AABB | Sequence[Sequence[float]]) -> AABB:
     if isinstance(value, AABB):
         return value
@@ -78,7 +50,7 @@ def _bounds(value: AABB | Sequence[Sequence[float]]) -> AABB:
         lo, hi = value
     except (TypeError, ValueError):
         raise ValueError(f"bounds must be an AABB or (lo, hi), got {value!r}") from None
-    return AABB(_vec3("bounds lo", lo), _vec3("bounds hi", hi))
+    return AABB(finite_triple("bounds lo", lo), finite_triple("bounds hi", hi))
 
 
 def _boxes(boxes: Iterable[Any]) -> list[tuple[Point3, Point3]]:
@@ -94,8 +66,8 @@ def _boxes(boxes: Iterable[Any]) -> list[tuple[Point3, Point3]]:
                 raise ValueError(
                     f"boxes[{i}] must be (center, half_extents), got {item!r}"
                 ) from None
-        c = _vec3(f"boxes[{i}] center", center)
-        h = _vec3(f"boxes[{i}] half_extents", half)
+        c = finite_triple(f"boxes[{i}] center", center)
+        h = finite_triple(f"boxes[{i}] half_extents", half)
         if min(h) <= 0:
             raise ValueError(f"boxes[{i}] half_extents must be positive, got {h}")
         out.append((c, h))
@@ -114,9 +86,9 @@ def _cylinders(cylinders: Iterable[Any]) -> list[tuple[Point3, float, float]]:
                 raise ValueError(
                     f"cylinders[{i}] must be (center, radius, height), got {item!r}"
                 ) from None
-        c = _vec3(f"cylinders[{i}] center", center)
-        r = _positive(f"cylinders[{i}] radius", radius)
-        h = _positive(f"cylinders[{i}] height", height)
+        c = finite_triple(f"cylinders[{i}] center", center)
+        r = positive_number(f"cylinders[{i}] radius", radius)
+        h = positive_number(f"cylinders[{i}] height", height)
         out.append((c, r, h))
     return out
 
@@ -165,8 +137,8 @@ class GroundTruthGrid:
         cylinders: Iterable[Any] = (),
     ) -> None:
         self._bounds = _bounds(bounds)
-        self._res = _positive("resolution", resolution)
-        self._clearance = _positive("clearance", clearance)
+        self._res = positive_number("resolution", resolution)
+        self._clearance = positive_number("clearance", clearance)
         box_list = _boxes(boxes)
         cyl_list = _cylinders(cylinders)
 
@@ -257,7 +229,7 @@ class GroundTruthGrid:
         Raises:
             ValueError: The point is not 3 finite numbers or lies outside the bounds.
         """
-        p = _vec3("point", point)
+        p = finite_triple("point", point)
         if not self._bounds.contains(p):
             raise ValueError(f"point {p} lies outside the bounds {self._bounds}")
         ijk = [
@@ -285,7 +257,7 @@ class GroundTruthGrid:
 
     def blocked(self, point: Sequence[float]) -> bool:
         """Whether the cell holding a point is blocked; points outside the bounds are."""
-        p = _vec3("point", point)
+        p = finite_triple("point", point)
         if not self._bounds.contains(p):
             return True
         return bool(self._occ[self.index(p)])
@@ -489,8 +461,8 @@ def plan(
     Raises:
         ValueError: ``start`` or ``goal`` is not 3 finite numbers.
     """
-    s = _vec3("start", start)
-    t = _vec3("goal", goal)
+    s = finite_triple("start", start)
+    t = finite_triple("goal", goal)
     if grid.blocked(s) or grid.blocked(t):
         return None
     padded = grid._padded_shape

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from uav_nav_env._validate import check_keys, finite_number, finite_triple
 from uav_nav_env.geometry.aabb import AABB
 
 __all__ = [
@@ -28,27 +29,6 @@ SAFETY_MARGIN = 2.0
 """The paper's extension of each zone's bounding box per axis, m."""
 
 
-def _finite(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
-
-
-def _point(name: str, value: Sequence[float]) -> tuple[float, float, float]:
-    try:
-        items = list(value)
-    except TypeError:
-        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}") from None
-    if len(items) != 3:
-        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}")
-    x, y, z = (_finite(f"{name}[{i}]", v) for i, v in enumerate(items))
-    return (x, y, z)
-
-
 @dataclass(frozen=True)
 class Zone:
     """A restricted area: the vertical prism over ``[xmin, xmax] x [ymin, ymax]``, m."""
@@ -60,7 +40,7 @@ class Zone:
 
     def __post_init__(self) -> None:
         for name in ("xmin", "xmax", "ymin", "ymax"):
-            object.__setattr__(self, name, _finite(f"zone {name}", getattr(self, name)))
+            object.__setattr__(self, name, finite_number(f"zone {name}", getattr(self, name)))
         if not self.xmin < self.xmax:
             raise ValueError(f"zone needs xmin < xmax, got xmin={self.xmin} xmax={self.xmax}")
         if not self.ymin < self.ymax:
@@ -115,7 +95,7 @@ class RestrictedAreaScenario:
     name: str = "custom"
 
     def __post_init__(self) -> None:
-        start, target = _point("start", self.start), _point("target", self.target)
+        start, target = finite_triple("start", self.start), finite_triple("target", self.target)
         zones = tuple(Zone.of(z) for z in self.zones)
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "target", target)
@@ -156,16 +136,7 @@ class RestrictedAreaScenario:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> RestrictedAreaScenario:
         """Read a scenario written by ``to_dict``; unknown or missing keys raise ``ValueError``."""
-        if not isinstance(data, Mapping):
-            raise ValueError(f"a scenario is a mapping, got {type(data).__name__}")
-        keys = {"name", "start", "target", "zones"}
-        if set(data) - keys:
-            raise ValueError(
-                f"unknown scenario keys {sorted(set(data) - keys)}; allowed {sorted(keys)}"
-            )
-        missing = {"start", "target", "zones"} - set(data)
-        if missing:
-            raise ValueError(f"scenario is missing {sorted(missing)}")
+        check_keys(data, {"name", "start", "target", "zones"}, {"start", "target", "zones"})
         return cls(
             tuple(data["start"]),
             tuple(data["target"]),

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from uav_nav_env._validate import check_keys, finite_triple, positive_number
 from uav_nav_env.geometry.aabb import AABB
-from uav_nav_env.scenarios.restricted_area import _point
 
 __all__ = [
     "DENSITIES",
@@ -35,16 +35,6 @@ DENSITIES: dict[str, float] = {"sparse": 0.03, "medium": 0.07, "dense": 0.14}
 """Named densities: the fraction of the arena's ground area that obstacle footprints cover."""
 
 
-def _positive(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be a positive number, got {value!r}")
-    return v
-
-
 @dataclass(frozen=True)
 class BoxObstacle:
     """An axis-aligned box by centre and half extents, m."""
@@ -53,8 +43,8 @@ class BoxObstacle:
     half_extents: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _point("box center", self.center))
-        half = _point("box half_extents", self.half_extents)
+        object.__setattr__(self, "center", finite_triple("box center", self.center))
+        half = finite_triple("box half_extents", self.half_extents)
         if min(half) <= 0:
             raise ValueError(f"box half_extents must be positive, got {half}")
         object.__setattr__(self, "half_extents", half)
@@ -83,9 +73,9 @@ class CylinderObstacle:
     height: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _point("cylinder center", self.center))
-        object.__setattr__(self, "radius", _positive("cylinder radius", self.radius))
-        object.__setattr__(self, "height", _positive("cylinder height", self.height))
+        object.__setattr__(self, "center", finite_triple("cylinder center", self.center))
+        object.__setattr__(self, "radius", positive_number("cylinder radius", self.radius))
+        object.__setattr__(self, "height", positive_number("cylinder height", self.height))
 
     def distance(self, p: Sequence[float]) -> float:
         """Distance from a point to the cylinder, m (0 inside)."""
@@ -119,8 +109,8 @@ class StaticObstacleScenario:
     name: str = "custom"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "start", _point("start", self.start))
-        object.__setattr__(self, "target", _point("target", self.target))
+        object.__setattr__(self, "start", finite_triple("start", self.start))
+        object.__setattr__(self, "target", finite_triple("target", self.target))
         object.__setattr__(self, "boxes", tuple(_box(b) for b in self.boxes))
         object.__setattr__(self, "cylinders", tuple(_cylinder(c) for c in self.cylinders))
         if self.target[2] < 0 or self.start[2] < 0:
@@ -175,15 +165,7 @@ class StaticObstacleScenario:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> StaticObstacleScenario:
         """Read a scenario written by ``to_dict``; unknown or missing keys raise ``ValueError``."""
-        if not isinstance(data, Mapping):
-            raise ValueError(f"a scenario is a mapping, got {type(data).__name__}")
-        keys = {"name", "start", "target", "boxes", "cylinders"}
-        if set(data) - keys:
-            raise ValueError(
-                f"unknown scenario keys {sorted(set(data) - keys)}; allowed {sorted(keys)}"
-            )
-        if {"start", "target"} - set(data):
-            raise ValueError(f"scenario is missing {sorted({'start', 'target'} - set(data))}")
+        check_keys(data, {"name", "start", "target", "boxes", "cylinders"}, {"start", "target"})
         return cls(
             data["start"], data["target"],
             tuple(_box(b) for b in data.get("boxes", [])),

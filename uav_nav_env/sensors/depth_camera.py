@@ -26,6 +26,7 @@ from typing import Protocol
 import numpy as np
 
 from uav_nav_env._jit import kernel
+from uav_nav_env._validate import finite_number
 from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
 from uav_nav_env.sensors.pointcloud import PointCloud
 
@@ -45,13 +46,6 @@ class DepthRenderer(Protocol):
     ) -> np.ndarray:
         """``(height, width)`` OpenGL depth buffer in [0, 1]."""
         ...
-
-
-def _finite(name: str, value: float) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -94,23 +88,26 @@ class DepthCameraConfig:
             v = getattr(self, n)
             if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 4096):
                 raise ValueError(f"{n} must be an int in [1, 4096] pixels, got {v!r}")
-        hfov = _finite("hfov_deg", self.hfov_deg)
+        hfov = finite_number("hfov_deg", self.hfov_deg)
         if not 0.0 < hfov < 170.0:
             raise ValueError(f"hfov_deg must lie in (0, 170) deg, got {self.hfov_deg!r}")
-        near, far = _finite("min_range", self.min_range), _finite("max_range", self.max_range)
+        near, far = (
+            finite_number("min_range", self.min_range),
+            finite_number("max_range", self.max_range),
+        )
         if not 0.0 < near < far:
             raise ValueError(
                 f"need 0 < min_range < max_range, got min_range={near!r} max_range={far!r}"
             )
-        mount = tuple(_finite("mount_position", v) for v in self.mount_position)
+        mount = tuple(finite_number("mount_position", v) for v in self.mount_position)
         if len(mount) != 3:
             raise ValueError(f"mount_position must be 3 numbers, got {self.mount_position!r}")
         object.__setattr__(self, "mount_position", mount)
-        _finite("azimuth_deg", self.azimuth_deg)
-        if not -90.0 <= _finite("elevation_deg", self.elevation_deg) <= 90.0:
+        finite_number("azimuth_deg", self.azimuth_deg)
+        if not -90.0 <= finite_number("elevation_deg", self.elevation_deg) <= 90.0:
             raise ValueError(f"elevation_deg must lie in [-90, 90], got {self.elevation_deg!r}")
         for n in ("noise_std", "noise_quadratic"):
-            if _finite(n, getattr(self, n)) < 0:
+            if finite_number(n, getattr(self, n)) < 0:
                 raise ValueError(f"{n} must be >= 0, got {getattr(self, n)!r}")
 
     @property
