@@ -82,6 +82,8 @@ class StepEvents:
     intrusion: bool
     distance: float
     zone_distance: float
+    position: tuple[float, float, float]
+    tilt: float
 
 
 def _check_choice(name: str, value: object, choices: Sequence[str]) -> str:
@@ -209,6 +211,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._prev_distance = 0.0
         self._airborne = False
         self._trail: list[tuple[float, float, float]] = []
+        self._state: VehicleState | None = None
         self._steps = 0
 
     # -- hooks for scenarios -------------------------------------------------------------------
@@ -265,13 +268,15 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._airborne = False
         self._prev_action = np.zeros(3, dtype=np.float32)
         self._steps = 0
-        state = self.uav.state()
-        self._sense()
-        self._prev_distance = float(np.linalg.norm(self.target - self._true_position()))
-        self._trail = [tuple(self._true_position())]
-        info = self._info(self._events(state, collision=False), {})
+        self._state = self.uav.state()
+        pos, orn = self.world.pose(self.uav.body)
+        self._sense(pos, orn)
+        events = self._events(pos, orn, collision=False)
+        self._prev_distance = events.distance
+        self._trail = [events.position]
+        info = self._info(events, {})
         info["scenario"] = scenario
-        return self._observation(state), info
+        return self._observation(self._state), info
 
     def step(
         self, action: np.ndarray
@@ -288,12 +293,13 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             self._advance_scene(world.dt)
             world.step()
             collision = collision or self._collided(body)
-        state = uav.state()
+        self._state = state = uav.state()
+        pos, orn = world.pose(body)
         self._steps += 1
         if self._steps % self.sensor_every == 0:
-            self._sense()
-        self._trail.append(tuple(self._true_position()))
-        events = self._events(state, collision)
+            self._sense(pos, orn)
+        events = self._events(pos, orn, collision)
+        self._trail.append(events.position)
         terms = self._reward_terms(events, act)
         reward = float(sum(terms.values()))
         terminated = bool(
@@ -343,14 +349,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         # Finite out-of-range actions are clipped to the box, as the docstring says.
         return np.clip(a, -1.0, 1.0).astype(np.float32)
 
-    def _true_position(self) -> np.ndarray:
-        assert self.world is not None and self.uav is not None
-        return np.asarray(self.world.pose(self.uav.body)[0], dtype=np.float64)
-
     def _setpoint(self, action: np.ndarray) -> Setpoint:
-        assert self.uav is not None
-        state = self.uav.state()
-        p = np.asarray(state.position)
+        # The offset is from where odometry put the UAV in the observation the policy acted on.
+        assert self._state is not None
+        p = np.asarray(self._state.position)
         if self.action_mode == "waypoint":
             offset = action.astype(np.float64) * self.max_offset
             direction = offset[:2]
@@ -370,9 +372,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             return Setpoint.hold_position(tuple(p + offset), yaw=yaw)
         return Setpoint.track_velocity(tuple(velocity), yaw=yaw)
 
-    def _sense(self) -> None:
+    def _sense(self, pos: Sequence[float], orn: Sequence[float]) -> None:
         assert self.world is not None and self.uav is not None and self.map is not None
-        pos, orn = self.world.pose(self.uav.body)
         for cloud in self.rig.capture(self.world, pos, orn, exclude=(self.uav.body,)):
             self.map.insert(cloud)
 
@@ -384,12 +385,13 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         ground = self.world.ground_id
         return any(o != ground or self._airborne for o in self.world.touching_ids(body))
 
-    def _events(self, state: VehicleState, collision: bool) -> StepEvents:
-        p = self._true_position()
-        orn = self.world.pose(self.uav.body)[1] if self.world and self.uav else (0, 0, 0, 1)
+    def _events(self, pos: Sequence[float], orn: Sequence[float], collision: bool) -> StepEvents:
+        """What the step did, from the true pose after it."""
+        p = np.asarray(pos, dtype=np.float64)
         distance = float(np.linalg.norm(self.target - p))
         finite = bool(np.all(np.isfinite(p))) and all(math.isfinite(v) for v in orn)
-        crash = not finite or _tilt(orn) > CRASH_TILT
+        tilt = _tilt(orn)
+        crash = not finite or tilt > CRASH_TILT
         zone_distance = self._zone_distance(p)
         assert self.arena is not None
         return StepEvents(
@@ -400,6 +402,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             intrusion=zone_distance < 0.0,
             distance=distance if finite else math.inf,
             zone_distance=zone_distance,
+            position=(float(p[0]), float(p[1]), float(p[2])),
+            tilt=tilt,
         )
 
     def _reward_terms(self, events: StepEvents, action: np.ndarray) -> dict[str, float]:
@@ -450,8 +454,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             "min_clearance": self.world.clearance(self.uav.body),
             "is_success": events.success,
             # Ground truth for metrics only; never part of the observation.
-            "position": tuple(self._true_position().tolist()),
-            "tilt": _tilt(self.world.pose(self.uav.body)[1]),
+            "position": events.position,
+            "tilt": events.tilt,
         }
         info.update(terms)
         return info
