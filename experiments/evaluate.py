@@ -40,6 +40,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments._plotting import pyplot
 from uav_nav_env.envs.registration import ENVS
 from uav_nav_env.geometry.planar import Rect, shortest_path_around
 from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN, TABLE_I
@@ -291,13 +292,8 @@ def summary(results: list[EpisodeResult]) -> dict[str, Any]:
 
 def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> list[Path]:
     """Top-down and 3-D trajectory plots per episode, and one figure of all of them."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("evaluate: matplotlib is not installed (the 'viz' extra); no plots", file=sys.stderr)
+    plt = pyplot("evaluate")
+    if plt is None:
         return []
     directory.mkdir(parents=True, exist_ok=True)
     written = []

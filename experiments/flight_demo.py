@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments._plotting import pyplot
 from uav_nav_env.control.reference import CircleReference, MinimumJerkMove
 from uav_nav_env.flight import FlightLog, FlightSim, Reference
 from uav_nav_env.state import Setpoint
@@ -271,12 +272,8 @@ def save_plot(vehicle: str, directory: Path) -> Path | None:
     Returns:
         The file written, or ``None`` if matplotlib is not installed.
     """
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")  # files only; never needs a display
-        import matplotlib.pyplot as plt
-    except ImportError:
+    plt = pyplot()
+    if plt is None:
         return None
     logs = _plot_logs(vehicle)
     fig, ax = plt.subplots(2, 2, figsize=(11, 8))

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments._plotting import pyplot
 from experiments.mapping_scene import ARENA, add_boxes, occupied_precision, surface_recall
 from uav_nav_env.control.reference import MinimumJerkMove
 from uav_nav_env.flight import FlightSim
@@ -155,15 +156,12 @@ def save_outputs(rig: str, flight: MappingFlight, directory: Path) -> list[Path]
     bt = directory / f"map_{rig}_{m.backend}.bt"
     m.export_bt(bt)
     written.append(bt)
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        from matplotlib.colors import ListedColormap
-        from matplotlib.patches import Rectangle
-    except ImportError:
+    plt = pyplot()
+    if plt is None:
         return written
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Rectangle
+
     z = float(np.median(flight.path[:, 2]))
     mb = m.mapped_bounds
     xs = np.arange(mb.lo[0], mb.hi[0], m.resolution) + m.resolution / 2

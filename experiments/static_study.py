@@ -34,6 +34,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments._plotting import pyplot
 from experiments.evaluate import run_episode
 from policies import CognitionPolicy
 from uav_nav_env.scenarios.static_obstacles import DENSITIES
@@ -138,15 +139,8 @@ def format_table(cells: list[StudyCell]) -> str:
 
 def save_heatmaps(cells: list[StudyCell], directory: Path) -> list[Path]:
     """Success rate and time to target over step x resolution, one panel per density."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print(
-            "static_study: matplotlib is not installed (the 'viz' extra); no plots", file=sys.stderr
-        )
+    plt = pyplot("static_study")
+    if plt is None:
         return []
     directory.mkdir(parents=True, exist_ok=True)
     densities = sorted({c.density for c in cells}, key=lambda d: DENSITIES.get(d, 0.0))
