@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 
 from uav_nav_env.geometry import quat_from_yaw
-from uav_nav_env.sensors import DepthCamera, DepthCameraConfig, SensorRig
+from uav_nav_env.sensors import (
+    DepthCamera,
+    DepthCameraConfig,
+    SensorRig,
+    surround_rig,
+    surround_rig_for_map,
+)
 from uav_nav_env.sim import SimWorld
 from uav_nav_env.vehicle import FIREFLY
 
@@ -179,3 +185,61 @@ def test_bad_render_and_ray_test_inputs_raise(walled_world):
         walled_world.ray_test([(0, 0, 1)], [(np.nan, 0, 1)])
     with pytest.raises(ValueError, match="depth buffer"):
         cam.depth_to_cloud(np.zeros((10, 10)), np.zeros(3), np.eye(3))
+
+
+def test_rig_capture_hides_far_bodies_without_changing_a_bit():
+    """Bodies beyond every camera's reach are hidden from the rig's renders; the clouds are
+    the cameras' own, bit for bit, and the bodies get their colour back."""
+    with SimWorld() as world:
+        uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 1.0))
+        world.add_box((3.0, 0.0, 1.0), (0.2, 1.0, 1.0))  # within reach
+        far = [world.add_cylinder((x, 2.0, 1.0), 0.3, 2.0) for x in (-8.0, 9.0, 12.0)]
+        far.append(world.add_box((0.0, 7.0, 1.0), (1.0, 0.5, 1.0)))
+        rig = SensorRig([c.with_changes(max_range=5.0) for c in SensorRig("surround").configs])
+        assert sorted(world.bodies_beyond((0.0, 0.0, 1.0), 5.0)) == sorted(far)
+        assert world.bodies_beyond((0.0, 0.0, 1.0), 50.0) == []
+        pose = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+        together = rig.capture(world, *pose, exclude=(uav,))
+        alone = [cam.capture(world, *pose, exclude=(uav,)) for cam in rig.cameras]
+        for a, b in zip(together, alone, strict=True):
+            np.testing.assert_array_equal(a.points, b.points)
+            np.testing.assert_array_equal(a.hit, b.hit)
+        assert any(c.hit.sum() > 100 for c in together)  # the near box and the ground are seen
+        # Nothing stays hidden after the capture: a camera beside a far body sees it.
+        beside = DepthCamera(DepthCameraConfig(max_range=5.0))
+        cloud = beside.capture(world, (9.0, 0.0, 1.0), quat_from_yaw(math.pi / 2), exclude=(uav,))
+        centre = 24 * 64 + 32
+        assert cloud.hit[centre] and cloud.points[centre, 1] == pytest.approx(1.7, abs=0.02)
+
+
+def test_hidden_blocks_nest_and_restore():
+    with SimWorld() as world:
+        box = world.add_box((3.0, 0.0, 1.0), (0.2, 1.0, 1.0))
+        cam = DepthCamera()
+        pose = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
+        centre = 24 * 64 + 32
+        assert cam.capture(world, *pose).hit[centre]
+        with world.hidden([box]):
+            with world.hidden([box]):
+                pass  # the inner block leaves a body hidden by the outer one alone
+            assert not cam.capture(world, *pose).hit[centre]
+        assert cam.capture(world, *pose).hit[centre]
+        with pytest.raises(ValueError, match="cannot exclude body 42"), world.hidden([42]):
+            pass
+        with pytest.raises(ValueError, match="distance"):
+            world.bodies_beyond((0, 0, 0), -1.0)
+
+
+@pytest.mark.parametrize(("resolution", "pixels"), [(0.2, 24), (0.1, 48), (0.05, 95)])
+def test_surround_rig_for_map_leaves_no_gap_within_its_spacing_range(resolution, pixels):
+    configs = surround_rig_for_map(resolution)
+    assert len(configs) == 6 and {c.width for c in configs} == {pixels}
+    assert {c.max_range for c in configs} == {5.0}
+    # Neighbouring rays at the centre of a face are at most one cell apart at 3 m.
+    spacing = 3.0 * (math.pi / 2) / pixels
+    assert spacing <= resolution
+    assert surround_rig(face_pixels=48, max_range=10.0) == SensorRig("surround").configs
+    with pytest.raises(ValueError, match="resolution"):
+        surround_rig_for_map(0.0)
+    with pytest.raises(ValueError, match="4096"):
+        surround_rig_for_map(1e-4)

@@ -3,7 +3,13 @@
 from uav_nav_env.sensors.depth_camera import DepthCamera, DepthCameraConfig
 from uav_nav_env.sensors.odometry import Odometry, OdometryNoise
 from uav_nav_env.sensors.pointcloud import PointCloud
-from uav_nav_env.sensors.rig import RIG_PRESETS, SensorRig, rig_configs
+from uav_nav_env.sensors.rig import (
+    RIG_PRESETS,
+    SensorRig,
+    rig_configs,
+    surround_rig,
+    surround_rig_for_map,
+)
 
 __all__ = [
     "RIG_PRESETS",
@@ -14,4 +20,6 @@ __all__ = [
     "PointCloud",
     "SensorRig",
     "rig_configs",
+    "surround_rig",
+    "surround_rig_for_map",
 ]

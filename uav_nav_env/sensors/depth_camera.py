@@ -19,7 +19,8 @@ obstacle.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
+from contextlib import AbstractContextManager
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
@@ -34,7 +35,7 @@ __all__ = ["DepthCamera", "DepthCameraConfig", "DepthRenderer"]
 
 
 class DepthRenderer(Protocol):
-    """What the camera needs from the world: ``SimWorld.render_depth``."""
+    """What cameras and rigs need from the world (``SimWorld``)."""
 
     def render_depth(
         self,
@@ -45,6 +46,14 @@ class DepthRenderer(Protocol):
         exclude: Sequence[int] = (),
     ) -> np.ndarray:
         """``(height, width)`` OpenGL depth buffer in [0, 1]."""
+        ...
+
+    def hidden(self, bodies: Iterable[int]) -> AbstractContextManager[None]:
+        """Leave bodies out of every render inside the block."""
+        ...
+
+    def bodies_beyond(self, point: Sequence[float], distance: float) -> list[int]:
+        """Bodies that lie wholly farther than ``distance`` from ``point``."""
         ...
 
 

@@ -7,31 +7,81 @@ Presets:
     whole sphere around the vehicle, so a planner that treats unknown space as blocked (the
     paper's rule) learns free space above, below, beside and behind the UAV, not only ahead.
     It costs six renders and 13 824 rays per capture, 4.5 times the ``front`` rig.
+    ``surround_rig`` builds the same cube map with other face sizes and ranges, and
+    ``surround_rig_for_map`` sizes the faces to a map resolution (the static-obstacle env's
+    default).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
+from uav_nav_env._validate import positive_number
 from uav_nav_env.sensors.depth_camera import DepthCamera, DepthCameraConfig, DepthRenderer
 from uav_nav_env.sensors.pointcloud import PointCloud
 
-__all__ = ["RIG_PRESETS", "SensorRig", "rig_configs"]
+__all__ = ["RIG_PRESETS", "SensorRig", "rig_configs", "surround_rig", "surround_rig_for_map"]
 
-_CUBE_FACE = DepthCameraConfig(width=48, height=48, hfov_deg=90.0)
+_FACES = (  # (name, azimuth, elevation) of the six cube-map faces
+    ("front", 0.0, 0.0),
+    ("left", 90.0, 0.0),
+    ("back", 180.0, 0.0),
+    ("right", -90.0, 0.0),
+    ("up", 0.0, 90.0),
+    ("down", 0.0, -90.0),
+)
+
+
+def surround_rig(face_pixels: int = 48, max_range: float = 10.0) -> tuple[DepthCameraConfig, ...]:
+    """The six cameras of a cube map around the centre of gravity (the ``surround`` preset).
+
+    Args:
+        face_pixels: Width and height of each face, pixels.
+        max_range: Maximum range of every face, m.
+    """
+    face = DepthCameraConfig(
+        width=face_pixels, height=face_pixels, hfov_deg=90.0, max_range=max_range
+    )
+    return tuple(
+        face.with_changes(name=name, azimuth_deg=az, elevation_deg=el) for name, az, el in _FACES
+    )
+
+
+def surround_rig_for_map(
+    resolution: float, spacing_range: float = 3.0, max_range: float = 5.0
+) -> tuple[DepthCameraConfig, ...]:
+    """A ``surround`` rig whose rays are one map cell apart at ``spacing_range``.
+
+    Neighbouring rays of a face diverge: at the face centre of an ``n``-pixel, 90 deg face they
+    are ``(pi / 2) * r / n`` apart at range ``r``. Beyond the range where that spacing exceeds
+    the cell size, one capture leaves unknown cells between its rays, and a planner that treats
+    unknown space as blocked sees phantom walls there. Sizing the faces so the spacing is one
+    cell at ``spacing_range`` keeps a capture gap-free up to that range while costing no more
+    rays than the map can use: 24 pixels per face at 0.2 m, 48 at 0.1 m, 95 at 0.05 m with the
+    defaults.
+
+    Args:
+        resolution: Map cell size, m (positive).
+        spacing_range: Range up to which neighbouring rays are at most one cell apart, m.
+        max_range: Maximum range of every face, m.
+    """
+    res = positive_number("resolution", resolution)
+    reach = positive_number("spacing_range", spacing_range)
+    pixels = math.ceil(0.5 * math.pi * reach / res - 1e-9)
+    if pixels > 4096:
+        raise ValueError(
+            f"resolution {resolution!r} m with spacing_range {spacing_range!r} m needs "
+            f"{pixels} pixels per face; at most 4096 are allowed"
+        )
+    return surround_rig(face_pixels=pixels, max_range=max_range)
+
 
 RIG_PRESETS: dict[str, tuple[DepthCameraConfig, ...]] = {
     "front": (DepthCameraConfig(),),
-    "surround": (
-        _CUBE_FACE.with_changes(name="front"),
-        _CUBE_FACE.with_changes(name="left", azimuth_deg=90.0),
-        _CUBE_FACE.with_changes(name="back", azimuth_deg=180.0),
-        _CUBE_FACE.with_changes(name="right", azimuth_deg=-90.0),
-        _CUBE_FACE.with_changes(name="up", elevation_deg=90.0),
-        _CUBE_FACE.with_changes(name="down", elevation_deg=-90.0),
-    ),
+    "surround": surround_rig(),
 }
 
 
@@ -83,5 +133,15 @@ class SensorRig:
         exclude: Sequence[int] = (),
         rng: np.random.Generator | None = None,
     ) -> list[PointCloud]:
-        """One point cloud per camera from the carrier's pose (see ``DepthCamera.capture``)."""
-        return [c.capture(world, position, orientation, exclude, rng) for c in self.cameras]
+        """One point cloud per camera from the carrier's pose (see ``DepthCamera.capture``).
+
+        The carrier (``exclude``) and every body beyond the reach of all cameras are hidden
+        once for the whole capture: the clouds are the same as the cameras' own captures, bit
+        for bit, but the renderer skips the far bodies' triangles.
+        """
+        reach = max(
+            float(np.linalg.norm(c.config.mount_position)) + c.config.max_range
+            for c in self.cameras
+        )
+        with world.hidden([*exclude, *world.bodies_beyond(position, reach)]):
+            return [c.capture(world, position, orientation, (), rng) for c in self.cameras]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,6 +125,7 @@ class SimWorld:
         self._client: int | None = pb.connect(pb.DIRECT)
         self._bodies: set[int] = set()
         self._rgba: dict[int, tuple[float, ...]] = {}
+        self._hidden: set[int] = set()
         self.ground_id = -1
         self._time = 0.0
         self._steps = 0
@@ -145,6 +146,7 @@ class SimWorld:
         )
         self._bodies.clear()
         self._rgba.clear()
+        self._hidden.clear()
         self.ground_id = -1
         if self.config.ground:
             plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
@@ -400,6 +402,54 @@ class SimWorld:
 
     # -- rendering ---------------------------------------------------------------------------
 
+    @contextlib.contextmanager
+    def hidden(self, bodies: Iterable[int]) -> Iterator[None]:
+        """Leave ``bodies`` out of every render inside the ``with`` block; physics is untouched.
+
+        They are made fully transparent, which the tiny renderer skips, and get their colour
+        back on leaving the block. Bodies already hidden by an enclosing block are left alone.
+        """
+        c = self._cid
+        todo = []
+        for body in bodies:
+            if body not in self._rgba:
+                raise ValueError(
+                    f"cannot exclude body {body!r} from renders: no such body with a visual shape"
+                )
+            if body not in self._hidden:
+                todo.append(body)
+                self._hidden.add(body)
+        try:
+            for body in todo:
+                clear = (*self._rgba[body][:3], 0.0)
+                pb.changeVisualShape(body, -1, rgbaColor=clear, physicsClientId=c)
+            yield
+        finally:
+            for body in todo:
+                self._hidden.discard(body)
+                pb.changeVisualShape(body, -1, rgbaColor=self._rgba[body], physicsClientId=c)
+
+    def bodies_beyond(self, point: Sequence[float], distance: float) -> list[int]:
+        """Bodies whose bounding box lies farther than ``distance`` from ``point``.
+
+        Only bodies with a visual shape count; the ground never does. A depth camera at
+        ``point`` whose maximum range is below ``distance`` cannot see them: every ray that
+        would meet them is longer than its range, and they hide nothing nearer. Hiding them
+        from its renders gives the same point cloud, bit for bit, at less cost: the tiny
+        renderer transforms every triangle of every visible body on every render.
+        """
+        c = self._cid
+        p = _vec("point", point)
+        if not (math.isfinite(distance) and distance >= 0):
+            raise ValueError(f"distance must be finite and >= 0, got {distance!r}")
+        far = []
+        for body in self._rgba:
+            lo, hi = pb.getAABB(body, physicsClientId=c)
+            gap = [max(lo[a] - p[a], 0.0, p[a] - hi[a]) for a in range(3)]
+            if math.sqrt(gap[0] ** 2 + gap[1] ** 2 + gap[2] ** 2) > distance:
+                far.append(body)
+        return far
+
     def render_depth(
         self,
         view_matrix: Sequence[float],
@@ -417,8 +467,8 @@ class SimWorld:
             projection_matrix: 16 floats, column-major OpenGL projection matrix.
             width: Image width, pixels.
             height: Image height, pixels.
-            exclude: Bodies to leave out of the image (for example the camera's own carrier).
-                They are made fully transparent for this render only; physics is untouched.
+            exclude: Bodies to leave out of the image (for example the camera's own carrier),
+                for this render only (see ``hidden``).
 
         Returns:
             ``(height, width)`` float32 depth buffer in [0, 1], row 0 at the top of the image;
@@ -427,13 +477,7 @@ class SimWorld:
         c = self._cid
         if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
             raise ValueError(f"image size must be positive ints, got {width!r} x {height!r}")
-        for body in exclude:
-            if body not in self._rgba:
-                raise ValueError(f"cannot exclude body {body!r}: no such body with a visual shape")
-        for body in exclude:
-            clear = (*self._rgba[body][:3], 0.0)
-            pb.changeVisualShape(body, -1, rgbaColor=clear, physicsClientId=c)
-        try:
+        with self.hidden(exclude):
             image = pb.getCameraImage(
                 width,
                 height,
@@ -443,9 +487,6 @@ class SimWorld:
                 flags=pb.ER_NO_SEGMENTATION_MASK,
                 physicsClientId=c,
             )
-        finally:
-            for body in exclude:
-                pb.changeVisualShape(body, -1, rgbaColor=self._rgba[body], physicsClientId=c)
         return np.asarray(image[3], dtype=np.float32).reshape(height, width)
 
     def ray_test(
