@@ -7,10 +7,13 @@ it. When blocked, the search first tries the box above the UAV, then the five bo
 "back", "left", "right" and "down" (front is the horizontal direction to the goal) in the order
 of their distance to the target.
 
-Beyond the paper: a short memory of visited cells (1 m) breaks loops and stalls. Every
-candidate's distance to the target is increased by a penalty per earlier visit of the cell it
-leads to, so a UAV that keeps returning to the same few waypoints in front of an obstacle is
-pushed to try the others. The lowest cell layer is the ground's surface: boxes are cut off one
+Beyond the paper: a short memory of visited cells (1 m) breaks loops and stalls. A visit is an
+entry into a cell. Every candidate's distance to the target is increased by a penalty per
+earlier visit of the cell it leads to, so a UAV that keeps returning to the same few waypoints
+in front of an obstacle is pushed to try the others; so is one that hovers to and fro inside
+one cell (every 2 s in a cell count as another visit). A UAV that gets no closer to the target
+for 4 s takes a detour: the clear step up, aside or back into the least visited cell, held for
+1.5 s while it stays clear. The lowest cell layer is the ground's surface: boxes are cut off one
 cell above z = 0, and "down" is never taken below ``min_height`` unless the target lies lower.
 """
 
@@ -75,9 +78,37 @@ class MapWindow:
 
 @dataclass
 class StaticAvoidanceMemory:
-    """Visits per 1 m cell within one episode."""
+    """Visits of each 1 m cell within one episode.
+
+    Entering a cell is a visit, and so is every further ``dwell`` decisions spent in it: slowing
+    down inside one cell (as on the final approach to the target) is not a loop, but hovering
+    back and forth inside one cell for seconds is.
+    """
 
     visits: Counter[tuple[int, int, int]] = field(default_factory=Counter)
+    last: tuple[int, int, int] | None = None
+    dwell: int = 0
+    best_distance: float = math.inf
+    since_progress: int = 0
+    detour: np.ndarray | None = None
+    detour_left: int = 0
+
+    def progress(self, distance: float, by: float) -> None:
+        """Record the distance to the target; progress is getting ``by`` closer than ever."""
+        if distance < self.best_distance - by:
+            self.best_distance, self.since_progress = distance, 0
+        else:
+            self.since_progress += 1
+
+    def enter(self, cell: tuple[int, int, int], dwell_limit: int = 20) -> None:
+        """Record the UAV's cell at a decision."""
+        if cell != self.last:
+            self.visits[cell] += 1
+            self.last, self.dwell = cell, 0
+            return
+        self.dwell += 1
+        if self.dwell % dwell_limit == 0:
+            self.visits[cell] += 1
 
 
 @dataclass(frozen=True)
@@ -92,15 +123,29 @@ class StaticAvoidance:
         min_height: "Down" never takes the UAV below this height unless the target is lower, m.
         braking_time: The checked box also covers where the current velocity carries the UAV
             in this time, s: a new waypoint does not stop it at once (beyond the paper).
+        dwell_limit: Decisions in one cell that count as one more visit of it (20: 2 s at the
+            envs' 10 Hz).
+        stall_decisions: Decisions without getting 0.5 m closer to the target than ever that
+            make a stall (40: 4 s). A stalled UAV takes a detour: the clear side step (or back
+            step) into the least visited cell, held for ``detour_decisions`` while it stays
+            clear.
+        detour_decisions: How long a detour is held, decisions.
     """
 
     margin: float = 0.6
     revisit_penalty: float = 1.5
     min_height: float = 0.6
     braking_time: float = 0.6
+    dwell_limit: int = 20
+    stall_decisions: int = 40
+    detour_decisions: int = 15
 
     def __post_init__(self) -> None:
         check_non_negative_fields(self, ("margin", "revisit_penalty", "min_height", "braking_time"))
+        for name in ("dwell_limit", "stall_decisions", "detour_decisions"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise ValueError(f"{name} must be a positive int, got {value!r}")
 
     def box_blocked(
         self, window: MapWindow, p: np.ndarray, offset: np.ndarray, velocity: np.ndarray
@@ -128,13 +173,32 @@ class StaticAvoidance:
         """The proposed offset if its box is clear, else the best clear alternative (or hold)."""
         v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=np.float64)
         floor = min(self.min_height, float(target[2]))
-        if p[2] + proposed[2] < floor:
-            # Keep off the ground: no waypoint below the floor height.
-            proposed = proposed.copy()
-            proposed[2] = max(proposed[2], floor - p[2])
-        here = _cell(p)
-        memory.visits[here] += 1
-        if not self.box_blocked(window, p, proposed, v) and memory.visits[_cell(p + proposed)] <= 3:
+
+        def lifted(offset: np.ndarray) -> np.ndarray:
+            # Keep off the ground: no waypoint below the floor height. Every candidate climbs
+            # back to it, so sideways moves low down (under an overhang, say) do not let the
+            # height sag from one waypoint to the next.
+            if p[2] + offset[2] >= floor:
+                return offset
+            out = offset.copy()
+            out[2] = min(floor - p[2], step)
+            return out
+
+        proposed = lifted(proposed)
+        memory.enter(_cell(p), self.dwell_limit)
+        memory.progress(float(np.linalg.norm(target - p)), 0.5)
+        if memory.detour_left > 0 and memory.detour is not None:
+            detour = lifted(memory.detour)
+            if not self.box_blocked(window, p, detour, v):
+                memory.detour_left -= 1
+                return detour
+            memory.detour_left = 0
+        stalled = memory.since_progress >= self.stall_decisions
+        if (
+            not stalled
+            and not self.box_blocked(window, p, proposed, v)
+            and memory.visits[_cell(p + proposed)] <= 3
+        ):
             return proposed
         up = np.array([0.0, 0.0, step])
         heading = target[:2] - p[:2]
@@ -144,10 +208,10 @@ class StaticAvoidance:
         left = np.array([-f[1], f[0], 0.0]) * step
         options = {
             "up": up,
-            "front": front,
-            "back": -front,
-            "left": left,
-            "right": -left,
+            "front": lifted(front),
+            "back": lifted(-front),
+            "left": lifted(left),
+            "right": lifted(-left),
             "down": -up,
         }
         if p[2] - step < min(self.min_height, float(target[2])):
@@ -159,6 +223,19 @@ class StaticAvoidance:
                 float(np.linalg.norm(target - q)) + self.revisit_penalty * memory.visits[_cell(q)]
             )
 
+        if stalled:
+            # Going to and fro in front of an obstacle: step aside (or back) into the least
+            # visited clear cell and hold that course for a while.
+            memory.since_progress = 0
+            sides = ("up", "left", "right", "back")
+            for name in sorted(
+                (k for k in sides if k in options),
+                key=lambda k: (memory.visits[_cell(p + options[k])], score(options[k])),
+            ):
+                if not self.box_blocked(window, p, options[name], v):
+                    memory.detour = options[name]
+                    memory.detour_left = self.detour_decisions - 1
+                    return options[name]
         # The paper: "up" first; then the others by their distance to the target. The visit
         # penalty reorders them once the UAV has been going round in circles.
         ordered = ["up"] if memory.visits[_cell(p + up)] == 0 else []

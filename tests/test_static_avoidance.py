@@ -87,6 +87,39 @@ def test_revisits_reorder_the_search():
     assert not np.allclose(first, second)
 
 
+def test_dwelling_in_a_cell_is_one_visit_and_the_final_approach_is_kept():
+    """Slowing down inside one cell on the way to the target is not a loop: the step that
+    lands on the target stays chosen however many decisions the approach takes."""
+    memory = StaticAvoidanceMemory()
+    near = P + np.array([0.3, 0.0, 0.0])  # target in the UAV's own 1 m cell
+    for _ in range(20):
+        offset = StaticAvoidance().choose(window(P), P, near, near - P, 1.0, memory, np.zeros(3))
+        np.testing.assert_allclose(offset, near - P)
+    assert memory.visits[(5, 5, 2)] == 1
+    memory.enter((6, 5, 2))
+    memory.enter((5, 5, 2))
+    assert memory.visits[(5, 5, 2)] == 2  # coming back is a visit
+
+
+def test_a_stall_takes_a_held_detour_to_the_side():
+    """No progress for stall_decisions: even with the way ahead clear, the UAV steps aside into
+    the least visited clear cell and holds that course for detour_decisions."""
+    sa = StaticAvoidance(stall_decisions=5, detour_decisions=3)
+    memory = StaticAvoidanceMemory()
+    # Up is blocked (an overhang) and so is the right-hand side: the detour goes left.
+    w = window(
+        P, blocks=[((3.0, 3.0, 2.9), (7.0, 7.0, 4.5), 1), ((3.0, 3.5, 0.0), (7.0, 4.0, 2.8), 1)]
+    )
+    offsets = [sa.choose(w, P, TARGET, AHEAD, 1.0, memory, np.zeros(3)) for _ in range(9)]
+    for o in offsets[:5]:
+        np.testing.assert_allclose(o, AHEAD)  # the first decision set the best distance
+    for o in offsets[5:8]:
+        np.testing.assert_allclose(o, (0.0, 1.0, 0.0))  # left of the heading (+x) is +y
+    np.testing.assert_allclose(offsets[8], AHEAD)  # the detour is over
+    with pytest.raises(ValueError, match="stall_decisions"):
+        StaticAvoidance(stall_decisions=0)
+
+
 def test_window_shape_must_match():
     with pytest.raises(ValueError, match="window shape"):
         MapWindow.from_observation(np.zeros(100), P, SHAPE, RES)
