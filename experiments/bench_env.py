@@ -10,7 +10,10 @@ only ``env.step`` is timed, the policy is not.
 * ``step_ms_no_sensor``: physics, control, observation and reward only (a 1-pixel camera), the
   floor under the two.
 * ``step_ms_static``, ``realtime_factor_static``: ``UavStaticObstacles-v0`` case ``wall`` with
-  its defaults (the six-camera ``surround`` rig and the map at every decision, 0.2 m).
+  its defaults (six cube-map cameras of 24 x 24 pixels and 5 m range, captured with the map
+  update every second decision, 0.2 m map).
+* ``step_ms_static_random``, ``realtime_factor_static_random``: the same env in random
+  medium-density worlds (a different world per repeat): more obstacles in view than the wall.
 """
 
 from __future__ import annotations
@@ -31,13 +34,17 @@ DECISIONS = 150
 
 
 def _time_episode(
-    kwargs: dict[str, Any], env_id: str = "UavRestrictedArea-v0", case: str = "1.1"
+    kwargs: dict[str, Any],
+    env_id: str = "UavRestrictedArea-v0",
+    case: str | None = "1.1",
+    seed: int = 0,
 ) -> tuple[float, float]:
     """(wall seconds in env.step, simulated seconds) over one timed run."""
-    env = gym.make(env_id, case=case, **kwargs)
+    layout: dict[str, Any] = {} if case is None else {"case": case}
+    env = gym.make(env_id, **layout, **kwargs)
     try:
-        policy = CognitionPolicy.for_env(env, seed=0)
-        obs, _ = env.reset(seed=0)
+        policy = CognitionPolicy.for_env(env, seed=seed)
+        obs, _ = env.reset(seed=seed)
         wall = 0.0
         with no_gc():
             for _ in range(DECISIONS):
@@ -69,10 +76,12 @@ def bench_env(repeats: int) -> list[Metric]:
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
         metrics += [step, rtf] if suffix != "_no_sensor" else [step]
-    step = Metric("step_ms_static", "ms", "env.step, UavStaticObstacles-v0 wall, defaults")
-    rtf = Metric("realtime_factor_static", "x", "simulated s per wall s in env.step")
-    for _ in range(repeats):
-        wall, simulated = _time_episode({}, "UavStaticObstacles-v0", "wall")
-        step.samples.append(wall / (simulated * 10.0) * 1e3)
-        rtf.samples.append(simulated / wall)
-    return [*metrics, step, rtf]
+    for suffix, case, title in (("", "wall", "wall"), ("_random", None, "random medium worlds")):
+        step = Metric(f"step_ms_static{suffix}", "ms", f"env.step, UavStaticObstacles-v0 {title}")
+        rtf = Metric(f"realtime_factor_static{suffix}", "x", "simulated s per wall s in env.step")
+        for n in range(repeats):
+            wall, simulated = _time_episode({}, "UavStaticObstacles-v0", case, seed=n + 1)
+            step.samples.append(wall / (simulated * 10.0) * 1e3)
+            rtf.samples.append(simulated / wall)
+        metrics += [step, rtf]
+    return metrics

@@ -127,11 +127,20 @@ def test_the_baseline_gets_through_every_named_layout(case):
     assert r.success and not r.collision, r.end
 
 
-def test_the_baseline_in_random_medium_worlds():
-    from experiments.evaluate import evaluate, summary
+@pytest.mark.parametrize("seed", [20, 29, 36, 65])
+def test_the_baseline_in_random_medium_worlds(seed):
+    """Seeds 29, 36 and 65 once timed out hovering around the target: the loop memory took
+    the slow final approach inside one cell for a loop."""
+    from experiments.evaluate import run_episode
+    from policies import CognitionPolicy
 
-    s = summary(evaluate(ENV, "baseline", seeds=5, seed_start=20))
-    assert s["success_rate"] >= 0.8 and s["collisions"] == 0, s["failures"]
+    env = gym.make(ENV)
+    try:
+        r = run_episode(env, CognitionPolicy.for_env(env, seed=seed), seed, f"seed {seed}")
+    finally:
+        env.close()
+    assert r.success and not r.collision, r.end
+    assert r.time_s < 40.0  # the hovering failures ran to the 120 s limit
 
 
 def test_decisions_depend_only_on_the_observation():

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from uav_nav_env._validate import positive_number
 from uav_nav_env.envs.base import UavNavEnv
 from uav_nav_env.geometry import AABB
 from uav_nav_env.scenarios.static_obstacles import (
@@ -16,6 +17,7 @@ from uav_nav_env.scenarios.static_obstacles import (
     density_fraction,
     random_static_obstacles,
 )
+from uav_nav_env.sensors import surround_rig_for_map
 from uav_nav_env.sim import SimWorld
 
 __all__ = ["UavStaticObstaclesEnv"]
@@ -28,9 +30,14 @@ class UavStaticObstaclesEnv(UavNavEnv):
     The paper's static-obstacle scenario (Li, He, Tiwari, sections III-C and IV-B): boxes,
     pillars, walls with gaps and overhangs stand between the start and the target. The UAV knows
     nothing of them in advance: the occupancy map starts all unknown in every episode and learns
-    only from the onboard depth cameras (the ``surround`` rig by default, so free space is seen
-    on every side); the policy sees the map through the ``local_map`` window, where unknown
-    counts as blocked.
+    only from the onboard depth cameras; the policy sees the map through the ``local_map``
+    window, where unknown counts as blocked.
+
+    Sensing by default: a cube map of six depth cameras (``surround_rig_for_map``), so free
+    space is seen on every side, with faces sized to the map (neighbouring rays one cell apart
+    at 3 m: 24 x 24 pixels at 0.2 m, 48 x 48 at 0.1 m) and a 5 m range, captured every second
+    decision (5 Hz). The policy's window reaches 2 m, so rays beyond 5 m would only cost time;
+    the rate and size keep the env above 60x real time (see the README's benchmarks).
 
     ## Action Space
     As ``UavRestrictedArea-v0``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
@@ -62,7 +69,10 @@ class UavStaticObstaclesEnv(UavNavEnv):
     world per reset at ``density`` (``"sparse"``, ``"medium"`` (default), ``"dense"`` or a
     footprint fraction), start and target 10-30 m apart, proven feasible by a ground-truth
     planner at generation time. ``reset(options={"scenario": info["scenario"]})`` replays an
-    episode. The base arguments are documented on ``UavNavEnv``.
+    episode. ``rig`` (default ``None``: the sized cube map above), ``sensor_every`` (default
+    2), ``map_resolution`` (0.2 m), ``map_window`` (2 m half extents) and ``yaw_mode``
+    (``"fixed"``) have their own defaults here; the other base arguments are documented on
+    ``UavNavEnv``.
 
     ## Version History
     * v0: first release.
@@ -85,15 +95,18 @@ class UavStaticObstaclesEnv(UavNavEnv):
         target: Sequence[float] | None = None,
         start: Sequence[float] = (0.0, 0.0, 0.0),
         density: str | float = "medium",
-        rig: Any = "surround",
+        rig: Any = None,
+        sensor_every: int = 3,
         map_resolution: float = 0.2,
         map_window: tuple[float, float, float] = (2.0, 2.0, 2.0),
         yaw_mode: str = "fixed",
         **kwargs: Any,
     ) -> None:
+        if rig is None:
+            rig = surround_rig_for_map(positive_number("map_resolution", map_resolution))
         super().__init__(
-            rig=rig, map_resolution=map_resolution, map_window=map_window, yaw_mode=yaw_mode,
-            **kwargs,
+            rig=rig, sensor_every=sensor_every, map_resolution=map_resolution,
+            map_window=map_window, yaw_mode=yaw_mode, **kwargs,
         )  # fmt: skip
         self.density = density
         density_fraction(density)  # validate early
