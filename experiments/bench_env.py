@@ -11,7 +11,7 @@ only ``env.step`` is timed, the policy is not.
   floor under the two.
 * ``step_ms_static``, ``realtime_factor_static``: ``UavStaticObstacles-v0`` case ``wall`` with
   its defaults (six cube-map cameras of 24 x 24 pixels and 5 m range, captured with the map
-  update every second decision, 0.2 m map).
+  update every third decision, 0.2 m map).
 * ``step_ms_static_random``, ``realtime_factor_static_random``: the same env in random
   medium-density worlds (a different world per repeat): more obstacles in view than the wall.
 """
