@@ -9,9 +9,13 @@ Its own table for this case is missing from our copy, so this study is the refer
 For every (step, resolution, density) the baseline flies the same ``--seeds`` random worlds of
 ``UavStaticObstacles-v0`` (seeds 0..N-1 per density). The map resolution is the octree's; the
 policy sees it through a 0.2 m window (``map_window_cell``), large enough for the step plus the
-check margin, so only what the map knows changes with the resolution. Figures per cell:
+check margin, so only what the map knows changes with the resolution. The env's default rig
+follows the resolution (cube-map faces with rays one cell apart at 3 m: 24, 48 and 95 pixels
+at 0.2, 0.1 and 0.05 m), so a finer map pays in rays as well as cells. Figures per cell:
 success rate, time to target and path length (successful episodes), collisions, policy
-milliseconds per decision and mapper milliseconds per scan (one camera's cloud).
+milliseconds per decision, rays per capture and mapper milliseconds per capture (all six
+clouds). ``--jobs`` runs settings in parallel processes (the figures are per process, so
+timings from parallel runs share the machine).
 
 Run ``python -m experiments.static_study --help`` (or ``uav-nav static-study --help``).
 """
@@ -23,9 +27,11 @@ import csv
 import itertools
 import json
 import math
+import multiprocessing
 import sys
 import time
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -86,6 +92,7 @@ class StudyCell:
     path_m: float
     collisions: int
     policy_ms: float
+    rays: int
     mapper_ms: float
     failures: list[int]
 
@@ -93,7 +100,7 @@ class StudyCell:
 def run_cell(step: float, resolution: float, density: str, seeds: Sequence[int]) -> StudyCell:
     """Fly the seeds at one setting of the study."""
     half = max(2.0, step + CHECK_ROOM)
-    results, insert_s, scans = [], 0.0, 0
+    results, insert_s, scans, cameras, rays = [], 0.0, 0, 1, 0
     for seed in seeds:
         env = _InsertTimer(
             gym.make(
@@ -103,6 +110,8 @@ def run_cell(step: float, resolution: float, density: str, seeds: Sequence[int])
             )
         )  # fmt: skip
         try:
+            rig = env.unwrapped.rig  # type: ignore[attr-defined]
+            cameras, rays = len(rig.cameras), rig.num_rays
             policy = CognitionPolicy.for_env(env, seed=seed, step=step)
             results.append(run_episode(env, policy, seed, f"seed {seed}"))
             insert_s, scans = insert_s + env.seconds, scans + env.scans
@@ -115,8 +124,8 @@ def run_cell(step: float, resolution: float, density: str, seeds: Sequence[int])
         time_s=float(np.mean([r.time_s for r in ok])) if ok else math.nan,
         path_m=float(np.mean([r.path_m for r in ok])) if ok else math.nan,
         collisions=sum(r.collision for r in results),
-        policy_ms=float(np.mean([r.policy_ms for r in results])),
-        mapper_ms=insert_s / max(scans, 1) * 1e3,
+        policy_ms=float(np.mean([r.policy_ms for r in results])), rays=rays,
+        mapper_ms=insert_s / max(scans / cameras, 1) * 1e3,
         failures=[r.seed for r in results if not r.success],
     )  # fmt: skip
 
@@ -124,10 +133,11 @@ def run_cell(step: float, resolution: float, density: str, seeds: Sequence[int])
 def format_table(cells: list[StudyCell]) -> str:
     """One row per setting."""
     header = ("density", "step [m]", "res [m]", "success", "time [s]", "path [m]", "collisions",
-              "policy [ms]", "mapper [ms/scan]")  # fmt: skip
+              "policy [ms]", "rays", "mapper [ms]")  # fmt: skip
     rows = [
         (c.density, f"{c.step:g}", f"{c.resolution:g}", f"{c.success_rate:.0%}", f"{c.time_s:.1f}",
-         f"{c.path_m:.1f}", str(c.collisions), f"{c.policy_ms:.2f}", f"{c.mapper_ms:.2f}")
+         f"{c.path_m:.1f}", str(c.collisions), f"{c.policy_ms:.2f}", str(c.rays),
+         f"{c.mapper_ms:.2f}")
         for c in cells
     ]  # fmt: skip
     widths = [max(len(x) for x in col) for col in zip(header, *rows, strict=True)]
@@ -202,6 +212,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "--resolutions", type=_floats, default=list(RESOLUTIONS), help="e.g. 0.05,0.1,0.2"
     )
     parser.add_argument("--densities", default="sparse,medium,dense", help="names, comma-separated")
+    parser.add_argument(
+        "--jobs", type=int, default=1, help="settings run in parallel processes (default 1)"
+    )
     parser.add_argument("--json", type=Path, metavar="OUT")
     parser.add_argument("--csv", type=Path, metavar="OUT")
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write the heatmaps here")
@@ -218,14 +231,34 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             parser.error(f"unknown density {d!r}; use {sorted(DENSITIES)}")
     if args.seeds < 1:
         parser.error(f"--seeds must be a positive count, got {args.seeds}")
-    cells = []
+    if args.jobs < 1:
+        parser.error(f"--jobs must be a positive count, got {args.jobs}")
     grid = list(itertools.product(densities, args.steps, args.resolutions))
-    for n, (d, step, res) in enumerate(grid, 1):
-        t0 = time.perf_counter()
-        cells.append(run_cell(step, res, d, range(args.seeds)))
-        c = cells[-1]
-        print(f"[{n}/{len(grid)}] {d} step {step:g} res {res:g}: {c.success_rate:.0%} "
-              f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)  # fmt: skip
+    for step, res in itertools.product(args.steps, args.resolutions):
+        try:  # a bad setting fails here, before any flight
+            gym.make("UavStaticObstacles-v0", map_resolution=res, max_offset=max(1.0, step)).close()
+        except ValueError as err:
+            parser.error(f"step {step:g} with resolution {res:g}: {err}")
+    cells: list[StudyCell] = []
+    t0 = time.perf_counter()
+
+    def report(n: int, c: StudyCell) -> None:
+        print(f"[{n}/{len(grid)}] {c.density} step {c.step:g} res {c.resolution:g}: "
+              f"{c.success_rate:.0%} ({time.perf_counter() - t0:.0f} s)",
+              file=sys.stderr, flush=True)  # fmt: skip
+
+    seeds = range(args.seeds)
+    if args.jobs == 1:
+        for n, (d, step, res) in enumerate(grid, 1):
+            cells.append(run_cell(step, res, d, seeds))
+            report(n, cells[-1])
+    else:
+        context = multiprocessing.get_context("spawn")  # PyBullet clients are per process
+        with ProcessPoolExecutor(args.jobs, mp_context=context) as pool:
+            futures = [pool.submit(run_cell, step, res, d, seeds) for d, step, res in grid]
+            for n, future in enumerate(futures, 1):
+                cells.append(future.result())
+                report(n, cells[-1])
     print(format_table(cells))
     if args.json is not None:
         args.json.write_text(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
@@ -13,12 +14,30 @@ def test_one_cell_of_the_study():
     cell = run_cell(step=1.0, resolution=0.2, density="sparse", seeds=[0])
     assert cell.episodes == 1 and cell.success_rate == 1.0 and cell.collisions == 0
     assert cell.mapper_ms > 0 and cell.policy_ms > 0 and math.isfinite(cell.time_s)
+    assert cell.rays == 6 * 24 * 24  # the default rig at 0.2 m
     assert "sparse" in format_table([cell])
+
+
+def test_parallel_jobs_give_the_same_flights(tmp_path):
+    """Settings run in worker processes fly the same episodes as in this one."""
+    out = tmp_path / "study.json"
+    argv = ["--seeds", "1", "--steps", "1,2", "--resolutions", "0.2", "--densities", "sparse"]
+    assert main([*argv, "--jobs", "2", "--json", str(out)]) == 0
+    cells = json.loads(out.read_text())
+    assert [(c["step"], c["resolution"]) for c in cells] == [(1.0, 0.2), (2.0, 0.2)]
+    here = run_cell(step=2.0, resolution=0.2, density="sparse", seeds=[0])
+    for key in ("success_rate", "time_s", "path_m", "collisions", "failures", "rays"):
+        a, b = cells[1][key], getattr(here, key)
+        assert a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b)), key
 
 
 @pytest.mark.parametrize(
     ("argv", "message"),
-    [(["--densities", "foggy"], "unknown density 'foggy'"), (["--steps", "1,x"], "numbers")],
+    [
+        (["--densities", "foggy"], "unknown density 'foggy'"),
+        (["--steps", "1,x"], "numbers"),
+        (["--jobs", "0"], "--jobs must be a positive count"),
+    ],
 )
 def test_bad_study_arguments(argv, message, capsys):
     with pytest.raises(SystemExit):
