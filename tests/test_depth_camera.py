@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from uav_nav_env.geometry import quat_from_yaw
+from uav_nav_env.mapping import make_map
 from uav_nav_env.sensors import (
     DepthCamera,
     DepthCameraConfig,
@@ -230,14 +231,34 @@ def test_hidden_blocks_nest_and_restore():
             world.bodies_beyond((0, 0, 0), -1.0)
 
 
-@pytest.mark.parametrize(("resolution", "pixels"), [(0.2, 24), (0.1, 48), (0.05, 95)])
+def _unknown_within(configs, resolution, reach):
+    """Unknown cells within ``reach`` of a sensor 3 m up in an empty world, after one capture."""
+    with SimWorld() as world:
+        occupancy = make_map(((-6, -6, -0.5), (6, 6, 9)), resolution)
+        origin = np.array([0.03, 0.07, 3.05])
+        for cloud in SensorRig(configs).capture(world, origin, (0, 0, 0, 1)):
+            occupancy.insert(cloud)
+    g = np.arange(-reach, reach + 1e-9, resolution / 2)
+    probe = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    probe = probe[np.linalg.norm(probe, axis=1) <= reach] + origin
+    return int((occupancy.labels_at(probe) == -1).sum())
+
+
+@pytest.mark.parametrize(("resolution", "pixels"), [(0.2, 25), (0.1, 50)])
 def test_surround_rig_for_map_leaves_no_gap_within_its_spacing_range(resolution, pixels):
+    """One capture of the sized rig knows every cell within 2.5 m; faces 20 % smaller leave
+    unknown cells between their rays there."""
     configs = surround_rig_for_map(resolution)
     assert len(configs) == 6 and {c.width for c in configs} == {pixels}
     assert {c.max_range for c in configs} == {5.0}
-    # Neighbouring rays at the centre of a face are at most one cell apart at 3 m.
-    spacing = 3.0 * (math.pi / 2) / pixels
-    assert spacing <= resolution
+    assert _unknown_within(configs, resolution, 2.5) == 0
+    coarse = surround_rig(face_pixels=round(0.8 * pixels), max_range=5.0)
+    assert _unknown_within(coarse, resolution, 2.0) == 0
+    assert _unknown_within(coarse, resolution, 2.5) > 100
+
+
+def test_surround_rig_presets_and_bad_sizes():
+    assert surround_rig_for_map(0.05)[0].width == 100
     assert surround_rig(face_pixels=48, max_range=10.0) == SensorRig("surround").configs
     with pytest.raises(ValueError, match="resolution"):
         surround_rig_for_map(0.0)

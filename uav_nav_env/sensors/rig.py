@@ -51,17 +51,18 @@ def surround_rig(face_pixels: int = 48, max_range: float = 10.0) -> tuple[DepthC
 
 
 def surround_rig_for_map(
-    resolution: float, spacing_range: float = 3.0, max_range: float = 5.0
+    resolution: float, spacing_range: float = 2.5, max_range: float = 5.0
 ) -> tuple[DepthCameraConfig, ...]:
-    """A ``surround`` rig whose rays are one map cell apart at ``spacing_range``.
+    """A ``surround`` rig whose rays are at most one map cell apart up to ``spacing_range``.
 
-    Neighbouring rays of a face diverge: at the face centre of an ``n``-pixel, 90 deg face they
-    are ``(pi / 2) * r / n`` apart at range ``r``. Beyond the range where that spacing exceeds
-    the cell size, one capture leaves unknown cells between its rays, and a planner that treats
-    unknown space as blocked sees phantom walls there. Sizing the faces so the spacing is one
-    cell at ``spacing_range`` keeps a capture gap-free up to that range while costing no more
-    rays than the map can use: 24 pixels per face at 0.2 m, 48 at 0.1 m, 95 at 0.05 m with the
-    defaults.
+    Neighbouring rays of a face diverge. A pinhole face of ``n`` pixels over 90 deg has a pixel
+    pitch of ``2 / n`` on its image plane at unit depth, so its rays are ``2 r / n`` apart at
+    range ``r`` at the face centre (closer towards the edges). Beyond the range where that
+    spacing exceeds the cell size, one capture leaves unknown cells between its rays, and a
+    planner that treats unknown space as blocked sees phantom walls there. Sizing the faces so
+    the spacing is one cell at ``spacing_range`` keeps a capture gap-free up to that range while
+    costing no more rays than the map can use: 25 pixels per face at 0.2 m, 50 at 0.1 m and 100
+    at 0.05 m with the defaults (the static env's 2 m window plus half a metre).
 
     Args:
         resolution: Map cell size, m (positive).
@@ -70,7 +71,7 @@ def surround_rig_for_map(
     """
     res = positive_number("resolution", resolution)
     reach = positive_number("spacing_range", spacing_range)
-    pixels = math.ceil(0.5 * math.pi * reach / res - 1e-9)
+    pixels = math.ceil(2.0 * reach / res - 1e-9)
     if pixels > 4096:
         raise ValueError(
             f"resolution {resolution!r} m with spacing_range {spacing_range!r} m needs "
