@@ -10,7 +10,7 @@ only ``env.step`` is timed, the policy is not.
 * ``step_ms_no_sensor``: physics, control, observation and reward only (a 1-pixel camera), the
   floor under the two.
 * ``step_ms_static``, ``realtime_factor_static``: ``UavStaticObstacles-v0`` case ``wall`` with
-  its defaults (six cube-map cameras of 24 x 24 pixels and 5 m range, captured with the map
+  its defaults (six cube-map cameras of 25 x 25 pixels and 5 m range, captured with the map
   update every third decision, 0.2 m map).
 * ``step_ms_static_random``, ``realtime_factor_static_random``: the same env in random
   medium-density worlds (a different world per repeat): more obstacles in view than the wall.

@@ -10,7 +10,7 @@ For every (step, resolution, density) the baseline flies the same ``--seeds`` ra
 ``UavStaticObstacles-v0`` (seeds 0..N-1 per density). The map resolution is the octree's; the
 policy sees it through a 0.2 m window (``map_window_cell``), large enough for the step plus the
 check margin, so only what the map knows changes with the resolution. The env's default rig
-follows the resolution (cube-map faces with rays one cell apart at 3 m: 24, 48 and 95 pixels
+follows the resolution (cube-map faces with rays one cell apart at 2.5 m: 25, 50 and 100 pixels
 at 0.2, 0.1 and 0.05 m), so a finer map pays in rays as well as cells. Figures per cell:
 success rate, time to target and path length (successful episodes), collisions, policy
 milliseconds per decision, rays per capture and mapper milliseconds per capture (all six

@@ -7,20 +7,27 @@ it. When blocked, the search first tries the box above the UAV, then the five bo
 "back", "left", "right" and "down" (front is the horizontal direction to the goal) in the order
 of their distance to the target.
 
-Beyond the paper: a short memory of visited cells (1 m) breaks loops and stalls. A visit is an
-entry into a cell. Every candidate's distance to the target is increased by a penalty per
-earlier visit of the cell it leads to, so a UAV that keeps returning to the same few waypoints
-in front of an obstacle is pushed to try the others; so is one that hovers to and fro inside
-one cell (every 2 s in a cell count as another visit). A UAV that gets no closer to the target
-for 4 s takes a detour: the clear step up, aside or back into the least visited cell, held for
-1.5 s while it stays clear. The lowest cell layer is the ground's surface: boxes are cut off one
-cell above z = 0, and "down" is never taken below ``min_height`` unless the target lies lower.
+Beyond the paper, each documented where it is built:
+
+* A short memory of visited cells (1 m) breaks loops and stalls. Entering a cell is a visit, and
+  so is every further 2 s spent in it. Every candidate's distance to the target is increased by
+  a penalty per earlier visit of the cell it leads to, so a UAV that keeps returning to the same
+  few waypoints in front of an obstacle is pushed to try the others.
+* A UAV that gets no closer to the target for 4 s takes a detour: the clear step up, aside or
+  back into the least visited cell, held for 1.5 s while it stays clear.
+* When every box is blocked at the full step, the search is repeated at half and a quarter of
+  it before the UAV brakes.
+* It takes off straight up to the floor height before it moves sideways. The lowest cell layer
+  is the ground's surface: boxes are cut off one cell above z = 0, and "down" is never taken
+  below ``min_height`` unless the target lies lower.
+* The checked box also covers where the current velocity carries the UAV in ``braking_time``.
 """
 
 from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -130,6 +137,8 @@ class StaticAvoidance:
             step) into the least visited cell, held for ``detour_decisions`` while it stays
             clear.
         detour_decisions: How long a detour is held, decisions.
+        shorter_steps: When every box at the full step is blocked, the search is repeated
+            with the step halved up to this many times before the UAV brakes.
     """
 
     margin: float = 0.6
@@ -139,13 +148,15 @@ class StaticAvoidance:
     dwell_limit: int = 20
     stall_decisions: int = 40
     detour_decisions: int = 15
+    shorter_steps: int = 2
 
     def __post_init__(self) -> None:
         check_non_negative_fields(self, ("margin", "revisit_penalty", "min_height", "braking_time"))
-        for name in ("dwell_limit", "stall_decisions", "detour_decisions"):
+        for name in ("dwell_limit", "stall_decisions", "detour_decisions", "shorter_steps"):
             value = getattr(self, name)
-            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
-                raise ValueError(f"{name} must be a positive int, got {value!r}")
+            least = 0 if name == "shorter_steps" else 1
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= least):
+                raise ValueError(f"{name} must be an int >= {least}, got {value!r}")
 
     def box_blocked(
         self, window: MapWindow, p: np.ndarray, offset: np.ndarray, velocity: np.ndarray
@@ -174,21 +185,25 @@ class StaticAvoidance:
         v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=np.float64)
         floor = min(self.min_height, float(target[2]))
 
-        def lifted(offset: np.ndarray) -> np.ndarray:
+        def lifted(offset: np.ndarray, s: float) -> np.ndarray:
             # Keep off the ground: no waypoint below the floor height. Every candidate climbs
             # back to it, so sideways moves low down (under an overhang, say) do not let the
             # height sag from one waypoint to the next.
             if p[2] + offset[2] >= floor:
                 return offset
             out = offset.copy()
-            out[2] = min(floor - p[2], step)
+            out[2] = min(floor - p[2], s)
             return out
 
-        proposed = lifted(proposed)
+        if p[2] < 0.5 * floor:
+            # Taking off: straight up to the floor height first; a tilted start this close to
+            # the ground would put a rotor arm into it.
+            proposed = np.array([0.0, 0.0, min(floor - p[2], step)])
+        proposed = lifted(proposed, step)
         memory.enter(_cell(p), self.dwell_limit)
         memory.progress(float(np.linalg.norm(target - p)), 0.5)
         if memory.detour_left > 0 and memory.detour is not None:
-            detour = lifted(memory.detour)
+            detour = lifted(memory.detour, step)
             if not self.box_blocked(window, p, detour, v):
                 memory.detour_left -= 1
                 return detour
@@ -200,21 +215,44 @@ class StaticAvoidance:
             and memory.visits[_cell(p + proposed)] <= 3
         ):
             return proposed
-        up = np.array([0.0, 0.0, step])
+        if stalled:
+            memory.since_progress = 0
+        # Boxed in at the full step: the same search with shorter steps (beyond the paper,
+        # which notes that crowded spaces need a small step).
+        for k in range(self.shorter_steps + 1):
+            s = step / 2**k
+            if k > 0:
+                short = lifted(np.clip(proposed, -s, s), s)
+                if not self.box_blocked(window, p, short, v):
+                    return short
+            chosen = self._alternative(window, p, target, s, memory, v, floor, stalled, lifted)
+            if chosen is not None:
+                return chosen
+        # Boxed in: brake. A zero offset would only hold the moving position the UAV is at;
+        # a waypoint against the velocity stops it.
+        return np.clip(-v * self.braking_time, -step, step)
+
+    def _alternative(
+        self, window: MapWindow, p: np.ndarray, target: np.ndarray, s: float,
+        memory: StaticAvoidanceMemory, v: np.ndarray, floor: float, stalled: bool,
+        lifted: Callable[[np.ndarray, float], np.ndarray],
+    ) -> np.ndarray | None:  # fmt: skip
+        """The paper's alternative waypoints at step ``s``: the first clear one, or ``None``."""
+        up = np.array([0.0, 0.0, s])
         heading = target[:2] - p[:2]
         norm = float(np.hypot(*heading))
         f = heading / norm if norm > 1e-6 else np.array([1.0, 0.0])
-        front = np.array([f[0], f[1], 0.0]) * step
-        left = np.array([-f[1], f[0], 0.0]) * step
+        front = np.array([f[0], f[1], 0.0]) * s
+        left = np.array([-f[1], f[0], 0.0]) * s
         options = {
             "up": up,
-            "front": lifted(front),
-            "back": lifted(-front),
-            "left": lifted(left),
-            "right": lifted(-left),
+            "front": lifted(front, s),
+            "back": lifted(-front, s),
+            "left": lifted(left, s),
+            "right": lifted(-left, s),
             "down": -up,
         }
-        if p[2] - step < min(self.min_height, float(target[2])):
+        if p[2] - s < floor:
             options.pop("down")
 
         def score(offset: np.ndarray) -> float:
@@ -226,7 +264,6 @@ class StaticAvoidance:
         if stalled:
             # Going to and fro in front of an obstacle: step aside (or back) into the least
             # visited clear cell and hold that course for a while.
-            memory.since_progress = 0
             sides = ("up", "left", "right", "back")
             for name in sorted(
                 (k for k in sides if k in options),
@@ -243,9 +280,7 @@ class StaticAvoidance:
         for name in ordered:
             if not self.box_blocked(window, p, options[name], v):
                 return options[name]
-        # Boxed in: brake. A zero offset would only hold the moving position the UAV is at;
-        # a waypoint against the velocity stops it.
-        return np.clip(-v * self.braking_time, -step, step)
+        return None
 
 
 def _cell(p: np.ndarray) -> tuple[int, int, int]:

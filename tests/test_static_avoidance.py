@@ -120,6 +120,24 @@ def test_a_stall_takes_a_held_detour_to_the_side():
         StaticAvoidance(stall_decisions=0)
 
 
+def test_boxed_in_at_the_full_step_a_shorter_step_is_tried():
+    """Known free space reaches only 1.3 m: no 1 m box with its 0.6 m margin fits, a 0.5 m one
+    does, towards the target."""
+    w = window(P, fill=-1, blocks=[((3.7, 3.7, 0.7), (6.5, 6.5, 3.5), 0)])
+    np.testing.assert_allclose(choose(w), (0.5, 0.0, 0.0))
+    sa = StaticAvoidance(shorter_steps=0)
+    braked = sa.choose(w, P, TARGET, AHEAD, 1.0, StaticAvoidanceMemory(), np.zeros(3))
+    np.testing.assert_allclose(braked, 0.0)
+
+
+def test_take_off_goes_straight_up_to_the_floor_height():
+    ground = np.array([5.1, 5.1, 0.08])
+    offset = StaticAvoidance().choose(
+        window(ground), ground, TARGET, np.array([1.0, 1.0, 1.0]), 1.0, StaticAvoidanceMemory()
+    )
+    np.testing.assert_allclose(offset, (0.0, 0.0, 0.52))
+
+
 def test_window_shape_must_match():
     with pytest.raises(ValueError, match="window shape"):
         MapWindow.from_observation(np.zeros(100), P, SHAPE, RES)

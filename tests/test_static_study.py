@@ -14,7 +14,7 @@ def test_one_cell_of_the_study():
     cell = run_cell(step=1.0, resolution=0.2, density="sparse", seeds=[0])
     assert cell.episodes == 1 and cell.success_rate == 1.0 and cell.collisions == 0
     assert cell.mapper_ms > 0 and cell.policy_ms > 0 and math.isfinite(cell.time_s)
-    assert cell.rays == 6 * 24 * 24  # the default rig at 0.2 m
+    assert cell.rays == 6 * 25 * 25  # the default rig at 0.2 m
     assert "sparse" in format_table([cell])
 
 

@@ -35,7 +35,7 @@ class UavStaticObstaclesEnv(UavNavEnv):
 
     Sensing by default: a cube map of six depth cameras (``surround_rig_for_map``), so free
     space is seen on every side, with faces sized to the map (neighbouring rays one cell apart
-    at 3 m: 24 x 24 pixels at 0.2 m, 48 x 48 at 0.1 m) and a 5 m range, captured every third
+    up to 2.5 m: 25 x 25 pixels at 0.2 m, 50 x 50 at 0.1 m) and a 5 m range, captured every third
     decision (3.3 Hz). The policy's window reaches 2 m, so rays beyond 5 m would only cost
     time; the rate and size keep the env above 60x real time (see the README's benchmarks).
     Over 100 random medium-density worlds the baseline reached every target without a
