@@ -8,6 +8,9 @@ Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pos
     * ``render_ms``: the ``SimWorld.render_depth`` share of it.
     * ``to_cloud_us``: the ``depth_to_cloud`` share of it.
     * ``rig_surround_ms``: one capture of the six-camera ``surround`` rig.
+    * ``rig_static_ms``: one capture of the static-obstacle env's rig (six 25 x 25 faces to
+      5 m, ``surround_rig_for_map(0.2)``), bodies beyond its reach hidden from the renders;
+      ``rig_static_insert_ms``: its six clouds into a new 0.2 m map, per capture.
 
 ``mapping``
     Clouds from a 64 x 48 (3072 rays) or 128 x 96 (12288 rays) camera with an 8 m range.
@@ -39,7 +42,13 @@ from experiments.bench_common import Metric, time_call
 from experiments.mapping_scene import box_world, scan_tour, tour_poses
 from uav_nav_env.mapping import OccupancyMap, make_map
 from uav_nav_env.mapping.compare import compare_maps
-from uav_nav_env.sensors import DepthCamera, DepthCameraConfig, PointCloud, SensorRig
+from uav_nav_env.sensors import (
+    DepthCamera,
+    DepthCameraConfig,
+    PointCloud,
+    SensorRig,
+    surround_rig_for_map,
+)
 from uav_nav_env.vehicle import FIREFLY
 
 __all__ = ["bench_mapping", "bench_sensor"]
@@ -59,6 +68,12 @@ def bench_sensor(repeats: int) -> list[Metric]:
     render = Metric("render_ms", "ms", "SimWorld.render_depth, 64 x 48")
     convert = Metric("to_cloud_us", "us", "DepthCamera.depth_to_cloud, 64 x 48")
     rig_ms = Metric("rig_surround_ms", "ms", "SensorRig('surround').capture, 6 x 48 x 48")
+    static_ms = Metric(
+        "rig_static_ms", "ms", "static env's rig capture, 6 x 25 x 25 to 5 m, far bodies hidden"
+    )
+    static_map_ms = Metric(
+        "rig_static_insert_ms", "ms", "its six clouds into a 0.2 m map (octree backend)"
+    )
     scene = box_world()
     try:
         world = scene.world
@@ -66,6 +81,8 @@ def bench_sensor(repeats: int) -> list[Metric]:
         uav = world.add_multirotor(FIREFLY, poses[0][0])
         cam = DepthCamera()
         rig = SensorRig("surround")
+        static_rig = SensorRig(surround_rig_for_map(0.2))
+        static_clouds = [static_rig.capture(world, p, q, exclude=(uav,)) for p, q in poses]
         eye, rot = cam.pose(*poses[0])
         view, proj = cam.matrices(*poses[0])
         buffer = world.render_depth(view, proj, 64, 48, (uav,))
@@ -86,6 +103,16 @@ def bench_sensor(repeats: int) -> list[Metric]:
             for p, q in poses:
                 rig.capture(world, p, q, exclude=(uav,))
 
+        def run_static_rig() -> None:
+            for p, q in poses:
+                static_rig.capture(world, p, q, exclude=(uav,))
+
+        def run_static_insert() -> None:
+            occupancy = make_map(scene.arena, 0.2)
+            for clouds in static_clouds:
+                for cloud in clouds:
+                    occupancy.insert(cloud)
+
         run_capture()
         n = len(poses)
         for _ in range(repeats):
@@ -93,9 +120,11 @@ def bench_sensor(repeats: int) -> list[Metric]:
             render.samples.append(time_call(run_render) / n * 1e3)
             convert.samples.append(time_call(run_convert) / n * 1e6)
             rig_ms.samples.append(time_call(run_rig) / n * 1e3)
+            static_ms.samples.append(time_call(run_static_rig) / n * 1e3)
+            static_map_ms.samples.append(time_call(run_static_insert) / n * 1e3)
     finally:
         scene.world.close()
-    return [capture, render, convert, rig_ms]
+    return [capture, render, convert, rig_ms, static_ms, static_map_ms]
 
 
 def _insert_times(m: OccupancyMap, clouds: list[PointCloud]) -> list[float]:
