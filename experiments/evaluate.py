@@ -43,12 +43,14 @@ import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments._plotting import pyplot
 from uav_nav_env.envs.registration import ENVS
 from uav_nav_env.geometry.planar import Rect, shortest_path_around
+from uav_nav_env.scenarios.dynamic_obstacle import TABLE_III
 from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN, TABLE_I
 from uav_nav_env.scenarios.static_obstacles import STATIC_CASES
 
 CASES: dict[str, tuple[str, ...]] = {
     "UavRestrictedArea-v0": tuple(TABLE_I),
     "UavStaticObstacles-v0": tuple(STATIC_CASES),
+    "UavDynamicObstacle-v0": tuple(TABLE_III),
 }
 """The named cases of each env (the paper's Table I for the restricted area)."""
 

@@ -150,8 +150,12 @@ def test_rgb_array_render_is_headless_uint8(env_id):
         colours = {tuple(c) for c in frame.reshape(-1, 3)}
         assert (0, 0, 0) in colours  # the target's asterisk
         assert (30, 90, 200) in colours  # the UAV and its path
-        scene = {"UavRestrictedArea-v0": (200, 40, 40), "UavStaticObstacles-v0": (170, 170, 170)}
-        assert scene[env_id] in colours  # zones dashed, or obstacles filled
+        scene = {
+            "UavRestrictedArea-v0": (200, 40, 40),
+            "UavStaticObstacles-v0": (170, 170, 170),
+            "UavDynamicObstacle-v0": (200, 60, 30),
+        }
+        assert scene[env_id] in colours  # zones dashed, obstacles filled, or moving obstacles
     finally:
         env.close()
 

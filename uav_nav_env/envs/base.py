@@ -120,8 +120,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         map_window_cell: float | None = None,
         goal_radius: float = 0.3,
         max_zones: int = 4,
-        max_obstacles: int = 1,
-        obstacle_history: int = 5,
+        max_obstacles: int = 2,
+        obstacle_history: int = 51,
         odometry_noise: OdometryNoise | None = None,
         reward_weights: RewardWeights | None = None,
         terminate_on_intrusion: bool = True,
@@ -236,6 +236,15 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     def _advance_scene(self, dt: float) -> None:
         """Move the scenario's moving bodies by one physics step."""
+
+    def _sensor_exclude(self) -> tuple[int, ...]:
+        """Bodies the depth cameras never see: the UAV itself, and tracked moving obstacles."""
+        assert self.uav is not None
+        return (self.uav.body,)
+
+    def _extra_info(self) -> dict[str, Any]:
+        """Scenario metrics for ``info`` (ground truth, never in the observation)."""
+        return {}
 
     def _draw(self, canvas: Any) -> None:
         """Draw the scenario on the top-down canvas."""
@@ -374,7 +383,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     def _sense(self, pos: Sequence[float], orn: Sequence[float]) -> None:
         assert self.world is not None and self.uav is not None and self.map is not None
-        for cloud in self.rig.capture(self.world, pos, orn, exclude=(self.uav.body,)):
+        for cloud in self.rig.capture(self.world, pos, orn, exclude=self._sensor_exclude()):
             self.map.insert(cloud)
 
     def _collided(self, body: int) -> bool:
@@ -457,6 +466,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             "position": events.position,
             "tilt": events.tilt,
         }
+        info.update(self._extra_info())
         info.update(terms)
         return info
 

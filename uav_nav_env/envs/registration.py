@@ -9,6 +9,7 @@ __all__ = ["ENVS", "register_envs"]
 ENVS: dict[str, tuple[str, int]] = {
     "UavRestrictedArea-v0": ("uav_nav_env.envs.restricted_area:UavRestrictedAreaEnv", 1200),
     "UavStaticObstacles-v0": ("uav_nav_env.envs.static_obstacles:UavStaticObstaclesEnv", 1200),
+    "UavDynamicObstacle-v0": ("uav_nav_env.envs.dynamic_obstacle:UavDynamicObstacleEnv", 600),
 }
 """Env id -> (entry point, max_episode_steps at 10 Hz decisions)."""
 

@@ -1,0 +1,283 @@
+"""``UavDynamicObstacle-v0``: reach a target while other multirotors cross the UAV's way."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from uav_nav_env.control import ControllerLimits, LeeController
+from uav_nav_env.envs.base import UavNavEnv
+from uav_nav_env.flight import Multirotor
+from uav_nav_env.geometry import AABB
+from uav_nav_env.scenarios.dynamic_obstacle import (
+    CROSSING_KINDS,
+    TABLE_III,
+    DynamicObstacleScenario,
+    ObstaclePath,
+    random_crossing,
+)
+from uav_nav_env.sensors.tracker import ObstacleTracker, TrackerConfig
+from uav_nav_env.sim import SimWorld
+from uav_nav_env.state import Setpoint
+from uav_nav_env.vehicle import get_vehicle
+
+__all__ = ["MovingObstacle", "UavDynamicObstacleEnv"]
+
+WAYPOINT_SPACING = 1.0
+"""Distance between an obstacle's intermediate waypoints, m."""
+WAYPOINT_REACHED = 0.5
+"""An obstacle moves on to its next waypoint within this distance of the current one, m."""
+
+
+class MovingObstacle:
+    """A second multirotor flying its path through intermediate waypoints, then hovering.
+
+    It is a full vehicle under its own geometric controller, capped at ``speed``: it
+    accelerates out of its start, cruises from waypoint to waypoint and slows down into its
+    target, as the paper's obstacle UAV does.
+
+    Args:
+        world: The world it flies in.
+        path: Start and target of its centre of gravity, m.
+        vehicle: Vehicle preset or parameters.
+        speed: Cruise speed, m/s.
+    """
+
+    def __init__(
+        self, world: SimWorld, path: ObstaclePath, vehicle: Any = "firefly", speed: float = 1.0
+    ) -> None:
+        self.path = path
+        params = get_vehicle(vehicle)
+        start, target = np.asarray(path.start), np.asarray(path.target)
+        d = target - start
+        self.yaw = math.atan2(d[1], d[0]) if math.hypot(d[0], d[1]) > 1e-6 else 0.0
+        n = max(1, math.ceil(path.length / WAYPOINT_SPACING))
+        self.waypoints = [tuple(start + d * (k / n)) for k in range(1, n + 1)]
+        limits = ControllerLimits(max_speed_xy=speed, max_speed_z=min(speed, 3.0))
+        controller = LeeController(params, limits=limits, gravity=world.config.gravity)
+        self.vehicle = Multirotor(world, params, path.start, self.yaw, controller)
+        self.vehicle.reset(path.start, self.yaw, rotor_speed=None)
+        self.index = 0
+        self._setpoint = Setpoint.hold_position(self.waypoints[0], yaw=self.yaw)
+
+    @property
+    def body(self) -> int:
+        """Its PyBullet body."""
+        return self.vehicle.body
+
+    @property
+    def radius(self) -> float:
+        """Its airframe radius, m."""
+        return self.vehicle.vehicle.radius
+
+    def position(self) -> tuple[float, float, float]:
+        """True position of its centre of gravity, m."""
+        p = self.vehicle.world.pose(self.body)[0]
+        return (float(p[0]), float(p[1]), float(p[2]))
+
+    def act(self) -> None:
+        """One physics step of its own control loop."""
+        if self.index < len(self.waypoints) - 1:
+            p = self.position()
+            if math.dist(p, self.waypoints[self.index]) < WAYPOINT_REACHED:
+                self.index += 1
+                self._setpoint = Setpoint.hold_position(self.waypoints[self.index], yaw=self.yaw)
+        self.vehicle.act(self._setpoint)
+
+
+class UavDynamicObstacleEnv(UavNavEnv):
+    """Fly to a target while moving obstacles, other multirotors, cross the UAV's way.
+
+    ## Description
+    The paper's dynamic-obstacle scenario (Li, He, Tiwari, sections III-D and IV-C). Each
+    obstacle is a second multirotor (``obstacle_vehicle``, the firefly by default) flying from
+    its start to its target under its own geometric controller through intermediate waypoints
+    1 m apart at up to ``obstacle_speed``, then hovering there. The UAV does not know their
+    paths: an obstacle tracker (``uav_nav_env.sensors.tracker``) samples their positions at
+    ``track_hz`` with optional noise and latency, and the observation carries the last samples.
+    Obstacles are tracked, not mapped: the depth camera does not see them, and the map (which
+    starts all unknown) holds only the static world (the ground here).
+
+    ## Action Space
+    As ``UavRestrictedArea-v0``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
+    ``max_offset`` (1 m) or a velocity scaled by ``max_speed``; finite actions are clipped, NaN
+    or infinite ones raise ``ValueError``.
+
+    ## Observation Space
+    The same ``Dict`` as every env (see ``UavRestrictedArea-v0``'s table). ``obstacles`` holds
+    ``max_obstacles`` (2) x ``obstacle_history`` (51) x 4 values, flat: per obstacle, newest
+    first, the tracked position minus the UAV's position (m) and the sample's age (s); 51
+    samples at 100 Hz cover 0.5 s. Rows not yet filled, and obstacles beyond the scenario's,
+    are zeros. ``zones`` is all zeros here.
+
+    ## Rewards
+    The base's named terms (progress, goal, intrusion (never here), collision, time,
+    smoothness), each in ``info``; weights via ``reward_weights``.
+
+    ## Starting State
+    Hovering with the centre of gravity at ``start`` when its z is above the ground (Table III
+    starts at 2 m), standing on the ground otherwise; level, facing the target. The obstacles
+    hover at their starts and set off at once.
+
+    ## Episode End
+    Terminated: within ``goal_radius`` of the target; a collision: any contact, or the centres
+    of the UAV and an obstacle closer than the sum of their radii; a crash; leaving the arena
+    (every start and target plus 6 m around, 3 m above the highest). Truncated: the time limit
+    (``max_episode_steps`` = 600, 60 s).
+
+    ## Arguments
+    ``case`` (``"4.1"`` to ``"4.5"``, the paper's Table III), or ``target`` (and ``start``) with
+    ``obstacle_paths=[((sx, sy, sz), (tx, ty, tz)), ...]``, or neither: each reset draws a
+    conflict from ``np_random`` (``crossing``: one of ``CROSSING_KINDS`` or ``None`` for any;
+    ``num_obstacles`` of them). ``obstacle_speed`` (1 m/s), ``obstacle_vehicle``,
+    ``tracker=TrackerConfig(rate_hz=100, noise_std=0, latency=0)``.
+    ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
+    nearest obstacle (metrics only). ``reset(options={"scenario": info["scenario"]})`` replays
+    an episode. The base arguments are documented on ``UavNavEnv``.
+
+    ## Version History
+    * v0: first release.
+
+    >>> import gymnasium as gym
+    >>> import uav_nav_env
+    >>> env = gym.make("UavDynamicObstacle-v0", case="4.1")
+    >>> obs, info = env.reset(seed=0)
+    >>> round(info["obstacle_distance"], 2)  # obstacle at (-6, 0, 2), UAV at (0, -6, 2)
+    8.49
+    >>> obs, *_ = env.step(np.zeros(3, dtype=np.float32))
+    >>> track = obs["obstacles"].reshape(2, 51, 4)
+    >>> [round(float(v), 2) for v in track[0, 0, :2]]  # newest sample, relative to the UAV
+    [-6.0, 6.0]
+    >>> env.close()
+    """
+
+    def __init__(
+        self,
+        case: str | None = None,
+        obstacle_paths: Sequence[Sequence[Sequence[float]]] | None = None,
+        target: Sequence[float] | None = None,
+        start: Sequence[float] = (0.0, 0.0, 2.0),
+        crossing: str | None = None,
+        num_obstacles: int = 1,
+        obstacle_speed: float = 1.0,
+        obstacle_vehicle: str = "firefly",
+        tracker: TrackerConfig | None = None,
+        sensor_every: int = 2,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(sensor_every=sensor_every, **kwargs)
+        if crossing is not None and crossing not in CROSSING_KINDS:
+            raise ValueError(f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)}")
+        if not (isinstance(num_obstacles, int) and 1 <= num_obstacles <= self.max_obstacles):
+            raise ValueError(
+                f"num_obstacles must be an int in [1, max_obstacles={self.max_obstacles}], "
+                f"got {num_obstacles!r}"
+            )
+        self.crossing, self.num_obstacles = crossing, num_obstacles
+        self.obstacle_speed = float(obstacle_speed)
+        if not (math.isfinite(self.obstacle_speed) and self.obstacle_speed > 0):
+            raise ValueError(f"obstacle_speed must be a positive number, got {obstacle_speed!r}")
+        self.obstacle_vehicle = get_vehicle(obstacle_vehicle)
+        config = tracker if tracker is not None else TrackerConfig()
+        if not isinstance(config, TrackerConfig):
+            raise ValueError(f"tracker must be a TrackerConfig, got {tracker!r}")
+        if config.history != self.obstacle_history:
+            config = TrackerConfig(
+                config.rate_hz, config.noise_std, config.latency, self.obstacle_history
+            )
+        self.tracker_config = config
+        self.fixed: DynamicObstacleScenario | None = None
+        if case is not None:
+            if obstacle_paths is not None or target is not None:
+                raise ValueError("give either case or target and obstacle_paths, not both")
+            if case not in TABLE_III:
+                raise ValueError(f"unknown case {case!r}; Table III has {sorted(TABLE_III)}")
+            self.fixed = TABLE_III[case]
+        elif obstacle_paths is not None or target is not None:
+            if target is None or obstacle_paths is None:
+                raise ValueError("a custom layout needs both target and obstacle_paths")
+            self.fixed = DynamicObstacleScenario(
+                tuple(start),  # type: ignore[arg-type]
+                tuple(target),  # type: ignore[arg-type]
+                tuple(obstacle_paths),  # type: ignore[arg-type]
+            )
+        if self.fixed is not None:
+            self._check_count(self.fixed)
+        self.scenario: DynamicObstacleScenario | None = None
+        self.obstacles: list[MovingObstacle] = []
+        self.tracker: ObstacleTracker | None = None
+
+    def _check_count(self, scenario: DynamicObstacleScenario) -> None:
+        if len(scenario.obstacles) > self.max_obstacles:
+            raise ValueError(
+                f"{len(scenario.obstacles)} obstacles but max_obstacles is {self.max_obstacles}"
+            )
+
+    def _build_scene(
+        self, world: SimWorld, options: dict[str, Any] | None
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
+        if options and "scenario" in options:
+            scenario = DynamicObstacleScenario.from_dict(options["scenario"])
+            self._check_count(scenario)
+        elif self.fixed is not None:
+            scenario = self.fixed
+        else:
+            scenario = random_crossing(
+                self.np_random, self.crossing, self.num_obstacles, self.obstacle_speed
+            )
+        self.scenario = scenario
+        self.obstacles = [
+            MovingObstacle(world, path, self.obstacle_vehicle, self.obstacle_speed)
+            for path in scenario.obstacles
+        ]
+        noise_rng = None
+        if self.tracker_config.noise_std > 0:
+            noise_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
+        self.tracker = ObstacleTracker(len(self.obstacles), self.tracker_config, noise_rng)
+        self.tracker.observe(world.time, [o.position() for o in self.obstacles])
+        # In the air, the UAV starts hovering with its centre of gravity at the start.
+        feet = list(scenario.start)
+        if feet[2] > 0:
+            feet[2] -= self.vehicle.rest_height
+        return (
+            (feet[0], feet[1], feet[2]), scenario.target, scenario.arena(), scenario.to_dict()
+        )  # fmt: skip
+
+    def _advance_scene(self, dt: float) -> None:
+        assert self.world is not None and self.tracker is not None
+        for o in self.obstacles:
+            o.act()
+        self.tracker.observe(self.world.time, [o.position() for o in self.obstacles])
+
+    def _sensor_exclude(self) -> tuple[int, ...]:
+        return (*super()._sensor_exclude(), *(o.body for o in self.obstacles))
+
+    def _collided(self, body: int) -> bool:
+        if super()._collided(body):
+            return True
+        assert self.world is not None
+        p = self.world.pose(body)[0]
+        r = self.vehicle.radius
+        return any(math.dist(p, o.position()) < r + o.radius for o in self.obstacles)
+
+    def _obstacle_observation(self, position: np.ndarray) -> np.ndarray:
+        out = np.zeros((self.max_obstacles, self.obstacle_history, 4))
+        if self.tracker is not None and self.world is not None and self.obstacles:
+            out[: len(self.obstacles)] = self.tracker.window(self.world.time, position)
+        return out
+
+    def _extra_info(self) -> dict[str, Any]:
+        assert self.world is not None and self.uav is not None
+        p = self.world.pose(self.uav.body)[0]
+        near = min((math.dist(p, o.position()) for o in self.obstacles), default=math.inf)
+        return {"obstacle_distance": near}
+
+    def _draw(self, canvas: Any) -> None:
+        for o in self.obstacles:
+            (sx, sy, _), (tx, ty, _) = o.path.start, o.path.target
+            canvas.polyline([(sx, sy), (tx, ty)], (200, 120, 40), width=1, dash=6.0)
+            x, y, _ = o.position()
+            canvas.circle((x, y), o.radius, (200, 60, 30))

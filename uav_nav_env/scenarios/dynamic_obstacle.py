@@ -1,0 +1,232 @@
+"""The dynamic-obstacle scenario: other multirotors crossing the UAV's way.
+
+Each obstacle is a second multirotor that flies from its start to its target under its own
+geometric controller (``uav_nav_env.envs.dynamic_obstacle`` flies it); the scenario is only the
+data: the UAV's start and target and one path per obstacle. The paper's Table III is
+``TABLE_III``; ``random_crossing`` draws a conflict of a given kind (head-on, crossing,
+overtaking, from above, from below) timed so that, flown straight, the two would meet.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from uav_nav_env._validate import check_keys, finite_triple, positive_number
+from uav_nav_env.geometry.aabb import AABB
+
+__all__ = [
+    "CROSSING_KINDS",
+    "TABLE_III",
+    "DynamicObstacleScenario",
+    "ObstaclePath",
+    "random_crossing",
+]
+
+CROSSING_KINDS = ("head-on", "crossing", "overtaking", "from above", "from below")
+"""The kinds of conflict ``random_crossing`` draws."""
+
+MIN_START_SEPARATION = 2.0
+"""Starts (the UAV's and every obstacle's) must lie at least this far apart, m."""
+
+UAV_NOMINAL_SPEED = 1.3
+"""The baseline's typical ground speed, m/s: random conflicts are timed with it."""
+
+
+@dataclass(frozen=True)
+class ObstaclePath:
+    """Where one moving obstacle starts and where it flies to, m (centre of gravity)."""
+
+    start: tuple[float, float, float]
+    target: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        start = finite_triple("obstacle start", self.start)
+        target = finite_triple("obstacle target", self.target)
+        if math.dist(start, target) < 0.5:
+            raise ValueError(
+                f"an obstacle must move at least 0.5 m, got start {start} and target {target}"
+            )
+        if min(start[2], target[2]) < 0.5:
+            raise ValueError(
+                f"an obstacle flies at least 0.5 m above the ground, got {start} -> {target}"
+            )
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "target", target)
+
+    @property
+    def length(self) -> float:
+        """Straight-line length of the path, m."""
+        return math.dist(self.start, self.target)
+
+
+@dataclass(frozen=True)
+class DynamicObstacleScenario:
+    """The UAV's start and target and the moving obstacles' paths of one episode.
+
+    Attributes:
+        start: Where the UAV starts, m: its feet on the ground at z = 0, or hovering with its
+            centre of gravity there when z > 0 (Table III starts at 2 m).
+        target: Where it must go, m.
+        obstacles: One path per moving obstacle.
+        name: The Table III case, the crossing kind, or "custom".
+    """
+
+    start: tuple[float, float, float]
+    target: tuple[float, float, float]
+    obstacles: tuple[ObstaclePath, ...] = ()
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", finite_triple("start", self.start))
+        object.__setattr__(self, "target", finite_triple("target", self.target))
+        object.__setattr__(self, "obstacles", tuple(_path(o) for o in self.obstacles))
+        if self.start[2] < 0 or self.target[2] < 0:
+            raise ValueError(
+                f"start and target must not be below the ground: {self.start}, {self.target}"
+            )
+        if not self.obstacles:
+            raise ValueError("a dynamic-obstacle scenario needs at least one obstacle path")
+        starts = [self.start, *(o.start for o in self.obstacles)]
+        for i, a in enumerate(starts):
+            for b in starts[i + 1 :]:
+                if math.dist(a, b) < MIN_START_SEPARATION:
+                    raise ValueError(
+                        f"starts {a} and {b} are {math.dist(a, b):.2f} m apart; they need "
+                        f"{MIN_START_SEPARATION} m"
+                    )
+
+    def arena(self, margin: float = 6.0, headroom: float = 3.0) -> AABB:
+        """Every start and target plus ``margin`` around and ``headroom`` above the highest."""
+        points = [self.start, self.target]
+        for o in self.obstacles:
+            points += [o.start, o.target]
+        p = np.asarray(points)
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        return AABB(
+            (lo[0] - margin, lo[1] - margin, -0.5),
+            (hi[0] + margin, hi[1] + margin, hi[2] + headroom),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable form; ``from_dict`` reads it back."""
+        return {
+            "name": self.name,
+            "start": list(self.start),
+            "target": list(self.target),
+            "obstacles": [[list(o.start), list(o.target)] for o in self.obstacles],
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> DynamicObstacleScenario:
+        """Read a scenario written by ``to_dict``; unknown or missing keys raise ``ValueError``."""
+        check_keys(data, {"name", "start", "target", "obstacles"}, {"start", "target", "obstacles"})
+        return cls(
+            data["start"], data["target"], tuple(_path(o) for o in data["obstacles"]),
+            str(data.get("name", "custom")),
+        )  # fmt: skip
+
+
+def _path(value: ObstaclePath | Sequence[Any]) -> ObstaclePath:
+    if isinstance(value, ObstaclePath):
+        return value
+    try:
+        start, target = value
+    except (TypeError, ValueError):
+        raise ValueError(f"an obstacle path is (start, target), got {value!r}") from None
+    return ObstaclePath(start, target)
+
+
+def _case(name: str, uav: tuple[Any, Any], obstacle: tuple[Any, Any]) -> DynamicObstacleScenario:
+    return DynamicObstacleScenario(uav[0], uav[1], (ObstaclePath(*obstacle),), name)
+
+
+TABLE_III: dict[str, DynamicObstacleScenario] = {
+    "4.1": _case("4.1", ((0, -6, 2), (0, 4, 2)), ((-6, 0, 2), (6, 0, 2))),
+    "4.2": _case("4.2", ((0, -6, 2), (0, 10, 2)), ((0, 0, 2), (0, 6, 2))),
+    "4.3": _case("4.3", ((0, -6, 2), (0, 10, 2)), ((0, 6, 2), (0, 0, 2))),
+    "4.4": _case("4.4", ((0, -10, 2), (0, 10, 2)), ((-3, -3, 2), (3, 3, 2))),
+    "4.5": _case("4.5", ((0, -10, 2), (0, 10, 2)), ((3, 3, 2), (-3, -3, 2))),
+}
+"""The paper's Table III: UAV start and target, obstacle start and target (all at 2 m)."""
+
+
+def random_crossing(
+    rng: np.random.Generator,
+    kind: str | None = None,
+    obstacles: int = 1,
+    obstacle_speed: float = 1.0,
+) -> DynamicObstacleScenario:
+    """A conflict drawn from ``rng``: flown straight, the UAV and each obstacle would meet.
+
+    The UAV hovers at 1.5-3 m and flies 12-20 m on a random heading. Each obstacle's path
+    passes through a conflict point on the UAV's straight path (35-65 % of the way), in the
+    direction its kind gives, and starts where, at ``obstacle_speed``, it reaches that point
+    when the UAV would at its nominal speed (1.3 m/s).
+
+    Args:
+        rng: The env's ``np_random``.
+        kind: One of ``CROSSING_KINDS``, or ``None`` to draw one per obstacle.
+        obstacles: Number of obstacles (1-4).
+        obstacle_speed: Obstacles' cruise speed, m/s.
+    """
+    if kind is not None and kind not in CROSSING_KINDS:
+        raise ValueError(f"unknown crossing kind {kind!r}; choose from {list(CROSSING_KINDS)}")
+    if not (isinstance(obstacles, int) and 1 <= obstacles <= 4):
+        raise ValueError(f"obstacles must be an int in [1, 4], got {obstacles!r}")
+    speed = positive_number("obstacle_speed", obstacle_speed)
+    for _ in range(100):
+        heading = rng.uniform(-math.pi, math.pi)
+        u = np.array([math.cos(heading), math.sin(heading), 0.0])
+        z = rng.uniform(1.5, 3.0)
+        start = np.array([0.0, 0.0, z])
+        target = start + u * rng.uniform(12.0, 20.0)
+        paths = []
+        for n in range(obstacles):
+            k = kind if kind is not None else CROSSING_KINDS[int(rng.integers(len(CROSSING_KINDS)))]
+            fraction = rng.uniform(0.35, 0.65) if obstacles == 1 else (n + 1) / (obstacles + 1)
+            meet = start + (target - start) * fraction
+            paths.append(_conflict(rng, k, u, meet, math.dist(start, meet), speed))
+        try:
+            return DynamicObstacleScenario(
+                tuple(start), tuple(target), tuple(paths), kind or "random"
+            )
+        except ValueError:
+            continue  # starts too close: draw again
+    raise RuntimeError("could not draw a crossing in 100 tries")  # pragma: no cover
+
+
+def _conflict(
+    rng: np.random.Generator, kind: str, u: np.ndarray, meet: np.ndarray, run_up: float,
+    speed: float,
+) -> ObstaclePath:  # fmt: skip
+    """An obstacle path of ``kind`` through ``meet``, reached after ``run_up / nominal`` s."""
+    t_meet = run_up / UAV_NOMINAL_SPEED
+    side = np.array([-u[1], u[0], 0.0]) * (1.0 if rng.random() < 0.5 else -1.0)
+    if kind == "head-on":
+        d = -u
+    elif kind == "crossing":
+        angle = rng.uniform(math.radians(60), math.radians(120))
+        d = math.cos(angle) * u + math.sin(angle) * side
+    elif kind == "overtaking":
+        # Ahead on the same course and slower: the UAV closes in from behind.
+        before = meet - u * (0.4 * run_up)
+        after = meet + u * rng.uniform(3.0, 6.0)
+        return ObstaclePath(tuple(before), tuple(after))
+    else:  # from above / from below: a diagonal through the UAV's height
+        sign = -1.0 if kind == "from above" else 1.0  # the obstacle's vertical motion
+        d = side * rng.uniform(0.3, 0.8) + np.array([0.0, 0.0, sign])
+        d /= np.linalg.norm(d)
+        reach = speed * t_meet
+        if sign > 0:  # climbing from below: start no lower than 0.6 m
+            reach = min(reach, (meet[2] - 0.6) / d[2])
+        beyond = 3.0 if sign > 0 else min(3.0, (meet[2] - 0.6) / -d[2])
+        return ObstaclePath(tuple(meet - d * reach), tuple(meet + d * beyond))
+    d /= np.linalg.norm(d)
+    begin = meet - d * max(speed * t_meet, 2.0)
+    end = meet + d * rng.uniform(3.0, 6.0)
+    return ObstaclePath(tuple(begin), tuple(end))
