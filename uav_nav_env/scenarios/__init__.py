@@ -1,5 +1,12 @@
 """Scenarios as data: the paper's cases and random layouts, JSON-serialisable for replay."""
 
+from uav_nav_env.scenarios.dynamic_obstacle import (
+    CROSSING_KINDS,
+    TABLE_III,
+    DynamicObstacleScenario,
+    ObstaclePath,
+    random_crossing,
+)
 from uav_nav_env.scenarios.restricted_area import (
     TABLE_I,
     RestrictedAreaScenario,
@@ -16,14 +23,19 @@ from uav_nav_env.scenarios.static_obstacles import (
 )
 
 __all__ = [
+    "CROSSING_KINDS",
     "DENSITIES",
     "STATIC_CASES",
     "TABLE_I",
+    "TABLE_III",
     "BoxObstacle",
     "CylinderObstacle",
+    "DynamicObstacleScenario",
+    "ObstaclePath",
     "RestrictedAreaScenario",
     "StaticObstacleScenario",
     "Zone",
+    "random_crossing",
     "random_restricted_area",
     "random_static_obstacles",
 ]

@@ -10,15 +10,18 @@ from uav_nav_env.sensors.rig import (
     surround_rig,
     surround_rig_for_map,
 )
+from uav_nav_env.sensors.tracker import ObstacleTracker, TrackerConfig
 
 __all__ = [
     "RIG_PRESETS",
     "DepthCamera",
     "DepthCameraConfig",
+    "ObstacleTracker",
     "Odometry",
     "OdometryNoise",
     "PointCloud",
     "SensorRig",
+    "TrackerConfig",
     "rig_configs",
     "surround_rig",
     "surround_rig_for_map",
