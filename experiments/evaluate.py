@@ -12,6 +12,8 @@ records the ground-truth path (from ``info``, never shown to the policy) and com
   the climb spread along it); among obstacles the grid-A* path on the ground truth for the
   airframe's radius (0.25 m cells, so slightly long: ratios can dip a little below 1);
 * ``min_zone_m``: minimum signed distance from the body to any zone, m (negative: intrusion);
+* ``min_separation_m``: minimum distance between the centres of the UAV and a moving obstacle,
+  m (inf where there is none; shown only where there is);
 * ``in_zone_s``: time with the body inside a zone, s;
 * ``collisions``: episodes that ended in a collision or crash;
 * ``max_tilt_deg``: largest tilt, deg;
@@ -71,6 +73,7 @@ class EpisodeResult:
     shortest_m: float
     ratio: float
     min_zone_m: float
+    min_separation_m: float
     in_zone_s: float
     collision: bool
     max_tilt_deg: float
@@ -174,6 +177,7 @@ def run_episode(
     dt = 1.0 / env.unwrapped.decision_hz  # type: ignore[attr-defined]
     path = [info["position"]]
     min_zone, in_zone, max_tilt, policy_s, steps = info["zone_distance"], 0.0, info["tilt"], 0.0, 0
+    min_sep = info.get("obstacle_distance", math.inf)
     start = True
     terminated = truncated = False
     while not (terminated or truncated):
@@ -185,6 +189,7 @@ def run_episode(
         steps += 1
         path.append(info["position"])
         min_zone = min(min_zone, info["zone_distance"])
+        min_sep = min(min_sep, info.get("obstacle_distance", math.inf))
         in_zone += dt if info["intrusion"] else 0.0
         max_tilt = max(max_tilt, info["tilt"])
     p = np.asarray(path)
@@ -205,7 +210,8 @@ def run_episode(
     return EpisodeResult(
         label=label, seed=seed, success=success, time_s=info["sim_time"] if success else math.nan,
         path_m=length, shortest_m=shortest, ratio=length / shortest if success else math.nan,
-        min_zone_m=float(min_zone), in_zone_s=in_zone, collision=bool(info["collision"]),
+        min_zone_m=float(min_zone), min_separation_m=float(min_sep), in_zone_s=in_zone,
+        collision=bool(info["collision"]),
         max_tilt_deg=math.degrees(max_tilt), policy_ms=policy_s / max(steps, 1) * 1e3,
         steps=steps, end="success" if end == "is_success" else end, scenario=scenario, path=p,
         occupied=occupied,
@@ -256,6 +262,7 @@ COLUMNS = (
     ("path_m", "path [m]", "{:.1f}"),
     ("ratio", "ratio", "{:.3f}"),
     ("min_zone_m", "min zone [m]", "{:.2f}"),
+    ("min_separation_m", "min sep [m]", "{:.2f}"),
     ("in_zone_s", "in zone [s]", "{:.1f}"),
     ("collision", "collision", "{}"),
     ("max_tilt_deg", "max tilt [deg]", "{:.1f}"),
@@ -265,8 +272,12 @@ COLUMNS = (
 
 def format_table(results: list[EpisodeResult]) -> str:
     """The per-episode table (one row per case or seed)."""
-    rows = [[fmt.format(getattr(r, key)) for key, _, fmt in COLUMNS] for r in results]
-    header = [title for _, title, _ in COLUMNS]
+    columns = [
+        c for c in COLUMNS
+        if c[0] != "min_separation_m" or any(math.isfinite(r.min_separation_m) for r in results)
+    ]  # fmt: skip
+    rows = [[fmt.format(getattr(r, key)) for key, _, fmt in columns] for r in results]
+    header = [title for _, title, _ in columns]
     widths = [max(len(x) for x in col) for col in zip(header, *rows, strict=True)]
     lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
     lines.append("-" * len(lines[0]))
@@ -286,6 +297,9 @@ def summary(results: list[EpisodeResult]) -> dict[str, Any]:
         "max_ratio": float(np.max([r.ratio for r in ok])) if ok else math.nan,
         "mean_time_s": float(np.mean([r.time_s for r in ok])) if ok else math.nan,
         "min_zone_m": float(min(r.min_zone_m for r in results)) if results else math.nan,
+        "min_separation_m": (
+            float(min(r.min_separation_m for r in results)) if results else math.nan
+        ),
         "failures": [
             {"label": r.label, "seed": r.seed, "end": r.end} for r in results if not r.success
         ],
@@ -422,6 +436,11 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         f"\nsuccess {s['success_rate']:.0%} of {s['episodes']}, intrusions {s['intrusions']}, "
         f"collisions {s['collisions']}, ratio mean {s['mean_ratio']:.3f} max {s['max_ratio']:.3f}, "
         f"min zone distance {s['min_zone_m']:.2f} m"
+        + (
+            f", min separation {s['min_separation_m']:.2f} m"
+            if math.isfinite(s["min_separation_m"])
+            else ""
+        )
     )
     for f in s["failures"]:
         print(f"  failed: {f['label']} (seed {f['seed']}): {f['end']}")

@@ -1,8 +1,8 @@
 """``CognitionPolicy``: the paper's rule-based cognition as an SB3-style predictor.
 
-It composes the behaviours (space awareness now; static and dynamic obstacle avoidance extend
-the same goal-then-waypoint flow) and turns the chosen goal into the env's action by the
-paper's next-waypoint rule. It reads observations only.
+It composes the behaviours: space awareness picks the goal, the paper's next-waypoint rule
+steps towards it, dynamic avoidance replaces a step that meets a moving obstacle's predicted
+box, and static avoidance checks the step against the map window. It reads observations only.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from policies.dynamic_avoidance import DynamicAvoidance
 from policies.observation import batch_size, decode, select
 from policies.space_awareness import SpaceAwareness, SpaceAwarenessMemory
 from policies.static_avoidance import MapWindow, StaticAvoidance, StaticAvoidanceMemory
@@ -24,7 +25,9 @@ __all__ = ["CognitionPolicy"]
 
 
 class CognitionPolicy:
-    """The paper's rule-based cognition (space awareness), from observations alone.
+    """The paper's rule-based cognition: space awareness and obstacle avoidance.
+
+    It works from observations alone.
 
     Args:
         observation_space: The env's observation space (a ``Dict`` with ``state``, ``target``
@@ -41,6 +44,10 @@ class CognitionPolicy:
         map_resolution: The cell size of the env's map window, m (to place it in the world).
         window_shape: The env's window shape (nx, ny, nz).
         obstacle_margin: Extension of the checked box both ways in each axis, m.
+        dynamic_avoidance: Check each move against the tracked moving obstacles (section
+            III-D); a no-op where the ``obstacles`` block is all zeros.
+        max_obstacles: The env's ``max_obstacles`` (to read the ``obstacles`` block).
+        obstacle_history: The env's ``obstacle_history``.
 
     ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``
     takes one observation or a batch from a vector env; per-env memory is reset where
@@ -69,6 +76,9 @@ class CognitionPolicy:
         map_resolution: float = 0.2,
         window_shape: tuple[int, int, int] = (21, 21, 11),
         obstacle_margin: float = 0.6,
+        dynamic_avoidance: bool = True,
+        max_obstacles: int = 2,
+        obstacle_history: int = 51,
     ) -> None:
         if not isinstance(observation_space, spaces.Dict) or not {
             "state",
@@ -106,6 +116,17 @@ class CognitionPolicy:
                     f"local_map of shape {n} does not hold a {self.window_shape} window; pass "
                     "the env's window_shape (CognitionPolicy.for_env does)"
                 )
+        self.dynamic_avoidance = DynamicAvoidance() if dynamic_avoidance else None
+        self.obstacle_shape = (int(max_obstacles), int(obstacle_history))
+        if dynamic_avoidance:
+            block = observation_space.spaces.get("obstacles")
+            shape = None if block is None else block.shape
+            size = None if shape is None else int(np.prod(shape))
+            if size != self.obstacle_shape[0] * self.obstacle_shape[1] * 4:
+                raise ValueError(
+                    f"obstacles of size {size} does not hold {self.obstacle_shape} tracks of 4; "
+                    "pass the env's max_obstacles and obstacle_history (for_env does)"
+                )
         self._seed = seed
         self._rngs: list[np.random.Generator] = []
         self._memories: list[SpaceAwarenessMemory] = []
@@ -121,6 +142,8 @@ class CognitionPolicy:
             "map_resolution": getattr(base, "window_cell", getattr(base, "map_resolution", 0.2)),
             "window_shape": getattr(base, "window_shape", (21, 21, 11)),
             "static_avoidance": sees_all_round,
+            "max_obstacles": getattr(base, "max_obstacles", 2),
+            "obstacle_history": getattr(base, "obstacle_history", 51),
         }
         defaults.update(params)
         return cls(env.observation_space, env.action_space, seed=seed, **defaults)
@@ -158,6 +181,13 @@ class CognitionPolicy:
             segment_rect_crossing(p, q, b.inflate(-self.space_awareness.tolerance)) for b in boxes
         ):
             offset = straight_step(seen.position, goal, self.step)
+        if self.dynamic_avoidance is not None and "obstacles" in obs:
+            tracks = np.asarray(obs["obstacles"], dtype=np.float64).reshape(
+                self.obstacle_shape[0], self.obstacle_shape[1], 4
+            )
+            offset = self.dynamic_avoidance.choose(
+                tracks, offset, self.step, seen.target - seen.position
+            )
         if self.static_avoidance is not None:
             window = MapWindow.from_observation(
                 obs["local_map"], seen.position, self.window_shape, self.map_resolution

@@ -1,0 +1,90 @@
+"""The baseline's dynamic avoidance on hand-made obstacle tracks, and on the paper's Table III."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import uav_nav_env  # noqa: F401
+from policies.dynamic_avoidance import DynamicAvoidance, estimate_obstacles, segment_hits_box
+from uav_nav_env.scenarios.dynamic_obstacle import TABLE_III
+
+
+def tracks(position, velocity, rate=100.0, history=51, slots=2):
+    """An obstacle block: one obstacle at ``position`` now (relative), moving at ``velocity``."""
+    out = np.zeros((slots, history, 4))
+    for k in range(history):
+        age = k / rate
+        out[0, k, :3] = np.asarray(position) - np.asarray(velocity) * age
+        out[0, k, 3] = age
+    return out
+
+
+def test_velocity_from_the_displacement_over_the_window():
+    est = estimate_obstacles(tracks((3.0, 1.0, 2.0), (-1.0, 0.5, 0.0)), window=0.04)
+    assert len(est) == 1
+    np.testing.assert_allclose(est[0].velocity, (-1.0, 0.5, 0.0), atol=1e-9)
+    np.testing.assert_allclose(est[0].position, (3.0, 1.0, 2.0), atol=1e-9)
+    assert estimate_obstacles(np.zeros((2, 51, 4))) == []
+
+
+def test_segment_box_test_agrees_with_dense_sampling():
+    rng = np.random.default_rng(0)
+    disagree = 0
+    for _ in range(3000):
+        lo = rng.uniform(-2, 1, 3)
+        hi = lo + rng.uniform(0.1, 2, 3)
+        a, b = rng.uniform(-3, 3, 3), rng.uniform(-3, 3, 3)
+        pts = a + np.linspace(0, 1, 2001)[:, None] * (b - a)
+        gap = np.max(np.maximum(lo - pts, pts - hi), axis=1).min()  # < 0: a point inside
+        hit = segment_hits_box(a, b, lo, hi)
+        if gap < -1e-3:
+            assert hit
+        elif gap > 1e-2:
+            assert not hit
+        else:
+            disagree += 1  # grazing: sampling cannot tell
+    assert disagree < 30
+
+
+def test_a_clear_leg_is_kept_and_a_crossing_one_is_replaced():
+    da = DynamicAvoidance()
+    leg, target = np.array([1.0, 0.0, 0.0]), np.array([10.0, 0.0, 0.0])
+    far = tracks((0.0, 6.0, 0.0), (0.0, 0.5, 0.0))  # moving away, off to the side
+    np.testing.assert_allclose(da.choose(far, leg, 1.0, target), leg)
+    crossing = tracks((1.5, -3.0, 0.0), (0.0, 1.5, 0.0))  # will cross just ahead
+    out = da.choose(crossing, leg, 1.0, target)
+    assert not np.allclose(out, leg)
+    # Of the two facing corners, the one against its motion: behind it, in -y.
+    assert out[1] < -0.9 and np.hypot(out[0], out[1]) <= 1.0 + 1e-9
+
+
+def test_the_waypoint_moves_against_the_obstacles_vertical_motion():
+    da = DynamicAvoidance()
+    descending = tracks((1.5, 0.0, 1.0), (0.0, 0.0, -0.8))
+    out = da.choose(descending, np.array([1.0, 0.0, 0.0]), 1.0, np.array([10.0, 0.0, 0.0]))
+    assert out[2] == pytest.approx(1.0)
+
+
+def test_a_hovering_obstacle_is_passed_on_the_side_nearer_the_target():
+    """No motion to oppose: of the two facing corners, the one on the shorter way round."""
+    da = DynamicAvoidance()
+    hovering = tracks((1.8, 0.4, 0.0), (0.0, 0.0, 0.0))
+    out = da.choose(hovering, np.array([1.0, 0.0, 0.0]), 1.0, np.array([10.0, 0.0, 0.0]))
+    assert out[1] < 0.0  # the obstacle sits left of the line: go right
+
+
+@pytest.fixture(scope="module")
+def table_iii():
+    from experiments.evaluate import evaluate
+
+    return {
+        r.label: r for r in evaluate("UavDynamicObstacle-v0", "baseline", cases=tuple(TABLE_III))
+    }
+
+
+@pytest.mark.parametrize("case", sorted(TABLE_III))
+def test_table_iii_case_reaches_the_target_with_room_to_spare(table_iii, case):
+    r = table_iii[case]
+    assert r.success and not r.collision, r.end
+    assert r.min_separation_m >= 2 * 0.315 + 0.3, r.min_separation_m
