@@ -14,6 +14,9 @@ only ``env.step`` is timed, the policy is not.
   update every third decision, 0.2 m map).
 * ``step_ms_static_random``, ``realtime_factor_static_random``: the same env in random
   medium-density worlds (a different world per repeat): more obstacles in view than the wall.
+* ``step_ms_dynamic``, ``realtime_factor_dynamic``: ``UavDynamicObstacle-v0`` case 4.1 with
+  its defaults (the obstacle multirotor under its own controller, the tracker at 100 Hz, the
+  front camera and map every second decision).
 """
 
 from __future__ import annotations
@@ -84,4 +87,10 @@ def bench_env(repeats: int) -> list[Metric]:
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
         metrics += [step, rtf]
-    return metrics
+    step = Metric("step_ms_dynamic", "ms", "env.step, UavDynamicObstacle-v0 case 4.1")
+    rtf = Metric("realtime_factor_dynamic", "x", "simulated s per wall s in env.step")
+    for _ in range(repeats):
+        wall, simulated = _time_episode({}, "UavDynamicObstacle-v0", "4.1")
+        step.samples.append(wall / (simulated * 10.0) * 1e3)
+        rtf.samples.append(simulated / wall)
+    return [*metrics, step, rtf]

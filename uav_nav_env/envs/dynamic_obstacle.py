@@ -78,10 +78,10 @@ class MovingObstacle:
         p = self.vehicle.world.pose(self.body)[0]
         return (float(p[0]), float(p[1]), float(p[2]))
 
-    def act(self) -> None:
-        """One physics step of its own control loop."""
+    def act(self, position: Sequence[float] | None = None) -> None:
+        """One physics step of its own control loop (``position``: its true position now)."""
         if self.index < len(self.waypoints) - 1:
-            p = self.position()
+            p = self.position() if position is None else position
             if math.dist(p, self.waypoints[self.index]) < WAYPOINT_REACHED:
                 self.index += 1
                 self._setpoint = Setpoint.hold_position(self.waypoints[self.index], yaw=self.yaw)
@@ -133,7 +133,9 @@ class UavDynamicObstacleEnv(UavNavEnv):
     ``obstacle_paths=[((sx, sy, sz), (tx, ty, tz)), ...]``, or neither: each reset draws a
     conflict from ``np_random`` (``crossing``: one of ``CROSSING_KINDS`` or ``None`` for any;
     ``num_obstacles`` of them). ``obstacle_speed`` (1 m/s), ``obstacle_vehicle``,
-    ``tracker=TrackerConfig(rate_hz=100, noise_std=0, latency=0)``.
+    ``tracker=TrackerConfig(rate_hz=100, noise_std=0, latency=0)``. The front camera and the
+    map run every third decision (``sensor_every=3``, 3.3 Hz): the map holds only the static
+    world here, and at every second decision the env ran at 53x real time, short of 60x.
     ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
     nearest obstacle (metrics only). ``reset(options={"scenario": info["scenario"]})`` replays
     an episode. The base arguments are documented on ``UavNavEnv``.
@@ -165,7 +167,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         obstacle_speed: float = 1.0,
         obstacle_vehicle: str = "firefly",
         tracker: TrackerConfig | None = None,
-        sensor_every: int = 2,
+        sensor_every: int = 3,
         **kwargs: Any,
     ) -> None:
         super().__init__(sensor_every=sensor_every, **kwargs)
@@ -209,6 +211,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         self.scenario: DynamicObstacleScenario | None = None
         self.obstacles: list[MovingObstacle] = []
         self.tracker: ObstacleTracker | None = None
+        self._positions: list[tuple[float, float, float]] = []
 
     def _check_count(self, scenario: DynamicObstacleScenario) -> None:
         if len(scenario.obstacles) > self.max_obstacles:
@@ -237,7 +240,8 @@ class UavDynamicObstacleEnv(UavNavEnv):
         if self.tracker_config.noise_std > 0:
             noise_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
         self.tracker = ObstacleTracker(len(self.obstacles), self.tracker_config, noise_rng)
-        self.tracker.observe(world.time, [o.position() for o in self.obstacles])
+        self._positions = [o.position() for o in self.obstacles]
+        self.tracker.observe(world.time, self._positions)
         # In the air, the UAV starts hovering with its centre of gravity at the start.
         feet = list(scenario.start)
         if feet[2] > 0:
@@ -248,20 +252,28 @@ class UavDynamicObstacleEnv(UavNavEnv):
 
     def _advance_scene(self, dt: float) -> None:
         assert self.world is not None and self.tracker is not None
-        for o in self.obstacles:
-            o.act()
-        self.tracker.observe(self.world.time, [o.position() for o in self.obstacles])
+        # The positions read after the last physics step (by the collision check) are the
+        # positions now: one pose read per obstacle and step.
+        positions = self._positions
+        for o, p in zip(self.obstacles, positions, strict=True):
+            o.act(p)
+        if self.tracker.due(self.world.time):
+            self.tracker.observe(self.world.time, positions)
 
     def _sensor_exclude(self) -> tuple[int, ...]:
         return (*super()._sensor_exclude(), *(o.body for o in self.obstacles))
 
     def _collided(self, body: int) -> bool:
+        assert self.world is not None
+        self._positions = [o.position() for o in self.obstacles]
         if super()._collided(body):
             return True
-        assert self.world is not None
         p = self.world.pose(body)[0]
         r = self.vehicle.radius
-        return any(math.dist(p, o.position()) < r + o.radius for o in self.obstacles)
+        return any(
+            math.dist(p, q) < r + o.radius
+            for o, q in zip(self.obstacles, self._positions, strict=True)
+        )
 
     def _obstacle_observation(self, position: np.ndarray) -> np.ndarray:
         out = np.zeros((self.max_obstacles, self.obstacle_history, 4))

@@ -99,9 +99,13 @@ class ObstacleTracker:
         """Every sample kept, oldest first: (time, (count, 3) positions)."""
         return list(self._samples)
 
+    def due(self, time: float) -> bool:
+        """Whether a sample falls due at ``time`` (so callers may skip reading positions)."""
+        return time + 1e-9 >= self._next_tick / self.config.rate_hz
+
     def observe(self, time: float, positions: Sequence[Sequence[float]]) -> bool:
         """Offer the true positions at ``time`` (call every physics step); True if sampled."""
-        if time + 1e-9 < self._next_tick / self.config.rate_hz:
+        if not self.due(time):
             return False
         p = np.asarray(positions, dtype=np.float64).reshape(self.count, 3)
         if self.config.noise_std > 0:
@@ -115,8 +119,13 @@ class ObstacleTracker:
     def released(self, now: float) -> list[tuple[float, np.ndarray]]:
         """The samples visible at ``now`` (taken at least ``latency`` ago), newest first."""
         cutoff = now - self.config.latency + 1e-9
-        out = [s for s in reversed(self._samples) if s[0] <= cutoff]
-        return out[: self.config.history]
+        out = []
+        for s in reversed(self._samples):
+            if s[0] <= cutoff:
+                out.append(s)
+                if len(out) == self.config.history:
+                    break
+        return out
 
     def window(self, now: float, origin: Sequence[float] | np.ndarray) -> np.ndarray:
         """The released samples relative to ``origin``: ``(count, history, 4)``.
@@ -125,8 +134,9 @@ class ObstacleTracker:
         rows past the samples released so far are zeros.
         """
         out = np.zeros((self.count, self.config.history, 4))
-        o = np.asarray(origin, dtype=np.float64)
-        for row, (t, p) in enumerate(self.released(now)):
-            out[:, row, :3] = p - o
-            out[:, row, 3] = now - t
+        samples = self.released(now)
+        if samples:
+            n = len(samples)
+            out[:, :n, :3] = np.stack([p for _, p in samples], axis=1) - np.asarray(origin)
+            out[:, :n, 3] = now - np.array([t for t, _ in samples])
         return out
