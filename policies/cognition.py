@@ -182,9 +182,14 @@ class CognitionPolicy:
         ):
             offset = straight_step(seen.position, goal, self.step)
         if self.dynamic_avoidance is not None and "obstacles" in obs:
-            tracks = np.asarray(obs["obstacles"], dtype=np.float64).reshape(
-                self.obstacle_shape[0], self.obstacle_shape[1], 4
-            )
+            flat = np.asarray(obs["obstacles"], dtype=np.float64).reshape(-1)
+            m, h = self.obstacle_shape
+            if flat.size != m * h * 4:
+                raise ValueError(
+                    f"obs['obstacles'] has {flat.size} values, expected {m} x {h} x 4; pass the "
+                    "env's max_obstacles and obstacle_history"
+                )
+            tracks = flat.reshape(m, h, 4)
             offset = self.dynamic_avoidance.choose(
                 tracks, offset, self.step, seen.target - seen.position
             )

@@ -88,3 +88,19 @@ def test_table_iii_case_reaches_the_target_with_room_to_spare(table_iii, case):
     r = table_iii[case]
     assert r.success and not r.collision, r.end
     assert r.min_separation_m >= 2 * 0.315 + 0.3, r.min_separation_m
+
+
+def test_a_malformed_obstacle_block_is_a_clear_error():
+    import gymnasium as gym
+
+    from policies import CognitionPolicy
+
+    env = gym.make("UavDynamicObstacle-v0", case="4.1")
+    try:
+        obs, _ = env.reset(seed=0)
+        policy = CognitionPolicy.for_env(env, seed=0)
+        obs = dict(obs, obstacles=np.zeros(20, dtype=np.float32))
+        with pytest.raises(ValueError, match="obstacles'\\] has 20 values, expected 2 x 51 x 4"):
+            policy.predict(obs)
+    finally:
+        env.close()

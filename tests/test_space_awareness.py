@@ -34,7 +34,7 @@ def observation(position, target, zones=(), max_zones=4):
         "target": np.asarray(target, dtype=np.float32) - p,
         "local_map": np.zeros(4851, dtype=np.float32),
         "zones": z.reshape(-1),
-        "obstacles": np.zeros(20, dtype=np.float32),
+        "obstacles": np.zeros(2 * 51 * 4, dtype=np.float32),
     }
 
 
