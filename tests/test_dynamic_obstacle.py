@@ -172,7 +172,7 @@ def test_two_obstacles_fly_and_are_tracked():
         ({"crossing": "sideways"}, "unknown crossing"),
         ({"num_obstacles": 3}, "num_obstacles"),
         ({"obstacle_speed": 0.0}, "obstacle_speed"),
-        ({"target": (0, 5, 2)}, "both target and obstacle_paths"),
+        ({"target": (0, 5, 2)}, "needs target and obstacle_paths; missing"),
         ({"target": (0, 5, 2), "obstacle_paths": [((0, 0.5, 2), (3, 0, 2))]}, "apart"),
         ({"target": (0, 5, 2), "obstacle_paths": [((5, 0, 2), (5, 0, 2.1))]}, "at least 0.5 m"),
         ({"target": (0, 5, math.nan), "obstacle_paths": [((5, 0, 2), (6, 0, 2))]}, "target"),

@@ -185,3 +185,14 @@ def test_lifecycle(env_id):
     env.reset(seed=0)
     env.close()
     env.close()  # twice is fine
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_case_and_custom_layout_errors_name_the_arguments(env_id):
+    from experiments.evaluate import CASES
+
+    case = CASES[env_id][0]
+    with pytest.raises(ValueError, match=r"give either case or .*target.*, not both"):
+        gym.make(env_id, case=case, target=(1.0, 1.0, 1.0))
+    with pytest.raises(ValueError, match=r"unknown case .nope.; .* has \["):
+        gym.make(env_id, case="nope")

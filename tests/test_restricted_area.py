@@ -118,7 +118,7 @@ def test_an_intrusion_terminates_and_is_penalised():
         ({"target": (20, 0, 2), "zones": [(-1, 1, -1, 1)]}, "start .* inside restricted zone"),
         ({"target": (20, 0, 2), "zones": [(5, 6, -1, 1)] * 5}, "max_zones"),
         ({"target": (np.nan, 0, 2), "zones": []}, "finite"),
-        ({"target": (20, 0, 2)}, "both target and zones"),
+        ({"target": (20, 0, 2)}, r"needs target and zones; missing \[.zones.\]"),
         ({"case": "1.1", "target": (1, 1, 1), "zones": []}, "either case"),
         ({"action_mode": "teleport"}, "action_mode"),
         ({"max_offset": -1.0}, "max_offset"),

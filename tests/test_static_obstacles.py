@@ -93,7 +93,7 @@ def test_crashing_into_the_wall_is_a_collision():
         ({"case": "maze"}, "unknown case 'maze'"),
         ({"density": "crowded"}, "unknown density 'crowded'"),
         ({"density": 0.9}, "fraction"),
-        ({"obstacles": [((4, 0, 2), (0.2, 5, 2))]}, "needs a target"),
+        ({"obstacles": [((4, 0, 2), (0.2, 5, 2))]}, r"needs target; missing \[.target.\]"),
         ({"obstacles": [((4, 0, 2), (0.0, 5, 2))], "target": (8, 0, 2)}, "positive"),
         (
             {"obstacles": [((8, 0, 2), (1, 1, 2))], "target": (8, 0, 2)},

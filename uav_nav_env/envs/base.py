@@ -9,9 +9,9 @@ reward terms and termination reasons; it never touches the loop.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -28,7 +28,16 @@ from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint, VehicleState
 from uav_nav_env.vehicle import get_vehicle
 
-__all__ = ["ACTION_MODES", "YAW_MODES", "RewardWeights", "StepEvents", "UavNavEnv"]
+__all__ = [
+    "ACTION_MODES",
+    "YAW_MODES",
+    "RewardWeights",
+    "StepEvents",
+    "UavNavEnv",
+    "named_or_custom",
+]
+
+T = TypeVar("T")
 
 ACTION_MODES = ("waypoint", "velocity")
 YAW_MODES = ("travel", "fixed")
@@ -84,6 +93,39 @@ class StepEvents:
     zone_distance: float
     position: tuple[float, float, float]
     tilt: float
+
+
+def named_or_custom(
+    case: str | None,
+    cases: Mapping[str, T],
+    label: str,
+    given: Mapping[str, object],
+    required: Sequence[str],
+    build: Callable[[], T],
+) -> T | None:
+    """The fixed layout of an env: a named ``case``, a custom one, or ``None`` (random).
+
+    Args:
+        case: The case name asked for, or ``None``.
+        cases: The named cases.
+        label: How the error names the collection of cases ("Table I", say).
+        given: The custom layout's arguments by name (``None``: not given).
+        required: Which of them a custom layout needs.
+        build: Builds the custom layout (it validates its own values).
+    """
+    names = " and ".join(given)
+    if case is not None:
+        if any(v is not None for v in given.values()):
+            raise ValueError(f"give either case or {names}, not both")
+        if case not in cases:
+            raise ValueError(f"unknown case {case!r}; {label} has {sorted(cases)}")
+        return cases[case]
+    if all(v is None for v in given.values()):
+        return None
+    missing = [k for k in required if given[k] is None]
+    if missing:
+        raise ValueError(f"a custom layout needs {' and '.join(required)}; missing {missing}")
+    return build()
 
 
 def _check_choice(name: str, value: object, choices: Sequence[str]) -> str:

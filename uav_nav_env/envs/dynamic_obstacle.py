@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from uav_nav_env.control import ControllerLimits, LeeController
-from uav_nav_env.envs.base import UavNavEnv
+from uav_nav_env.envs.base import UavNavEnv, named_or_custom
 from uav_nav_env.flight import Multirotor
 from uav_nav_env.geometry import AABB
 from uav_nav_env.scenarios.dynamic_obstacle import (
@@ -191,21 +191,15 @@ class UavDynamicObstacleEnv(UavNavEnv):
                 config.rate_hz, config.noise_std, config.latency, self.obstacle_history
             )
         self.tracker_config = config
-        self.fixed: DynamicObstacleScenario | None = None
-        if case is not None:
-            if obstacle_paths is not None or target is not None:
-                raise ValueError("give either case or target and obstacle_paths, not both")
-            if case not in TABLE_III:
-                raise ValueError(f"unknown case {case!r}; Table III has {sorted(TABLE_III)}")
-            self.fixed = TABLE_III[case]
-        elif obstacle_paths is not None or target is not None:
-            if target is None or obstacle_paths is None:
-                raise ValueError("a custom layout needs both target and obstacle_paths")
-            self.fixed = DynamicObstacleScenario(
+        given = {"target": target, "obstacle_paths": obstacle_paths}
+        self.fixed: DynamicObstacleScenario | None = named_or_custom(
+            case, TABLE_III, "Table III", given, ("target", "obstacle_paths"),
+            lambda: DynamicObstacleScenario(
                 tuple(start),  # type: ignore[arg-type]
                 tuple(target),  # type: ignore[arg-type]
-                tuple(obstacle_paths),  # type: ignore[arg-type]
-            )
+                tuple(obstacle_paths or ()),  # type: ignore[arg-type]
+            ),
+        )  # fmt: skip
         if self.fixed is not None:
             self._check_count(self.fixed)
         self.scenario: DynamicObstacleScenario | None = None

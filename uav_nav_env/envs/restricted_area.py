@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env.envs.base import UavNavEnv
+from uav_nav_env.envs.base import UavNavEnv, named_or_custom
 from uav_nav_env.geometry import AABB
 from uav_nav_env.scenarios.restricted_area import (
     SAFETY_MARGIN,
@@ -113,21 +113,14 @@ class UavRestrictedAreaEnv(UavNavEnv):
         **kwargs: Any,
     ) -> None:
         super().__init__(sensor_every=sensor_every, **kwargs)
-        self.fixed: RestrictedAreaScenario | None = None
-        if case is not None:
-            if target is not None or zones is not None:
-                raise ValueError("give either case or target and zones, not both")
-            if case not in TABLE_I:
-                raise ValueError(f"unknown case {case!r}; the paper's cases are {sorted(TABLE_I)}")
-            self.fixed = TABLE_I[case]
-        elif target is not None or zones is not None:
-            if target is None or zones is None:
-                raise ValueError("a custom layout needs both target and zones")
-            self.fixed = RestrictedAreaScenario(
+        self.fixed: RestrictedAreaScenario | None = named_or_custom(
+            case, TABLE_I, "Table I", {"target": target, "zones": zones}, ("target", "zones"),
+            lambda: RestrictedAreaScenario(
                 tuple(start),  # type: ignore[arg-type]
                 tuple(target),  # type: ignore[arg-type]
-                tuple(Zone.of(z) for z in zones),
-            )
+                tuple(Zone.of(z) for z in zones or ()),
+            ),
+        )  # fmt: skip
         if self.fixed is not None and len(self.fixed.zones) > self.max_zones:
             raise ValueError(
                 f"{len(self.fixed.zones)} zones but max_zones is {self.max_zones}; raise max_zones"

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from uav_nav_env._validate import positive_number
-from uav_nav_env.envs.base import UavNavEnv
+from uav_nav_env.envs.base import UavNavEnv, named_or_custom
 from uav_nav_env.geometry import AABB
 from uav_nav_env.scenarios.static_obstacles import (
     STATIC_CASES,
@@ -112,23 +112,15 @@ class UavStaticObstaclesEnv(UavNavEnv):
         )  # fmt: skip
         self.density = density
         density_fraction(density)  # validate early
-        self.fixed: StaticObstacleScenario | None = None
-        if case is not None:
-            if obstacles is not None or target is not None:
-                raise ValueError("give either case or obstacles and target, not both")
-            if case not in STATIC_CASES:
-                raise ValueError(
-                    f"unknown case {case!r}; the named layouts are {sorted(STATIC_CASES)}"
-                )
-            self.fixed = STATIC_CASES[case]
-        elif obstacles is not None or target is not None:
-            if target is None:
-                raise ValueError("a custom layout needs a target")
-            self.fixed = StaticObstacleScenario(
+        given = {"obstacles": obstacles, "target": target}
+        self.fixed: StaticObstacleScenario | None = named_or_custom(
+            case, STATIC_CASES, "the named layouts", given, ("target",),
+            lambda: StaticObstacleScenario(
                 tuple(start),  # type: ignore[arg-type]
                 tuple(target),  # type: ignore[arg-type]
                 tuple(obstacles or ()),  # type: ignore[arg-type]
-            )
+            ),
+        )  # fmt: skip
         self.scenario: StaticObstacleScenario | None = None
         self._obstacle_ids: tuple[int, ...] = ()
 
