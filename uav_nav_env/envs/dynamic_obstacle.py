@@ -104,7 +104,9 @@ class UavDynamicObstacleEnv(UavNavEnv):
     ## Action Space
     As ``UavRestrictedArea-v0``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
     ``max_offset`` (1 m) or a velocity scaled by ``max_speed``; finite actions are clipped, NaN
-    or infinite ones raise ``ValueError``.
+    or infinite ones raise ``ValueError``. The heading stays fixed by default
+    (``yaw_mode="fixed"``): the obstacles are tracked, not seen by the camera, and turning the
+    heading through sharp dodges tipped the UAV past 50 deg into the ground (seed 62).
 
     ## Observation Space
     The same ``Dict`` as every env (see ``UavRestrictedArea-v0``'s table). ``obstacles`` holds
@@ -168,9 +170,10 @@ class UavDynamicObstacleEnv(UavNavEnv):
         obstacle_vehicle: str = "firefly",
         tracker: TrackerConfig | None = None,
         sensor_every: int = 3,
+        yaw_mode: str = "fixed",
         **kwargs: Any,
     ) -> None:
-        super().__init__(sensor_every=sensor_every, **kwargs)
+        super().__init__(sensor_every=sensor_every, yaw_mode=yaw_mode, **kwargs)
         if crossing is not None and crossing not in CROSSING_KINDS:
             raise ValueError(f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)}")
         if not (isinstance(num_obstacles, int) and 1 <= num_obstacles <= self.max_obstacles):
