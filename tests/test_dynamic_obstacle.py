@@ -148,6 +148,7 @@ def test_random_crossings_meet_on_the_straight_path(kind):
         v = a + np.linspace(0, 1, 400)[:, None] * (b - a)
         gap = np.min(np.linalg.norm(u[:, None] - v[None], axis=2))
         assert gap < 0.1, (kind, sc)
+        assert all(np.linalg.norm(np.asarray(p.target) - t) >= 3.0 for p in sc.obstacles)
         assert DynamicObstacleScenario.from_dict(sc.to_dict()) == sc
     several = random_crossing(rng, None, obstacles=2)
     assert len(several.obstacles) == 2
@@ -178,6 +179,7 @@ def test_two_obstacles_fly_and_are_tracked():
         ({"target": (0, 5, math.nan), "obstacle_paths": [((5, 0, 2), (6, 0, 2))]}, "target"),
         ({"target": (0, 5, 2), "obstacle_paths": [((5, 0, 2), (6, 0, 0.1))]}, "above the ground"),
         ({"target": (0, 5, 2), "obstacle_paths": []}, "at least one obstacle"),
+        ({"target": (0, 5, 2), "obstacle_paths": [((5, 0, 2), (0, 4, 2))]}, "would block it"),
         ({"case": "4.1", "tracker": "fast"}, "TrackerConfig"),
     ],
 )

@@ -31,7 +31,10 @@ CROSSING_KINDS = ("head-on", "crossing", "overtaking", "from above", "from below
 """The kinds of conflict ``random_crossing`` draws."""
 
 MIN_START_SEPARATION = 2.0
-"""Starts (the UAV's and every obstacle's) must lie at least this far apart, m."""
+"""Starts (the UAV's and every obstacle's) must lie at least this far apart, m, and so must
+every obstacle's target from the UAV's (the obstacle hovers there at the end)."""
+RANDOM_TARGET_CLEARANCE = 3.0
+"""In random crossings, every obstacle ends at least this far from the UAV's target, m."""
 
 UAV_NOMINAL_SPEED = 1.3
 """The baseline's typical ground speed, m/s: random conflicts are timed with it."""
@@ -91,6 +94,14 @@ class DynamicObstacleScenario:
             )
         if not self.obstacles:
             raise ValueError("a dynamic-obstacle scenario needs at least one obstacle path")
+        for o in self.obstacles:
+            gap = math.dist(o.target, self.target)
+            if gap < MIN_START_SEPARATION:
+                raise ValueError(
+                    f"obstacle target {o.target} is {gap:.2f} m from the UAV's target "
+                    f"{self.target}; a vehicle hovering there would block it (need "
+                    f"{MIN_START_SEPARATION} m)"
+                )
         starts = [self.start, *(o.start for o in self.obstacles)]
         for i, a in enumerate(starts):
             for b in starts[i + 1 :]:
@@ -166,7 +177,8 @@ def random_crossing(
     The UAV hovers at 1.5-3 m and flies 12-20 m on a random heading. Each obstacle's path
     passes through a conflict point on the UAV's straight path (35-65 % of the way), in the
     direction its kind gives, and starts where, at ``obstacle_speed``, it reaches that point
-    when the UAV would at its nominal speed (1.3 m/s).
+    when the UAV would at its nominal speed (1.3 m/s). Every obstacle ends (and hovers) at
+    least 3 m from the UAV's target, so every crossing can be flown.
 
     Args:
         rng: The env's ``np_random``.
@@ -191,6 +203,8 @@ def random_crossing(
             fraction = rng.uniform(0.35, 0.65) if obstacles == 1 else (n + 1) / (obstacles + 1)
             meet = start + (target - start) * fraction
             paths.append(_conflict(rng, k, u, meet, math.dist(start, meet), speed))
+        if any(math.dist(p.target, target) < RANDOM_TARGET_CLEARANCE for p in paths):
+            continue  # an obstacle would end up hovering at the UAV's target: draw again
         try:
             return DynamicObstacleScenario(
                 tuple(start), tuple(target), tuple(paths), kind or "random"
