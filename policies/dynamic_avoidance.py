@@ -129,19 +129,32 @@ class DynamicAvoidance:
             target: The target relative to the UAV, m (breaks ties between corners).
         """
         origin = np.zeros(3)
-        for est in estimate_obstacles(tracks, self.window):
-            lo, hi = self.box(est)
-            # A leg that leaves from the box's boundary (the UAV at a corner) is fine: only
-            # legs into its interior conflict.
-            if not segment_hits_box(origin, proposed, lo + BOUNDARY, hi - BOUNDARY):
-                continue
-            return self._corner(est, lo, hi, proposed, step, np.asarray(target)[:2])
-        return proposed
+        estimates = estimate_obstacles(tracks, self.window)
+        # A leg that leaves from a box's boundary (the UAV at a corner) is fine: only legs
+        # into its interior conflict.
+        boxes = [self.box(e) for e in estimates]
+        inner = [(lo + BOUNDARY, hi - BOUNDARY) for lo, hi in boxes]
 
-    def _corner(
+        def free(leg: np.ndarray) -> bool:
+            return not any(segment_hits_box(origin, leg, lo, hi) for lo, hi in inner)
+
+        if free(proposed):
+            return proposed
+        # The nearest obstacle whose box the leg meets sets the corners; beyond the paper, a
+        # corner leg that meets another obstacle's box gives way to the next corner.
+        conflicts = [
+            k for k, (lo, hi) in enumerate(inner) if segment_hits_box(origin, proposed, lo, hi)
+        ]
+        k = min(conflicts, key=lambda j: float(np.linalg.norm(estimates[j].position)))
+        lo, hi = boxes[k]
+        options = self._corners(estimates[k], lo, hi, proposed, step, np.asarray(target)[:2])
+        return next((leg for leg in options if free(leg)), options[0])
+
+    def _corners(
         self, est: ObstacleEstimate, lo: np.ndarray, hi: np.ndarray, proposed: np.ndarray,
         step: float, target: np.ndarray,
-    ) -> np.ndarray:  # fmt: skip
+    ) -> list[np.ndarray]:  # fmt: skip
+        """Corner legs around one obstacle's box, the paper's choice first."""
         # Each corner is taken a little outside the box, so the UAV ends up clear of it.
         out = CORNER_REACHED
         corners = [
@@ -175,14 +188,17 @@ class DynamicAvoidance:
         else:
             near, other = order[0], order[1]  # the two closest of the three safe corners
             pick = other if opposed(near) == 2 else near
-        target = corners[pick]
-        n = float(np.hypot(*target))
-        xy = target if n <= step else target * (step / n)
         if abs(est.velocity[2]) > self.still_speed:
             z = -math.copysign(step, est.velocity[2])
         else:
             z = float(np.clip(proposed[2], -step, step))
-        return np.array([xy[0], xy[1], z])
+        legs = []
+        for i in [pick, *(j for j in order if j != pick)]:
+            c = corners[i]
+            n = float(np.hypot(*c))
+            xy = c if n <= step else c * (step / n)
+            legs.append(np.array([xy[0], xy[1], z]))
+        return legs
 
 
 def _facing(corners: list[np.ndarray], lo: np.ndarray, hi: np.ndarray) -> list[int]:

@@ -104,3 +104,26 @@ def test_a_malformed_obstacle_block_is_a_clear_error():
             policy.predict(obs)
     finally:
         env.close()
+
+
+def test_a_corner_leg_that_meets_a_second_obstacle_gives_way_to_the_next_corner():
+    da = DynamicAvoidance()
+    leg, target = np.array([1.0, 0.0, 0.0]), np.array([10.0, 0.0, 0.0])
+    first = tracks((1.8, 0.4, 0.0), (0.0, 0.0, 0.0))  # hovering ahead: the paper goes right
+    alone = da.choose(first, leg, 1.0, target)
+    assert alone[1] < 0.0
+    both = first.copy()
+    both[1] = tracks((0.5, -2.0, 0.0), (0.0, 0.0, 0.0))[0]  # a second one on the right
+    out = da.choose(both, leg, 1.0, target)
+    assert out[1] > 0.0  # round the other side
+
+
+def test_two_obstacle_crossings_without_a_collision():
+    """Seed 16 with two obstacles collided while only the nearest box was checked."""
+    from experiments.evaluate import evaluate, summary
+
+    s = summary(
+        evaluate("UavDynamicObstacle-v0", "baseline", seeds=3, seed_start=15, num_obstacles=2)
+    )
+    assert s["success_rate"] == 1.0 and s["collisions"] == 0, s["failures"]
+    assert s["min_separation_m"] >= 2 * 0.315 + 0.3
