@@ -6,6 +6,8 @@ Subcommands hand everything after their name to the experiment's own parser, so
 * ``uav-nav demo [...]``: fly the standard manoeuvres (``experiments.flight_demo``).
 * ``uav-nav evaluate [...]``: evaluate a policy on an env (``experiments.evaluate``).
 * ``uav-nav static-study [...]``: the static-obstacle study (``experiments.static_study``).
+* ``uav-nav velocity-window [...]``: the obstacle-velocity window study
+  (``experiments.velocity_window``).
 * ``uav-nav map [...]``: fly through a world of boxes and map it (``experiments.mapping_demo``).
 * ``uav-nav benchmark SECTION [...]``: time the hot paths (``experiments.benchmark``).
 """
@@ -24,6 +26,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "static-study": (
         "experiments.static_study",
         "step size x map resolution x density, static obstacles",
+    ),
+    "velocity-window": (
+        "experiments.velocity_window",
+        "estimated against true obstacle speed for windows 0.01-1 s",
     ),
     "map": ("experiments.mapping_demo", "fly through a world of boxes and map it from the sensor"),
     "benchmark": ("experiments.benchmark", "time the simulator's hot paths"),

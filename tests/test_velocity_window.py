@@ -1,0 +1,43 @@
+"""The velocity-window study reproduces the paper's two effects, and where they come from."""
+
+from __future__ import annotations
+
+import pytest
+
+from experiments.velocity_window import main, study
+
+
+@pytest.fixture(scope="module")
+def results():
+    return {(r.estimator, r.condition, r.window): r for r in study()}
+
+
+def test_timestamped_estimates_are_exact_without_noise_at_short_windows(results):
+    for w in (0.01, 0.04, 0.1):
+        r = results[("timestamped", "ideal", w)]
+        assert r.max_ratio == pytest.approx(1.0, abs=0.01) and r.rms_error < 0.03
+
+
+def test_long_windows_underestimate_the_top_speed(results):
+    """The obstacle speeds up and slows down between waypoints (the paper: above ~0.5 s)."""
+    assert results[("timestamped", "ideal", 1.0)].max_ratio < 0.92
+    assert results[("timestamped", "ideal", 0.5)].max_ratio < 0.97
+
+
+def test_short_windows_overestimate_when_positions_update_slowly(results):
+    """Updates every 35 ms (the paper's processing time) and a nominal window below it."""
+    r = results[("nominal", "updates every 35 ms", 0.01)]
+    assert r.max_ratio > 3.0
+    assert results[("nominal", "updates every 35 ms", 0.1)].max_ratio < 1.1
+
+
+def test_noise_makes_the_papers_window_overestimate(results):
+    """With 2 cm of tracker noise, 0.04 s already gives more than twice the true top speed."""
+    assert results[("timestamped", "noise 2 cm", 0.04)].max_ratio > 2.0
+    assert results[("timestamped", "noise 2 cm", 0.5)].max_ratio < 1.2
+
+
+def test_bad_speed_argument(capsys):
+    with pytest.raises(SystemExit):
+        main(["--speed", "0"])
+    assert "--speed must be in" in capsys.readouterr().err
