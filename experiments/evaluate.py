@@ -20,7 +20,8 @@ records the ground-truth path (from ``info``, never shown to the policy) and com
 * ``policy_ms``: wall time of one ``predict`` call, ms.
 
 Plots show the zones dashed and the target as an asterisk (as the paper's Fig. 9), the
-obstacles (grey) and the occupied cells of the final map (dots), top-down and in 3-D.
+obstacles (grey) and the occupied cells of the final map (dots), and the moving obstacles'
+paths (orange, with the closest approach dotted, as Figs. 13-17), top-down and in 3-D.
 
 Run ``python -m experiments.evaluate --help`` (or ``uav-nav evaluate --help``).
 """
@@ -83,12 +84,14 @@ class EpisodeResult:
     scenario: dict[str, Any]
     path: np.ndarray = field(repr=False)
     occupied: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+    obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
+    """Moving obstacles' true paths, (steps + 1, M, 3); empty without moving obstacles."""
 
     def row(self) -> dict[str, Any]:
-        """The figures without the path and map cells, JSON-serialisable."""
+        """The figures without the paths and map cells, JSON-serialisable."""
         d = asdict(self)
-        d.pop("path")
-        d.pop("occupied")
+        for key in ("path", "occupied", "obstacles"):
+            d.pop(key)
         return d
 
 
@@ -178,6 +181,7 @@ def run_episode(
     path = [info["position"]]
     min_zone, in_zone, max_tilt, policy_s, steps = info["zone_distance"], 0.0, info["tilt"], 0.0, 0
     min_sep = info.get("obstacle_distance", math.inf)
+    movers = [info["obstacle_positions"]] if "obstacle_positions" in info else []
     start = True
     terminated = truncated = False
     while not (terminated or truncated):
@@ -190,6 +194,8 @@ def run_episode(
         path.append(info["position"])
         min_zone = min(min_zone, info["zone_distance"])
         min_sep = min(min_sep, info.get("obstacle_distance", math.inf))
+        if movers:
+            movers.append(info["obstacle_positions"])
         in_zone += dt if info["intrusion"] else 0.0
         max_tilt = max(max_tilt, info["tilt"])
     p = np.asarray(path)
@@ -215,6 +221,9 @@ def run_episode(
         max_tilt_deg=math.degrees(max_tilt), policy_ms=policy_s / max(steps, 1) * 1e3,
         steps=steps, end="success" if end == "is_success" else end, scenario=scenario, path=p,
         occupied=occupied,
+        obstacles=(
+            np.asarray(movers, dtype=np.float64) if movers else np.zeros((0, 0, 3))
+        ),
     )  # fmt: skip
 
 
@@ -327,6 +336,17 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
         if len(r.occupied):
             ax.scatter(r.occupied[:, 0], r.occupied[:, 1], s=0.3, c="k", alpha=0.3, lw=0)
         ax.plot(r.path[:, 0], r.path[:, 1], "-", lw=1.6, color="tab:blue")
+        if r.obstacles.size:
+            # The moving obstacles' paths (as the paper's Figs. 13-17), and where the UAV and
+            # the nearest one came closest.
+            for m in range(r.obstacles.shape[1]):
+                ax.plot(r.obstacles[:, m, 0], r.obstacles[:, m, 1], "-", lw=1.4,
+                        color="tab:orange")  # fmt: skip
+                ax.plot(*r.obstacles[0, m, :2], "o", ms=4, color="tab:orange")
+            gaps = np.linalg.norm(r.obstacles - r.path[:, None, :], axis=2)
+            k, j = (int(v) for v in np.unravel_index(int(np.argmin(gaps)), gaps.shape))
+            ax.plot([r.path[k, 0], r.obstacles[k, j, 0]], [r.path[k, 1], r.obstacles[k, j, 1]],
+                    ":", color="k", lw=1)  # fmt: skip
         tx, ty, _ = r.scenario["target"]
         ax.plot([tx], [ty], "*", ms=12, color="tab:red")
         ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal",
@@ -345,6 +365,9 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
         fig = plt.figure(figsize=(7, 5))
         ax3 = fig.add_subplot(projection="3d")
         ax3.plot(r.path[:, 0], r.path[:, 1], r.path[:, 2], lw=1.5)
+        for m in range(r.obstacles.shape[1] if r.obstacles.size else 0):
+            o = r.obstacles[:, m]
+            ax3.plot(o[:, 0], o[:, 1], o[:, 2], lw=1.3, color="tab:orange")
         if len(r.occupied):
             o = r.occupied[:: max(1, len(r.occupied) // 4000)]
             ax3.scatter(o[:, 0], o[:, 1], o[:, 2], s=0.5, c="0.3", alpha=0.3, lw=0)

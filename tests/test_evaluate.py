@@ -80,3 +80,26 @@ def test_an_sb3_model_is_evaluated_like_the_baseline(tmp_path):
     finally:
         env.close()
     assert r.steps == 20 and np.all(np.isfinite(r.path))
+
+
+def test_moving_obstacles_are_recorded_and_plotted(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    plots = tmp_path / "plots"
+    assert main(["--env", "UavDynamicObstacle-v0", "--cases", "4.1", "--plots", str(plots)]) == 0
+    printed = capsys.readouterr().out
+    assert "min sep [m]" in printed and "min separation" in printed
+    assert sorted(p.name for p in plots.iterdir()) == ["cases_4_1_3d.png", "cases_4_1_xy.png"]
+    import gymnasium as gym
+
+    from experiments.evaluate import make_policy, run_episode
+
+    env = gym.make("UavDynamicObstacle-v0", case="4.1")
+    try:
+        r = run_episode(env, make_policy("baseline", env, 0), 0, "4.1")
+    finally:
+        env.close()
+    assert r.obstacles.shape == (r.steps + 1, 1, 3)
+    np.testing.assert_allclose(r.obstacles[0, 0], (-6.0, 0.0, 2.0), atol=1e-6)
+    gaps = np.linalg.norm(r.obstacles[:, 0] - r.path, axis=1)
+    assert gaps.min() == pytest.approx(r.min_separation_m, abs=1e-9)
+    assert "obstacles" not in r.row()

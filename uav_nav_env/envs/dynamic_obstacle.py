@@ -139,7 +139,8 @@ class UavDynamicObstacleEnv(UavNavEnv):
     map run every third decision (``sensor_every=3``, 3.3 Hz): the map holds only the static
     world here, and at every second decision the env ran at 53x real time, short of 60x.
     ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
-    nearest obstacle (metrics only). ``reset(options={"scenario": info["scenario"]})`` replays
+    nearest obstacle, and ``info["obstacle_positions"]`` the obstacles' true positions (metrics
+    and plots only). ``reset(options={"scenario": info["scenario"]})`` replays
     an episode. The base arguments are documented on ``UavNavEnv``.
 
     ## Version History
@@ -281,8 +282,9 @@ class UavDynamicObstacleEnv(UavNavEnv):
     def _extra_info(self) -> dict[str, Any]:
         assert self.world is not None and self.uav is not None
         p = self.world.pose(self.uav.body)[0]
-        near = min((math.dist(p, o.position()) for o in self.obstacles), default=math.inf)
-        return {"obstacle_distance": near}
+        where = [o.position() for o in self.obstacles]
+        near = min((math.dist(p, q) for q in where), default=math.inf)
+        return {"obstacle_distance": near, "obstacle_positions": where}
 
     def _draw(self, canvas: Any) -> None:
         for o in self.obstacles:
