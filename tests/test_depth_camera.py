@@ -264,3 +264,16 @@ def test_surround_rig_presets_and_bad_sizes():
         surround_rig_for_map(0.0)
     with pytest.raises(ValueError, match="4096"):
         surround_rig_for_map(1e-4)
+
+
+@pytest.mark.parametrize("far", [3.0, 5.0, 8.0, 10.0])
+def test_an_empty_sky_gives_no_hits_whatever_the_far_plane(far):
+    """For some far planes the cleared depth buffer reads 1 - 2**-24, not 1: those pixels
+    are no-returns, not surfaces just before the far plane."""
+    with SimWorld() as world:
+        cloud = DepthCamera(DepthCameraConfig(max_range=far)).capture(
+            world, (0.0, 0.0, 2.0), (0, 0, 0, 1)
+        )
+    above = cloud.points[cloud.hit][:, 2] > 0.01
+    assert not above.any()  # only the ground returns
+    assert (~cloud.hit).sum() > 1000

@@ -33,6 +33,9 @@ from uav_nav_env.sensors.pointcloud import PointCloud
 
 __all__ = ["DepthCamera", "DepthCameraConfig", "DepthRenderer"]
 
+FAR_TOLERANCE = 1e-4
+"""Depths within this fraction of the far plane are no-returns (the cleared buffer's value)."""
+
 
 class DepthRenderer(Protocol):
     """What cameras and rigs need from the world (``SimWorld``)."""
@@ -182,11 +185,15 @@ def _cloud_kernel(
 ) -> None:  # fmt: skip
     """Depth buffer to world-frame end points and hit flags (see the module docstring)."""
     noisy = noise.shape[0] > 0
+    # The cleared depth buffer is not always exactly 1: for some far planes the tiny renderer
+    # leaves 1 - 2**-24 (measured at far = 3 and 5 m), a "surface" a few tenths of a
+    # millimetre before the far plane. Depths that close to it are no-returns.
+    far_cut = far * (1.0 - FAR_TOLERANCE)
     for n in range(b.shape[0]):
         z = far * near / (far - (far - near) * b[n])
         if noisy:
             z += noise[n] * (noise_std + noise_quadratic * z * z)
-        is_hit = b[n] < 1.0 and z > 0.0 and z * ray_norm[n] <= max_range
+        is_hit = b[n] < 1.0 and 0.0 < z < far_cut and z * ray_norm[n] <= max_range
         hit[n] = is_hit
         scale = z if is_hit else max_range / ray_norm[n]
         rx, ry, rz = rays[n, 0] * scale, rays[n, 1] * scale, rays[n, 2] * scale
