@@ -19,6 +19,7 @@ from uav_nav_env.scenarios.dynamic_obstacle import (
     ObstaclePath,
     random_crossing,
 )
+from uav_nav_env.sensors import DepthCameraConfig
 from uav_nav_env.sensors.tracker import ObstacleTracker, TrackerConfig
 from uav_nav_env.sim import SimWorld
 from uav_nav_env.state import Setpoint
@@ -135,9 +136,10 @@ class UavDynamicObstacleEnv(UavNavEnv):
     ``obstacle_paths=[((sx, sy, sz), (tx, ty, tz)), ...]``, or neither: each reset draws a
     conflict from ``np_random`` (``crossing``: one of ``CROSSING_KINDS`` or ``None`` for any;
     ``num_obstacles`` of them). ``obstacle_speed`` (1 m/s), ``obstacle_vehicle``,
-    ``tracker=TrackerConfig(rate_hz=100, noise_std=0, latency=0)``. The front camera and the
-    map run every third decision (``sensor_every=3``, 3.3 Hz): the map holds only the static
-    world here, and at every second decision the env ran at 53x real time, short of 60x.
+    ``tracker=TrackerConfig(rate_hz=100, noise_std=0, latency=0)``. Sensing by default
+    (``rig=None``): the front camera with a 5 m range, with the map, every third decision
+    (``sensor_every=3``, 3.3 Hz). The map holds only the static world here (the ground); with
+    the 10 m camera every second decision the env ran at 53x real time, short of 60x.
     ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
     nearest obstacle, and ``info["obstacle_positions"]`` the obstacles' true positions (metrics
     and plots only). ``reset(options={"scenario": info["scenario"]})`` replays
@@ -172,9 +174,12 @@ class UavDynamicObstacleEnv(UavNavEnv):
         tracker: TrackerConfig | None = None,
         sensor_every: int = 3,
         yaw_mode: str = "fixed",
+        rig: Any = None,
         **kwargs: Any,
     ) -> None:
-        super().__init__(sensor_every=sensor_every, yaw_mode=yaw_mode, **kwargs)
+        if rig is None:
+            rig = (DepthCameraConfig(max_range=5.0),)
+        super().__init__(sensor_every=sensor_every, yaw_mode=yaw_mode, rig=rig, **kwargs)
         if crossing is not None and crossing not in CROSSING_KINDS:
             raise ValueError(f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)}")
         if not (isinstance(num_obstacles, int) and 1 <= num_obstacles <= self.max_obstacles):
