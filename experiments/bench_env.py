@@ -16,7 +16,8 @@ only ``env.step`` is timed, the policy is not.
   medium-density worlds (a different world per repeat): more obstacles in view than the wall.
 * ``step_ms_dynamic``, ``realtime_factor_dynamic``: ``UavDynamicObstacle-v0`` case 4.1 with
   its defaults (the obstacle multirotor under its own controller, the tracker at 100 Hz, the
-  front camera and map every second decision).
+  5 m front camera and the map every third decision); ``..._dynamic_random_2``: random
+  crossings with two obstacles (a different one per repeat).
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ def _time_episode(
 
 
 def bench_env(repeats: int) -> list[Metric]:
-    """Time env steps with the default sensing, sensing at 10 Hz, and no sensing."""
+    """Time env steps of every env (see the module docstring for the variants)."""
     variants: dict[str, dict[str, Any]] = {
         "": {},
         "_sensor_10hz": {"sensor_every": 1},
@@ -79,18 +80,19 @@ def bench_env(repeats: int) -> list[Metric]:
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
         metrics += [step, rtf] if suffix != "_no_sensor" else [step]
-    for suffix, case, title in (("", "wall", "wall"), ("_random", None, "random medium worlds")):
-        step = Metric(f"step_ms_static{suffix}", "ms", f"env.step, UavStaticObstacles-v0 {title}")
-        rtf = Metric(f"realtime_factor_static{suffix}", "x", "simulated s per wall s in env.step")
-        for n in range(repeats):
-            wall, simulated = _time_episode({}, "UavStaticObstacles-v0", case, seed=n + 1)
+    scenes: tuple[tuple[str, str, str | None, dict[str, Any], str], ...] = (
+        ("static", "UavStaticObstacles-v0", "wall", {}, "wall"),
+        ("static_random", "UavStaticObstacles-v0", None, {}, "random medium worlds"),
+        ("dynamic", "UavDynamicObstacle-v0", "4.1", {}, "case 4.1"),
+        ("dynamic_random_2", "UavDynamicObstacle-v0", None, {"num_obstacles": 2},
+         "random crossings, two obstacles"),
+    )  # fmt: skip
+    for name, env_id, case, kwargs, title in scenes:
+        step = Metric(f"step_ms_{name}", "ms", f"env.step, {env_id} {title}")
+        rtf = Metric(f"realtime_factor_{name}", "x", "simulated s per wall s in env.step")
+        for n in range(repeats):  # a different random world per repeat
+            wall, simulated = _time_episode(kwargs, env_id, case, seed=n + 1)
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
         metrics += [step, rtf]
-    step = Metric("step_ms_dynamic", "ms", "env.step, UavDynamicObstacle-v0 case 4.1")
-    rtf = Metric("realtime_factor_dynamic", "x", "simulated s per wall s in env.step")
-    for _ in range(repeats):
-        wall, simulated = _time_episode({}, "UavDynamicObstacle-v0", "4.1")
-        step.samples.append(wall / (simulated * 10.0) * 1e3)
-        rtf.samples.append(simulated / wall)
-    return [*metrics, step, rtf]
+    return metrics
