@@ -180,7 +180,9 @@ def test_two_obstacles_fly_and_are_tracked():
         ({"target": (0, 5, 2), "obstacle_paths": [((5, 0, 2), (6, 0, 0.1))]}, "above the ground"),
         ({"target": (0, 5, 2), "obstacle_paths": []}, "at least one obstacle"),
         ({"target": (0, 5, 2), "obstacle_paths": [((5, 0, 2), (0, 4, 2))]}, "would block it"),
-        ({"case": "4.1", "tracker": "fast"}, "TrackerConfig"),
+        ({"case": "4.1", "track_hz": 0.0}, "rate_hz"),
+        ({"case": "4.1", "track_latency": -0.1}, "latency"),
+        ({"case": "4.1", "track_noise": math.nan}, "noise_std"),
     ],
 )
 def test_bad_kwargs_raise(kwargs, match):
@@ -199,3 +201,22 @@ def test_scenario_replays_from_info():
     finally:
         env.close()
     np.testing.assert_array_equal(first, second)
+
+
+def test_the_envs_tracker_settings_reach_the_observation():
+    """A late tracker's newest sample is at least its latency old; a noisy one scatters."""
+    late = gym.make(ENV, case="4.1", track_latency=0.1)
+    noisy = gym.make(ENV, case="4.1", track_noise=0.05)
+    try:
+        late.reset(seed=0)
+        noisy.reset(seed=0)
+        for _ in range(5):
+            obs_late = late.step(HOVER)[0]
+            obs_noisy = noisy.step(HOVER)[0]
+        rows = obs_late["obstacles"].reshape(2, 51, 4)
+        assert 0.1 <= rows[0, 0, 3] <= 0.1 + 0.011
+        z = obs_noisy["obstacles"].reshape(2, 51, 4)[0, :40, 2]  # the obstacle flies level
+        assert 0.02 < np.std(z) < 0.08
+    finally:
+        late.close()
+        noisy.close()

@@ -135,10 +135,11 @@ class UavDynamicObstacleEnv(UavNavEnv):
     ``case`` (``"4.1"`` to ``"4.5"``, the paper's Table III), or ``target`` (and ``start``) with
     ``obstacle_paths=[((sx, sy, sz), (tx, ty, tz)), ...]``, or neither: each reset draws a
     conflict from ``np_random`` (``crossing``: one of ``CROSSING_KINDS`` or ``None`` for any;
-    ``num_obstacles`` of them). ``obstacle_speed`` (1 m/s), ``obstacle_vehicle``,
-    ``tracker=TrackerConfig(rate_hz=100, noise_std=0, latency=0)``. Sensing by default
-    (``rig=None``): the front camera with a 5 m range, with the map, every third decision
-    (``sensor_every=3``, 3.3 Hz). The map holds only the static world here (the ground); with
+    ``num_obstacles`` of them). ``obstacle_speed`` (1 m/s), ``obstacle_vehicle`` (firefly).
+    The tracker: ``track_hz`` (100 Hz), ``track_noise`` (position noise std per axis, m, 0)
+    and ``track_latency`` (s, 0); the observation holds the last ``obstacle_history`` (51)
+    samples, 0.5 s at 100 Hz. Sensing by default (``rig=None``): the front camera with a 5 m
+    range, with the map, every third decision (``sensor_every=3``, 3.3 Hz). The map holds only the static world here (the ground); with
     the 10 m camera every second decision the env ran at 53x real time, short of 60x.
     ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
     nearest obstacle, and ``info["obstacle_positions"]`` the obstacles' true positions (metrics
@@ -171,7 +172,9 @@ class UavDynamicObstacleEnv(UavNavEnv):
         num_obstacles: int = 1,
         obstacle_speed: float = 1.0,
         obstacle_vehicle: str = "firefly",
-        tracker: TrackerConfig | None = None,
+        track_hz: float = 100.0,
+        track_noise: float = 0.0,
+        track_latency: float = 0.0,
         sensor_every: int = 3,
         yaw_mode: str = "fixed",
         rig: Any = None,
@@ -192,13 +195,8 @@ class UavDynamicObstacleEnv(UavNavEnv):
         if not (math.isfinite(self.obstacle_speed) and self.obstacle_speed > 0):
             raise ValueError(f"obstacle_speed must be a positive number, got {obstacle_speed!r}")
         self.obstacle_vehicle = get_vehicle(obstacle_vehicle)
-        config = tracker if tracker is not None else TrackerConfig()
-        if not isinstance(config, TrackerConfig):
-            raise ValueError(f"tracker must be a TrackerConfig, got {tracker!r}")
-        if config.history != self.obstacle_history:
-            config = TrackerConfig(
-                config.rate_hz, config.noise_std, config.latency, self.obstacle_history
-            )
+        # The observation's history sets the tracker's; the rest are checked by the config.
+        config = TrackerConfig(track_hz, track_noise, track_latency, self.obstacle_history)
         self.tracker_config = config
         given = {"target": target, "obstacle_paths": obstacle_paths}
         self.fixed: DynamicObstacleScenario | None = named_or_custom(
