@@ -139,8 +139,9 @@ class UavDynamicObstacleEnv(UavNavEnv):
     The tracker: ``track_hz`` (100 Hz), ``track_noise`` (position noise std per axis, m, 0)
     and ``track_latency`` (s, 0); the observation holds the last ``obstacle_history`` (51)
     samples, 0.5 s at 100 Hz. Sensing by default (``rig=None``): the front camera with a 5 m
-    range, with the map, every third decision (``sensor_every=3``, 3.3 Hz). The map holds only the static world here (the ground); with
-    the 10 m camera every second decision the env ran at 53x real time, short of 60x.
+    range, with the map, every third decision (``sensor_every=3``, 3.3 Hz). The map holds
+    only the static world here (the ground); with the 10 m camera every second decision the
+    env ran at 53x real time, short of 60x.
     ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
     nearest obstacle, and ``info["obstacle_positions"]`` the obstacles' true positions (metrics
     and plots only). ``reset(options={"scenario": info["scenario"]})`` replays
