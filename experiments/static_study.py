@@ -28,7 +28,9 @@ import itertools
 import json
 import math
 import multiprocessing
+import os
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -188,6 +190,20 @@ def save_heatmaps(cells: list[StudyCell], directory: Path) -> list[Path]:
     return written
 
 
+def _exit_with_parent(parent: int) -> None:
+    """In a worker: exit as soon as the study's process is gone (killed, say).
+
+    Otherwise a worker flies on to the end of its setting with nobody to report to.
+    """
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 def _floats(text: str) -> list[float]:
     try:
         values = [float(v) for v in text.split(",")]
@@ -254,7 +270,9 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             report(n, cells[-1])
     else:
         context = multiprocessing.get_context("spawn")  # PyBullet clients are per process
-        with ProcessPoolExecutor(args.jobs, mp_context=context) as pool:
+        with ProcessPoolExecutor(
+            args.jobs, mp_context=context, initializer=_exit_with_parent, initargs=(os.getpid(),)
+        ) as pool:
             futures = [pool.submit(run_cell, step, res, d, seeds) for d, step, res in grid]
             for n, future in enumerate(futures, 1):
                 cells.append(future.result())
