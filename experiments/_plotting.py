@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Any
 
-__all__ = ["pyplot"]
+__all__ = ["pyplot", "save"]
 
 
 def pyplot(who: str | None = None) -> Any:
@@ -26,3 +27,14 @@ def pyplot(who: str | None = None) -> Any:
             )
         return None
     return plt
+
+
+def save(fig: Any, path: Path, tight: bool = True) -> Path:
+    """Lay out ``fig``, write it to ``path`` (PNG at 110 dpi) and close it; returns ``path``."""
+    import matplotlib.pyplot as plt
+
+    if tight:
+        fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -43,7 +43,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
-from experiments._plotting import pyplot
+from experiments._plotting import pyplot, save
 from uav_nav_env.envs.registration import ENVS
 from uav_nav_env.geometry.planar import Rect, shortest_path_around
 from uav_nav_env.scenarios.dynamic_obstacle import TABLE_III
@@ -357,11 +357,7 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
         slug = r.label.replace(" ", "_").replace(".", "_")
         fig, ax = plt.subplots(figsize=(6, 5))
         top_down(ax, r)
-        path = directory / f"{title}_{slug}_xy.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save(fig, directory / f"{title}_{slug}_xy.png"))
         fig = plt.figure(figsize=(7, 5))
         ax3 = fig.add_subplot(projection="3d")
         ax3.plot(r.path[:, 0], r.path[:, 1], r.path[:, 2], lw=1.5)
@@ -386,11 +382,7 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
         tx, ty, tz = r.scenario["target"]
         ax3.scatter([tx], [ty], [tz], marker="*", s=120, color="tab:red")
         ax3.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", title=f"{r.label} (3-D)")
-        path = directory / f"{title}_{slug}_3d.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save(fig, directory / f"{title}_{slug}_3d.png"))
     if 1 < len(results) <= 9:
         cols = 2 if len(results) <= 4 else 3
         rows = math.ceil(len(results) / cols)
@@ -399,11 +391,7 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
             top_down(ax, r)
         for ax in list(axes.flat)[len(results) :]:
             ax.axis("off")
-        fig.tight_layout()
-        path = directory / f"{title}_all.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save(fig, directory / f"{title}_all.png"))
     return written
 
 

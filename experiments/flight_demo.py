@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments._plotting import pyplot
+from experiments._plotting import pyplot, save
 from uav_nav_env.control.reference import CircleReference, MinimumJerkMove
 from uav_nav_env.flight import FlightLog, FlightSim, Reference
 from uav_nav_env.state import Setpoint
@@ -295,10 +295,7 @@ def save_plot(vehicle: str, directory: Path) -> Path | None:
     fig.suptitle(vehicle)
     fig.tight_layout()
     directory.mkdir(parents=True, exist_ok=True)
-    path = directory / f"flight_{vehicle}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, directory / f"flight_{vehicle}.png", tight=False)
 
 
 def fly_all(vehicle: str) -> dict[str, Figures]:

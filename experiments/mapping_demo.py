@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments._plotting import pyplot
+from experiments._plotting import pyplot, save
 from experiments.mapping_scene import ARENA, add_boxes, occupied_precision, surface_recall
 from uav_nav_env.control.reference import MinimumJerkMove
 from uav_nav_env.flight import FlightSim
@@ -185,11 +185,7 @@ def save_outputs(rig: str, flight: MappingFlight, directory: Path) -> list[Path]
         xlabel="x [m]", ylabel="y [m]",
     )  # fmt: skip
     ax.legend(loc="upper left")
-    png = directory / f"map_{rig}_{m.backend}.png"
-    fig.tight_layout()
-    fig.savefig(png, dpi=110)
-    plt.close(fig)
-    return [*written, png]
+    return [*written, save(fig, directory / f"map_{rig}_{m.backend}.png")]
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:

@@ -42,7 +42,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
-from experiments._plotting import pyplot
+from experiments._plotting import pyplot, save
 from experiments.evaluate import run_episode
 from policies import CognitionPolicy
 from uav_nav_env.scenarios.static_obstacles import DENSITIES
@@ -182,11 +182,7 @@ def save_heatmaps(cells: list[StudyCell], directory: Path) -> list[Path]:
                    xlabel="map resolution [m]", ylabel="step [m]")  # fmt: skip
             ax.set_title(f"{d}: {title}")
             fig.colorbar(im, ax=ax, shrink=0.8)
-        fig.tight_layout()
-        path = directory / f"static_study_{key}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(save(fig, directory / f"static_study_{key}.png"))
     return written
 
 

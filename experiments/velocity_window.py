@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments._plotting import pyplot
+from experiments._plotting import pyplot, save
 from policies.dynamic_avoidance import estimate_obstacles
 from uav_nav_env.envs.dynamic_obstacle import MovingObstacle
 from uav_nav_env.scenarios.dynamic_obstacle import ObstaclePath
@@ -178,11 +178,7 @@ def save_plot(results: list[WindowResult], directory: Path) -> Path | None:
         ax.set_ylim(0.0, 3.0)
     axes[0].set_ylabel("estimated / true speed")
     axes[1].legend(fontsize=7)
-    fig.tight_layout()
-    path = directory / "velocity_window.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save(fig, directory / "velocity_window.png")
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
