@@ -14,6 +14,11 @@ only ``env.step`` is timed, the policy is not.
   update every third decision, 0.2 m map).
 * ``step_ms_static_random``, ``realtime_factor_static_random``: the same env in random
   medium-density worlds (a different world per repeat): more obstacles in view than the wall.
+* ``vector`` section: ``steps_per_s_1`` and ``steps_per_s_2``, env steps per wall second of
+  ``gym.make_vec("UavRestrictedArea-v0", vectorization_mode="async")`` with one and two
+  forkserver workers (random actions, 200 vector steps after 20 to warm up), and
+  ``speedup_2``, their ratio; ``plain_speedup_2``: the same ratio for one and two plain env
+  loops in separate processes with no vector env between them, the most the machine gives.
 * ``step_ms_dynamic``, ``realtime_factor_dynamic``: ``UavDynamicObstacle-v0`` case 4.1 with
   its defaults (the obstacle multirotor under its own controller, the tracker at 100 Hz, the
   5 m front camera and the map every third decision); ``..._dynamic_random_2``: random
@@ -22,17 +27,19 @@ only ``env.step`` is timed, the policy is not.
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments.bench_common import Metric, no_gc
 from policies import CognitionPolicy
 from uav_nav_env.sensors import DepthCameraConfig
 
-__all__ = ["bench_env"]
+__all__ = ["bench_env", "bench_vector"]
 
 DECISIONS = 150
 
@@ -96,3 +103,73 @@ def bench_env(repeats: int) -> list[Metric]:
             rtf.samples.append(simulated / wall)
         metrics += [step, rtf]
     return metrics
+
+
+VECTOR_STEPS = 200
+
+
+def _vector_rate(num_envs: int, context: str) -> float:
+    """Env steps per wall second of an async vector env of ``num_envs`` workers."""
+    vec = gym.make_vec(
+        "UavRestrictedArea-v0", num_envs=num_envs, vectorization_mode="async",
+        vector_kwargs={"context": context},
+    )  # fmt: skip
+    try:
+        vec.reset(seed=0)
+        rng = np.random.default_rng(0)
+        actions = rng.uniform(-1, 1, size=(VECTOR_STEPS, num_envs, 3)).astype(np.float32)
+        for a in actions[:20]:  # the workers load their kernels
+            vec.step(a)
+        t0 = time.perf_counter()
+        for a in actions:
+            vec.step(a)
+        return VECTOR_STEPS * num_envs / (time.perf_counter() - t0)
+    finally:
+        vec.close()
+
+
+def _plain_steps(seed: int) -> float:
+    """In a worker: wall seconds for ``VECTOR_STEPS`` steps of a plain env (no vector env)."""
+    env = gym.make("uav_nav_env:UavRestrictedArea-v0")
+    try:
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        actions = rng.uniform(-1, 1, size=(VECTOR_STEPS + 20, 3)).astype(np.float32)
+        t0 = 0.0
+        for n, a in enumerate(actions):
+            if n == 20:
+                t0 = time.perf_counter()
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+        return time.perf_counter() - t0
+    finally:
+        env.close()
+
+
+def _plain_rate(processes: int, context: str) -> float:
+    """Env steps per wall second of ``processes`` independent env loops side by side."""
+    ctx = multiprocessing.get_context(context)
+    with ctx.Pool(processes) as pool:
+        walls = pool.map(_plain_steps, range(processes))
+    return VECTOR_STEPS * processes / max(walls)
+
+
+def bench_vector(repeats: int, context: str = "forkserver") -> list[Metric]:
+    """Env steps per second through async ``gym.make_vec`` with one and two workers.
+
+    Also the machine's own ceiling: two plain env loops side by side, no vector env.
+    """
+    rates = {n: Metric(f"steps_per_s_{n}", "1/s", f"env steps per s, {n} async worker(s)")
+             for n in (1, 2)}  # fmt: skip
+    speedup = Metric("speedup_2", "x", "two workers' steps per s over one worker's")
+    ceiling = Metric(
+        "plain_speedup_2", "x", "two independent env processes over one (the machine's ceiling)"
+    )
+    for _ in range(repeats):
+        one, two = _vector_rate(1, context), _vector_rate(2, context)
+        rates[1].samples.append(one)
+        rates[2].samples.append(two)
+        speedup.samples.append(two / one)
+        ceiling.samples.append(_plain_rate(2, context) / _plain_rate(1, context))
+    return [rates[1], rates[2], speedup, ceiling]

@@ -27,7 +27,11 @@ Sections (``python -m experiments.benchmark SECTION``):
     The depth camera and the occupancy map; see ``experiments.bench_perception``.
 
 ``env``
-    A whole ``env.step`` of ``UavRestrictedArea-v0``; see ``experiments.bench_env``.
+    A whole ``env.step`` of every env; see ``experiments.bench_env``.
+
+``vector``
+    Env steps per second through an async vector env with one and two workers; see
+    ``experiments.bench_env``.
 
 Options: ``--json PATH`` also writes the figures as JSON (medians at the top level, the spread
 under ``details``, the machine under ``machine``); ``--repeats N``; ``--vehicle NAME``.
@@ -53,7 +57,7 @@ from typing import Any
 import numpy as np
 
 from experiments.bench_common import MIN_REPEATS, Metric, no_gc, time_call
-from experiments.bench_env import bench_env
+from experiments.bench_env import bench_env, bench_vector
 from experiments.bench_perception import bench_mapping, bench_sensor
 from uav_nav_env.control.lee import LeeController
 from uav_nav_env.flight import FlightSim
@@ -187,6 +191,7 @@ SECTIONS: dict[str, Callable[[argparse.Namespace], list[Metric]]] = {
     "sensor": lambda args: bench_sensor(args.repeats),
     "mapping": lambda args: bench_mapping(args.repeats),
     "env": lambda args: bench_env(args.repeats),
+    "vector": lambda args: bench_vector(args.repeats),
 }
 """Benchmark sections by name; each takes the parsed arguments and returns its metrics."""
 
