@@ -3,6 +3,7 @@
 Subcommands hand everything after their name to the experiment's own parser, so
 ``uav-nav demo --help`` and ``uav-nav benchmark --help`` show each experiment's options:
 
+* ``uav-nav train [...]``: train a stable-baselines3 agent (``experiments.train``).
 * ``uav-nav demo [...]``: fly the standard manoeuvres (``experiments.flight_demo``).
 * ``uav-nav evaluate [...]``: evaluate a policy on an env (``experiments.evaluate``).
 * ``uav-nav static-study [...]``: the static-obstacle study (``experiments.static_study``).
@@ -22,6 +23,7 @@ __all__ = ["COMMANDS", "main"]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("experiments.evaluate", "evaluate a policy on the paper's cases or random seeds"),
+    "train": ("experiments.train", "train a stable-baselines3 agent (the 'learn' extra)"),
     "demo": ("experiments.flight_demo", "fly the standard manoeuvres and print tracking figures"),
     "static-study": (
         "experiments.static_study",

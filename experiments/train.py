@@ -1,0 +1,196 @@
+"""Train a stable-baselines3 agent on any env of the suite (needs the ``learn`` extra).
+
+``python -m experiments.train --env ID --algo {ppo,sac,td3} --timesteps N --n-envs K
+--seed S --out DIR [--config FILE]`` (or ``uav-nav train ...``):
+
+* Hyperparameters come from ``experiments/hyperparams/<algo>.yml`` (or ``--config``), laid out
+  as rl-zoo3 lays them out: one entry per env id with ``n_envs``, ``n_timesteps``, ``policy``,
+  ``policy_kwargs`` and ``env_kwargs``; every other key goes to the algorithm. The command
+  line's ``--timesteps`` and ``--n-envs`` win over the file.
+* The envs are vectorised: ``SubprocVecEnv`` with the forkserver start method for K > 1,
+  ``DummyVecEnv`` for K = 1, each wrapped in ``Monitor`` so episode returns and
+  ``is_success`` reach the logs.
+* The policy is ``MultiInputPolicy`` with ``policies.sb3_features.UavFeatures`` (a 3-D CNN
+  over ``local_map``, an MLP over the vectors) unless the file names another extractor.
+* ``EvalCallback`` on a separate env (deterministic actions) records the success rate and
+  keeps the best model; ``CheckpointCallback`` saves checkpoints; TensorBoard logs go to
+  ``DIR/tb``; a progress bar shows the run (``--no-progress`` hides it).
+* Under ``DIR``: the final model ``<algo>_<env id>.zip``, ``best/best_model.zip``,
+  ``checkpoints/``, ``eval/evaluations.npz`` and ``train.json`` (settings, wall time).
+
+The same seed gives the same training, bit for bit (torch runs on one CPU thread). Evaluate a
+saved model like the baseline: ``uav-nav evaluate --env ID --policy sb3:DIR/<file>.zip``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import uav_nav_env  # noqa: F401  (registers the envs)
+from uav_nav_env.envs.registration import ENVS
+
+__all__ = ["ALGOS", "load_hyperparams", "main", "train"]
+
+ALGOS = ("ppo", "sac", "td3")
+HYPERPARAMS = Path(__file__).with_name("hyperparams")
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "policy_kwargs", "env_kwargs")
+
+
+def load_hyperparams(algo: str, env_id: str, config: Path | None = None) -> dict[str, Any]:
+    """The env's entry of the algorithm's hyperparameter file (rl-zoo3 layout)."""
+    import yaml
+
+    path = config if config is not None else HYPERPARAMS / f"{algo}.yml"
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"no hyperparameter file {str(path)!r}") from None
+    except yaml.YAMLError as err:
+        raise ValueError(f"malformed hyperparameter file {str(path)!r}: {err}") from None
+    if not isinstance(doc, dict) or env_id not in doc or not isinstance(doc[env_id], dict):
+        known = sorted(doc) if isinstance(doc, dict) else []
+        raise ValueError(f"{str(path)!r} has no entry for {env_id!r}; it has {known}")
+    return dict(doc[env_id])
+
+
+def _make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> Any:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    # Workers import nothing themselves: the module prefix makes gym.make import the package.
+    return make_vec_env(
+        f"uav_nav_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
+        vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
+        vec_env_kwargs={"start_method": "forkserver"} if n_envs > 1 else None,
+        monitor_kwargs={"info_keywords": ("is_success",)},
+    )  # fmt: skip
+
+
+def train(
+    env_id: str, algo: str, timesteps: int | None, n_envs: int | None, seed: int, out: Path,
+    config: Path | None = None, eval_freq: int = 10_000, eval_episodes: int = 5,
+    progress: bool = True,
+) -> Path:  # fmt: skip
+    """Train and save; returns the final model's path (see the module docstring)."""
+    import gymnasium as gym
+    import numpy as np
+    import torch
+    from stable_baselines3 import PPO, SAC, TD3
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    from policies.sb3_features import UavFeatures
+
+    if env_id not in ENVS:
+        raise ValueError(f"unknown env {env_id!r}; choose from {sorted(ENVS)}")
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algo {algo!r}; choose from {list(ALGOS)}")
+    hyper = load_hyperparams(algo, env_id, config)
+    zoo = {k: hyper.pop(k) for k in ZOO_KEYS if k in hyper}
+    steps = int(timesteps if timesteps is not None else zoo.get("n_timesteps", 100_000))
+    n = int(n_envs if n_envs is not None else zoo.get("n_envs", 1))
+    if steps < 1 or n < 1:
+        raise ValueError(f"timesteps and n_envs must be positive, got {steps} and {n}")
+    env_kwargs = dict(zoo.get("env_kwargs") or {})
+    torch.set_num_threads(1)  # deterministic, and no oversubscription beside the workers
+    out.mkdir(parents=True, exist_ok=True)
+
+    probe = gym.make(env_id, **env_kwargs)
+    window_shape = tuple(probe.unwrapped.window_shape)  # type: ignore[attr-defined]
+    probe.close()
+    policy_kwargs = dict(zoo.get("policy_kwargs") or {})
+    policy_kwargs.setdefault("features_extractor_class", UavFeatures)
+    policy_kwargs.setdefault("features_extractor_kwargs", {"window_shape": window_shape})
+
+    env = _make_vec(env_id, n, seed, env_kwargs)
+    eval_env = _make_vec(env_id, 1, seed + 10_000, env_kwargs)
+    try:
+        cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+        if algo == "td3" and "action_noise" not in hyper:
+            hyper["action_noise"] = NormalActionNoise(mean=np.zeros(3), sigma=np.full(3, 0.1))
+        model = cls(
+            zoo.get("policy", "MultiInputPolicy"), env, seed=seed, verbose=0,
+            tensorboard_log=str(out / "tb"), policy_kwargs=policy_kwargs, **hyper,
+        )  # fmt: skip
+        every = max(eval_freq // n, 1)
+        callbacks = CallbackList([
+            EvalCallback(
+                eval_env, n_eval_episodes=eval_episodes, eval_freq=every, deterministic=True,
+                best_model_save_path=str(out / "best"), log_path=str(out / "eval"), verbose=0,
+            ),
+            CheckpointCallback(save_freq=every, save_path=str(out / "checkpoints"),
+                               name_prefix=algo),
+        ])  # fmt: skip
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            # One eval env in-process beside subprocess workers is intended.
+            warnings.filterwarnings("ignore", "Training and eval env are not of the same type")
+            model.learn(total_timesteps=steps, callback=callbacks, progress_bar=progress)
+        wall = time.perf_counter() - t0
+        path = out / f"{algo}_{env_id}.zip"
+        model.save(path)
+    finally:
+        env.close()
+        eval_env.close()
+    record = {
+        "env": env_id, "algo": algo, "timesteps": steps, "n_envs": n, "seed": seed,
+        "wall_s": wall, "steps_per_s": steps / wall, "hyperparameters": {
+            k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
+        }, "env_kwargs": env_kwargs, "model": path.name,
+    }  # fmt: skip
+    (out / "train.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    return path
+
+
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The command-line parser."""
+    parser = argparse.ArgumentParser(
+        prog=prog or "python -m experiments.train",
+        description="Train a stable-baselines3 agent on a uav-nav-env env.",
+    )
+    parser.add_argument("--env", default="UavRestrictedArea-v0", choices=sorted(ENVS))
+    parser.add_argument("--algo", default="ppo", choices=ALGOS)
+    parser.add_argument("--timesteps", type=int, help="total env steps (default: the file's)")
+    parser.add_argument("--n-envs", type=int, help="parallel envs (default: the file's)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR")
+    parser.add_argument("--config", type=Path, metavar="FILE", help="hyperparameter YAML")
+    parser.add_argument("--eval-freq", type=int, default=10_000, help="env steps between evals")
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
+    """Train; returns the process exit status."""
+    parser = build_parser(prog)
+    args = parser.parse_args(argv)
+    for name in ("timesteps", "n_envs"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            parser.error(f"--{name.replace('_', '-')} must be a positive count, got {value}")
+    if args.eval_freq < 1 or args.eval_episodes < 1:
+        parser.error("--eval-freq and --eval-episodes must be positive")
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        parser.error("training needs the 'learn' extra: pip install -e '.[learn]'")
+    try:
+        t0 = time.perf_counter()
+        path = train(
+            args.env, args.algo, args.timesteps, args.n_envs, args.seed, args.out,
+            args.config, args.eval_freq, args.eval_episodes, progress=not args.no_progress,
+        )  # fmt: skip
+    except ValueError as err:
+        parser.error(str(err))
+    print(f"saved {path} ({(time.perf_counter() - t0) / 60:.1f} min)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

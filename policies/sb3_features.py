@@ -1,0 +1,104 @@
+"""A stable-baselines3 features extractor for the envs' observation (needs the ``learn`` extra).
+
+``local_map`` is a 3-D grid of labels (-1 unknown, 0 free, 1 occupied), flattened in C order
+over (x, y, z); a small 3-D CNN reads it as one channel. The other keys (``state``, ``target``,
+``zones``, ``obstacles``) are vectors, scaled by fixed typical magnitudes, concatenated and
+passed through a small MLP (fixed scales, not running statistics, so a saved model needs
+nothing beside it to be evaluated). The two
+feature vectors are concatenated. Saved models refer to this class by its path, so it lives in
+an importable module; nothing under ``uav_nav_env`` imports torch.
+
+Use with ``MultiInputPolicy``: ``policy_kwargs={"features_extractor_class": UavFeatures,
+"features_extractor_kwargs": {"window_shape": env.unwrapped.window_shape}}``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+__all__ = ["UavFeatures"]
+
+VECTOR_KEYS = ("state", "target", "zones", "obstacles")
+
+
+class UavFeatures(BaseFeaturesExtractor):
+    """3-D CNN over ``local_map`` plus an MLP over the vector keys.
+
+    Args:
+        observation_space: The env's ``Dict`` observation space.
+        window_shape: The map window's (nx, ny, nz) (the env's ``window_shape``).
+        map_features: Width of the map branch's output.
+        vector_features: Width of the vector branch's output.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        window_shape: tuple[int, int, int] = (21, 21, 11),
+        map_features: int = 64,
+        vector_features: int = 64,
+    ) -> None:
+        shape = tuple(int(v) for v in window_shape)
+        size = _size(observation_space["local_map"])
+        if len(shape) != 3 or size != int(np.prod(shape)):
+            raise ValueError(
+                f"local_map of shape {size} does not hold a {window_shape} window; pass the "
+                "env's window_shape"
+            )
+        missing = [k for k in VECTOR_KEYS if k not in observation_space.spaces]
+        if missing:
+            raise ValueError(f"observation space lacks {missing}")
+        super().__init__(observation_space, features_dim=map_features + vector_features)
+        self.window_shape = shape
+        self.map_net = nn.Sequential(
+            nn.Conv3d(1, 8, kernel_size=3, stride=2, padding=1),
+            nn.ReLU(),
+            nn.Conv3d(8, 16, kernel_size=3, stride=2, padding=1),
+            nn.ReLU(),
+            nn.AdaptiveAvgPool3d(2),
+            nn.Flatten(),
+            nn.Linear(16 * 8, map_features),
+            nn.ReLU(),
+        )
+        scale = _vector_scale(observation_space)
+        self.register_buffer("inv_scale", torch.as_tensor(1.0 / scale, dtype=torch.float32))
+        n_vec = scale.size
+        self.vector_net = nn.Sequential(
+            nn.Linear(n_vec, 128), nn.ReLU(), nn.Linear(128, vector_features), nn.ReLU()
+        )
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> Any:
+        """Features of a batch of observations."""
+        grid = observations["local_map"].reshape(-1, 1, *self.window_shape)
+        vectors = torch.cat([observations[k].flatten(start_dim=1) for k in VECTOR_KEYS], dim=1)
+        inv_scale: torch.Tensor = self.inv_scale  # type: ignore[assignment]
+        return torch.cat([self.map_net(grid), self.vector_net(vectors * inv_scale)], dim=1)
+
+
+def _vector_scale(observation_space: spaces.Dict) -> np.ndarray:
+    """Fixed typical magnitudes of the vector keys, so they reach the MLP near unit size.
+
+    Positions 50 m (obstacle offsets 20 m), velocities and body rates 5 (m/s, rad/s), the
+    quaternion, the zones' valid flag and the obstacle samples' ages (s) 1.
+    """
+    state = [50.0] * 3 + [5.0] * 3 + [1.0] * 4 + [5.0] * 3
+    n_zones = _size(observation_space["zones"]) // 5
+    n_tracks = _size(observation_space["obstacles"]) // 4
+    parts = [
+        np.asarray(state),
+        np.full(3, 50.0),
+        np.tile([50.0, 50.0, 50.0, 50.0, 1.0], n_zones),
+        np.tile([20.0, 20.0, 20.0, 1.0], n_tracks),
+    ]
+    return np.concatenate(parts)
+
+
+def _size(space: spaces.Space[Any]) -> int:
+    shape = space.shape
+    return 0 if shape is None else int(np.prod(shape))

@@ -1,0 +1,112 @@
+"""Training smoke tests: learn, save, load, evaluate; the same seed trains the same weights."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from experiments.evaluate import main as evaluate_main
+from experiments.train import load_hyperparams, main, train
+
+SMALL = """
+UavRestrictedArea-v0:
+  policy: MultiInputPolicy
+  n_steps: 64
+  batch_size: 64
+  n_epochs: 1
+  policy_kwargs:
+    net_arch: [32]
+"""
+
+
+@pytest.fixture
+def small_config(tmp_path):
+    path = tmp_path / "ppo.yml"
+    path.write_text(SMALL)
+    return path
+
+
+def test_the_issues_command_trains_saves_and_evaluates(tmp_path):
+    """The default PPO file, two forkserver workers, 1024 steps; then the evaluator loads it."""
+    out = tmp_path / "run"
+    argv = ["--env", "UavRestrictedArea-v0", "--algo", "ppo", "--timesteps", "1024",
+            "--n-envs", "2", "--seed", "0", "--out", str(out), "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    model = out / "ppo_UavRestrictedArea-v0.zip"
+    assert model.is_file() and (out / "tb").is_dir()
+    record = json.loads((out / "train.json").read_text())
+    assert record["timesteps"] == 1024 and record["n_envs"] == 2
+    report = tmp_path / "eval.json"
+    assert evaluate_main(["--env", "UavRestrictedArea-v0", "--policy", f"sb3:{model}",
+                          "--seeds", "2", "--json", str(report)]) == 0  # fmt: skip
+    assert json.loads(report.read_text())["summary"]["episodes"] == 2
+
+
+def test_saved_model_predicts_the_same_after_loading(tmp_path, small_config):
+    from stable_baselines3 import PPO
+
+    path = train("UavRestrictedArea-v0", "ppo", 128, 1, 3, tmp_path / "a", small_config,
+                 progress=False)  # fmt: skip
+    model = PPO.load(path)
+    again = PPO.load(path)
+    env = gym.make("UavRestrictedArea-v0")
+    try:
+        obs, _ = env.reset(seed=1)
+        for _ in range(5):
+            a, _ = model.predict(obs, deterministic=True)
+            b, _ = again.predict(obs, deterministic=True)
+            np.testing.assert_array_equal(a, b)
+            obs, *_ = env.step(a)
+    finally:
+        env.close()
+    extractor = type(model.policy.features_extractor)
+    assert extractor.__module__ == "policies.sb3_features"
+
+
+def test_the_same_seed_trains_the_same_weights(tmp_path, small_config):
+    from stable_baselines3 import PPO
+
+    paths = [
+        train("UavRestrictedArea-v0", "ppo", 128, 1, seed, tmp_path / f"{name}", small_config,
+              progress=False)
+        for name, seed in (("a", 5), ("b", 5), ("c", 6))
+    ]  # fmt: skip
+    weights = [
+        np.concatenate([p.detach().numpy().ravel() for p in PPO.load(path).policy.parameters()])
+        for path in paths
+    ]
+    np.testing.assert_array_equal(weights[0], weights[1])
+    assert not np.array_equal(weights[0], weights[2])
+
+
+def test_hyperparameter_files_follow_the_zoo_layout():
+    for algo in ("ppo", "sac", "td3"):
+        for env_id in ("UavRestrictedArea-v0", "UavStaticObstacles-v0", "UavDynamicObstacle-v0"):
+            h = load_hyperparams(algo, env_id)
+            assert h["policy"] == "MultiInputPolicy" and h["n_timesteps"] > 0 and h["n_envs"] >= 1
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--algo", "dqn"], "invalid choice: 'dqn'"),
+        (["--timesteps", "0"], "--timesteps must be a positive count"),
+        (["--config", "/no/such.yml"], "no hyperparameter file"),
+    ],
+)
+def test_bad_training_arguments(argv, message, capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        main([*argv, "--out", str(tmp_path), "--no-progress"])
+    assert message in capsys.readouterr().err
+
+
+def test_a_config_without_the_env_is_a_clear_error(tmp_path):
+    path = tmp_path / "other.yml"
+    path.write_text("CartPole-v1:\n  policy: MlpPolicy\n")
+    with pytest.raises(ValueError, match="no entry for 'UavRestrictedArea-v0'"):
+        load_hyperparams("ppo", "UavRestrictedArea-v0", path)
