@@ -86,7 +86,8 @@ def test_info_carries_the_safety_metrics():
         _, reward, *_, info = env.step(np.zeros(3, dtype=np.float32))
         keys = ["sim_time", "distance_to_target", "zone_distance", "intrusion", "collision"]
         keys += ["min_clearance", "is_success", "reward_progress", "reward_goal"]
-        keys += ["reward_intrusion", "reward_collision", "reward_time", "reward_smoothness"]
+        keys += ["reward_intrusion", "reward_collision", "reward_out_of_arena", "reward_time"]
+        keys += ["reward_smoothness"]
         assert set(keys) <= set(info)
         terms = sum(v for k, v in info.items() if k.startswith("reward_"))
         assert reward == pytest.approx(terms)
@@ -205,5 +206,22 @@ def test_intrusion_can_be_flown_through_when_not_terminating():
             if terminated:
                 break
         assert inside > 10 and info["is_success"]  # straight through the zone to the target
+    finally:
+        env.close()
+
+
+def test_leaving_the_arena_ends_the_episode_with_a_penalty():
+    """Leaving is an episode end like a collision, and costs as much, so it is no way out of
+    the time penalty."""
+    env = gym.make(ENV, case="1.2")
+    try:
+        env.reset(seed=0)
+        away = np.array([-1.0, -1.0, 1.0], dtype=np.float32)  # away from the target, upwards
+        for _ in range(600):
+            _, reward, terminated, _, info = env.step(away)
+            if terminated:
+                break
+        assert terminated and info["out_of_arena"] and not info["collision"]
+        assert info["reward_out_of_arena"] == -10.0 and reward < -9.0
     finally:
         env.close()

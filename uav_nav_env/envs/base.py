@@ -63,6 +63,8 @@ class RewardWeights:
         goal: Bonus on reaching the target.
         intrusion: Penalty per step with the body inside a restricted zone.
         collision: Penalty on a collision or crash.
+        out_of_arena: Penalty on leaving the arena (an episode end like a collision; without
+            it, leaving would be a free way out of the time penalty).
         time: Penalty per step.
         smoothness: Penalty per unit squared change of the action between steps.
     """
@@ -71,12 +73,14 @@ class RewardWeights:
     goal: float = 10.0
     intrusion: float = 10.0
     collision: float = 10.0
+    out_of_arena: float = 10.0
     time: float = 0.01
     smoothness: float = 0.01
 
     def __post_init__(self) -> None:
         check_non_negative_fields(
-            self, ("progress", "goal", "intrusion", "collision", "time", "smoothness")
+            self,
+            ("progress", "goal", "intrusion", "collision", "out_of_arena", "time", "smoothness"),
         )
 
 
@@ -466,6 +470,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             "reward_goal": w.goal if events.success else 0.0,
             "reward_intrusion": -w.intrusion if events.intrusion else 0.0,
             "reward_collision": -w.collision if (events.collision or events.crash) else 0.0,
+            "reward_out_of_arena": -w.out_of_arena if events.out_of_arena else 0.0,
             "reward_time": -w.time,
             "reward_smoothness": -w.smoothness * float(change @ change),
         }

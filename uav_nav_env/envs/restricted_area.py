@@ -63,7 +63,8 @@ class UavRestrictedAreaEnv(UavNavEnv):
     Named terms, each in ``info``: ``reward_progress`` (distance to the target gained, m, times
     ``progress``), ``reward_goal`` (+``goal`` on success), ``reward_intrusion`` (-``intrusion``
     while the body is inside a zone), ``reward_collision`` (-``collision`` on a collision or
-    crash), ``reward_time`` (-``time`` per step), ``reward_smoothness`` (-``smoothness`` times the
+    crash), ``reward_out_of_arena`` (-``out_of_arena`` on leaving the arena), ``reward_time``
+    (-``time`` per step), ``reward_smoothness`` (-``smoothness`` times the
     squared change of the action). Weights: ``reward_weights=RewardWeights(...)``.
 
     ## Starting State
