@@ -40,6 +40,20 @@ class AABB:
         c, h = finite_triple("center", center), finite_triple("half_extents", half_extents)
         return cls((c[0] - h[0], c[1] - h[1], c[2] - h[2]), (c[0] + h[0], c[1] + h[1], c[2] + h[2]))
 
+    @classmethod
+    def arena(
+        cls, xs: Sequence[float], ys: Sequence[float], top: float, margin: float,
+        floor: float = -0.5,
+    ) -> AABB:  # fmt: skip
+        """The region from ``floor`` to ``top`` over the x and y values plus ``margin`` around.
+
+        Scenario arenas start half a metre below the ground so that the ground's surface cells
+        lie inside the map.
+        """
+        return cls(
+            (min(xs) - margin, min(ys) - margin, floor), (max(xs) + margin, max(ys) + margin, top)
+        )
+
     @property
     def size(self) -> tuple[float, float, float]:
         """Edge lengths, m."""

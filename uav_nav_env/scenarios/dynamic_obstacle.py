@@ -116,12 +116,8 @@ class DynamicObstacleScenario:
         points = [self.start, self.target]
         for o in self.obstacles:
             points += [o.start, o.target]
-        p = np.asarray(points)
-        lo, hi = p.min(axis=0), p.max(axis=0)
-        return AABB(
-            (lo[0] - margin, lo[1] - margin, -0.5),
-            (hi[0] + margin, hi[1] + margin, hi[2] + headroom),
-        )
+        xs, ys, zs = zip(*points, strict=True)
+        return AABB.arena(xs, ys, max(zs) + headroom, margin)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form; ``from_dict`` reads it back."""

@@ -120,9 +120,7 @@ class RestrictedAreaScenario:
         xs = [self.start[0], self.target[0]] + [v for z in self.zones for v in (z.xmin, z.xmax)]
         ys = [self.start[1], self.target[1]] + [v for z in self.zones for v in (z.ymin, z.ymax)]
         top = max(self.start[2], self.target[2]) + ceiling
-        return AABB(
-            (min(xs) - margin, min(ys) - margin, -0.5), (max(xs) + margin, max(ys) + margin, top)
-        )
+        return AABB.arena(xs, ys, top, margin)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form; ``from_dict`` reads it back."""

@@ -148,9 +148,7 @@ class StaticObstacleScenario:
             ys += [c.center[1] - c.radius, c.center[1] + c.radius]
             tops.append(c.top)
         top = max(tops) + headroom
-        return AABB(
-            (min(xs) - margin, min(ys) - margin, -0.5), (max(xs) + margin, max(ys) + margin, top)
-        )
+        return AABB.arena(xs, ys, top, margin)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form; ``from_dict`` reads it back."""
