@@ -135,20 +135,19 @@ class DynamicAvoidance:
         boxes = [self.box(e) for e in estimates]
         inner = [(lo + BOUNDARY, hi - BOUNDARY) for lo, hi in boxes]
 
-        def free(leg: np.ndarray) -> bool:
-            return not any(segment_hits_box(origin, leg, lo, hi) for lo, hi in inner)
+        def hits(leg: np.ndarray) -> list[bool]:
+            return [segment_hits_box(origin, leg, lo, hi) for lo, hi in inner]
 
-        if free(proposed):
+        met = hits(proposed)
+        if not any(met):
             return proposed
         # The nearest obstacle whose box the leg meets sets the corners; beyond the paper, a
         # corner leg that meets another obstacle's box gives way to the next corner.
-        conflicts = [
-            k for k, (lo, hi) in enumerate(inner) if segment_hits_box(origin, proposed, lo, hi)
-        ]
+        conflicts = [k for k, m in enumerate(met) if m]
         k = min(conflicts, key=lambda j: float(np.linalg.norm(estimates[j].position)))
         lo, hi = boxes[k]
         options = self._corners(estimates[k], lo, hi, proposed, step, np.asarray(target)[:2])
-        return next((leg for leg in options if free(leg)), options[0])
+        return next((leg for leg in options if not any(hits(leg))), options[0])
 
     def _corners(
         self, est: ObstacleEstimate, lo: np.ndarray, hi: np.ndarray, proposed: np.ndarray,

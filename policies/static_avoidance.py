@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -185,25 +184,15 @@ class StaticAvoidance:
         v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=np.float64)
         floor = min(self.min_height, float(target[2]))
 
-        def lifted(offset: np.ndarray, s: float) -> np.ndarray:
-            # Keep off the ground: no waypoint below the floor height. Every candidate climbs
-            # back to it, so sideways moves low down (under an overhang, say) do not let the
-            # height sag from one waypoint to the next.
-            if p[2] + offset[2] >= floor:
-                return offset
-            out = offset.copy()
-            out[2] = min(floor - p[2], s)
-            return out
-
         if p[2] < 0.5 * floor:
             # Taking off: straight up to the floor height first; a tilted start this close to
             # the ground would put a rotor arm into it.
             proposed = np.array([0.0, 0.0, min(floor - p[2], step)])
-        proposed = lifted(proposed, step)
+        proposed = _lifted(proposed, p, floor, step)
         memory.enter(_cell(p), self.dwell_limit)
         memory.progress(float(np.linalg.norm(target - p)), 0.5)
         if memory.detour_left > 0 and memory.detour is not None:
-            detour = lifted(memory.detour, step)
+            detour = _lifted(memory.detour, p, floor, step)
             if not self.box_blocked(window, p, detour, v):
                 memory.detour_left -= 1
                 return detour
@@ -222,10 +211,10 @@ class StaticAvoidance:
         for k in range(self.shorter_steps + 1):
             s = step / 2**k
             if k > 0:
-                short = lifted(np.clip(proposed, -s, s), s)
+                short = _lifted(np.clip(proposed, -s, s), p, floor, s)
                 if not self.box_blocked(window, p, short, v):
                     return short
-            chosen = self._alternative(window, p, target, s, memory, v, floor, stalled, lifted)
+            chosen = self._alternative(window, p, target, s, memory, v, floor, stalled)
             if chosen is not None:
                 return chosen
         # Boxed in: brake. A zero offset would only hold the moving position the UAV is at;
@@ -235,7 +224,6 @@ class StaticAvoidance:
     def _alternative(
         self, window: MapWindow, p: np.ndarray, target: np.ndarray, s: float,
         memory: StaticAvoidanceMemory, v: np.ndarray, floor: float, stalled: bool,
-        lifted: Callable[[np.ndarray, float], np.ndarray],
     ) -> np.ndarray | None:  # fmt: skip
         """The paper's alternative waypoints at step ``s``: the first clear one, or ``None``."""
         up = np.array([0.0, 0.0, s])
@@ -246,10 +234,10 @@ class StaticAvoidance:
         left = np.array([-f[1], f[0], 0.0]) * s
         options = {
             "up": up,
-            "front": lifted(front, s),
-            "back": lifted(-front, s),
-            "left": lifted(left, s),
-            "right": lifted(-left, s),
+            "front": _lifted(front, p, floor, s),
+            "back": _lifted(-front, p, floor, s),
+            "left": _lifted(left, p, floor, s),
+            "right": _lifted(-left, p, floor, s),
             "down": -up,
         }
         if p[2] - s < floor:
@@ -281,6 +269,19 @@ class StaticAvoidance:
             if not self.box_blocked(window, p, options[name], v):
                 return options[name]
         return None
+
+
+def _lifted(offset: np.ndarray, p: np.ndarray, floor: float, step: float) -> np.ndarray:
+    """``offset``, climbing back to the floor height where it would end below it.
+
+    Keeps the UAV off the ground: every candidate climbs back to the floor, so sideways moves
+    low down (under an overhang, say) do not let the height sag from one waypoint to the next.
+    """
+    if p[2] + offset[2] >= floor:
+        return offset
+    out = offset.copy()
+    out[2] = min(floor - p[2], step)
+    return out
 
 
 def _cell(p: np.ndarray) -> tuple[int, int, int]:
