@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import secrets
 import shutil
 import signal
 import socket
@@ -146,18 +147,33 @@ def test_workers_give_the_same_figures_as_one_process(tmp_path):
 
 
 @pytest.fixture
-def ray_cluster(monkeypatch):
-    """A local Ray instance with 2 CPUs, started as a cluster head; its address in RAY_ADDRESS."""
+def ray_cluster(monkeypatch, tmp_path):
+    """A local Ray instance with 2 CPUs, started as a cluster head; its address in RAY_ADDRESS.
+
+    Ray 2.61 and newer refuse to start a head without an authentication token. As Ray documents
+    for a cluster started with ``ray start``, the token is made before the head starts and
+    every process of the cluster (here the head and this test's driver) reads it from
+    ``RAY_AUTH_TOKEN_PATH``, with ``RAY_AUTH_MODE=token``. Nothing is read from or written to
+    the home directory, so a new machine behaves like any other.
+    """
     pytest.importorskip("ray")
     ray_cli = Path(sys.executable).with_name("ray")
     if not ray_cli.exists():
         ray_cli = Path(shutil.which("ray") or "ray")
+    token = tmp_path / "ray_auth_token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    monkeypatch.setenv("RAY_AUTH_MODE", "token")
+    monkeypatch.setenv("RAY_AUTH_TOKEN_PATH", str(token))
+    monkeypatch.delenv("RAY_AUTH_TOKEN", raising=False)
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     cmd = [str(ray_cli), "start", "--head", "--num-cpus=2", f"--port={port}",
-           "--include-dashboard=false", "--disable-usage-stats"]  # fmt: skip
-    subprocess.run(cmd, check=True, capture_output=True, timeout=120)
+           "--node-ip-address=127.0.0.1", "--include-dashboard=false",
+           "--disable-usage-stats"]  # fmt: skip
+    started = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert started.returncode == 0, f"ray start failed:\n{started.stdout}\n{started.stderr}"
     monkeypatch.setenv("RAY_ADDRESS", f"127.0.0.1:{port}")
     try:
         yield f"127.0.0.1:{port}"
