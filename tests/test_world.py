@@ -1,12 +1,19 @@
-"""The PyBullet world: bodies, wrench frames, contacts, resets that do not leak, closing."""
+"""The PyBullet world: bodies, wrench frames, contacts, resets that do not leak, closing,
+copies and forks."""
 
+import copy
+import gc
 import math
+import multiprocessing
+import pickle
 import subprocess
 import sys
 
+import pybullet
 import pytest
 
 from uav_nav_env.sim import SimConfig, SimWorld
+from uav_nav_env.sim import world as world_module
 from uav_nav_env.vehicle import FIREFLY, HUMMINGBIRD
 
 
@@ -91,6 +98,67 @@ def test_close_twice_and_use_after_close():
         world.step()
 
 
+def test_close_never_raises(monkeypatch):
+    """``close()`` also runs from ``__del__``: a failing disconnect is swallowed."""
+    world = SimWorld()
+
+    def refuse(**_):
+        raise pybullet.error("Not connected to physics server.")
+
+    monkeypatch.setattr(world_module.pb, "disconnect", refuse)
+    world.close()
+    assert world.closed
+    world.close()
+
+
+@pytest.mark.parametrize(
+    "duplicate", [copy.copy, copy.deepcopy, pickle.dumps], ids=["copy", "deepcopy", "pickle"]
+)
+def test_a_world_refuses_to_be_copied_or_pickled(duplicate):
+    with SimWorld() as world:
+        with pytest.raises(TypeError, match=r"owns a live PyBullet client .* make a new SimWorld"):
+            duplicate(world)
+        world.step()  # untouched
+
+
+def test_only_the_world_that_connected_disconnects():
+    """An object that got a world's state behind the copy guard only forgets the client:
+    closing or collecting it leaves the original's physics alone."""
+    with SimWorld() as world:
+        uav = world.add_multirotor(FIREFLY, (0, 0, 1))
+        clone = object.__new__(SimWorld)
+        clone.__dict__.update(world.__dict__)
+        clone.close()
+        assert clone.closed and not world.closed
+        del clone
+        gc.collect()
+        world.step()
+        assert world.kinematics(uav).velocity[2] == pytest.approx(-9.81 / 240)
+
+
+def _close_inherited(world, client, answers):
+    world.close()
+    answers.put((world.closed, pybullet.getConnectionInfo(client)["isConnected"]))
+
+
+def test_a_forked_child_closing_an_inherited_world_leaves_the_client_alone():
+    """The child forgets the client it inherited rather than disconnecting it, and the
+    parent's world goes on stepping."""
+    fork = multiprocessing.get_context("fork")
+    with SimWorld() as world:
+        uav = world.add_multirotor(FIREFLY, (0, 0, 1))
+        answers = fork.Queue()
+        child = fork.Process(target=_close_inherited, args=(world, world._client, answers))
+        child.start()
+        closed, still_connected = answers.get(timeout=60)
+        child.join(timeout=60)
+        assert child.exitcode == 0
+        assert closed and still_connected == 1
+        for _ in range(24):
+            world.step()
+        assert world.kinematics(uav).velocity[2] == pytest.approx(-0.981, rel=1e-9)
+
+
 @pytest.mark.parametrize(
     ("call", "message"),
     [
@@ -118,9 +186,10 @@ import numpy as np
 from uav_nav_env.sim import SimWorld
 from uav_nav_env.vehicle import FIREFLY
 
+import psutil
+
 def rss_mb():
-    with open('/proc/self/statm') as f:
-        return int(f.read().split()[1]) * 4096 / 1e6
+    return psutil.Process().memory_info().rss / 1e6
 
 world = SimWorld()
 rng = np.random.default_rng(0)
@@ -140,7 +209,6 @@ print(marks[1] - marks[0])
 """
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_memory_is_flat_over_1000_resets():
     out = subprocess.run(
         [sys.executable, "-c", _LEAK_PROBE], capture_output=True, text=True, check=True

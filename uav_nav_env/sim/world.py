@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import NoReturn
 
 import numpy as np
 import pybullet as pb
@@ -109,6 +111,12 @@ def _positive(name: str, value: float) -> float:
 class SimWorld:
     """A headless PyBullet world.
 
+    A world owns its PyBullet client: it disconnects it in ``close()`` (or when it is garbage
+    collected), and only in the process that connected it, so a forked child that closes an
+    inherited world leaves the parent's client alone. A world cannot be copied or pickled (a
+    copy would hold the same client id, and closing either would disconnect both): make a new
+    ``SimWorld`` with the same config and rebuild its scene instead.
+
     Args:
         config: Physics settings.
 
@@ -123,6 +131,8 @@ class SimWorld:
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config if config is not None else SimConfig()
         self._client: int | None = pb.connect(pb.DIRECT)
+        # Who may disconnect the client: this object, in this process (see ``close``).
+        self._owner = (os.getpid(), id(self))
         self._bodies: set[int] = set()
         self._rgba: dict[int, tuple[float, ...]] = {}
         self._hidden: set[int] = set()
@@ -175,14 +185,27 @@ class SimWorld:
         self._configure()
 
     def close(self) -> None:
-        """Disconnect from PyBullet; calling it again does nothing."""
-        if self._client is not None:
-            try:
-                pb.disconnect(physicsClientId=self._client)
-            finally:
-                self._client = None
-                self._bodies.clear()
-                self._rgba.clear()
+        """Disconnect from PyBullet; calling it again does nothing, and it never raises.
+
+        Only the world that connected the client, in the process that connected it,
+        disconnects it; anywhere else (a forked child, an object that got this one's state
+        behind the copy guard) the client is only forgotten.
+        """
+        client, self._client = self._client, None
+        # New containers rather than cleared ones: a clone must not empty the original's.
+        self._bodies, self._rgba, self._hidden = set(), {}, set()
+        if client is not None and self._owner == (os.getpid(), id(self)):
+            # Already gone (PyBullet torn down, or disconnected elsewhere): nothing to release.
+            with contextlib.suppress(Exception):
+                pb.disconnect(physicsClientId=client)
+
+    def __reduce_ex__(self, protocol: object) -> NoReturn:
+        # Covers pickle, copy.copy and copy.deepcopy alike.
+        raise TypeError(
+            "a SimWorld owns a live PyBullet client and cannot be copied or pickled (a copy "
+            "would share the client, and closing either would disconnect both); make a new "
+            "SimWorld(config) and rebuild the scene instead"
+        )
 
     def __enter__(self) -> SimWorld:
         return self
@@ -191,7 +214,7 @@ class SimWorld:
         self.close()
 
     def __del__(self) -> None:
-        # At interpreter shutdown pybullet may already be torn down.
+        # At interpreter shutdown pybullet (or this object's own state) may be half torn down.
         with contextlib.suppress(Exception):
             self.close()
 
