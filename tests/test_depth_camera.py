@@ -277,3 +277,52 @@ def test_an_empty_sky_gives_no_hits_whatever_the_far_plane(far):
     above = cloud.points[cloud.hit][:, 2] > 0.01
     assert not above.any()  # only the ground returns
     assert (~cloud.hit).sum() > 1000
+
+
+def _one_buffer_two_ways(world, cfg, position, rng):
+    """The same rendered depth buffer turned into a noise-free and a noisy cloud."""
+    clean_cam, noisy_cam = DepthCamera(cfg.with_changes(noise_std=0.0)), DepthCamera(cfg)
+    orientation = (0.0, 0.0, 0.0, 1.0)
+    buffer = world.render_depth(*clean_cam.matrices(position, orientation), cfg.width, cfg.height)
+    eye, rot = clean_cam.pose(position, orientation)
+    return clean_cam.depth_to_cloud(buffer, eye, rot), noisy_cam.depth_to_cloud(
+        buffer, eye, rot, rng
+    )
+
+
+def test_noise_moves_hits_but_never_turns_them_into_no_returns():
+    """A wall 9.9 m away, seen with a 10 m range and 0.5 m of depth noise: about half its
+    noisy depths land beyond the range, yet every pixel that sees it stays a hit (a
+    no-return would clear free space through the wall), kept within range, and the map
+    marks every one of them."""
+    cfg = DepthCameraConfig(max_range=10.0, noise_std=0.5)
+    with SimWorld() as world:
+        world.add_box((10.0, 0.0, 1.5), (0.1, 20.0, 1.5))  # face at x = 9.9
+        clean, noisy = _one_buffer_two_ways(world, cfg, (0.0, 0.0, 1.0), np.random.default_rng(0))
+    on_wall = clean.hit & (clean.points[:, 2] > 0.01)
+    assert on_wall.sum() > 50  # the pixels whose ray meets the wall within 10 m
+    # Hit or no-return is the true depth's call: the no-returns are exactly the clean ones.
+    np.testing.assert_array_equal(noisy.hit, clean.hit)
+    depth = (noisy.points - noisy.origin) @ np.array([1.0, 0.0, 0.0])
+    ranges = np.linalg.norm(noisy.points - noisy.origin, axis=1)
+    true_depth = 9.9
+    assert np.mean(depth[on_wall] > true_depth + 0.05) > 0.3  # the noise does move them out
+    assert ranges[noisy.hit].max() <= 10.0
+    assert np.mean(ranges[on_wall] > 10.0 * (1 - 1e-4)) > 0.3  # clipped at the range, not cut
+    np.testing.assert_allclose(ranges[~noisy.hit], 10.0, rtol=1e-9)
+    occupancy = make_map(((-1.0, -12.0, -0.5), (12.0, 12.0, 4.0)), 0.2)
+    assert occupancy.insert(noisy).hits == int(noisy.hit.sum())
+
+
+def test_noise_never_puts_a_hit_behind_the_camera():
+    """Noise of 5 m on a wall 0.5 m away: depths stay at or beyond the near plane."""
+    cfg = DepthCameraConfig(max_range=10.0, min_range=0.1, noise_std=5.0)
+    with SimWorld() as world:
+        world.add_box((0.6, 0.0, 1.5), (0.1, 20.0, 1.5))  # face at x = 0.5
+        clean, noisy = _one_buffer_two_ways(world, cfg, (0.0, 0.0, 1.0), np.random.default_rng(1))
+    np.testing.assert_array_equal(noisy.hit, clean.hit)
+    assert clean.hit.all()
+    depth = (noisy.points - noisy.origin) @ np.array([1.0, 0.0, 0.0])
+    assert depth.min() >= 0.1 - 1e-12
+    assert np.mean(depth < 0.1 + 1e-9) > 0.3  # without the clip these were behind the camera
+    assert np.mean(depth > 1.5) > 0.3

@@ -14,6 +14,14 @@ every surface within range is rendered. A pixel with no surface within ``max_ran
 *no-return* ray: its end point is placed at ``max_range`` and marked as not a hit, so the map
 clears the free space up to the maximum range (OctoMap's max-range rule) without marking an
 obstacle.
+
+Noise. Hit or no-return is decided on the true depth; the noise then moves a hit along its
+ray only, and never turns it into a no-return (which would clear free space through the
+surface) nor a no-return into a hit. The noisy depth is clipped to ``[min_range, range
+limit]``: never behind the camera or inside its near plane, and never beyond ``max_range``,
+where a mapper would cut the ray and take it for free space only (OctoMap's rule again).
+A hit the noise pushed past the range is kept just inside it (``HIT_RANGE_MARGIN``), as
+a real sensor reports a surface it saw at the edge of its range.
 """
 
 from __future__ import annotations
@@ -35,6 +43,9 @@ __all__ = ["DepthCamera", "DepthCameraConfig", "DepthRenderer"]
 
 FAR_TOLERANCE = 1e-4
 """Depths within this fraction of the far plane are no-returns (the cleared buffer's value)."""
+HIT_RANGE_MARGIN = 1e-5
+"""A noisy hit is kept at least this fraction of ``max_range`` inside it: mappers measure ray
+lengths in float32, and a hit placed exactly at ``max_range`` could read as beyond it."""
 
 
 class DepthRenderer(Protocol):
@@ -80,6 +91,8 @@ class DepthCameraConfig:
         noise_std: Standard deviation of the depth noise at zero depth, m.
         noise_quadratic: Growth of the depth noise std with depth squared, 1/m
             (std = noise_std + noise_quadratic * z^2, the usual stereo/structured-light model).
+            The noise moves hits only, and the noisy depth is clipped to the near plane and
+            the maximum range (see the module docstring).
         name: Label for logs and rigs.
     """
 
@@ -191,9 +204,11 @@ def _cloud_kernel(
     far_cut = far * (1.0 - FAR_TOLERANCE)
     for n in range(b.shape[0]):
         z = far * near / (far - (far - near) * b[n])
-        if noisy:
-            z += noise[n] * (noise_std + noise_quadratic * z * z)
         is_hit = b[n] < 1.0 and 0.0 < z < far_cut and z * ray_norm[n] <= max_range
+        if is_hit and noisy:
+            z += noise[n] * (noise_std + noise_quadratic * z * z)
+            z_max = max_range * (1.0 - HIT_RANGE_MARGIN) / ray_norm[n]
+            z = min(max(z, near), z_max)
         hit[n] = is_hit
         scale = z if is_hit else max_range / ray_norm[n]
         rx, ry, rz = rays[n, 0] * scale, rays[n, 1] * scale, rays[n, 2] * scale
