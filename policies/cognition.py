@@ -8,7 +8,7 @@ box, and static avoidance checks the step against the map window. It reads obser
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
@@ -23,11 +23,65 @@ from uav_nav_env.geometry.planar import segment_rect_crossing
 
 __all__ = ["CognitionPolicy"]
 
+_PARAMETERS = frozenset(
+    (
+        "step", "max_offset", "margin", "check_distance", "static_avoidance", "map_resolution",
+        "window_shape", "obstacle_margin", "dynamic_avoidance", "max_obstacles",
+        "obstacle_history",
+    )
+)  # fmt: skip
+"""The constructor's parameters that ``for_env`` passes through."""
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
+
+
+def _require_configuration(**given: object) -> None:
+    """Refuse a construction that lacks what the observation space cannot say, naming for_env."""
+    missing = [name for name, v in given.items() if v is None]
+    if missing:
+        raise ValueError(
+            f"CognitionPolicy cannot read {', '.join(missing)} from the observation space; "
+            "build the baseline with CognitionPolicy.for_env(env, seed=...), which reads them "
+            "from the env's configuration (or pass them explicitly)"
+        )
+
+
+def _positive(name: str, value: object) -> float:
+    if not (_is_number(value) and math.isfinite(float(value)) and float(value) > 0):  # type: ignore[arg-type]
+        raise ValueError(f"{name} must be a positive number of metres, got {value!r}")
+    return float(value)  # type: ignore[arg-type]
+
+
+def _count(name: str, value: object) -> int:
+    if not (isinstance(value, int | np.integer) and not isinstance(value, bool) and value >= 1):
+        raise ValueError(f"{name} must be a positive int, got {value!r}")
+    return int(value)
+
+
+def _window_shape(value: object) -> tuple[int, int, int]:
+    shape: tuple[object, ...] = ()
+    if isinstance(value, Iterable) and not isinstance(value, str | bytes):
+        shape = tuple(value)
+    if len(shape) != 3 or not all(
+        isinstance(n, int | np.integer) and not isinstance(n, bool) and n >= 1 and n % 2 == 1
+        for n in shape
+    ):
+        raise ValueError(f"window_shape must be 3 positive odd ints (nx, ny, nz), got {value!r}")
+    nx, ny, nz = (int(n) for n in shape)  # type: ignore[call-overload]
+    return (nx, ny, nz)
+
 
 class CognitionPolicy:
     """The paper's rule-based cognition: space awareness and obstacle avoidance.
 
-    It works from observations alone.
+    It works from observations alone. Build it with :meth:`for_env`, the one way that is right
+    in every env: the observation space cannot tell the policy the env's action scale, how
+    the map window is laid out (cell size, 3-D shape) or whether the rig sees all round, and
+    ``for_env`` reads those from the env's configuration (never from its state). The
+    constructor takes them explicitly, for observations made by hand; left out where the
+    observation space has the block they describe, it refuses and names ``for_env``.
 
     Args:
         observation_space: The env's observation space (a ``Dict`` with ``state``, ``target``
@@ -35,19 +89,21 @@ class CognitionPolicy:
         action_space: The env's action space, ``Box(-1, 1, (3,))`` in waypoint mode.
         seed: Seed of the random tie-breaks (case 1.1's two equal corners).
         step: Next-waypoint step per axis, m (the paper's configurable step).
-        max_offset: The env's ``max_offset``, m: the action is the offset over it.
+        max_offset: The env's ``max_offset``, m: the action is the offset over it. Required.
         margin: Extension of each restricted area's box per axis, m (the paper: 2 m).
         check_distance: Zones farther than this (from their extended box) are not checked, m.
         static_avoidance: Check each move against the ``local_map`` window (section III-C).
             It treats unknown space as blocked, so it needs a rig that sees all round (the
-            static-obstacle env's ``surround``); ``for_env`` turns it on for such envs.
+            static-obstacle env's ``surround``). Required where the space has ``local_map``.
         map_resolution: The cell size of the env's map window, m (to place it in the world).
-        window_shape: The env's window shape (nx, ny, nz).
+            Required with static avoidance.
+        window_shape: The env's window shape (nx, ny, nz). Required with static avoidance.
         obstacle_margin: Extension of the checked box both ways in each axis, m.
         dynamic_avoidance: Check each move against the tracked moving obstacles (section
             III-D); a no-op where the ``obstacles`` block is all zeros.
-        max_obstacles: The env's ``max_obstacles`` (to read the ``obstacles`` block).
-        obstacle_history: The env's ``obstacle_history``.
+        max_obstacles: The env's ``max_obstacles`` (to read the ``obstacles`` block). Required
+            with dynamic avoidance where the space has ``obstacles``.
+        obstacle_history: The env's ``obstacle_history``. Required likewise.
 
     ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``
     takes one observation or a batch from a vector env; per-env memory is reset where
@@ -55,7 +111,7 @@ class CognitionPolicy:
 
     >>> import gymnasium as gym, uav_nav_env
     >>> env = gym.make("UavRestrictedArea-v0", case="1.2")
-    >>> policy = CognitionPolicy(env.observation_space, env.action_space, seed=0)
+    >>> policy = CognitionPolicy.for_env(env, seed=0)
     >>> obs, _ = env.reset(seed=0)
     >>> action, _ = policy.predict(obs)
     >>> action.tolist()  # climb, and head for the corner of the extended zone at (3, 2)
@@ -69,16 +125,16 @@ class CognitionPolicy:
         action_space: spaces.Space[Any],
         seed: int | None = None,
         step: float = 1.0,
-        max_offset: float = 1.0,
+        max_offset: float | None = None,
         margin: float = 2.0,
         check_distance: float = 5.0,
-        static_avoidance: bool = False,
-        map_resolution: float = 0.2,
-        window_shape: tuple[int, int, int] = (21, 21, 11),
+        static_avoidance: bool | None = None,
+        map_resolution: float | None = None,
+        window_shape: tuple[int, int, int] | None = None,
         obstacle_margin: float = 0.6,
         dynamic_avoidance: bool = True,
-        max_obstacles: int = 2,
-        obstacle_history: int = 51,
+        max_obstacles: int | None = None,
+        obstacle_history: int | None = None,
     ) -> None:
         if not isinstance(observation_space, spaces.Dict) or not {
             "state",
@@ -93,8 +149,20 @@ class CognitionPolicy:
             raise ValueError(
                 f"CognitionPolicy needs a Box action space of shape (3,), got {action_space}"
             )
+        blocks = observation_space.spaces
+        _require_configuration(
+            max_offset=max_offset,
+            static_avoidance=static_avoidance if "local_map" in blocks else False,
+            map_resolution=map_resolution if static_avoidance else 1.0,
+            window_shape=window_shape if static_avoidance else (1, 1, 1),
+            max_obstacles=max_obstacles if dynamic_avoidance and "obstacles" in blocks else 1,
+            obstacle_history=(
+                obstacle_history if dynamic_avoidance and "obstacles" in blocks else 1
+            ),
+        )
+        assert max_offset is not None
         for name, v in (("step", step), ("max_offset", max_offset)):
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            if not (_is_number(v) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number of metres, got {v!r}")
         if step > max_offset:
             raise ValueError(f"step ({step} m) cannot exceed the env's max_offset ({max_offset} m)")
@@ -106,23 +174,27 @@ class CognitionPolicy:
         self.static_avoidance = (
             StaticAvoidance(margin=obstacle_margin) if static_avoidance else None
         )
-        self.map_resolution = float(map_resolution)
-        nx, ny, nz = (int(v) for v in window_shape)
-        self.window_shape = (nx, ny, nz)
+        self.map_resolution = 0.0
+        self.window_shape = (0, 0, 0)
         if static_avoidance:
-            n = observation_space.spaces["local_map"].shape
+            assert map_resolution is not None and window_shape is not None
+            self.map_resolution = _positive("map_resolution", map_resolution)
+            self.window_shape = _window_shape(window_shape)
+            n = blocks["local_map"].shape if "local_map" in blocks else None
             if n is None or int(np.prod(n)) != int(np.prod(self.window_shape)):
                 raise ValueError(
                     f"local_map of shape {n} does not hold a {self.window_shape} window; pass "
                     "the env's window_shape (CognitionPolicy.for_env does)"
                 )
         self.dynamic_avoidance = DynamicAvoidance() if dynamic_avoidance else None
-        self.obstacle_shape = (int(max_obstacles), int(obstacle_history))
-        if dynamic_avoidance:
-            block = observation_space.spaces.get("obstacles")
-            shape = None if block is None else block.shape
+        self.obstacle_shape = (0, 0)
+        if dynamic_avoidance and "obstacles" in blocks:
+            m = _count("max_obstacles", max_obstacles)
+            h = _count("obstacle_history", obstacle_history)
+            self.obstacle_shape = (m, h)
+            shape = blocks["obstacles"].shape
             size = None if shape is None else int(np.prod(shape))
-            if size != self.obstacle_shape[0] * self.obstacle_shape[1] * 4:
+            if size != m * h * 4:
                 raise ValueError(
                     f"obstacles of size {size} does not hold {self.obstacle_shape} tracks of 4; "
                     "pass the env's max_obstacles and obstacle_history (for_env does)"
@@ -134,16 +206,32 @@ class CognitionPolicy:
 
     @classmethod
     def for_env(cls, env: Any, seed: int | None = None, **params: Any) -> CognitionPolicy:
-        """A policy set up for an env's configuration (its map and sensor, not its state)."""
+        """The baseline set up for an env's configuration (its map and sensor, not its state).
+
+        Args:
+            env: A UAV navigation env, as ``gym.make`` returns it (wrapped or not).
+            seed: Seed of the random tie-breaks.
+            **params: Any of the constructor's parameters, to override what the env gives
+                (``step``, ``margin``, ``obstacle_margin``, say).
+        """
         base = getattr(env, "unwrapped", env)
-        sees_all_round = len(getattr(getattr(base, "rig", None), "cameras", ())) >= 6
+        if not all(hasattr(base, a) for a in ("observation_space", "action_space", "rig")):
+            raise TypeError(
+                "CognitionPolicy.for_env needs a UAV navigation env, as gym.make returns it "
+                f"(for example gym.make('UavRestrictedArea-v0')), got {env!r}"
+            )
+        unknown = sorted(set(params) - _PARAMETERS)
+        if unknown:
+            raise TypeError(
+                f"unknown CognitionPolicy parameters {unknown}; allowed: {sorted(_PARAMETERS)}"
+            )
         defaults: dict[str, Any] = {
-            "max_offset": getattr(base, "max_offset", 1.0),
-            "map_resolution": getattr(base, "window_cell", getattr(base, "map_resolution", 0.2)),
-            "window_shape": getattr(base, "window_shape", (21, 21, 11)),
-            "static_avoidance": sees_all_round,
-            "max_obstacles": getattr(base, "max_obstacles", 2),
-            "obstacle_history": getattr(base, "obstacle_history", 51),
+            "max_offset": base.max_offset,
+            "map_resolution": base.window_cell,
+            "window_shape": base.window_shape,
+            "static_avoidance": base.rig.sees_all_round,
+            "max_obstacles": base.max_obstacles,
+            "obstacle_history": base.obstacle_history,
         }
         defaults.update(params)
         return cls(env.observation_space, env.action_space, seed=seed, **defaults)

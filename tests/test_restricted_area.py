@@ -49,9 +49,7 @@ def test_case_1_1_breaks_the_tie_by_the_policy_seed():
     for seed in range(6):
         env = gym.make(ENV, case="1.1")
         try:
-            r = run_episode(
-                env, CognitionPolicy(env.observation_space, env.action_space, seed), 0, "1.1"
-            )
+            r = run_episode(env, CognitionPolicy.for_env(env, seed=seed), 0, "1.1")
         finally:
             env.close()
         assert r.success and r.min_zone_m >= 0.0

@@ -15,10 +15,15 @@ from uav_nav_env.geometry.planar import Rect
 
 
 @pytest.fixture(scope="module")
-def spaces_():
+def env_():
     env = gym.make("UavRestrictedArea-v0")
-    yield env.observation_space, env.action_space
+    yield env
     env.close()
+
+
+@pytest.fixture(scope="module")
+def spaces_(env_):
+    return env_.observation_space, env_.action_space
 
 
 def observation(position, target, zones=(), max_zones=4):
@@ -120,9 +125,9 @@ def test_axis_step_is_the_papers_rule():
     )
 
 
-def test_predict_single_and_batched(spaces_):
-    obs_space, act_space = spaces_
-    policy = CognitionPolicy(obs_space, act_space, seed=0)
+def test_predict_single_and_batched(env_, spaces_):
+    act_space = spaces_[1]
+    policy = CognitionPolicy.for_env(env_, seed=0)
     one = observation((0, 0, 0), (10, 3, 2), [(5, 15, -4, 0)])
     action, state = policy.predict(one)
     assert state is None and action.dtype == np.float32
@@ -134,11 +139,10 @@ def test_predict_single_and_batched(spaces_):
     np.testing.assert_allclose(actions[1], (1, 0, 0))
 
 
-def test_episode_start_resets_the_memory(spaces_):
-    obs_space, act_space = spaces_
+def test_episode_start_resets_the_memory(env_):
     picks = []
     for start in (True, False, True):
-        policy = CognitionPolicy(obs_space, act_space, seed=3)
+        policy = CognitionPolicy.for_env(env_, seed=3)
         policy.predict(observation((4, 0, 2), (30, 0, 2), [(10, 15, -4, 4)]))
         memory = policy._memories[0]
         policy.predict(observation((4, 0, 2), (30, 0, 2), [(10, 15, -4, 4)]),
@@ -147,14 +151,14 @@ def test_episode_start_resets_the_memory(spaces_):
     assert picks == [False, True, False]
 
 
-def test_bad_policy_arguments(spaces_):
-    obs_space, act_space = spaces_
+def test_bad_policy_arguments(env_, spaces_):
+    act_space = spaces_[1]
     with pytest.raises(ValueError, match="Dict observation space"):
         CognitionPolicy(act_space, act_space)
     with pytest.raises(ValueError, match="step"):
-        CognitionPolicy(obs_space, act_space, step=2.0)
+        CognitionPolicy.for_env(env_, step=2.0)
     with pytest.raises(ValueError, match="episode_start"):
-        CognitionPolicy(obs_space, act_space).predict(
+        CognitionPolicy.for_env(env_).predict(
             observation((0, 0, 0), (5, 0, 2)), episode_start=np.array([True, False])
         )
     with pytest.raises(ValueError, match="state"):

@@ -80,6 +80,18 @@ def surround_rig_for_map(
     return surround_rig(face_pixels=pixels, max_range=max_range)
 
 
+def _fibonacci_sphere(n: int) -> np.ndarray:
+    """``n`` unit vectors spread evenly over the sphere (a Fibonacci lattice), shape (n, 3)."""
+    i = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * i / n
+    r = np.sqrt(1.0 - z * z)
+    phi = math.pi * (3.0 - math.sqrt(5.0)) * i
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+_SPHERE = _fibonacci_sphere(2000)
+
+
 RIG_PRESETS: dict[str, tuple[DepthCameraConfig, ...]] = {
     "front": (DepthCameraConfig(),),
     "surround": surround_rig(),
@@ -120,6 +132,27 @@ class SensorRig:
     def num_rays(self) -> int:
         """Rays per capture over all cameras."""
         return sum(c.config.num_pixels for c in self.cameras)
+
+    @property
+    def sees_all_round(self) -> bool:
+        """Whether the cameras' fields of view together cover every direction from the body.
+
+        A planner that treats unknown space as blocked (the paper's static rule) needs this:
+        with a blind side, the space there stays unknown and blocks every move into it. The
+        test is on directions only (mounting offsets of centimetres do not matter at the
+        ranges mapped): 2000 directions spread evenly over the sphere, each inside some
+        camera's pinhole frustum.
+        """
+        seen = np.zeros(len(_SPHERE), dtype=bool)
+        for camera in self.cameras:
+            cfg = camera.config
+            local = _SPHERE @ cfg.mount_rotation()  # body -> camera frame (x along the axis)
+            x = local[:, 0]
+            th = math.tan(math.radians(cfg.hfov_deg) / 2.0) + 1e-9
+            tv = math.tan(math.radians(cfg.vfov_deg) / 2.0) + 1e-9
+            ahead = x > 1e-12
+            seen |= ahead & (np.abs(local[:, 1]) <= th * x) & (np.abs(local[:, 2]) <= tv * x)
+        return bool(seen.all())
 
     @property
     def max_range(self) -> float:
