@@ -1,7 +1,10 @@
-# PPO hyperparameters per env, laid out as rl-zoo3 lays them out (keyed by env id).
-# n_envs, n_timesteps, policy, policy_kwargs and env_kwargs are read by experiments.train;
-# every other key goes to the algorithm. policy_kwargs is a mapping here (rl-zoo3 allows a
-# Python string); the features extractor is added by experiments.train unless given.
+# PPO hyperparameters per env, in rl-zoo3's format (keyed by env id): experiments.train and
+# `python -m rl_zoo3.train -conf experiments/hyperparams/ppo.yml` read this same file.
+# n_envs, n_timesteps, policy, policy_kwargs and env_kwargs are the zoo's keys; every other
+# key goes to the algorithm. policy_kwargs is the Python string rl-zoo3 evaluates (it has
+# get_class_by_name, nn and th in scope; experiments.train reads the same string without
+# eval). window_shape is the env's map window (env.unwrapped.window_shape) and must follow
+# env_kwargs if they change the window.
 UavRestrictedArea-v0:
   n_envs: 2
   n_timesteps: 200000
@@ -14,9 +17,10 @@ UavRestrictedArea-v0:
   gae_lambda: 0.95
   ent_coef: 0.005
   clip_range: 0.2
-  policy_kwargs:
-    net_arch: [128, 128]
-    log_std_init: -0.5
+  policy_kwargs: >-
+    dict(features_extractor_class=get_class_by_name("policies.sb3_features.UavFeatures"),
+    features_extractor_kwargs=dict(window_shape=(21, 21, 11)),
+    net_arch=[128, 128], log_std_init=-0.5)
   env_kwargs: {}
 
 UavStaticObstacles-v0:
@@ -29,8 +33,10 @@ UavStaticObstacles-v0:
   learning_rate: 0.0003
   gamma: 0.99
   ent_coef: 0.005
-  policy_kwargs:
-    net_arch: [128, 128]
+  policy_kwargs: >-
+    dict(features_extractor_class=get_class_by_name("policies.sb3_features.UavFeatures"),
+    features_extractor_kwargs=dict(window_shape=(21, 21, 21)),
+    net_arch=[128, 128])
   env_kwargs: {}
 
 UavDynamicObstacle-v0:
@@ -43,6 +49,8 @@ UavDynamicObstacle-v0:
   learning_rate: 0.0003
   gamma: 0.99
   ent_coef: 0.005
-  policy_kwargs:
-    net_arch: [128, 128]
+  policy_kwargs: >-
+    dict(features_extractor_class=get_class_by_name("policies.sb3_features.UavFeatures"),
+    features_extractor_kwargs=dict(window_shape=(21, 21, 11)),
+    net_arch=[128, 128])
   env_kwargs: {}

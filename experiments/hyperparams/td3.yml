@@ -1,6 +1,7 @@
-# TD3 hyperparameters per env, laid out as rl-zoo3 lays them out (see ppo.yml). The replay
-# buffer holds Dict observations of about 5 000 floats each, twice: 20 000 transitions take
-# about 0.9 GB.
+# TD3 hyperparameters per env, in rl-zoo3's format (see ppo.yml; both experiments.train and
+# rl_zoo3.train -conf read it). The replay buffer holds Dict observations of about 5 000
+# floats each, twice: 20 000 transitions take about 0.9 GB.
+# Action noise: normal, std 0.1 (noise_type/noise_std, read by both trainers).
 UavRestrictedArea-v0: &default
   n_envs: 1
   n_timesteps: 100000
@@ -12,10 +13,19 @@ UavRestrictedArea-v0: &default
   gamma: 0.99
   train_freq: 1
   gradient_steps: 1
-  policy_kwargs:
-    net_arch: [128, 128]
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: >-
+    dict(features_extractor_class=get_class_by_name("policies.sb3_features.UavFeatures"),
+    features_extractor_kwargs=dict(window_shape=(21, 21, 11)),
+    net_arch=[128, 128])
   env_kwargs: {}
 
-UavStaticObstacles-v0: *default
+UavStaticObstacles-v0:
+  <<: *default
+  policy_kwargs: >-
+    dict(features_extractor_class=get_class_by_name("policies.sb3_features.UavFeatures"),
+    features_extractor_kwargs=dict(window_shape=(21, 21, 21)),
+    net_arch=[128, 128])
 
 UavDynamicObstacle-v0: *default
