@@ -143,6 +143,12 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     Subclasses implement ``_build_scene``, ``_zone_observation`` (and may override
     ``_obstacle_observation``, ``_zone_distance``, ``_extra_terms``, ``_draw``).
+
+    Copies: before the first ``reset()`` and after ``close()`` an env copies and pickles like
+    any object, and a copy is independent. In between it holds a live PyBullet client, which
+    no copy can share, so ``copy.deepcopy`` and ``pickle`` raise ``TypeError``; make a new env
+    (``gym.make(env.spec)``, or the same constructor arguments) and replay the episode with
+    ``reset(options={"scenario": info["scenario"]})``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 (Gymnasium's)
@@ -389,6 +395,20 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if self.world is not None:
             self.world.close()
         self.world, self.uav, self.map = None, None, None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # pickle, copy.copy and copy.deepcopy (through gym.make's wrappers too) all come here.
+        if self.world is not None:
+            name = self.spec.id if self.spec is not None else type(self).__name__
+            raise TypeError(
+                f"{name} ({type(self).__name__}) cannot be copied or pickled after reset(): "
+                "it holds a live PyBullet client, which a copy would share (closing either "
+                "would disconnect both). Make a new env instead, gym.make(env.spec) or the "
+                "same constructor arguments, and replay the episode with "
+                "reset(options={'scenario': info['scenario']}); an env copies fine before "
+                "its first reset() and after close()"
+            )
+        return self.__dict__.copy()
 
     # -- the loop's parts ----------------------------------------------------------------------
 

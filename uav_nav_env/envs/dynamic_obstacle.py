@@ -265,6 +265,12 @@ class UavDynamicObstacleEnv(UavNavEnv):
     def _sensor_exclude(self) -> tuple[int, ...]:
         return (*super()._sensor_exclude(), *(o.body for o in self.obstacles))
 
+    def close(self) -> None:
+        """Release the PyBullet client and the obstacles flying in it; twice is fine."""
+        # The obstacles hold the world: dropping them lets a closed env be copied.
+        self.obstacles, self._positions = [], []
+        super().close()
+
     def _collided(self, body: int) -> bool:
         assert self.world is not None
         self._positions = [o.position() for o in self.obstacles]
