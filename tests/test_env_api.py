@@ -196,3 +196,23 @@ def test_case_and_custom_layout_errors_name_the_arguments(env_id):
         gym.make(env_id, case=case, target=(1.0, 1.0, 1.0))
     with pytest.raises(ValueError, match=r"unknown case .nope.; .* has \["):
         gym.make(env_id, case="nope")
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_reset_refuses_unknown_options_by_name(env_id):
+    env = gym.make(env_id)
+    try:
+        _, info = env.reset(seed=0)
+        with pytest.raises(
+            ValueError, match=r"unknown reset option\(s\) \['scenaro'\].*\['scenario'\]"
+        ):
+            env.reset(options={"scenaro": info["scenario"]})
+        with pytest.raises(ValueError, match=r"options must be a mapping.*got str 'scenario'"):
+            env.reset(options="scenario")
+        # The right key replays the layout; no options, or empty ones, draw as before.
+        _, replay = env.reset(seed=9, options={"scenario": info["scenario"]})
+        assert replay["scenario"] == info["scenario"]
+        _, fresh = env.reset(seed=0, options={})
+        assert fresh["scenario"] == info["scenario"]
+    finally:
+        env.close()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -144,6 +144,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     Subclasses implement ``_build_scene``, ``_zone_observation`` (and may override
     ``_obstacle_observation``, ``_zone_distance``, ``_extra_terms``, ``_draw``).
 
+    ``reset(options=...)`` takes only the keys in ``reset_options`` and refuses any other by
+    name.
+
     Copies: before the first ``reset()`` and after ``close()`` an env copies and pickles like
     any object, and a copy is independent. In between it holds a live PyBullet client, which
     no copy can share, so ``copy.deepcopy`` and ``pickle`` raise ``TypeError``; make a new env
@@ -152,6 +155,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 (Gymnasium's)
+    reset_options: ClassVar[tuple[str, ...]] = ("scenario",)
+    """The keys ``reset(options=...)`` accepts."""
 
     def __init__(
         self,
@@ -306,7 +311,12 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """Start an episode; ``info["scenario"]`` replays it via ``options={"scenario": ...}``."""
+        """Start an episode; ``info["scenario"]`` replays it via ``options={"scenario": ...}``.
+
+        Raises:
+            ValueError: ``options`` is not a mapping, or has a key not in ``reset_options``.
+        """
+        options = self._check_options(options)
         super().reset(seed=seed)
         if self.world is None:
             self.world = SimWorld(self.sim_config)
@@ -411,6 +421,23 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         return self.__dict__.copy()
 
     # -- the loop's parts ----------------------------------------------------------------------
+
+    def _check_options(self, options: object) -> dict[str, Any] | None:
+        """``options`` as a dict, refused unless a mapping of keys from ``reset_options``."""
+        if options is None:
+            return None
+        if not isinstance(options, Mapping):
+            raise ValueError(
+                f"options must be a mapping such as {{'scenario': info['scenario']}}, "
+                f"got {type(options).__name__} {options!r}"
+            )
+        unknown = [k for k in options if k not in self.reset_options]
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {unknown}; {type(self).__name__} takes "
+                f"{list(self.reset_options)}"
+            )
+        return dict(options)
 
     def _check_action(self, action: np.ndarray) -> np.ndarray:
         try:
