@@ -216,3 +216,17 @@ def test_reset_refuses_unknown_options_by_name(env_id):
         assert fresh["scenario"] == info["scenario"]
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("decision_hz", [10.0, 20.0, 5.0])
+def test_render_fps_follows_the_decision_rate(decision_hz):
+    env = gym.make("UavRestrictedArea-v0", decision_hz=decision_hz, render_mode="rgb_array")
+    try:
+        assert env.metadata["render_fps"] == decision_hz  # through the wrappers
+        assert env.unwrapped.metadata["render_fps"] == decision_hz
+    finally:
+        env.close()
+    other = gym.make("UavRestrictedArea-v0", decision_hz=40.0)
+    assert other.metadata["render_fps"] == 40.0
+    assert type(env.unwrapped).metadata["render_fps"] == 10  # the class keeps its default
+    other.close()

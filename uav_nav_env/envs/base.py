@@ -144,8 +144,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     Subclasses implement ``_build_scene``, ``_zone_observation`` (and may override
     ``_obstacle_observation``, ``_zone_distance``, ``_extra_terms``, ``_draw``).
 
-    ``reset(options=...)`` takes only the keys in ``reset_options`` and refuses any other by
-    name.
+    ``metadata["render_fps"]`` is the instance's ``decision_hz``: one rendered frame per step
+    (the class keeps the default rate, 10). ``reset(options=...)`` takes only the keys in
+    ``reset_options`` and refuses any other by name.
 
     Copies: before the first ``reset()`` and after ``close()`` an env copies and pickles like
     any object, and a copy is independent. In between it holds a live PyBullet client, which
@@ -192,6 +193,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.max_speed = positive_number("max_speed", max_speed)
         self.max_yaw_rate = positive_number("max_yaw_rate", max_yaw_rate)
         self.decision_hz = positive_number("decision_hz", decision_hz)
+        # One frame per decision: a video recorded from render() plays in real time.
+        self.metadata = {**self.metadata, "render_fps": self.decision_hz}
         self.goal_radius = positive_number("goal_radius", goal_radius)
         for name, value in (("max_zones", max_zones), ("max_obstacles", max_obstacles),
                             ("obstacle_history", obstacle_history),
