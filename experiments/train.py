@@ -39,7 +39,7 @@ import importlib
 import json
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -201,12 +201,14 @@ def train(
     env_id: str, algo: str, timesteps: int | None, n_envs: int | None, seed: int, out: Path,
     config: Path | None = None, eval_freq: int = 10_000, eval_episodes: int = 5,
     progress: bool = True, max_minutes: float | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> Path:  # fmt: skip
     """Train and save; returns the final model's path (see the module docstring).
 
     ``max_minutes`` stops the training at the first step after that much wall time (then
-    saves as usual); ``train.json`` records the steps done. A run stopped so is not
-    reproducible in length, only in what it did up to its stop.
+    saves as usual); ``train.json`` records the steps done and ``stopped_on_budget``. A run
+    stopped so is not reproducible in length, only in what it did up to its stop. ``clock``
+    (seconds) is what the budget is measured on.
     """
     import gymnasium as gym
     import numpy as np
@@ -267,14 +269,19 @@ def train(
         class WallClockBudget(BaseCallback):
             """Stops the training once ``max_minutes`` of wall time have passed."""
 
+            spent = False
+
             def _on_training_start(self) -> None:
-                self.t0 = time.perf_counter()
+                self.t0 = clock()
 
             def _on_step(self) -> bool:
-                return max_minutes is None or time.perf_counter() - self.t0 < max_minutes * 60
+                if max_minutes is not None and clock() - self.t0 >= max_minutes * 60:
+                    self.spent = True
+                return not self.spent
 
+        budget = WallClockBudget()
         callbacks = CallbackList([
-            WallClockBudget(),
+            budget,
             EvalCallback(
                 eval_env, n_eval_episodes=eval_episodes, eval_freq=every, deterministic=True,
                 best_model_save_path=str(out / "best"), log_path=str(out / "eval"), verbose=0,
@@ -297,7 +304,7 @@ def train(
     record = {
         "env": env_id, "algo": algo, "timesteps": done, "requested_timesteps": steps,
         "n_envs": n, "seed": seed, "wall_s": wall, "steps_per_s": done / wall,
-        "max_minutes": max_minutes, "hyperparameters": {
+        "max_minutes": max_minutes, "stopped_on_budget": budget.spent, "hyperparameters": {
             k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
         }, "env_kwargs": env_kwargs, "model": path.name,
     }  # fmt: skip

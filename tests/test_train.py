@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import gymnasium as gym
@@ -115,11 +116,26 @@ def test_a_config_without_the_env_is_a_clear_error(tmp_path):
 
 
 def test_a_wall_clock_budget_stops_the_training_and_saves(tmp_path, small_config):
+    """The budget is read on the training's clock: one that ticks a second per reading makes
+    the stop land on a known step, however fast the machine."""
+    from stable_baselines3 import PPO
+
+    ticks = itertools.count()
     path = train("UavRestrictedArea-v0", "ppo", 1_000_000, 1, 0, tmp_path / "t", small_config,
-                 progress=False, max_minutes=0.02)  # fmt: skip
+                 progress=False, max_minutes=1.5, clock=lambda: float(next(ticks)))  # fmt: skip
     record = json.loads((tmp_path / "t" / "train.json").read_text())
-    assert path.is_file() and record["requested_timesteps"] == 1_000_000
-    assert 0 < record["timesteps"] < 20_000 and record["max_minutes"] == 0.02
+    # Read at the start (0 s) and after every step: step 90 reads 90 s, the 1.5 min budget.
+    assert record["timesteps"] == 90 and record["requested_timesteps"] == 1_000_000
+    assert record["stopped_on_budget"] is True and record["max_minutes"] == 1.5
+    assert PPO.load(path).num_timesteps == 90  # saved as at the end
     with pytest.raises(ValueError, match="max_minutes must be positive"):
         train("UavRestrictedArea-v0", "ppo", 10, 1, 0, tmp_path / "u", small_config,
               progress=False, max_minutes=0.0)  # fmt: skip
+
+
+def test_a_budget_not_spent_lets_the_training_finish(tmp_path, small_config):
+    path = train("UavRestrictedArea-v0", "ppo", 128, 1, 0, tmp_path / "t", small_config,
+                 progress=False, max_minutes=10.0, clock=lambda: 0.0)  # fmt: skip
+    record = json.loads((tmp_path / "t" / "train.json").read_text())
+    assert path.is_file() and record["timesteps"] == 128
+    assert record["stopped_on_budget"] is False
