@@ -110,6 +110,11 @@ def test_cases_make_one_run_each():
         ({"env": ENV, "env_kwargs": {"x": {1, 2}}}, "plain YAML/JSON values"),
         ({"env": ENV, "kind": "train", "train": {"lr": 1}}, "unknown train settings ['lr']"),
         ({"seeds": 2}, "needs an 'env'"),
+        ({"env": ENV, "seeds": 2, "seed_start": -1}, "'seed_start' must be a non-negative int"),
+        ({"env": ENV, "seeds": 2, "seed_start": "9000"}, "'seed_start' must be a non-negative"),
+        ({"env": ENV, "seeds": 2, "seed_start": True}, "'seed_start' must be a non-negative"),
+        ({"env": ENV, "cases": ["1.1"], "seed_start": 3}, "'seed_start' only applies to a count"),
+        ({"env": ENV, "seeds": [1, 2], "seed_start": 3}, "'seed_start' only applies to a count"),
     ],
 )
 def test_malformed_sweeps_name_the_bad_value(spec, message):
@@ -265,6 +270,38 @@ def test_the_command_line(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["--env", ENV, "--ray-address", "head:6379"])
     assert "need --backend ray" in capsys.readouterr().err
+
+
+def test_seed_start_sweeps_later_seeds_without_a_file(tmp_path, capsys):
+    out = tmp_path / "r.jsonl"
+    argv = ["--env", ENV, "--seeds", "2", "--seed-start", "9000", "--out", str(out),
+            "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    assert "2 runs" in capsys.readouterr().out
+    records = [json.loads(x) for x in out.read_text().splitlines()]
+    assert sorted(r["run"]["seed"] for r in records) == [9000, 9001]
+    assert all(r["result"]["seed"] == r["run"]["seed"] for r in records)
+    # A file's seed_start names the same runs: the file's sweep finds them all done.
+    spec = tmp_path / "later.yml"
+    spec.write_text(f"env: {ENV}\nseeds: 2\nseed_start: 9000\n")
+    assert main([str(spec), "--out", str(out), "--no-progress"]) == 0
+    assert len(out.read_text().splitlines()) == 2
+    runs = runs_from_spec({"env": ENV, "seeds": 30, "seed_start": 9000})
+    assert [r.seed for r in runs] == list(range(9000, 9030))
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--seeds", "2", "--seed-start", "-1"], "--seed-start must be a non-negative int, got -1"),
+        (["--seeds", "2", "--seed-start", "x"], "argument --seed-start: invalid int value: 'x'"),
+        (["--cases", "1.1", "--seed-start", "3"], "--seed-start only applies to --seeds"),
+    ],
+)
+def test_bad_seed_start_is_named(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        main(["--env", ENV, *argv])
+    assert message in capsys.readouterr().err
 
 
 def test_a_training_sweep_trains_saves_and_evaluates(tmp_path):
