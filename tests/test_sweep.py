@@ -10,7 +10,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -200,40 +199,53 @@ def test_ray_gives_the_same_figures_as_local_workers(tmp_path, ray_cluster):
         sweep(bad, backend="ray")
 
 
+KILL_AT = 3
+"""The killed sweep's command line stores this many records, then dies writing the next."""
+
+_KILLED_SWEEP = """
+import json, os, signal, sys
+from experiments.sweep import ResultsFile, main
+
+write = ResultsFile.append
+stored = 0
+
+def append(self, record):
+    # The kill lands in the middle of a write: half the record's line reaches the file.
+    global stored
+    if stored == {kill_at}:
+        line = json.dumps(record, sort_keys=True, allow_nan=True) + "\\n"
+        with self.path.open("a", encoding="utf-8") as fh:
+            fh.write(line[: len(line) // 2])
+        os.kill(os.getpid(), signal.SIGKILL)
+    write(self, record)
+    stored += 1
+
+ResultsFile.append = append
+main(sys.argv[1:])
+"""
+
+
 def test_a_killed_sweep_finishes_only_the_missing_runs(tmp_path):
     spec = {"env": ENV, "seeds": 8}
     path = tmp_path / "spec.yml"
     path.write_text(json.dumps(spec))
     out = tmp_path / "out.jsonl"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "experiments.sweep", str(path), "--out", str(out),
-         "--no-progress"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
-    try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None:
-            if out.exists() and len(out.read_text().splitlines()) >= 3:
-                break
-            time.sleep(0.05)
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(10)
-    finally:
-        proc.kill()
-    done = len(out.read_text().splitlines())
-    assert 3 <= done < 8, done
-    with out.open("a") as fh:
-        fh.write('{"key": "cut sh')  # a record cut short by the kill
+    code = _KILLED_SWEEP.format(kill_at=KILL_AT)
+    argv = [sys.executable, "-c", code, str(path), "--out", str(out), "--no-progress"]
+    killed = subprocess.run(argv, capture_output=True, text=True, timeout=600)  # a hang guard
+    assert killed.returncode == -signal.SIGKILL, killed.stderr
+    text = out.read_text()
+    assert not text.endswith("\n")  # the last record is cut short
+    kept = [json.loads(x)["key"] for x in text.splitlines()[:KILL_AT]]
+    assert len(text.splitlines()) == KILL_AT + 1
     ran = []
     runs = runs_from_spec(spec)
+    assert kept == [r.key for r in runs[:KILL_AT]]
     outcomes = sweep(runs, out=out, progress=lambda n, total, run, rec: ran.append(run.key))
-    assert len(ran) == 8 - done
-    assert set(ran) == {r.key for r in runs} - {
-        json.loads(x)["key"] for x in out.read_text().splitlines()[:done]
-    }
+    assert ran == [r.key for r in runs[KILL_AT:]]  # the cut record's run ran again
     lines = [json.loads(x) for x in out.read_text().splitlines()]
-    assert sorted(x["key"] for x in lines) == sorted(r.key for r in runs)
-    fresh = sweep(runs)
+    assert [x["key"] for x in lines] == [r.key for r in runs]
+    fresh = sweep(runs, workers=2)
     for a, b in zip(outcomes, fresh, strict=True):
         _same(_figures(a.record), _figures(b.record))
     # Started once more, there is nothing left to run.
