@@ -410,6 +410,7 @@ def _train_run(run: Run, out: Path) -> dict[str, Any]:
         "steps_per_s": record["steps_per_s"], "eval_episodes": n,
         "success": s["success_rate"], "collisions": s["collisions"],
         "intrusions": s["intrusions"], "time_s": s["mean_time_s"],
+        "min_zone_m": s["min_zone_m"],
     }  # fmt: skip
 
 

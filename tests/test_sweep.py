@@ -328,10 +328,28 @@ def test_a_training_sweep_trains_saves_and_evaluates(tmp_path):
     runs = runs_from_spec(spec)
     parallel = sweep(runs, workers=2, out=tmp_path / "a.jsonl")
     here = sweep(runs[:1], out=tmp_path / "b.jsonl")
-    for outcome in parallel:
+    import gymnasium as gym
+
+    from experiments.evaluate import make_policy, run_episode
+
+    for run, outcome in zip(runs, parallel, strict=True):
         result = outcome.record["result"]
-        assert Path(result["model"]).is_file() and result["timesteps"] == 128
-        assert result["eval_episodes"] == 1 and 0.0 <= result["success"] <= 1.0
+        model = Path(result["model"])
+        assert model.is_file() and model.parent == tmp_path / "a.runs" / run.key
+        assert result["timesteps"] == 128 and result["eval_episodes"] == 1
+        # The figures are the saved model's own on the first evaluation layout (seed 10000),
+        # flown here without the sweep or the evaluator's summary.
+        env = gym.make(ENV)
+        try:
+            episode = run_episode(env, make_policy(f"sb3:{model}", env, 10_000), 10_000, "eval")
+        finally:
+            env.close()
+        _same(
+            {k: result[k] for k in ("success", "collisions", "intrusions", "time_s", "min_zone_m")},
+            {"success": float(episode.success), "collisions": int(episode.collision),
+             "intrusions": int(episode.min_zone_m < 0), "time_s": episode.time_s,
+             "min_zone_m": episode.min_zone_m},
+        )  # fmt: skip
     a, b = (_figures(o.record) for o in (parallel[0], here[0]))
     a.pop("model"), b.pop("model")
     _same(a, b)
