@@ -12,14 +12,25 @@ from pathlib import Path
 
 import pytest
 
-from experiments.static_study import format_table, main, run_cell
+from experiments.static_study import cell_from_records, cell_runs, format_table, main, run_cell
+from experiments.sweep import sweep
 
 
 def test_one_cell_of_the_study():
-    cell = run_cell(step=1.0, resolution=0.2, density="sparse", seeds=[0])
+    (outcome,) = sweep(cell_runs(1.0, 0.2, "sparse", [0]))
+    record = outcome.record
+    cell = cell_from_records(1.0, 0.2, "sparse", [record])
     assert cell.episodes == 1 and cell.success_rate == 1.0 and cell.collisions == 0
-    assert cell.mapper_ms > 0 and cell.policy_ms > 0 and math.isfinite(cell.time_s)
-    assert cell.rays == 6 * 25 * 25  # the default rig at 0.2 m
+    assert math.isfinite(cell.time_s) and cell.rays == 6 * 25 * 25  # the default rig at 0.2 m
+    r = record["result"]
+    # The env captures every third decision (not at the reset, whose map the step replaces),
+    # and the mapper's time is counted per capture of all six clouds.
+    assert r["captures"] == r["steps"] // 3 > 0
+    assert cell.mapper_ms == pytest.approx(r["mapper_ms"], rel=1e-12)
+    assert cell.policy_ms == r["policy_ms"]
+    # Both timings are spent inside the run: together they fit in its wall time.
+    inside_s = (r["mapper_ms"] * r["captures"] + r["policy_ms"] * r["steps"]) / 1e3
+    assert 0 < inside_s <= record["wall_s"]
     assert "sparse" in format_table([cell])
 
 
