@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
+import psutil
 import pytest
 
 from experiments.static_study import cell_from_records, cell_runs, format_table, main, run_cell
@@ -23,8 +24,8 @@ def test_one_cell_of_the_study():
     assert cell.episodes == 1 and cell.success_rate == 1.0 and cell.collisions == 0
     assert math.isfinite(cell.time_s) and cell.rays == 6 * 25 * 25  # the default rig at 0.2 m
     r = record["result"]
-    # The env captures every third decision (not at the reset, whose map the step replaces),
-    # and the mapper's time is counted per capture of all six clouds.
+    # The env captures every third decision (the reset's capture goes untimed: the timer is
+    # put on the map the reset makes), and the mapper's time is per capture of six clouds.
     assert r["captures"] == r["steps"] // 3 > 0
     assert cell.mapper_ms == pytest.approx(r["mapper_ms"], rel=1e-12)
     assert cell.policy_ms == r["policy_ms"]
@@ -61,7 +62,6 @@ def test_bad_study_arguments(argv, message, capsys):
     assert message in capsys.readouterr().err
 
 
-@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads children from /proc")
 def test_workers_exit_when_the_study_is_killed():
     """SIGTERM on the study (no cleanup runs) must not leave its workers flying."""
     proc = subprocess.Popen(
@@ -69,37 +69,50 @@ def test_workers_exit_when_the_study_is_killed():
          "--steps", "0.5", "--resolutions", "0.2", "--densities", "dense"],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
+    workers: list[psutil.Process] = []
     try:
-        deadline = time.monotonic() + 60
-        while len(_children(proc.pid)) < 2 and time.monotonic() < deadline:
-            time.sleep(0.2)
-        workers = _children(proc.pid)
-        assert len(workers) >= 2
+        # Deadlines here only guard against a hang: each wait ends on the event it waits for.
+        workers = _wait_for(lambda: _workers(proc), HANG_S)
+        assert proc.poll() is None, "the study ended before it could be killed"
         proc.send_signal(signal.SIGTERM)
-        proc.wait(10)
-        deadline = time.monotonic() + 10
-        while any(Path(f"/proc/{w}").exists() for w in workers) and time.monotonic() < deadline:
-            time.sleep(0.2)
-        alive = [w for w in workers if Path(f"/proc/{w}/status").exists() and not _zombie(w)]
-        assert not alive
+        assert proc.wait(HANG_S) == -signal.SIGTERM
+        _wait_for(lambda: not any(_flying(w) for w in workers), HANG_S)
     finally:
         proc.kill()
+        for w in workers:
+            with contextlib.suppress(psutil.Error):
+                w.kill()
 
 
-def _children(pid: int) -> list[int]:
-    out = []
-    for status in Path("/proc").glob("[0-9]*/status"):
-        try:
-            fields = dict(line.split(":\t", 1) for line in status.read_text().splitlines())
-        except (OSError, ValueError):
-            continue
-        if fields.get("PPid", "").strip() == str(pid):
-            out.append(int(status.parent.name))
-    return out
+HANG_S = 300.0
+"""How long a wait may take before the test calls it a hang, s."""
 
 
-def _zombie(pid: int) -> bool:
+def _workers(proc: subprocess.Popen[bytes]) -> list[psutil.Process]:
+    """The study's two episode workers once both are up (the processes multiprocessing
+    spawned, not its resource tracker), else an empty list."""
+    assert proc.poll() is None, "the study ended before its workers were seen"
+    found = []
+    for child in psutil.Process(proc.pid).children(recursive=True):
+        with contextlib.suppress(psutil.Error):  # a child that ended while being read
+            if "spawn_main" in " ".join(child.cmdline()):
+                found.append(child)
+    assert len(found) <= 2, found
+    return found if len(found) == 2 else []
+
+
+def _flying(process: psutil.Process) -> bool:
+    """Whether the process still runs (a zombie waiting for its reaper does not)."""
     try:
-        return "zombie" in Path(f"/proc/{pid}/status").read_text()
-    except OSError:
-        return True
+        return process.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def _wait_for(probe, timeout: float):
+    """The first truthy value of ``probe()``, polled until ``timeout`` (a hang) has passed."""
+    deadline = time.monotonic() + timeout
+    while not (value := probe()):
+        assert time.monotonic() < deadline, f"no {probe} after {timeout} s"
+        time.sleep(0.1)
+    return value
