@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
 import numpy as np
 import pytest
 
+from experiments.evaluate import shortest_safe_path
+from uav_nav_env.geometry.planar import Rect, shortest_path_around
 from uav_nav_env.scenarios import TABLE_I, RestrictedAreaScenario, Zone, random_restricted_area
-from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN, _segment_hits_rect
+from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN
 
 
 def test_table_i_is_the_papers():
@@ -25,15 +28,32 @@ def test_table_i_is_the_papers():
 
 @pytest.mark.parametrize("seed", range(40))
 def test_random_layouts_are_feasible(seed):
+    """The evaluator's shortest safe path exists, detours by no more than going round each
+    extended zone, and keeps the margin from every zone along its whole length."""
     s = random_restricted_area(np.random.default_rng(seed))
     distance = math.hypot(s.target[0], s.target[1])
     assert 15.0 <= distance <= 40.0 and 1.0 <= s.target[2] <= 4.0
     assert 1 <= len(s.zones) <= 4
-    assert any(_segment_hits_rect((0, 0), s.target[:2], z) for z in s.zones)
     for z in s.zones:
         assert z.signed_distance(0, 0) > SAFETY_MARGIN + 1.0
         assert z.signed_distance(*s.target[:2]) > SAFETY_MARGIN + 1.0
-    assert s.arena().contains(s.target) and s.arena().lo[2] < 0.0
+    arena = s.arena()
+    assert arena.contains(s.target) and arena.lo[2] < 0.0
+    length = shortest_safe_path(s.to_dict(), s.start)
+    extended = [Rect(*z.as_tuple()).inflate(SAFETY_MARGIN) for z in s.zones]
+    flat, waypoints = shortest_path_around(s.start[:2], s.target[:2], extended)
+    assert length == math.hypot(flat, s.target[2] - s.start[2])  # the evaluator's path
+    # An extended zone blocks the straight line; the path goes round half of each at most
+    # (they stay apart, so no such detour meets another).
+    detours = sum((r.xmax - r.xmin) + (r.ymax - r.ymin) for r in extended)
+    assert distance < flat <= distance + detours
+    assert waypoints[0] == s.start[:2] and waypoints[-1] == s.target[:2]
+    for p, q in itertools.pairwise(waypoints):
+        for t in np.linspace(0.0, 1.0, 101):
+            x, y = p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])
+            assert arena.lo[0] <= x <= arena.hi[0] and arena.lo[1] <= y <= arena.hi[1]
+            for z in s.zones:
+                assert z.signed_distance(x, y) >= SAFETY_MARGIN - 1e-9, (p, q, z)
 
 
 def test_same_seed_same_layout_and_json_round_trip():
