@@ -103,3 +103,34 @@ def test_moving_obstacles_are_recorded_and_plotted(tmp_path, capsys):
     gaps = np.linalg.norm(r.obstacles[:, 0] - r.path, axis=1)
     assert gaps.min() == pytest.approx(r.min_separation_m, abs=1e-9)
     assert "obstacles" not in r.row()
+
+
+class _Twins:
+    """Two policies given the same observations; the episode flies the first one's actions."""
+
+    def __init__(self, first, second):
+        self.first, self.second, self.calls = first, second, 0
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        a, _ = self.first.predict(obs, episode_start=episode_start, deterministic=deterministic)
+        b, _ = self.second.predict(obs, episode_start=episode_start, deterministic=deterministic)
+        np.testing.assert_array_equal(a, b, err_msg=f"step {self.calls}")
+        self.calls += 1
+        return a, state
+
+
+def test_the_baseline_seed_breaks_case_1_1s_tie():
+    """Case 1.1's zone lies square across the path, so its two corners tie and the policy's
+    seed picks one: alike seeded policies agree at every step of the episode, and seeds 0 and
+    1 go round opposite sides (+y and -y) of the same world."""
+    env = gym.make("UavRestrictedArea-v0", case="1.1")
+    try:
+        twins = _Twins(make_policy("baseline", env, 0), make_policy("baseline", env, 0))
+        first = run_episode(env, twins, 0, "1.1")
+        second = run_episode(env, make_policy("baseline", env, 1), 0, "1.1")
+    finally:
+        env.close()
+    assert first.success and second.success and twins.calls == first.steps
+    y0, y1 = first.path[:, 1], second.path[:, 1]
+    assert y0.max() > 5.0 and y0.min() > -0.1  # round the extended zone's corner (8, 6)
+    assert y1.min() < -5.0 and y1.max() < 0.1  # round (8, -6)
