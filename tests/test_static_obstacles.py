@@ -144,18 +144,38 @@ def test_the_baseline_in_random_medium_worlds(seed):
 
 
 def test_decisions_depend_only_on_the_observation():
-    """The same observation gives the same action, whatever world the env hides."""
+    """Replayed to a policy made for another world, a whole episode's observations give the
+    same actions step by step; with the map window blanked (all free) they do not, so the
+    map the policy observes, not the world the env hides, is what turns it."""
     from policies import CognitionPolicy
 
     envs = [gym.make(ENV, case="wall"), gym.make(ENV, case="pillars")]
     try:
+        flown = CognitionPolicy.for_env(envs[0], seed=0)
+        observations, actions = [], []
         obs, _ = envs[0].reset(seed=0)
-        envs[1].reset(seed=0)
-        actions = [CognitionPolicy.for_env(e, seed=0).predict(obs)[0] for e in envs]
-        np.testing.assert_array_equal(actions[0], actions[1])
+        done, start = False, True
+        while not done:
+            action, _ = flown.predict(obs, episode_start=np.array([start]))
+            observations.append(obs)
+            actions.append(action)
+            obs, _, terminated, truncated, info = envs[0].step(action)
+            done, start = terminated or truncated, False
+        assert info["is_success"]
+        replayed = _replay(CognitionPolicy.for_env(envs[1], seed=0), observations)
+        np.testing.assert_array_equal(replayed, actions)
+        blank = [{**o, "local_map": np.zeros_like(o["local_map"])} for o in observations]
+        assert not np.array_equal(_replay(CognitionPolicy.for_env(envs[1], seed=0), blank),
+                                  actions)  # fmt: skip
     finally:
         for e in envs:
             e.close()
+
+
+def _replay(policy, observations):
+    return [
+        policy.predict(o, episode_start=np.array([i == 0]))[0] for i, o in enumerate(observations)
+    ]
 
 
 def test_a_finer_map_behind_a_coarse_window():
