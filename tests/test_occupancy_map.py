@@ -373,3 +373,67 @@ def test_scan_from_outside_the_arena_clears_what_it_crosses_inside():
     np.testing.assert_array_equal(labels, all_labels(ref))
     assert np.sum(labels == Label.FREE) > 1000
     assert labels[0, 10, 10] == Label.FREE  # the first cell inside, on the axis
+
+
+FAR_SCANS = """
+import json, sys
+from uav_nav_env.mapping import make_map
+m = make_map(((0, 0, 0), (10, 10, 4)), 0.1)
+out = []
+for origin, end in [((1e12, 5, 2), (5, 5, 2)), ((-0.5, 5, 2), (-1e12, 5, 2)),
+                    ((-0.5, 5, 2), (1e12, 5, 2)), ((1e18, 1e18, 1e18), (5, 5, 2))]:
+    s = m.insert_points(origin, [end])
+    out.append([s.occupied_updates, s.free_updates, s.out_of_arena])
+print(json.dumps(out))
+"""
+
+
+def test_rays_from_far_outside_are_clipped_to_the_arena_and_finish():
+    """A cloud origin far outside the arena once walked cell by cell towards it (hours, deaf
+    to Ctrl-C); every ray is now clipped to the mapped region first. Run in a subprocess so a
+    regression fails on the timeout instead of hanging the suite."""
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", FAR_SCANS], capture_output=True, text=True,
+                          timeout=120, check=True)  # fmt: skip
+    towards, away, through, diagonal = json.loads(done.stdout.strip().splitlines()[-1])
+    assert towards == [1, 49, 0]  # enters at x = 10 m, free down to the hit at 5 m
+    assert away == [0, 0, 1]  # points away from the arena: nothing to update
+    assert through == [0, 100, 1]  # crosses the whole 10 m
+    assert diagonal[0] == 1 and diagonal[1] > 0
+
+
+@pytest.mark.parametrize("far", [1e19, 1e20, 1e30, 3e38])
+def test_far_end_points_clear_the_cells_they_cross(far):
+    """End points beyond int64 keys (and beyond float32 squares) clear the cells crossed."""
+    m = make_map(((0, 0, 0), (10, 10, 4)), 0.1)
+    stats = m.insert_points((5.05, 5.05, 2.05), [(far, 5.05, 2.05)])
+    assert (stats.free_updates, stats.out_of_arena, stats.dropped_nonfinite) == (50, 1, 0)
+    assert m.label_at((9.95, 5.05, 2.05)) == Label.FREE
+
+
+def test_points_beyond_float32_count_as_non_finite():
+    m = make_map(((0, 0, 0), (10, 10, 4)), 0.1)
+    stats = m.insert_points((5.05, 5.05, 2.05), [(1e39, 5.05, 2.05), (-1e300, 1.0, 1.0)])
+    assert stats.dropped_nonfinite == 2 and stats.free_updates == 0
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_far_queries_are_unknown_not_wrapped(backend, recwarn):
+    m = make_map(((0, 0, 0), (4, 2, 2)), 0.1, backend=backend)
+    m.insert_points((0.05, 1.05, 1.05), [(3.05, 1.05, 1.05)])
+    far = [(1e19, 1.05, 1.05), (-1e30, 1.05, 1.05), (2**63 * 0.1, 1.05, 1.05)]
+    assert (m.labels_at(far) == Label.UNKNOWN).all()
+    assert np.isnan(m.log_odds_at(far)).all()
+    assert (m.window((1e19, 0.0, 0.0), (3, 3, 3)) == Label.UNKNOWN).all()
+    assert m.classify_box((1e19, 0, 0), (2e19, 1, 1)).occupied == 0
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+def test_an_arena_too_large_says_how_large():
+    with pytest.raises(ValueError, match=r"2\.043e\+08 cells \(1 GiB\), more than the 64000000"):
+        make_map(((-1, -1, 0), (451, 451, 8)), 0.2)
+    with pytest.raises(ValueError, match="coarser resolution"):
+        make_map(((0, 0, 0), (1e300, 1, 1)), 0.1)

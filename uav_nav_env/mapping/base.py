@@ -20,8 +20,13 @@ __all__ = ["MAX_CELLS", "BoxCounts", "InsertStats", "OccupancyMap", "Point"]
 Point = Sequence[float] | np.ndarray
 """A point in the world frame: three floats, m."""
 
-MAX_CELLS = 400_000_000
-"""Largest number of leaf cells a map may span (the dense backend allocates ~6 bytes each)."""
+MAX_CELLS = 64_000_000
+"""Largest number of leaf cells a map may span: the dense backend allocates about 5.3 bytes
+each (float32 log-odds, the counts of the coarser levels, a bit per leaf), so 340 MB at most."""
+BYTES_PER_CELL = 4 + 8 / 7 + 1 / 8
+"""The dense backend's storage per leaf cell, bytes."""
+_FAR_KEY = 2**52
+"""Cell keys are clamped to +-this before the int64 cast (far outside any region)."""
 
 MIN_RESOLUTION, MAX_RESOLUTION = 0.01, 5.0
 
@@ -71,6 +76,14 @@ class BoxCounts:
     def clear(self) -> bool:
         """No occupied and no unknown cell: the paper's test for a box the UAV may enter."""
         return self.occupied == 0 and self.unknown == 0
+
+
+def _too_many_cells(size: Sequence[float], resolution: float, cells: float) -> str:
+    gib = cells * BYTES_PER_CELL / 2**30
+    return (
+        f"arena {tuple(size)} m at {resolution} m spans {cells:.4g} cells ({gib:.3g} GiB), more "
+        f"than the {MAX_CELLS} allowed; use a coarser resolution or a smaller arena"
+    )
 
 
 def check_resolution(resolution: float) -> float:
@@ -156,6 +169,13 @@ class OccupancyMap(abc.ABC):
         if not isinstance(self.model, SensorModel):
             raise ValueError(f"model must be a SensorModel, got {model!r}")
         inv = 1.0 / self.resolution
+        # Counted in floats first: an absurd arena must not overflow the int64 keys.
+        span = np.ceil(np.asarray(self.bounds.hi) * inv) - np.floor(
+            np.asarray(self.bounds.lo) * inv
+        )
+        estimate = float(np.prod(np.maximum(span, 1.0)))
+        if not estimate <= MAX_CELLS:
+            raise ValueError(_too_many_cells(self.bounds.size, self.resolution, estimate))
         lo = np.floor(np.asarray(self.bounds.lo) * inv).astype(np.int64)
         # The mapped region starts on a multiple of 2**WINDOW_LEVELS cells, so coarse windows
         # (levels up to WINDOW_LEVELS) fall on a grid fixed in the world, not in the arena.
@@ -166,10 +186,7 @@ class OccupancyMap(abc.ABC):
         self.shape = tuple(int(v) for v in np.maximum(hi - lo, 1))
         cells = self.shape[0] * self.shape[1] * self.shape[2]
         if cells > MAX_CELLS:
-            raise ValueError(
-                f"arena {self.bounds.size} m at {self.resolution} m spans {cells} cells, more "
-                f"than {MAX_CELLS}; use a coarser resolution or a smaller arena"
-            )
+            raise ValueError(_too_many_cells(self.bounds.size, self.resolution, cells))
         self.scans = 0
 
     # -- geometry of the key grid ------------------------------------------------------------
@@ -193,7 +210,11 @@ class OccupancyMap(abc.ABC):
         Indices may lie outside ``[0, shape)`` for points beyond the mapped region.
         """
         pts = as_points(points)
-        return np.floor(pts * (1.0 / self.resolution)).astype(np.int64) - self.key_lo
+        # Clamped before the cast: a far (or non-finite) point must not overflow the int64 key
+        # and wrap into the region; 2**52 cells lie far outside any region.
+        keys = np.clip(np.nan_to_num(np.floor(pts * (1.0 / self.resolution)), nan=-float(_FAR_KEY)),
+                       -_FAR_KEY, _FAR_KEY)  # fmt: skip
+        return keys.astype(np.int64) - self.key_lo
 
     def cell_centers(self, index: np.ndarray) -> np.ndarray:
         """(N, 3) world coordinates of the centres of cells given by index."""
@@ -301,6 +322,10 @@ class OccupancyMap(abc.ABC):
              math.floor(box_lo[2] * inv) - k2)  # fmt: skip
         b = (math.ceil(box_hi[0] * inv) - 1 - k0, math.ceil(box_hi[1] * inv) - 1 - k1,
              math.ceil(box_hi[2] * inv) - 1 - k2)  # fmt: skip
+        # Far corners are clamped like far points: compiled queries take int64 indices.
+        far = _FAR_KEY
+        a = tuple(min(max(v, -far), far) for v in a)  # type: ignore[assignment]
+        b = tuple(min(max(v, -far), far) for v in b)  # type: ignore[assignment]
         return a, (max(a[0], b[0]), max(a[1], b[1]), max(a[2], b[2]))
 
     def _check_level(self, level: int) -> int:

@@ -178,7 +178,7 @@ class OctoMapMap(OccupancyMap):
         c = as_points(center, "center")[0]
         if not np.all(np.isfinite(c)):
             raise ValueError(f"center must be finite, got {tuple(c.tolist())}")
-        node = (np.floor(c / self.resolution).astype(np.int64) - self.key_lo) >> lev
+        node = self.cell_index(c)[0] >> lev
         first = (node - s // 2) << lev
         leaves = self._index_labels(first, first + (s << lev) - 1)
         if lev == 0:

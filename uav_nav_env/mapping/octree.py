@@ -28,6 +28,7 @@ import numpy as np
 from uav_nav_env._jit import inline_kernel, kernel
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.mapping.base import (
+    _FAR_KEY,
     BoxCounts,
     InsertStats,
     OccupancyMap,
@@ -49,6 +50,11 @@ _KNOWN_MASK = (1 << _OCC_SHIFT) - 1
 # are read leaf by leaf (measured faster than the tree walk for them).
 _DIRECT_CELLS = 4096
 _SCAN_LEVEL = 2
+# A ray from a sensor outside the region is walked in cell by cell (as OctoMap walks it) when
+# it enters within this many cells, and started at its entry cell when farther.
+_WALK_IN = 1024
+# The end cell of a ray that ends outside the region: no cell the walk can reach.
+_NO_CELL = -(1 << 62)
 
 
 @inline_kernel
@@ -104,29 +110,57 @@ def _insert_kernel(
     n = points.shape[0]
     ox, oy, oz = np.float32(origin[0]), np.float32(origin[1]), np.float32(origin[2])
     f_range = np.float32(max_range)
+    # The mapped region in world coordinates; nothing beyond ``reach`` from the origin can
+    # touch it.
+    box = np.empty((3, 2), dtype=np.float64)
+    reach2 = 0.0
+    for a in range(3):
+        box[a, 0] = key_lo[a] * res
+        box[a, 1] = (key_lo[a] + dims[0, a]) * res
+        o = np.float64((ox, oy, oz)[a])
+        far = max(abs(box[a, 0] - o), abs(box[a, 1] - o))
+        reach2 += far * far
+    reach = math.sqrt(reach2) + res
     # Ends of the free-space ray of each point; NaN marks a dropped point.
     ends = np.empty((n, 3), dtype=np.float32)
     # Pass 1: occupied end cells. Marking them first makes occupied win over free.
     for p in range(n):
         px, py, pz = points[p, 0], points[p, 1], points[p, 2]
-        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)):
+        ex, ey, ez = np.float32(px), np.float32(py), np.float32(pz)
+        # Beyond float32's range a point is as unusable as NaN (OctoMap stores float32).
+        if not (math.isfinite(ex) and math.isfinite(ey) and math.isfinite(ez)):
             stats[_ST_NONFINITE] += 1
             ends[p, 0] = np.nan
             continue
-        ex, ey, ez = np.float32(px), np.float32(py), np.float32(pz)
         dx, dy, dz = ex - ox, ey - oy, ez - oz
         length = np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
         ends[p, 0], ends[p, 1], ends[p, 2] = ex, ey, ez
-        if length > max_range:
+        if not math.isfinite(length):
+            # The squares overflow float32: take the direction in float64 and end the free
+            # ray just beyond the mapped region (the rest of it cannot touch the map).
+            fx, fy, fz = np.float64(ex) - ox, np.float64(ey) - oy, np.float64(ez) - oz
+            big = math.sqrt(fx * fx + fy * fy + fz * fz)
+            if not math.isfinite(big):
+                stats[_ST_NONFINITE] += 1
+                ends[p, 0] = np.nan
+                continue
+            cut = min(max_range, reach)
+            ends[p, 0] = ox + fx / big * cut
+            ends[p, 1] = oy + fy / big * cut
+            ends[p, 2] = oz + fz / big * cut
+            if hit[p] and big <= max_range:
+                stats[_ST_OUTSIDE] += 1
+        elif length > max_range:
             # OctoMap: origin + direction.normalized() * (float) maxrange, free space only.
             ends[p, 0] = ox + dx / length * f_range
             ends[p, 1] = oy + dy / length * f_range
             ends[p, 2] = oz + dz / length * f_range
         elif hit[p]:
-            i = math.floor(inv * ex) - kx0
-            j = math.floor(inv * ey) - ky0
-            k = math.floor(inv * ez) - kz0
-            if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
+            # Compared before the floor, so that no far point overflows the integer key.
+            if _in_region(ex, ey, ez, inv, key_lo, dims):
+                i = math.floor(inv * ex) - kx0
+                j = math.floor(inv * ey) - ky0
+                k = math.floor(inv * ez) - kz0
                 stats[_ST_HITS] += 1
                 c = (i * ny + j) * nz + k
                 if not seen[c >> 3] & (1 << (c & 7)):
@@ -140,31 +174,68 @@ def _insert_kernel(
     flat_lo = lo.reshape(-1)
     half = np.float32(0.5 * res)
     n_free = 0
+    o_inside = _in_region(ox, oy, oz, inv, key_lo, dims)
+    cells_across = nx + ny + nz
     for p in range(n):
         if math.isnan(ends[p, 0]):
             continue
-        o_key0 = math.floor(inv * ox)
-        o_key1 = math.floor(inv * oy)
-        o_key2 = math.floor(inv * oz)
-        e_key0 = math.floor(inv * ends[p, 0])
-        e_key1 = math.floor(inv * ends[p, 1])
-        e_key2 = math.floor(inv * ends[p, 2])
-        if o_key0 == e_key0 and o_key1 == e_key1 and o_key2 == e_key2:
-            continue
-        dx = ends[p, 0] - ox
-        dy = ends[p, 1] - oy
-        dz = ends[p, 2] - oz
+        ex, ey, ez = ends[p, 0], ends[p, 1], ends[p, 2]
+        dx = ex - ox
+        dy = ey - oy
+        dz = ez - oz
+        e_inside = _in_region(ex, ey, ez, inv, key_lo, dims)
+        # A ray with an end outside the mapped region is clipped to it first: one that misses
+        # it updates nothing, and no walk runs through the space outside it for long. (The
+        # region is convex: a ray with both ends in it stays in it.)
+        u_in = 0.0
+        if not (o_inside and e_inside):
+            u_in = _segment_entry(ox, oy, oz, dx, dy, dz, box)
+            if u_in > 1.0:
+                continue
+        if o_inside and e_inside:
+            o_key0 = math.floor(inv * ox)
+            o_key1 = math.floor(inv * oy)
+            o_key2 = math.floor(inv * oz)
+            e_key0 = math.floor(inv * ex)
+            e_key1 = math.floor(inv * ey)
+            e_key2 = math.floor(inv * ez)
+            if o_key0 == e_key0 and o_key1 == e_key1 and o_key2 == e_key2:
+                continue
+            budget = abs(e_key0 - o_key0) + abs(e_key1 - o_key1) + abs(e_key2 - o_key2) + 3
+            ei, ej, ek = e_key0 - kx0, e_key1 - ky0, e_key2 - kz0
+        else:
+            # An end outside the region is never reached inside it: the walk ends where the
+            # ray leaves the region.
+            budget = cells_across + 3
+            ei, ej, ek = _NO_CELL, _NO_CELL, _NO_CELL
+            if e_inside:
+                ei = math.floor(inv * ex) - kx0
+                ej = math.floor(inv * ey) - ky0
+                ek = math.floor(inv * ez) - kz0
         length = np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
         d0, d1, d2 = dx / length, dy / length, dz / length
-        s0, tm0, td0 = _axis_setup(o_key0, ox, d0, res, half)
-        s1, tm1, td1 = _axis_setup(o_key1, oy, d1, res, half)
-        s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
-        budget = abs(e_key0 - o_key0) + abs(e_key1 - o_key1) + abs(e_key2 - o_key2) + 3
-        # Indices relative to the mapped region from here on.
-        i, j, k = o_key0 - kx0, o_key1 - ky0, o_key2 - kz0
-        ei, ej, ek = e_key0 - kx0, e_key1 - ky0, e_key2 - kz0
-        # A ray from outside the arena (rare: the sensor left it) is walked without updates
-        # until it enters; the walk is the same, only the first cells are skipped.
+        if o_inside or u_in * length * inv <= _WALK_IN:
+            o_key0 = math.floor(inv * ox)
+            o_key1 = math.floor(inv * oy)
+            o_key2 = math.floor(inv * oz)
+            s0, tm0, td0 = _axis_setup(o_key0, ox, d0, res, half)
+            s1, tm1, td1 = _axis_setup(o_key1, oy, d1, res, half)
+            s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
+            # Indices relative to the mapped region from here on.
+            i, j, k = o_key0 - kx0, o_key1 - ky0, o_key2 - kz0
+            budget += int(u_in * length * inv) * 3
+        else:
+            # From far outside: start at the cell where the ray enters, with each axis's
+            # next boundary measured from the origin as the walk would have found it.
+            t_in = u_in * np.float64(length)
+            i = _entry_index(ox, d0, t_in, inv, kx0, nx)
+            j = _entry_index(oy, d1, t_in, inv, ky0, ny)
+            k = _entry_index(oz, d2, t_in, inv, kz0, nz)
+            s0, tm0, td0 = _axis_setup(i + kx0, ox, d0, res, half)
+            s1, tm1, td1 = _axis_setup(j + ky0, oy, d1, res, half)
+            s2, tm2, td2 = _axis_setup(k + kz0, oz, d2, res, half)
+        # A ray from just outside the arena (rare: the sensor left it) is walked without
+        # updates until it enters; the walk is the same, only the first cells are skipped.
         live = True
         while not (0 <= i < nx and 0 <= j < ny and 0 <= k < nz):
             budget -= 1
@@ -253,6 +324,53 @@ def _insert_kernel(
 
 
 @inline_kernel
+def _in_region(
+    x: np.float32, y: np.float32, z: np.float32, inv: float, key_lo: np.ndarray, dims: np.ndarray
+) -> bool:
+    """Whether a point's cell lies in the mapped region, decided without an integer key.
+
+    ``key_lo <= floor(inv * x) < key_lo + n`` holds exactly when ``key_lo <= inv * x <
+    key_lo + n``; comparing the floats keeps far points from overflowing the int64 key.
+    """
+    return (
+        key_lo[0] <= inv * x < key_lo[0] + dims[0, 0]
+        and key_lo[1] <= inv * y < key_lo[1] + dims[0, 1]
+        and key_lo[2] <= inv * z < key_lo[2] + dims[0, 2]
+    )
+
+
+@inline_kernel
+def _segment_entry(
+    ox: np.float32, oy: np.float32, oz: np.float32, dx: np.float32, dy: np.float32,
+    dz: np.float32, box: np.ndarray,
+) -> float:  # fmt: skip
+    """Where the segment ``o + u d``, ``u`` in [0, 1], enters the box (2.0: it misses it)."""
+    u0, u1 = 0.0, 1.0
+    for a in range(3):
+        o = np.float64((ox, oy, oz)[a])
+        d = np.float64((dx, dy, dz)[a])
+        lo, hi = box[a, 0], box[a, 1]
+        if d == 0.0:
+            if o < lo or o >= hi:
+                return 2.0
+            continue
+        ua, ub = (lo - o) / d, (hi - o) / d
+        if ua > ub:
+            ua, ub = ub, ua
+        u0, u1 = max(u0, ua), min(u1, ub)
+        if u0 > u1:
+            return 2.0
+    return u0
+
+
+@inline_kernel
+def _entry_index(o: np.float32, d: np.float32, t: float, inv: float, key_lo: int, n: int) -> int:
+    """Index along one axis of the cell at distance ``t`` along the ray, clamped into [0, n)."""
+    key = math.floor(inv * (np.float64(o) + np.float64(d) * t)) - key_lo
+    return min(max(key, 0), n - 1)
+
+
+@inline_kernel
 def _axis_setup(
     key: int, origin: np.float32, direction: np.float32, res: float, half: np.float32
 ) -> tuple[int, float, float]:
@@ -282,10 +400,15 @@ def _labels_kernel(
         out[p] = -1
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             continue
-        i = math.floor(x * inv) - key_lo[0]
-        j = math.floor(y * inv) - key_lo[1]
-        k = math.floor(z * inv) - key_lo[2]
-        if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
+        # Compared before the floor, so that no far point overflows the integer key.
+        if (
+            key_lo[0] <= x * inv < key_lo[0] + nx
+            and key_lo[1] <= y * inv < key_lo[1] + ny
+            and key_lo[2] <= z * inv < key_lo[2] + nz
+        ):
+            i = math.floor(x * inv) - key_lo[0]
+            j = math.floor(y * inv) - key_lo[1]
+            k = math.floor(z * inv) - key_lo[2]
             v = lo[i, j, k]
             if not math.isnan(v):
                 out[p] = 1 if v >= l_occ else 0
@@ -551,7 +674,13 @@ class OctreeMap(OccupancyMap):
         c = as_points(center, "center")[0]
         if not np.all(np.isfinite(c)):
             raise ValueError(f"center must be finite, got {tuple(c.tolist())}")
-        leaf = np.floor(c * (1.0 / self.resolution)).astype(np.int64) - self.key_lo
+        # Plain floats (NumPy's per-call cost on a 3-vector is most of a window's time),
+        # clamped so that a far centre cannot overflow the int64 key.
+        inv, far = 1.0 / self.resolution, _FAR_KEY
+        leaf = (
+            np.array([min(max(math.floor(float(v) * inv), -far), far) for v in c], dtype=np.int64)
+            - self.key_lo
+        )
         out = np.empty(s, dtype=np.int8)
         _window_kernel(
             leaf >> lev, lev, self._log_odds, self._consts[4], self._counts,
