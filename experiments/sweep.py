@@ -14,7 +14,7 @@ or ``uav-nav sweep``). A file holds one mapping:
     env: UavStaticObstacles-v0        # an env id of the suite
     policy: baseline                  # baseline, random or sb3:PATH
     seeds: 10                         # N (seeds 0..N-1) or a list; or `cases: [wall, ...]`
-    seed_start: 0                     # with a count N: seeds seed_start..seed_start+N-1
+    seed_start: 0                     # seeds seed_start..seed_start+N-1, or each case's seed
     env_kwargs: {sensor_every: 3}     # passed to gym.make
     policy_kwargs: {}                 # passed to the policy (the baseline's parameters)
     grid:                             # the product of these values, each on top of the above
@@ -280,10 +280,10 @@ def _expand_seeds(point: Mapping[str, Any]) -> list[Run]:
     if start is not None:
         if not isinstance(start, int) or isinstance(start, bool) or start < 0:
             raise SweepError(f"'seed_start' must be a non-negative int, got {start!r}")
-        if cases is not None or isinstance(seeds, list):
+        if isinstance(seeds, list):
             raise SweepError(
-                "'seed_start' only applies to a count of 'seeds' (seeds seed_start.."
-                "seed_start+N-1), not to 'cases' or a list of seeds"
+                "'seed_start' applies to a count of 'seeds' (seeds seed_start..seed_start+N-1) "
+                "or to 'cases' (the seed of each), not to a list of seeds"
             )
     else:
         start = 0
@@ -297,7 +297,7 @@ def _expand_seeds(point: Mapping[str, Any]) -> list[Run]:
         if not isinstance(cases, list) or not cases:
             raise SweepError(f"'cases' must be a non-empty list of names, got {cases!r}")
         _check_cases(common["env"], cases)
-        return [Run(case=str(c), **common) for c in cases]
+        return [Run(seed=start, case=str(c), **common) for c in cases]
     if seeds is None:
         seeds = 1
     if isinstance(seeds, int) and not isinstance(seeds, bool):
@@ -809,7 +809,8 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--seeds", type=int, metavar="N",
                         help="N seeds per grid point: S..S+N-1 (S: --seed-start)")  # fmt: skip
     parser.add_argument("--seed-start", type=int, metavar="S",
-                        help="first seed of --seeds (default 0)")  # fmt: skip
+                        help="first seed of --seeds, or the seed of each of --cases, as "
+                        "uav-nav evaluate takes it (default 0)")  # fmt: skip
     parser.add_argument("--cases", nargs="+", metavar="C", help="named cases instead of seeds")
     parser.add_argument("--set", type=_kv, action="append", default=[], metavar="NAME=VALUE",
                         help="env_kwargs.X=V or policy_kwargs.X=V on every run")  # fmt: skip
@@ -856,11 +857,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         parser.error(f"--workers must be a positive count, got {args.workers}")
     if args.seeds is not None and args.seeds < 1:
         parser.error(f"--seeds must be a positive count, got {args.seeds}")
-    if args.seed_start is not None:
-        if args.seed_start < 0:
-            parser.error(f"--seed-start must be a non-negative int, got {args.seed_start}")
-        if args.cases is not None:
-            parser.error("--seed-start only applies to --seeds (cases are named, not counted)")
+    if args.seed_start is not None and args.seed_start < 0:
+        parser.error(f"--seed-start must be a non-negative int, got {args.seed_start}")
     if args.backend == "local" and (args.ray_address or args.ray_runtime_env):
         parser.error("--ray-address and --ray-runtime-env need --backend ray")
     group_by = [g.strip() for g in args.group_by.split(",") if g.strip()]

@@ -93,6 +93,9 @@ def test_the_example_files_parse(name):
 def test_cases_make_one_run_each():
     runs = runs_from_spec({"env": ENV, "cases": ["1.1", "1.4"]})
     assert [(r.case, r.seed) for r in runs] == [("1.1", 0), ("1.4", 0)]
+    # As in uav-nav evaluate, seed_start is each case's seed (case 1.1's tie-break).
+    runs = runs_from_spec({"env": ENV, "cases": ["1.1", "1.4"], "seed_start": 3})
+    assert [(r.case, r.seed) for r in runs] == [("1.1", 3), ("1.4", 3)]
 
 
 @pytest.mark.parametrize(
@@ -112,8 +115,7 @@ def test_cases_make_one_run_each():
         ({"env": ENV, "seeds": 2, "seed_start": -1}, "'seed_start' must be a non-negative int"),
         ({"env": ENV, "seeds": 2, "seed_start": "9000"}, "'seed_start' must be a non-negative"),
         ({"env": ENV, "seeds": 2, "seed_start": True}, "'seed_start' must be a non-negative"),
-        ({"env": ENV, "cases": ["1.1"], "seed_start": 3}, "'seed_start' only applies to a count"),
-        ({"env": ENV, "seeds": [1, 2], "seed_start": 3}, "'seed_start' only applies to a count"),
+        ({"env": ENV, "seeds": [1, 2], "seed_start": 3}, "not to a list of seeds"),
     ],
 )
 def test_malformed_sweeps_name_the_bad_value(spec, message):
@@ -307,7 +309,6 @@ def test_seed_start_sweeps_later_seeds_without_a_file(tmp_path, capsys):
     [
         (["--seeds", "2", "--seed-start", "-1"], "--seed-start must be a non-negative int, got -1"),
         (["--seeds", "2", "--seed-start", "x"], "argument --seed-start: invalid int value: 'x'"),
-        (["--cases", "1.1", "--seed-start", "3"], "--seed-start only applies to --seeds"),
     ],
 )
 def test_bad_seed_start_is_named(argv, message, capsys):
