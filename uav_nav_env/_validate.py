@@ -1,26 +1,51 @@
-"""Argument checks shared across the package: each raises ``ValueError`` naming the value."""
+"""Argument checks shared across the package: the one place per kind of value.
+
+Each check raises ``ValueError`` naming the argument, the value given and what is allowed.
+Numbers are real numbers (``int``, ``float`` or NumPy's), never strings, ``None`` or ``bool``
+(``float("240")`` and ``True == 1`` would let a typo through); sequences are lists or tuples
+(or arrays), never strings or mappings.
+"""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Collection, Mapping
-from typing import Any
+import numbers
+from collections.abc import Callable, Collection, Mapping, Sequence
+from typing import Any, TypeVar
+
+import numpy as np
 
 __all__ = [
+    "boolean",
     "check_keys",
     "check_non_negative_fields",
+    "choice",
     "finite_number",
     "finite_triple",
+    "integer",
+    "is_real",
+    "number_in",
     "positive_number",
+    "sequence_of",
 ]
+
+T = TypeVar("T")
+
+
+def is_real(value: object) -> bool:
+    """Whether ``value`` is a real number: not a string, not ``None``, not a ``bool``."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def _real(name: str, value: object, allowed: str) -> float:
+    if not is_real(value):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return float(value)  # type: ignore[arg-type]
 
 
 def finite_number(name: str, value: object) -> float:
     """``value`` as a finite float."""
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    v = _real(name, value, "a finite number")
     if not math.isfinite(v):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return v
@@ -28,23 +53,74 @@ def finite_number(name: str, value: object) -> float:
 
 def positive_number(name: str, value: object) -> float:
     """``value`` as a finite float above zero."""
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
+    v = _real(name, value, "a positive number")
     if not (math.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be a positive number, got {value!r}")
     return v
 
 
+def number_in(
+    name: str, value: object, lo: float, hi: float, unit: str = "", *, open_lo: bool = False
+) -> float:
+    """``value`` as a float in ``[lo, hi]`` (``(lo, hi]`` with ``open_lo``)."""
+    left = "(" if open_lo else "["
+    allowed = f"a number in {left}{lo:g}, {hi:g}]{' ' + unit if unit else ''}"
+    v = _real(name, value, allowed)
+    if not (math.isfinite(v) and (v > lo if open_lo else v >= lo) and v <= hi):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return v
+
+
+def integer(name: str, value: object, lo: int | None = None, hi: int | None = None) -> int:
+    """``value`` as an int in ``[lo, hi]`` (either bound may be open-ended)."""
+    if lo is not None and hi is not None:
+        allowed = f"an int in [{lo}, {hi}]"
+    elif lo is not None:
+        allowed = "a positive int" if lo == 1 else f"an int >= {lo}"
+    else:
+        allowed = "an int"
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    v = int(value)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return v
+
+
+def boolean(name: str, value: object) -> bool:
+    """``value`` as a bool: ``True`` or ``False`` only (a string such as ``"no"`` is refused)."""
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def choice(name: str, value: object, choices: Collection[str]) -> str:
+    """``value`` as one of the named ``choices``."""
+    if not (isinstance(value, str) and value in choices):
+        raise ValueError(f"{name} must be one of {sorted(choices)}, got {value!r}")
+    return value
+
+
+def sequence_of(
+    name: str, value: object, item: Callable[[str, object], T], what: str = "items"
+) -> list[T]:
+    """``value`` as a list, each element checked by ``item(f"{name}[i]", element)``."""
+    if isinstance(value, str | bytes | Mapping) or not isinstance(value, Sequence | np.ndarray):
+        raise ValueError(f"{name} must be a list of {what}, got {value!r}")
+    return [item(f"{name}[{i}]", v) for i, v in enumerate(value)]
+
+
 def finite_triple(name: str, value: object) -> tuple[float, float, float]:
     """``value`` as three finite floats (plain Python: cheap enough for per-call checks)."""
-    try:
-        items: list[Any] = list(value)  # type: ignore[call-overload]
-        x, y, z = items
-        triple = (float(x), float(y), float(z))
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}") from None
+    if isinstance(value, np.ndarray) and value.shape == (3,) and value.dtype.kind in "fiu":
+        triple = (float(value[0]), float(value[1]), float(value[2]))
+    else:
+        if isinstance(value, str | bytes | Mapping) or not isinstance(value, Sequence | np.ndarray):
+            raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}")
+        items = list(value)
+        if len(items) != 3 or not all(is_real(v) for v in items):
+            raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}")
+        triple = (float(items[0]), float(items[1]), float(items[2]))
     if not all(math.isfinite(v) for v in triple):
         raise ValueError(f"{name} must be finite, got {triple}")
     return triple
@@ -54,7 +130,7 @@ def check_non_negative_fields(obj: object, names: Collection[str]) -> None:
     """Every named attribute of ``obj`` is a finite number >= 0."""
     for name in names:
         v = getattr(obj, name)
-        if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+        if not (is_real(v) and math.isfinite(v) and v >= 0):
             raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
 
 
