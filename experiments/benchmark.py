@@ -37,6 +37,11 @@ Sections (``python -m experiments.benchmark SECTION``):
     Wall time of a 32-episode evaluation sweep (``experiments.sweep``) with one and two local
     workers, and the speed-up; see ``experiments.bench_env``.
 
+``soak``
+    Thousands of env cycles (make, reset, random and extreme actions, close) over every env,
+    counting non-finite observations, observations outside their space and exceptions, and
+    the memory growth; see ``experiments.bench_soak``.
+
 Options: ``--json PATH`` also writes the figures as JSON (medians at the top level, the spread
 under ``details``, the machine under ``machine``); ``--repeats N``; ``--vehicle NAME``.
 
@@ -63,6 +68,7 @@ import numpy as np
 from experiments.bench_common import MIN_REPEATS, Metric, no_gc, time_call
 from experiments.bench_env import bench_env, bench_sweep, bench_vector
 from experiments.bench_perception import bench_mapping, bench_sensor
+from experiments.bench_soak import bench_soak
 from uav_nav_env.control.lee import LeeController
 from uav_nav_env.flight import FlightSim
 from uav_nav_env.state import Setpoint
@@ -197,6 +203,7 @@ SECTIONS: dict[str, Callable[[argparse.Namespace], list[Metric]]] = {
     "env": lambda args: bench_env(args.repeats),
     "vector": lambda args: bench_vector(args.repeats),
     "sweep": lambda args: bench_sweep(args.repeats),
+    "soak": lambda args: bench_soak(args.repeats),
 }
 """Benchmark sections by name; each takes the parsed arguments and returns its metrics."""
 
