@@ -24,6 +24,7 @@ __all__ = [
     "finite_triple",
     "integer",
     "is_real",
+    "non_negative_number",
     "number_in",
     "positive_number",
     "sequence_of",
@@ -147,3 +148,11 @@ def check_keys(
     if missing:
         raise ValueError(f"{what} is missing {sorted(missing)}")
     return data
+
+
+def non_negative_number(name: str, value: object) -> float:
+    """``value`` as a finite float >= 0."""
+    v = _real(name, value, "a finite number >= 0")
+    if not (math.isfinite(v) and v >= 0):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return v
