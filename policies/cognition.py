@@ -15,7 +15,14 @@ import numpy as np
 from gymnasium import spaces
 
 from policies.dynamic_avoidance import DynamicAvoidance
-from policies.observation import batch_size, decode, select
+from policies.observation import (
+    STATE_SIZE,
+    TARGET_SIZE,
+    ZONE_FIELDS,
+    check_observation,
+    decode,
+    select,
+)
 from policies.space_awareness import SpaceAwareness, SpaceAwarenessMemory
 from policies.static_avoidance import MapWindow, StaticAvoidance, StaticAvoidanceMemory
 from policies.waypoints import axis_step, straight_step
@@ -71,6 +78,27 @@ def _window_shape(value: object) -> tuple[int, int, int]:
         raise ValueError(f"window_shape must be 3 positive odd ints (nx, ny, nz), got {value!r}")
     nx, ny, nz = (int(n) for n in shape)  # type: ignore[call-overload]
     return (nx, ny, nz)
+
+
+def _block_sizes(blocks: Mapping[str, spaces.Space[Any]]) -> dict[str, tuple[int, str]]:
+    """The sizes of the blocks every policy reads, from the observation space."""
+    sizes = {}
+    for key, expected, what in (
+        ("state", STATE_SIZE, "13 (position, velocity, quaternion, angular velocity)"),
+        ("target", TARGET_SIZE, "3 (the target's x, y, z offset)"),
+        ("zones", None, "zones x 5"),
+    ):
+        shape = blocks[key].shape
+        size = None if shape is None else int(np.prod(shape))
+        if size is None or (size != expected if expected else size % ZONE_FIELDS != 0):
+            allowed = f"{expected} values" if expected else f"a multiple of {ZONE_FIELDS} values"
+            raise ValueError(
+                f"the observation space's {key!r} must hold {allowed}, got shape {shape}"
+            )
+        if expected is None:
+            what = f"{size} ({size // ZONE_FIELDS} zones x {ZONE_FIELDS})"
+        sizes[key] = (size, what)
+    return sizes
 
 
 class CognitionPolicy:
@@ -150,6 +178,7 @@ class CognitionPolicy:
                 f"CognitionPolicy needs a Box action space of shape (3,), got {action_space}"
             )
         blocks = observation_space.spaces
+        sizes = _block_sizes(blocks)
         _require_configuration(
             max_offset=max_offset,
             static_avoidance=static_avoidance if "local_map" in blocks else False,
@@ -199,6 +228,17 @@ class CognitionPolicy:
                     f"obstacles of size {size} does not hold {self.obstacle_shape} tracks of 4; "
                     "pass the env's max_obstacles and obstacle_history (for_env does)"
                 )
+        if self.static_avoidance is not None:
+            nx, ny, nz = self.window_shape
+            sizes["local_map"] = (nx * ny * nz, f"{nx * ny * nz} (the {nx} x {ny} x {nz} window)")
+        if self.obstacle_shape != (0, 0):
+            m, h = self.obstacle_shape
+            sizes["obstacles"] = (
+                m * h * 4,
+                f"{m} x {h} x 4 = {m * h * 4} (max_obstacles x obstacle_history x 4)",
+            )
+        self._sizes = sizes
+        """Each observation key the policy reads: its values per env and what they are."""
         self._seed = seed
         self._rngs: list[np.random.Generator] = []
         self._memories: list[SpaceAwarenessMemory] = []
@@ -253,10 +293,20 @@ class CognitionPolicy:
             self._memories[i] = SpaceAwarenessMemory()
 
     def act(self, obs: Mapping[str, np.ndarray], i: int = 0) -> np.ndarray:
-        """The action for one env's observation."""
+        """The action for one env's observation (``i``: the env's index, for its memory)."""
+        if check_observation(obs, self._sizes) is not None:
+            raise ValueError(
+                "act takes one env's observation, got a batch (obs['state'] has shape "
+                f"{np.shape(obs['state'])}); use predict for a vector env's batch"
+            )
+        if not (isinstance(i, int | np.integer) and not isinstance(i, bool) and i >= 0):
+            raise ValueError(f"i must be an env index (an int >= 0), got {i!r}")
+        return self._act(obs, int(i))
+
+    def _act(self, obs: Mapping[str, np.ndarray], i: int) -> np.ndarray:
         if i >= len(self._memories):
             self._reset_env(i)
-        seen = decode(obs)
+        seen = decode(obs, check=False)
         goal = self.space_awareness.goal(
             seen.position, seen.target, seen.zones, self._memories[i], self._rngs[i]
         )
@@ -269,15 +319,9 @@ class CognitionPolicy:
             segment_rect_crossing(p, q, b.inflate(-self.space_awareness.tolerance)) for b in boxes
         ):
             offset = straight_step(seen.position, goal, self.step)
-        if self.dynamic_avoidance is not None and "obstacles" in obs:
-            flat = np.asarray(obs["obstacles"], dtype=np.float64).reshape(-1)
+        if self.dynamic_avoidance is not None and self.obstacle_shape != (0, 0):
             m, h = self.obstacle_shape
-            if flat.size != m * h * 4:
-                raise ValueError(
-                    f"obs['obstacles'] has {flat.size} values, expected {m} x {h} x 4; pass the "
-                    "env's max_obstacles and obstacle_history"
-                )
-            tracks = flat.reshape(m, h, 4)
+            tracks = np.asarray(obs["obstacles"], dtype=np.float64).reshape(m, h, 4)
             offset = self.dynamic_avoidance.choose(
                 tracks, offset, self.step, seen.target - seen.position
             )
@@ -303,8 +347,13 @@ class CognitionPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """SB3's predictor interface: actions for one observation or a batch."""
-        n = batch_size(observation)
+        """SB3's predictor interface: actions for one observation or a batch.
+
+        Raises:
+            ValueError: If a block the policy reads is missing, not numbers, of the wrong
+                size, not finite, or batched for another number of envs than the rest.
+        """
+        n = check_observation(observation, self._sizes)
         count = 1 if n is None else n
         starts = (
             np.ones(count, dtype=bool)
@@ -317,5 +366,5 @@ class CognitionPolicy:
             if i >= len(self._memories) or (episode_start is not None and starts[i]):
                 self._reset_env(i)
         if n is None:
-            return self.act(observation, 0), state
-        return np.stack([self.act(select(observation, i), i) for i in range(n)]), state
+            return self._act(observation, 0), state
+        return np.stack([self._act(select(observation, i), i) for i in range(n)]), state

@@ -1,0 +1,119 @@
+"""Bad input at the public API beside the envs: the policy, clouds and maps, configs, commands.
+
+Each row passes one bad (or borderline) value and states the error it must give, naming the
+argument, the value and what is allowed; rows with ``error=None`` are legitimate borderline
+values that must work. The harness is ``tests/bad_input.py``.
+"""
+
+from __future__ import annotations
+
+import pytest
+from bad_input import Bad, check
+
+# A policy and a real observation of the static-obstacle env (it reads every block:
+# state, target, zones, the map window and the obstacle tracks).
+POLICY = (
+    "env = gym.make('UavStaticObstacles-v0')\n"
+    "obs, _ = env.reset(seed=0)\n"
+    "policy = CognitionPolicy.for_env(env, seed=0)\n"
+    "env.close()\n"
+    "batch = {k: np.stack([v, v]) for k, v in obs.items()}\n"
+)
+
+POLICY_ROWS = [
+    Bad("predict-empty-dict", POLICY + "policy.predict({})",
+        r"observation lacks 'state'; the policy reads \['local_map', 'obstacles', 'state', "
+        r"'target', 'zones'\], got keys \[\]"),
+    Bad("predict-without-state", POLICY + "del obs['state']\npolicy.predict(obs)",
+        r"lacks 'state'.*got keys \['local_map', 'obstacles', 'target', 'zones'\]"),
+    Bad("predict-without-local-map", POLICY + "del obs['local_map']\npolicy.predict(obs)",
+        r"lacks 'local_map'; the policy reads"),
+    Bad("predict-without-obstacles", POLICY + "del obs['obstacles']\npolicy.predict(obs)",
+        r"lacks 'obstacles'; the policy reads"),
+    Bad("predict-zones-of-7", POLICY + "policy.predict(dict(obs, zones=np.zeros(7)))",
+        r"obs\['zones'\] has 7 values, expected 20 \(4 zones x 5\).*got shape \(7,\)"),
+    Bad("predict-batched-zones-of-7",
+        POLICY + "policy.predict(dict(batch, zones=np.zeros((2, 7))))",
+        r"obs\['zones'\] has 7 values per env, expected 20 \(4 zones x 5\)"),
+    Bad("predict-state-of-12", POLICY + "policy.predict(dict(obs, state=obs['state'][:12]))",
+        r"obs\['state'\] has 12 values, expected 13 \(position, velocity"),
+    Bad("predict-target-of-2", POLICY + "policy.predict(dict(obs, target=np.zeros(2)))",
+        r"obs\['target'\] has 2 values, expected 3"),
+    Bad("predict-local-map-short",
+        POLICY + "policy.predict(dict(obs, local_map=np.zeros(4851)))",
+        r"obs\['local_map'\] has 4851 values, expected 9261 \(the 21 x 21 x 21 window\)"),
+    Bad("predict-obstacles-short", POLICY + "policy.predict(dict(obs, obstacles=np.zeros(20)))",
+        r"obs\['obstacles'\] has 20 values, expected 2 x 51 x 4 = 408"),
+    Bad("predict-state-3d", POLICY + "policy.predict(dict(obs, state=np.zeros((1, 2, 13))))",
+        r"obs\['state'\].*as shape \(k,\) for one env or \(n, k\) for n envs; got shape "
+        r"\(1, 2, 13\)"),
+    Bad("predict-nan-target",
+        POLICY + "policy.predict(dict(obs, target=np.array([np.nan, 0, 0], np.float32)))",
+        r"obs\['target'\] must be finite, got nan at index \[0\]"),
+    Bad("predict-inf-zone",
+        POLICY + "z = obs['zones'].copy(); z[3] = np.inf\npolicy.predict(dict(obs, zones=z))",
+        r"obs\['zones'\] must be finite, got inf at index \[3\]"),
+    Bad("predict-nan-state", POLICY + "s = obs['state'].copy(); s[5] = np.nan\n"
+        "policy.predict(dict(obs, state=s))", r"obs\['state'\] must be finite.*index \[5\]"),
+    Bad("predict-nan-in-local-map-of-a-batch",
+        POLICY + "m = batch['local_map'].copy(); m[1, 7] = np.nan\n"
+        "policy.predict(dict(batch, local_map=m))",
+        r"obs\['local_map'\] must be finite, got nan at index \[1, 7\]"),
+    Bad("predict-nan-obstacles", POLICY + "o = obs['obstacles'].copy(); o[0] = np.nan\n"
+        "policy.predict(dict(obs, obstacles=o))", r"obs\['obstacles'\] must be finite"),
+    Bad("predict-target-of-strings",
+        POLICY + "policy.predict(dict(obs, target=['a', 'b', 'c']))",
+        r"obs\['target'\] must hold numbers \(an int or float array\), got <U1"),
+    Bad("predict-target-none", POLICY + "policy.predict(dict(obs, target=None))",
+        r"obs\['target'\] must hold numbers.*got object"),
+    Bad("predict-a-bare-array", POLICY + "policy.predict(obs['state'])",
+        r"observation must be a dict of arrays with keys \['local_map', .*\], got ndarray"),
+    Bad("predict-batch-sizes-disagree",
+        POLICY + "policy.predict(dict(batch, target=np.zeros((3, 3))))",
+        r"disagree on the number of envs: obs\['state'\] is for a batch of 2 and "
+        r"obs\['target'\] for a batch of 3"),
+    Bad("predict-batch-with-one-unbatched-block",
+        POLICY + "policy.predict(dict(batch, zones=obs['zones']))",
+        r"obs\['state'\] is for a batch of 2 and obs\['zones'\] for one env \(unbatched\)"),
+    Bad("predict-batch-of-none",
+        POLICY + "policy.predict({k: v[:0] for k, v in batch.items()})",
+        r"batch of 0 envs .*pass at least one"),
+    Bad("predict-episode-start-too-long",
+        POLICY + "policy.predict(obs, episode_start=np.array([True, False]))",
+        r"episode_start has 2 entries for 1 envs"),
+    Bad("act-given-a-batch", POLICY + "policy.act(batch)",
+        r"act takes one env's observation, got a batch.*use predict"),
+    Bad("act-nan-target",
+        POLICY + "policy.act(dict(obs, target=np.array([0, np.nan, 0])))",
+        r"obs\['target'\] must be finite"),
+    Bad("act-negative-env-index", POLICY + "policy.act(obs, -1)",
+        r"i must be an env index \(an int >= 0\), got -1"),
+    Bad("decode-zones-of-7",
+        "from policies.observation import decode\n"
+        "decode({'state': np.zeros(13), 'target': np.zeros(3), 'zones': np.zeros(7)})",
+        r"obs\['zones'\] has 7 values, expected a multiple of 5"),
+    Bad("decode-without-target",
+        "from policies.observation import decode\n"
+        "decode({'state': np.zeros(13), 'zones': np.zeros(5)})",
+        r"lacks 'target'"),
+    Bad("a-batch-of-one-env-is-a-batch",
+        POLICY + "actions, _ = policy.predict({k: v[None] for k, v in obs.items()})\n"
+        "single, _ = CognitionPolicy.for_env(env, seed=0).predict(obs)\n"
+        "assert actions.shape == (1, 3) and np.array_equal(actions[0], single)",
+        error=None),
+    Bad("float64-observations-and-extra-keys-are-fine",
+        POLICY + "a, _ = policy.predict({k: v.astype(np.float64) for k, v in obs.items()})\n"
+        "b, _ = CognitionPolicy.for_env(env, seed=0).predict(dict(obs, extra=np.zeros(1)))\n"
+        "assert np.array_equal(a, b) and a.dtype == np.float32",
+        error=None),
+    Bad("a-batch-of-equal-observations-gives-equal-actions",
+        POLICY + "a, _ = policy.predict(batch)\nassert a.shape == (2, 3) and (a[0] == a[1]).all()",
+        error=None),
+]  # fmt: skip
+
+ROWS = POLICY_ROWS
+
+
+@pytest.mark.parametrize("row", [row.param() for row in ROWS])
+def test_bad_api_input(row):
+    check(row)
