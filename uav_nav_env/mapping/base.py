@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import abc
 import math
+import numbers
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from uav_nav_env._validate import finite_triple
+from uav_nav_env._validate import finite_triple, integer, is_real
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.mapping.model import Label, SensorModel
 from uav_nav_env.sensors.pointcloud import PointCloud
@@ -88,10 +89,12 @@ def _too_many_cells(size: Sequence[float], resolution: float, cells: float) -> s
 
 def check_resolution(resolution: float) -> float:
     """A validated leaf size, m."""
-    try:
-        res = float(resolution)
-    except (TypeError, ValueError):
-        raise ValueError(f"resolution must be a number of metres, got {resolution!r}") from None
+    if not is_real(resolution):
+        raise ValueError(
+            f"resolution must be a number of metres in [{MIN_RESOLUTION}, {MAX_RESOLUTION}], "
+            f"got {resolution!r}"
+        )
+    res = float(resolution)
     if not (math.isfinite(res) and MIN_RESOLUTION <= res <= MAX_RESOLUTION):
         raise ValueError(
             f"resolution must lie in [{MIN_RESOLUTION}, {MAX_RESOLUTION}] m, got {resolution!r}"
@@ -110,17 +113,29 @@ def check_bounds(bounds: AABB | Sequence[Sequence[float]]) -> AABB:
     try:
         return AABB(tuple(lo), tuple(hi))  # type: ignore[arg-type]
     except ValueError as err:
-        raise ValueError(f"empty or malformed arena: {err}") from None
+        raise ValueError(
+            f"bounds must be (lo, hi), 3 finite numbers each (m), lo < hi on every axis: {err}"
+        ) from None
 
 
 def as_points(
     points: np.ndarray | Sequence[Sequence[float]] | Sequence[float], name: str = "points"
 ) -> np.ndarray:
     """An (N, 3) float64 array, or a ``ValueError`` naming what is wrong."""
-    try:
-        arr = np.asarray(points, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be numeric, got {type(points).__name__}") from None
+    if isinstance(points, np.ndarray) and points.dtype == np.float64:
+        arr = points
+    else:
+        try:
+            raw = np.asarray(points)
+        except (TypeError, ValueError):  # ragged nesting
+            raise ValueError(
+                f"{name} must be an (N, 3) array of numbers, got {points!r:.120}"
+            ) from None
+        if raw.dtype.kind not in "fiu":
+            raise ValueError(
+                f"{name} must be an (N, 3) array of numbers, got {raw.dtype} values {points!r:.120}"
+            )
+        arr = raw.astype(np.float64, copy=False)
     if arr.ndim == 1 and arr.shape[0] == 3:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 3:
@@ -129,13 +144,26 @@ def as_points(
 
 
 def check_window_shape(shape: Sequence[int]) -> tuple[int, int, int]:
-    """A validated window shape of three positive ints."""
-    try:
+    """A validated window shape of three positive ints, at most ``MAX_CELLS`` cells in all."""
+    if type(shape) is tuple and len(shape) == 3 and all(type(v) is int for v in shape):
+        s: tuple[int, ...] = shape  # the env's own shape, every step: no more checks than this
+    elif (
+        isinstance(shape, Sequence | np.ndarray)
+        and not isinstance(shape, str | bytes)
+        and all(
+            isinstance(v, numbers.Integral) and not isinstance(v, bool | np.bool_) for v in shape
+        )
+    ):
         s = tuple(int(v) for v in shape)
-    except (TypeError, ValueError):
-        raise ValueError(f"window shape must be 3 positive ints, got {shape!r}") from None
-    if len(s) != 3 or min(s) < 1 or any(int(v) != v for v in shape):
-        raise ValueError(f"window shape must be 3 positive ints, got {shape!r}")
+    else:
+        raise ValueError(f"window shape must be 3 positive ints (nx, ny, nz), got {shape!r}")
+    if len(s) != 3 or min(s) < 1:
+        raise ValueError(f"window shape must be 3 positive ints (nx, ny, nz), got {shape!r}")
+    if s[0] * s[1] * s[2] > MAX_CELLS:
+        raise ValueError(
+            f"window shape {s} holds {s[0] * s[1] * s[2]:.3g} cells, more than the {MAX_CELLS} "
+            "a map may span"
+        )
     return (s[0], s[1], s[2])
 
 
@@ -329,9 +357,9 @@ class OccupancyMap(abc.ABC):
         return a, (max(a[0], b[0]), max(a[1], b[1]), max(a[2], b[2]))
 
     def _check_level(self, level: int) -> int:
-        if not (isinstance(level, int) and 0 <= level <= WINDOW_LEVELS):
-            raise ValueError(f"level must be an int in [0, {WINDOW_LEVELS}], got {level!r}")
-        return level
+        if type(level) is int and 0 <= level <= WINDOW_LEVELS:
+            return level
+        return integer("level", level, 0, WINDOW_LEVELS)
 
     def __repr__(self) -> str:
         return (

@@ -8,6 +8,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from uav_nav_env._validate import is_real
+
 __all__ = ["Label", "SensorModel", "logodds", "probability"]
 
 
@@ -65,7 +67,7 @@ class SensorModel:
         names = ("prob_hit", "prob_miss", "clamp_min", "clamp_max", "occupancy")
         for name in names:
             v = getattr(self, name)
-            if not (isinstance(v, int | float) and 0.0 < float(v) < 1.0):
+            if not (is_real(v) and 0.0 < float(v) < 1.0):
                 raise ValueError(f"{name} must be a probability in (0, 1), got {v!r}")
         if not self.prob_hit > 0.5 > self.prob_miss:
             raise ValueError(

@@ -16,6 +16,7 @@ import numpy as np
 
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.mapping.base import (
+    MAX_CELLS,
     BoxCounts,
     InsertStats,
     OccupancyMap,
@@ -162,12 +163,17 @@ class OctoMapMap(OccupancyMap):
     def classify_box(self, lo: Point, hi: Point) -> BoxCounts:
         """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
         a, b = self._box_index_range(lo, hi)
-        labels = self._index_labels(np.asarray(a), np.asarray(b))
-        return BoxCounts(
-            occupied=int(np.sum(labels == Label.OCCUPIED)),
-            unknown=int(np.sum(labels == Label.UNKNOWN)),
-            free=int(np.sum(labels == Label.FREE)),
-        )
+        total = (b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1)
+        # Only the part inside the mapped region is read: beyond it every cell is unknown,
+        # and a box reaching far out must not allocate a label per cell it spans.
+        inner_a = np.maximum(np.asarray(a), 0)
+        inner_b = np.minimum(np.asarray(b), np.asarray(self.shape) - 1)
+        if np.any(inner_a > inner_b):
+            return BoxCounts(occupied=0, unknown=total, free=0)
+        labels = self._index_labels(inner_a, inner_b)
+        occupied = int(np.sum(labels == Label.OCCUPIED))
+        free = int(np.sum(labels == Label.FREE))
+        return BoxCounts(occupied=occupied, unknown=total - occupied - free, free=free)
 
     def window(
         self, center: Point, shape: Sequence[int] = (21, 21, 11), level: int = 0
@@ -175,6 +181,13 @@ class OctoMapMap(OccupancyMap):
         """A world-axis-aligned int8 block of labels around a point (see ``OccupancyMap``)."""
         s = np.asarray(check_window_shape(shape), dtype=np.int64)
         lev = self._check_level(level)
+        n_leaves = int(np.prod(s)) << (3 * lev)
+        if n_leaves > MAX_CELLS:
+            raise ValueError(
+                f"window shape {tuple(s.tolist())} at level {lev} spans {n_leaves:.3g} leaf cells, "
+                f"more than the {MAX_CELLS} the octomap backend reads one by one; use a "
+                "smaller window or the octree backend"
+            )
         c = as_points(center, "center")[0]
         if not np.all(np.isfinite(c)):
             raise ValueError(f"center must be finite, got {tuple(c.tolist())}")

@@ -8,12 +8,33 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uav_nav_env._validate import is_real
+
 __all__ = ["PointCloud"]
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
     a.setflags(write=False)
     return a
+
+
+def _numbers(name: str, value: object, allowed: str) -> np.ndarray:
+    """``value`` as a float64 array of real numbers (never strings, bools or ragged lists)."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):  # ragged nesting
+        raise ValueError(f"{name} must be {allowed}, got {value!r:.120}") from None
+    if arr.dtype.kind not in "fiu":
+        raise ValueError(f"{name} must be {allowed}, got {arr.dtype} values {value!r:.120}")
+    return np.array(arr, dtype=np.float64)
+
+
+def check_max_range(value: object) -> float:
+    """A ray's maximum range: a positive number of metres, ``inf`` for none."""
+    if not (is_real(value) and float(value) > 0):  # type: ignore[arg-type]
+        raise ValueError(f"max_range must be a positive number of metres (inf for none), got "
+                         f"{value!r}")  # fmt: skip
+    return float(value)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,7 +59,7 @@ class PointCloud:
     >>> PointCloud.from_points((0, 0, 1), [1.0, 2.0])
     Traceback (most recent call last):
     ...
-    ValueError: points must be an (N, 3) array, got shape (2,)
+    ValueError: points must be an (N, 3) array of numbers, m, got shape (2,)
     """
 
     origin: np.ndarray
@@ -47,24 +68,21 @@ class PointCloud:
     max_range: float = math.inf
 
     def __post_init__(self) -> None:
-        try:
-            origin = np.array(self.origin, dtype=np.float64)
-            points = np.array(self.points, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError("origin and points must be numeric arrays") from None
+        origin = _numbers("origin", self.origin, "3 finite numbers (x, y, z), m")
         if origin.shape != (3,) or not np.all(np.isfinite(origin)):
-            raise ValueError(f"origin must be 3 finite numbers, got {self.origin!r}")
+            raise ValueError(f"origin must be 3 finite numbers (x, y, z), m, got {self.origin!r}")
+        points = _numbers("points", self.points, "an (N, 3) array of numbers, m")
         if points.ndim != 2 or points.shape[1] != 3:
-            raise ValueError(f"points must be an (N, 3) array, got shape {points.shape}")
+            raise ValueError(
+                f"points must be an (N, 3) array of numbers, m, got shape {points.shape}"
+            )
         hit = np.array(self.hit)
         if hit.dtype != np.bool_ or hit.shape != (points.shape[0],):
             raise ValueError(
                 f"hit must be a bool array of shape ({points.shape[0]},), "
                 f"got {hit.dtype} {hit.shape}"
             )
-        max_range = float(self.max_range)
-        if not max_range > 0:
-            raise ValueError(f"max_range must be positive (inf for none), got {self.max_range!r}")
+        max_range = check_max_range(self.max_range)
         object.__setattr__(self, "origin", _readonly(origin))
         object.__setattr__(self, "points", _readonly(np.ascontiguousarray(points)))
         object.__setattr__(self, "hit", _readonly(hit))
@@ -76,9 +94,13 @@ class PointCloud:
         max_range: float = math.inf,
     ) -> PointCloud:  # fmt: skip
         """A scan whose every point is a hit (as OctoMap's ``insertPointCloud`` takes it)."""
-        pts = np.asarray(points, dtype=np.float64) if not isinstance(points, np.ndarray) else points
+        pts = (
+            points
+            if isinstance(points, np.ndarray)
+            else _numbers("points", points, "an (N, 3) array of numbers, m")
+        )
         n = pts.shape[0] if pts.ndim >= 1 else 0
-        return cls(np.asarray(origin, dtype=np.float64), pts, np.ones(n, dtype=bool), max_range)
+        return cls(origin, pts, np.ones(n, dtype=bool), max_range)  # type: ignore[arg-type]
 
     @classmethod
     def trusted(
