@@ -27,6 +27,7 @@ __all__ = [
     "non_negative_number",
     "number_in",
     "positive_number",
+    "scalar",
     "sequence_of",
 ]
 
@@ -156,3 +157,14 @@ def non_negative_number(name: str, value: object) -> float:
     if not (math.isfinite(v) and v >= 0):
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     return v
+
+
+def scalar(value: T) -> T:
+    """A 0-d NumPy array of numbers as its scalar (``np.array(2.0)`` is 2.0); others as given.
+
+    The number checks take NumPy scalars; this lets a 0-d array (what ``np.asarray(2.0)``
+    gives) through to them too. Bool and other arrays pass unchanged, for the check to refuse.
+    """
+    if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "fiu":
+        return value[()]  # type: ignore[return-value]
+    return value
