@@ -17,6 +17,7 @@ from typing import NoReturn
 import numpy as np
 import pybullet as pb
 
+from uav_nav_env._validate import boolean, integer, number_in
 from uav_nav_env.vehicle.params import GRAVITY, VehicleParams
 
 __all__ = ["BodyKinematics", "Contact", "SimConfig", "SimWorld"]
@@ -24,16 +25,28 @@ __all__ = ["BodyKinematics", "Contact", "SimConfig", "SimWorld"]
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
+PHYSICS_HZ = (10.0, 10000.0)
+"""Allowed physics rates, Hz: slower is unstable for a multirotor, faster only costs time."""
+MAX_GRAVITY = 1000.0
+"""Largest gravitational acceleration accepted, m/s^2 (100 g)."""
+MAX_SOLVER_ITERATIONS = 10000
+"""Most Bullet solver iterations per step accepted."""
+
 
 @dataclass(frozen=True)
 class SimConfig:
     """Settings of the physics world.
 
     Attributes:
-        physics_hz: Physics steps per simulated second, Hz.
-        gravity: Gravitational acceleration (acting along -z), m/s^2.
-        ground: Whether a ground plane at z = 0 exists.
-        solver_iterations: Bullet constraint solver iterations per step.
+        physics_hz: Physics steps per simulated second, Hz, in [10, 10000].
+        gravity: Gravitational acceleration (acting along -z), m/s^2, in [0, 1000].
+        ground: Whether a ground plane at z = 0 exists (``True`` or ``False``).
+        solver_iterations: Bullet constraint solver iterations per step, an int in
+            [1, 10000].
+
+    Raises:
+        ValueError: A value of the wrong kind (a string, ``None``, a ``bool`` for a number)
+            or outside its range, naming it and what is allowed.
     """
 
     physics_hz: float = 240.0
@@ -42,14 +55,16 @@ class SimConfig:
     solver_iterations: int = 50
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.physics_hz) and 10.0 <= self.physics_hz <= 10000.0):
-            raise ValueError(f"physics_hz must lie in [10, 10000] Hz, got {self.physics_hz!r}")
-        if not (math.isfinite(self.gravity) and self.gravity >= 0):
-            raise ValueError(f"gravity must be a non-negative m/s^2, got {self.gravity!r}")
-        if not (isinstance(self.solver_iterations, int) and self.solver_iterations > 0):
-            raise ValueError(
-                f"solver_iterations must be a positive int, got {self.solver_iterations!r}"
-            )
+        checked = {
+            "physics_hz": number_in("physics_hz", self.physics_hz, *PHYSICS_HZ, "Hz"),
+            "gravity": number_in("gravity", self.gravity, 0.0, MAX_GRAVITY, "m/s^2"),
+            "ground": boolean("ground", self.ground),
+            "solver_iterations": integer(
+                "solver_iterations", self.solver_iterations, 1, MAX_SOLVER_ITERATIONS
+            ),
+        }
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
 
     @property
     def dt(self) -> float:
