@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uav_nav_env._validate import is_real
 from uav_nav_env.geometry.rotations import rotate_to_body_kernel
 from uav_nav_env.sim.world import BodyKinematics
 from uav_nav_env.state import VehicleState
@@ -41,8 +42,12 @@ class OdometryNoise:
     def __post_init__(self) -> None:
         for name in ("position", "velocity", "attitude", "body_rates"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"noise {name} must be a non-negative std, got {value!r}")
+            # A NumPy scalar is a number too; strings, None and bools are not.
+            if not (is_real(value) and math.isfinite(value) and value >= 0):
+                raise ValueError(
+                    f"noise {name} must be a non-negative std (a finite number >= 0), got {value!r}"
+                )
+            object.__setattr__(self, name, float(value))
 
     @property
     def is_zero(self) -> bool:
@@ -54,13 +59,22 @@ class Odometry:
     """Turns ground-truth kinematics into what the on-board estimator reports.
 
     Args:
-        noise: Noise levels; ``None`` (the default) is the paper's ideal odometry.
+        noise: Noise levels, an ``OdometryNoise``; ``None`` (the default) is the paper's
+            ideal odometry.
         rng: Generator the noise is drawn from; required when there is noise.
+
+    Raises:
+        ValueError: ``noise`` is not an ``OdometryNoise`` or ``None``, ``rng`` is not a
+            generator or ``None``, or there is noise and no generator.
     """
 
     def __init__(
         self, noise: OdometryNoise | None = None, rng: np.random.Generator | None = None
     ) -> None:
+        if noise is not None and not isinstance(noise, OdometryNoise):
+            raise ValueError(f"noise must be an OdometryNoise or None, got {noise!r}")
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a np.random.Generator or None, got {rng!r}")
         self.noise = noise if noise is not None else OdometryNoise()
         if not self.noise.is_zero and rng is None:
             raise ValueError("noisy odometry needs rng=np.random.Generator so runs can be replayed")

@@ -118,9 +118,17 @@ class SensorRig:
     """
 
     def __init__(self, cameras: str | Sequence[DepthCameraConfig] = "front") -> None:
-        configs = rig_configs(cameras) if isinstance(cameras, str) else tuple(cameras)
+        if isinstance(cameras, str):
+            configs = rig_configs(cameras)
+        elif isinstance(cameras, Sequence) and not isinstance(cameras, bytes):
+            configs = tuple(cameras)  # type: ignore[arg-type]  # str is handled above
+        else:
+            configs = ()
         if not configs or not all(isinstance(c, DepthCameraConfig) for c in configs):
-            raise ValueError(f"a rig needs at least one DepthCameraConfig, got {cameras!r}")
+            raise ValueError(
+                f"a rig is a preset name ({sorted(RIG_PRESETS)}) or a list of at least one "
+                f"DepthCameraConfig, got {cameras!r}"
+            )
         self.cameras = tuple(DepthCamera(c) for c in configs)
 
     @property
