@@ -15,18 +15,24 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env._validate import check_keys, finite_number, finite_triple
+from uav_nav_env._validate import check_keys, finite_number, finite_triple, sequence_of
 from uav_nav_env.geometry.aabb import AABB
 
 __all__ = [
     "TABLE_I",
     "RestrictedAreaScenario",
     "Zone",
+    "as_zone",
     "random_restricted_area",
+    "smallest_random_arena",
 ]
 
 SAFETY_MARGIN = 2.0
 """The paper's extension of each zone's bounding box per axis, m."""
+RANDOM_DISTANCE = (15.0, 40.0)
+"""Range of a random layout's horizontal start-to-target distance, m."""
+RANDOM_HEIGHT = (1.0, 4.0)
+"""Range of a random layout's target height, m."""
 
 
 @dataclass(frozen=True)
@@ -48,14 +54,8 @@ class Zone:
 
     @classmethod
     def of(cls, value: Zone | Sequence[float]) -> Zone:
-        """A zone from itself or from ``(xmin, xmax, ymin, ymax)``."""
-        if isinstance(value, Zone):
-            return value
-        try:
-            xmin, xmax, ymin, ymax = value
-        except (TypeError, ValueError):
-            raise ValueError(f"a zone is (xmin, xmax, ymin, ymax), got {value!r}") from None
-        return cls(xmin, xmax, ymin, ymax)
+        """A zone from itself or from ``(xmin, xmax, ymin, ymax)`` (see ``as_zone``)."""
+        return as_zone("zone", value)
 
     def as_tuple(self) -> tuple[float, float, float, float]:
         """``(xmin, xmax, ymin, ymax)``."""
@@ -78,6 +78,30 @@ class Zone:
         return -min(x - self.xmin, self.xmax - x, y - self.ymin, self.ymax - y)
 
 
+def as_zone(name: str, value: object) -> Zone:
+    """``value`` as a zone: a ``Zone``, or four finite numbers ``(xmin, xmax, ymin, ymax)``, m.
+
+    Errors name the value as ``name`` ("zones[1]", say) and what is allowed.
+    """
+    if isinstance(value, Zone):
+        return value
+    if (
+        isinstance(value, str | bytes | Mapping)
+        or not isinstance(value, Sequence | np.ndarray)
+        or len(value) != 4
+    ):
+        raise ValueError(f"{name} must be 4 numbers (xmin, xmax, ymin, ymax), m, got {value!r}")
+    xmin, xmax, ymin, ymax = (
+        finite_number(f"{name} {axis}", v)
+        for axis, v in zip(("xmin", "xmax", "ymin", "ymax"), value, strict=True)
+    )
+    if not xmin < xmax:
+        raise ValueError(f"{name} needs xmin < xmax, got xmin={xmin} xmax={xmax}")
+    if not ymin < ymax:
+        raise ValueError(f"{name} needs ymin < ymax, got ymin={ymin} ymax={ymax}")
+    return Zone(xmin, xmax, ymin, ymax)
+
+
 @dataclass(frozen=True)
 class RestrictedAreaScenario:
     """Start, target and the known restricted areas of one episode.
@@ -85,8 +109,14 @@ class RestrictedAreaScenario:
     Attributes:
         start: Where the vehicle stands (its feet), m; z = 0 is on the ground.
         target: Where it must go, m.
-        zones: The restricted areas.
+        zones: The restricted areas: ``Zone``s or ``(xmin, xmax, ymin, ymax)`` tuples.
         name: The paper's case number, or "random".
+
+    Raises:
+        ValueError: ``start`` or ``target`` is not three finite numbers or lies below the
+            ground or inside a zone, ``zones`` is not a list of zones, or ``name`` is not a
+            string. (How close to a zone the airframe may start or end depends on the vehicle,
+            so the env checks that.)
     """
 
     start: tuple[float, float, float]
@@ -96,7 +126,9 @@ class RestrictedAreaScenario:
 
     def __post_init__(self) -> None:
         start, target = finite_triple("start", self.start), finite_triple("target", self.target)
-        zones = tuple(Zone.of(z) for z in self.zones)
+        zones = tuple(sequence_of("zones", self.zones, as_zone, "zones (xmin, xmax, ymin, ymax)"))
+        if not isinstance(self.name, str):
+            raise ValueError(f"scenario name must be a string, got {self.name!r}")
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "target", target)
         object.__setattr__(self, "zones", zones)
@@ -135,12 +167,9 @@ class RestrictedAreaScenario:
     def from_dict(cls, data: Mapping[str, Any]) -> RestrictedAreaScenario:
         """Read a scenario written by ``to_dict``; unknown or missing keys raise ``ValueError``."""
         check_keys(data, {"name", "start", "target", "zones"}, {"start", "target", "zones"})
-        return cls(
-            tuple(data["start"]),
-            tuple(data["target"]),
-            tuple(Zone.of(z) for z in data["zones"]),
-            str(data.get("name", "custom")),
-        )
+        # The values are checked where they are used: a triple or a list of zones, never
+        # iterated blindly here.
+        return cls(data["start"], data["target"], data["zones"], data.get("name", "custom"))
 
 
 TABLE_I: dict[str, RestrictedAreaScenario] = {
@@ -185,13 +214,13 @@ def random_restricted_area(
         raise ValueError(f"max_zones must be a positive int, got {max_zones!r}")
     clearance = margin + 1.0
     for _ in range(1000):
-        distance = float(rng.uniform(15.0, 40.0))
+        distance = float(rng.uniform(*RANDOM_DISTANCE))
         heading = float(rng.uniform(-math.pi, math.pi))
         start = (0.0, 0.0, 0.0)
         target = (
             distance * math.cos(heading),
             distance * math.sin(heading),
-            float(rng.uniform(1.0, 4.0)),
+            float(rng.uniform(*RANDOM_HEIGHT)),
         )
         n_zones = int(rng.integers(1, max_zones + 1))
         zones: list[Zone] = []
@@ -222,6 +251,17 @@ def random_restricted_area(
         if any(_segment_hits_rect(*path, z) for z in zones):
             return RestrictedAreaScenario(start, target, tuple(zones), "random")
     raise RuntimeError("could not draw a feasible restricted-area layout")  # pragma: no cover
+
+
+def smallest_random_arena() -> AABB:
+    """The arena of the smallest layout ``random_restricted_area`` can draw, m.
+
+    The target at the shortest distance and lowest height, straight along an axis (any other
+    heading widens the footprint), with no zone beyond the start and target's margin. A map
+    that cannot hold this arena can hold no random layout.
+    """
+    target = (RANDOM_DISTANCE[0], 0.0, RANDOM_HEIGHT[0])
+    return RestrictedAreaScenario((0.0, 0.0, 0.0), target, ()).arena()
 
 
 def _overlap(a: Zone, b: Zone) -> bool:
