@@ -17,12 +17,29 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from uav_nav_env._validate import check_non_negative_fields, positive_number
+from uav_nav_env._validate import (
+    boolean,
+    check_keys,
+    choice,
+    finite_triple,
+    integer,
+    is_real,
+    non_negative_number,
+    number_in,
+    positive_number,
+    scalar,
+)
 from uav_nav_env.control import LeeController
 from uav_nav_env.flight import Multirotor
 from uav_nav_env.geometry import AABB, wrap_angle
 from uav_nav_env.mapping import OccupancyMap, make_map
-from uav_nav_env.mapping.base import WINDOW_LEVELS
+from uav_nav_env.mapping.base import (
+    BYTES_PER_CELL,
+    MAX_CELLS,
+    MAX_RESOLUTION,
+    MIN_RESOLUTION,
+    WINDOW_LEVELS,
+)
 from uav_nav_env.sensors import DepthCameraConfig, Odometry, OdometryNoise, SensorRig
 from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint, VehicleState
@@ -30,10 +47,17 @@ from uav_nav_env.vehicle import get_vehicle
 
 __all__ = [
     "ACTION_MODES",
+    "MAX_OBSTACLES",
+    "MAX_OBSTACLE_HISTORY",
+    "MAX_OFFSET",
+    "MAX_WINDOW_CELLS",
+    "MAX_ZONES",
+    "POSITION_BOUND",
     "YAW_MODES",
     "RewardWeights",
     "StepEvents",
     "UavNavEnv",
+    "map_cells",
     "named_or_custom",
 ]
 
@@ -52,6 +76,21 @@ CRASH_TILT = math.pi / 2
 """Tilt beyond which the vehicle counts as crashed, rad."""
 TAKEOFF_HEIGHT = 0.1
 """Height above its resting height at which the vehicle counts as airborne, m."""
+
+# Sizes: each sets the size of an observation block or of the map, so each has a bound that
+# keeps an env within memory (a typo such as max_zones=10**9 asked NumPy for 18.6 GiB).
+MAX_ZONES = 64
+"""Most restricted zones an observation holds (5 floats each)."""
+MAX_OBSTACLES = 16
+"""Most moving obstacles an observation tracks."""
+MAX_OBSTACLE_HISTORY = 1000
+"""Most timestamped positions kept per tracked obstacle (4 floats each)."""
+MAX_WINDOW_CELLS = 2**20
+"""Most cells of the ``local_map`` window (1 M float32, 4 MiB per observation)."""
+MAX_OFFSET = 100.0
+"""Largest waypoint offset per decision, m (larger than any arena's scale)."""
+MIN_DECISION_HZ = 0.1
+"""Slowest decision rate, Hz (one step of 10 s; slower ones are thousands of substeps)."""
 
 
 @dataclass(frozen=True)
@@ -78,10 +117,31 @@ class RewardWeights:
     smoothness: float = 0.01
 
     def __post_init__(self) -> None:
-        check_non_negative_fields(
-            self,
-            ("progress", "goal", "intrusion", "collision", "out_of_arena", "time", "smoothness"),
+        for name in _WEIGHT_NAMES:
+            value = non_negative_number(f"reward_weights {name}", getattr(self, name))
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def of(cls, value: object) -> RewardWeights:
+        """Weights from a ``RewardWeights``, a mapping of some of its fields, or ``None``.
+
+        A mapping (what a config file gives) is checked by name: an unknown name is refused,
+        a missing one keeps its default. ``None`` is the defaults.
+        """
+        if value is None:
+            return cls()
+        if isinstance(value, RewardWeights):
+            return value
+        if isinstance(value, Mapping):
+            check_keys(value, _WEIGHT_NAMES, (), "reward_weights")
+            return cls(**value)
+        raise ValueError(
+            f"reward_weights must be a RewardWeights, a mapping of its fields "
+            f"{list(_WEIGHT_NAMES)} or None, got {value!r}"
         )
+
+
+_WEIGHT_NAMES = ("progress", "goal", "intrusion", "collision", "out_of_arena", "time", "smoothness")
 
 
 @dataclass(frozen=True)
@@ -121,7 +181,7 @@ def named_or_custom(
     if case is not None:
         if any(v is not None for v in given.values()):
             raise ValueError(f"give either case or {names}, not both")
-        if case not in cases:
+        if not isinstance(case, str) or case not in cases:
             raise ValueError(f"unknown case {case!r}; {label} has {sorted(cases)}")
         return cases[case]
     if all(v is None for v in given.values()):
@@ -132,10 +192,18 @@ def named_or_custom(
     return build()
 
 
-def _check_choice(name: str, value: object, choices: Sequence[str]) -> str:
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
-    return str(value)
+def map_cells(arena: AABB, resolution: float) -> int:
+    """Leaf cells a map of ``arena`` at ``resolution`` spans, counted as the map counts them.
+
+    The mapped region is the arena grown outward to whole cells, its low corner to a multiple
+    of ``2**WINDOW_LEVELS`` cells (see ``OccupancyMap``); counted here without allocating.
+    """
+    inv = 1.0 / resolution
+    cells = 1
+    for lo, hi in zip(arena.lo, arena.hi, strict=True):
+        k_lo = (math.floor(lo * inv) >> WINDOW_LEVELS) << WINDOW_LEVELS
+        cells *= max(math.ceil(hi * inv) - k_lo, 1)
+    return cells
 
 
 class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
@@ -185,63 +253,103 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         terminate_on_intrusion: bool = True,
         render_mode: str | None = None,
     ) -> None:
+        """Check every argument and build the spaces; the world is made at ``reset()``.
+
+        Args:
+            vehicle: ``"firefly"`` or ``"hummingbird"`` (RotorS presets), or ``VehicleParams``.
+            action_mode: ``"waypoint"`` (offsets) or ``"velocity"``.
+            yaw_mode: ``"travel"`` (face the direction of travel) or ``"fixed"``.
+            max_offset: Waypoint offset per unit action, m, in (0, 100] (``MAX_OFFSET``).
+            max_speed: Velocity per unit action, m/s, in (0, 50] (the observation's bound).
+            max_yaw_rate: Fastest heading change, rad/s, in (0, 50].
+            decision_hz: Steps per simulated second, Hz, in [0.1, physics_hz], dividing
+                ``physics_hz`` (10 Hz: 24 physics steps per decision at 240 Hz).
+            physics_hz: Physics rate, Hz, in [10, 10000] (see ``SimConfig``).
+            rig: A rig preset name (``"front"``, ``"surround"``) or a list of
+                ``DepthCameraConfig``.
+            sensor_every: Capture every this many decisions, an int >= 1.
+            map_resolution: Map cell size, m, in [0.01, 5].
+            map_backend: ``"octree"`` or ``"octomap"``.
+            map_window: Half extents (x, y, z) of the ``local_map`` window, m (positive);
+                ``None``: (max_offset + 1, max_offset + 1, 1). At most ``MAX_WINDOW_CELLS``
+                (1 M) window cells.
+            map_window_cell: Window cell size, m: the map resolution times 1, 2, 4, 8 or 16
+                (``None``: the map resolution).
+            goal_radius: Distance to the target that counts as reached, m (positive).
+            max_zones: Zones the observation holds, an int in [1, 64] (``MAX_ZONES``).
+            max_obstacles: Obstacles the observation tracks, an int in [1, 16]
+                (``MAX_OBSTACLES``).
+            obstacle_history: Positions kept per obstacle, an int in [1, 1000]
+                (``MAX_OBSTACLE_HISTORY``).
+            odometry_noise: An ``OdometryNoise``, or ``None`` for the paper's ideal odometry.
+            reward_weights: A ``RewardWeights``, a mapping of some of its field names (what a
+                config file gives; unknown names are refused, missing ones keep their
+                defaults), or ``None`` for the defaults.
+            terminate_on_intrusion: ``True`` or ``False`` (a string such as ``"no"`` is refused).
+            render_mode: ``None`` or ``"rgb_array"``.
+
+        Raises:
+            ValueError: Any argument of the wrong kind (numbers are never strings, ``None``
+                or ``bool``; a NumPy scalar is a number) or outside its range, naming the
+                argument, the value and what is allowed.
+        """
         super().__init__()
+        # A 0-d array is a number too (NumPy scalars already are).
+        max_offset, max_speed, max_yaw_rate, decision_hz, physics_hz, goal_radius = (
+            scalar(v)
+            for v in (max_offset, max_speed, max_yaw_rate, decision_hz, physics_hz, goal_radius)
+        )
+        map_resolution, map_window_cell = scalar(map_resolution), scalar(map_window_cell)
+        max_zones, max_obstacles = scalar(max_zones), scalar(max_obstacles)
+        obstacle_history, sensor_every = scalar(obstacle_history), scalar(sensor_every)
         self.vehicle = get_vehicle(vehicle)
-        self.action_mode = _check_choice("action_mode", action_mode, ACTION_MODES)
-        self.yaw_mode = _check_choice("yaw_mode", yaw_mode, YAW_MODES)
-        self.max_offset = positive_number("max_offset", max_offset)
-        self.max_speed = positive_number("max_speed", max_speed)
-        self.max_yaw_rate = positive_number("max_yaw_rate", max_yaw_rate)
-        self.decision_hz = positive_number("decision_hz", decision_hz)
+        self.action_mode = choice("action_mode", action_mode, ACTION_MODES)
+        self.yaw_mode = choice("yaw_mode", yaw_mode, YAW_MODES)
+        self.max_offset = number_in("max_offset", max_offset, 0.0, MAX_OFFSET, "m", open_lo=True)
+        self.max_speed = number_in("max_speed", max_speed, 0.0, VELOCITY_BOUND, "m/s", open_lo=True)
+        self.max_yaw_rate = number_in(
+            "max_yaw_rate", max_yaw_rate, 0.0, RATE_BOUND, "rad/s", open_lo=True
+        )
+        self.sim_config = SimConfig(physics_hz=physics_hz)
+        hz = self.sim_config.physics_hz
+        self.decision_hz = number_in("decision_hz", decision_hz, MIN_DECISION_HZ, hz, "Hz")
+        self.substeps = round(hz / self.decision_hz)
+        if abs(self.substeps / hz - 1 / self.decision_hz) > 1e-9:
+            raise ValueError(
+                f"physics_hz ({hz:g}) must be a whole multiple of decision_hz "
+                f"({self.decision_hz:g}); {hz / self.decision_hz:.4g} physics steps per decision"
+            )
         # One frame per decision: a video recorded from render() plays in real time.
         self.metadata = {**self.metadata, "render_fps": self.decision_hz}
         self.goal_radius = positive_number("goal_radius", goal_radius)
-        for name, value in (("max_zones", max_zones), ("max_obstacles", max_obstacles),
-                            ("obstacle_history", obstacle_history),
-                            ("sensor_every", sensor_every)):  # fmt: skip
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"{name} must be a positive int, got {value!r}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+        self.max_zones = integer("max_zones", max_zones, 1, MAX_ZONES)
+        self.max_obstacles = integer("max_obstacles", max_obstacles, 1, MAX_OBSTACLES)
+        self.obstacle_history = integer(
+            "obstacle_history", obstacle_history, 1, MAX_OBSTACLE_HISTORY
+        )
+        self.sensor_every = integer("sensor_every", sensor_every, 1)
+        if render_mode is not None and not (
+            isinstance(render_mode, str) and render_mode in self.metadata["render_modes"]
+        ):
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
                 f"got {render_mode!r}"
             )
         self.render_mode = render_mode
-        self.max_zones, self.max_obstacles = max_zones, max_obstacles
-        self.obstacle_history = obstacle_history
-        self.sim_config = SimConfig(physics_hz=physics_hz)
-        self.substeps = round(self.sim_config.physics_hz / self.decision_hz)
-        if self.substeps < 1 or abs(self.substeps / physics_hz - 1 / decision_hz) > 1e-9:
-            raise ValueError(
-                f"physics_hz ({physics_hz}) must be a whole multiple of decision_hz ({decision_hz})"
-            )
         self.rig = SensorRig(rig)
-        self.sensor_every = sensor_every
+        self.map_resolution = number_in(
+            "map_resolution", map_resolution, MIN_RESOLUTION, MAX_RESOLUTION, "m"
+        )
         self.map_backend = map_backend
-        self.map_resolution = float(map_resolution)
         make_map(((0, 0, 0), (1, 1, 1)), self.map_resolution, map_backend)  # validate early
-        if map_window is None:
-            h = self.max_offset + 1.0
-            map_window = (h, h, 1.0)
-        half = tuple(positive_number("map_window", v) for v in map_window)
-        if len(half) != 3:
-            raise ValueError(f"map_window must be 3 half extents, m, got {map_window!r}")
-        # The window may be coarser than the map (a power-of-two multiple of its cells), so
-        # fine maps keep a compact observation.
-        cell = self.map_resolution if map_window_cell is None else float(map_window_cell)
-        ratio = cell / self.map_resolution
-        level = round(math.log2(ratio)) if ratio >= 1 else -1
-        if not (0 <= level <= WINDOW_LEVELS and abs(ratio - 2**level) < 1e-6):
+        self._init_window(map_window, map_window_cell)
+        if odometry_noise is not None and not isinstance(odometry_noise, OdometryNoise):
             raise ValueError(
-                f"map_window_cell must be the map resolution ({self.map_resolution} m) times "
-                f"1, 2, 4, 8 or 16, got {map_window_cell!r}"
+                f"odometry_noise must be an OdometryNoise or None, got {odometry_noise!r}"
             )
-        self.window_level = level
-        self.window_cell = cell
-        self.window_shape = tuple(2 * math.ceil(v / cell - 1e-9) + 1 for v in half)
         self.odometry_noise = odometry_noise
-        self.weights = reward_weights if reward_weights is not None else RewardWeights()
-        self.terminate_on_intrusion = bool(terminate_on_intrusion)
+        self.weights = RewardWeights.of(reward_weights)
+        self.terminate_on_intrusion = boolean("terminate_on_intrusion", terminate_on_intrusion)
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         n_window = int(np.prod(self.window_shape))
@@ -273,6 +381,107 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._trail: list[tuple[float, float, float]] = []
         self._state: VehicleState | None = None
         self._steps = 0
+
+    def _init_window(self, map_window: object, map_window_cell: object) -> None:
+        """Check and set the ``local_map`` window: its half extents, cell and shape."""
+        if map_window is None:
+            h = self.max_offset + 1.0
+            half = (h, h, 1.0)
+            source = f"the default map_window (max_offset + 1 = {h:g} m, 1 m up)"
+            remedy = "a smaller max_offset, an explicit map_window or a coarser map_window_cell"
+        else:
+            half = finite_triple("map_window", map_window)
+            if min(half) <= 0:
+                raise ValueError(
+                    f"map_window must be 3 positive half extents (x, y, z), m, got {map_window!r}"
+                )
+            source = f"map_window {half} m"
+            remedy = "a smaller map_window or a coarser map_window_cell"
+        # The window may be coarser than the map (a power-of-two multiple of its cells), so
+        # fine maps keep a compact observation.
+        cell = (
+            self.map_resolution
+            if map_window_cell is None
+            else positive_number("map_window_cell", map_window_cell)
+        )
+        ratio = cell / self.map_resolution
+        level = round(math.log2(ratio)) if ratio >= 1 else -1
+        if not (0 <= level <= WINDOW_LEVELS and abs(ratio - 2**level) < 1e-6):
+            raise ValueError(
+                f"map_window_cell must be the map resolution ({self.map_resolution} m) times "
+                f"1, 2, 4, 8 or 16, got {map_window_cell!r}"
+            )
+        shape = tuple(2 * math.ceil(v / cell - 1e-9) + 1 for v in half)
+        cells = shape[0] * shape[1] * shape[2]
+        if cells > MAX_WINDOW_CELLS:
+            raise ValueError(
+                f"{source} at {cell:g} m cells is {shape[0]} x {shape[1]} x {shape[2]} = "
+                f"{cells:.3g} cells, more than the {MAX_WINDOW_CELLS} a local_map window may "
+                f"have (MAX_WINDOW_CELLS); give {remedy}"
+            )
+        self.window_level = level
+        self.window_cell = cell
+        self.window_shape = shape
+
+    def _check_layout_limits(
+        self,
+        start: tuple[float, float, float],
+        target: tuple[float, float, float],
+        arena: AABB,
+        what: str = "layout",
+    ) -> None:
+        """Refuse a layout that the observation, the map or the task cannot hold.
+
+        Scenario envs call it for a fixed layout at construction (so ``gym.make`` refuses it,
+        not the first ``reset()``), and ``reset()`` calls it for every layout.
+
+        Args:
+            start: Where the vehicle stands (its feet), m.
+            target: The target, m.
+            arena: The region the episode may use (what the map covers).
+            what: How the error names the layout ("layout", "replayed scenario", ...).
+
+        Raises:
+            ValueError: A coordinate or the arena lies beyond the observation bound
+                (``POSITION_BOUND``), the arena spans more than the map may hold
+                (``MAX_CELLS`` at ``map_resolution``), or the start is within ``goal_radius``
+                of the target (the episode would succeed at once).
+        """
+        bound = POSITION_BOUND
+        for name, point in (("start", start), ("target", target)):
+            for axis, v in zip("xyz", point, strict=True):
+                if not abs(v) <= bound:
+                    raise ValueError(
+                        f"{what} {name} {tuple(point)} has {axis} = {v:g} m, beyond the "
+                        f"observation bound of +-{bound:g} m (POSITION_BOUND)"
+                    )
+        if not all(abs(v) <= bound for v in (*arena.lo, *arena.hi)):
+            raise ValueError(
+                f"{what}'s arena {arena.lo} to {arena.hi} m (the layout plus its margin) "
+                f"reaches beyond the observation bound of +-{bound:g} m (POSITION_BOUND); "
+                "move the layout towards the origin"
+            )
+        if not all(size <= bound for size in arena.size):
+            raise ValueError(
+                f"{what}'s arena spans {arena.size} m, more than the {bound:g} m (POSITION_BOUND) "
+                "that the relative observations (target, zones) can hold; make it smaller"
+            )
+        cog = (start[0], start[1], start[2] + self.vehicle.rest_height)
+        near = min(math.dist(start, target), math.dist(cog, target))
+        if near <= self.goal_radius:
+            raise ValueError(
+                f"{what} target {tuple(target)} is {near:.3g} m from the start {tuple(start)}, "
+                f"within goal_radius ({self.goal_radius:g} m): the episode would succeed "
+                "before the first step; move the target or lower goal_radius"
+            )
+        cells = map_cells(arena, self.map_resolution)
+        if cells > MAX_CELLS:
+            raise ValueError(
+                f"{what}'s arena {arena.size} m at map_resolution {self.map_resolution:g} m "
+                f"spans {cells:.4g} map cells ({cells * BYTES_PER_CELL / 2**30:.3g} GiB), more "
+                f"than the {MAX_CELLS} a map may have (MAX_CELLS); use a coarser "
+                "map_resolution or a smaller layout"
+            )
 
     # -- hooks for scenarios -------------------------------------------------------------------
 
@@ -316,16 +525,30 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Start an episode; ``info["scenario"]`` replays it via ``options={"scenario": ...}``.
 
+        Args:
+            seed: ``None`` or an int >= 0 (a NumPy integer too).
+            options: ``None`` or a mapping of keys from ``reset_options``.
+
         Raises:
-            ValueError: ``options`` is not a mapping, or has a key not in ``reset_options``.
+            ValueError: ``seed`` is not an int >= 0, ``options`` is not a mapping or has a
+                key not in ``reset_options``, or the scenario (replayed, or drawn at random)
+                is one the env cannot hold (see ``_check_layout_limits``). After a refused reset the
+                env needs a new ``reset()`` before ``step()``.
         """
         options = self._check_options(options)
+        if seed is not None:
+            seed = integer("seed", seed, 0)
+        # A reset that fails below leaves no half-built episode for step() to run.
+        self.uav, self._state = None, None
         super().reset(seed=seed)
         if self.world is None:
             self.world = SimWorld(self.sim_config)
         else:
             self.world.reset()
         start, target, arena, scenario = self._build_scene(self.world, options)
+        self._check_layout_limits(
+            finite_triple("start", start), finite_triple("target", target), arena, "scenario"
+        )
         self.arena, self.target = arena, np.asarray(target, dtype=np.float64)
         feet = np.asarray(start, dtype=np.float64)
         cog = feet + np.array([0.0, 0.0, self.vehicle.rest_height])
@@ -355,7 +578,13 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     def step(
         self, action: np.ndarray
     ) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
-        """One decision period: see the module docstring for the order."""
+        """One decision period: see the module docstring for the order.
+
+        Raises:
+            RuntimeError: Before ``reset()`` (or after a refused one).
+            ValueError: ``action`` is not 3 finite real numbers of shape (3,) (a list or an
+                array of floats or ints; values outside [-1, 1] are clipped).
+        """
         if self.uav is None or self.world is None:
             raise RuntimeError("call reset() before step()")
         act = self._check_action(action)
@@ -442,13 +671,26 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             )
         return dict(options)
 
-    def _check_action(self, action: np.ndarray) -> np.ndarray:
+    def _check_action(self, action: object) -> np.ndarray:
+        """``action`` as float32 in the box: 3 finite real numbers, shape (3,), clipped."""
         try:
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be 3 numbers in [-1, 1], got {action!r}") from None
+            a = np.asarray(action)
+        except (TypeError, ValueError):  # a ragged list
+            a = np.asarray(None)
+        if a.dtype.kind == "O" and a.shape == (3,) and all(is_real(v) for v in a):
+            a = a.astype(np.float64)  # Python ints beyond int64, say
+        if a.dtype.kind not in "fiu":
+            # Strings, None, objects, bools and complex numbers are not real numbers: numpy
+            # would parse "0.5" and drop an imaginary part with only a warning.
+            raise ValueError(
+                f"action must be 3 real numbers (shape (3,), float or int), got {action!r}"
+                + (f" of dtype {a.dtype}" if a.dtype.kind in "bc" else "")
+            )
         if a.shape != (3,):
-            raise ValueError(f"action must have shape (3,), got {np.shape(action)}")
+            raise ValueError(
+                f"action must have shape (3,), the action space's, got shape {a.shape}: {action!r}"
+            )
+        a = a.astype(np.float64)
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a.tolist()}")
         # Finite out-of-range actions are clipped to the box, as the docstring says.
