@@ -8,18 +8,27 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env.envs.base import UavNavEnv, named_or_custom
+from uav_nav_env.envs.base import POSITION_BOUND, UavNavEnv, map_cells, named_or_custom
 from uav_nav_env.geometry import AABB
+from uav_nav_env.mapping.base import MAX_CELLS
 from uav_nav_env.scenarios.restricted_area import (
     SAFETY_MARGIN,
     TABLE_I,
     RestrictedAreaScenario,
-    Zone,
     random_restricted_area,
+    smallest_random_arena,
 )
 from uav_nav_env.sim import SimWorld
 
-__all__ = ["UavRestrictedAreaEnv"]
+__all__ = ["ZONE_CLEARANCE", "UavRestrictedAreaEnv"]
+
+ZONE_CLEARANCE = 0.05
+"""How much further than the airframe radius from every zone the start and target must lie, m.
+
+Intrusion is measured from the body: the horizontal distance from its centre to a zone less the
+airframe radius. Take-off and hovering drift by about a centimetre (measured), so a start at
+exactly the radius from a zone would begin an intrusion.
+"""
 
 
 class UavRestrictedAreaEnv(UavNavEnv):
@@ -36,9 +45,11 @@ class UavRestrictedAreaEnv(UavNavEnv):
     ``Box(-1, 1, (3,), float32)``. With ``action_mode="waypoint"`` (default) the action is a
     waypoint offset from the current position, scaled by ``max_offset`` metres per axis, that
     the controller tracks in position mode; with ``"velocity"`` it is a velocity scaled by
-    ``max_speed``. Finite actions outside the box are clipped; NaN or infinite actions raise
-    ``ValueError``. ``yaw_mode="travel"`` (default) faces the direction of travel so the front
-    camera looks ahead; ``"fixed"`` keeps the initial heading (towards the target).
+    ``max_speed``. Finite actions outside the box are clipped; NaN or infinite actions, and
+    any that are not 3 real numbers of shape (3,) (strings, objects, bools, complex numbers,
+    (1, 3)), raise ``ValueError``. ``yaw_mode="travel"`` (default) faces the direction of
+    travel so the front camera looks ahead; ``"fixed"`` keeps the initial heading (towards
+    the target).
 
     ## Observation Space
     A ``Dict`` of flat float32 boxes (SB3's ``MultiInputPolicy`` takes it as is):
@@ -81,9 +92,19 @@ class UavRestrictedAreaEnv(UavNavEnv):
     ## Arguments
     ``case`` ("1.1" to "1.4", the paper's Table I), or ``target=(x, y, z)`` with
     ``zones=[(xmin, xmax, ymin, ymax), ...]`` (up to ``max_zones``, default 4; an empty list is
-    allowed) and ``start``; with neither, every reset draws a layout from ``np_random`` (1 to
-    ``max_zones`` zones across the straight path, the target 15-40 m away, always feasible).
-    ``reset(options={"scenario": info["scenario"]})`` replays an episode. The base arguments
+    allowed) and ``start`` (default (0, 0, 0)); with none of them, every reset draws a layout
+    from ``np_random`` (1 to ``max_zones`` zones across the straight path, the target 15-40 m
+    away, always feasible). ``reset(options={"scenario": info["scenario"]})`` replays an
+    episode.
+
+    A custom or replayed layout is refused (``ValueError``, at ``gym.make`` for a custom one)
+    when the start or the target lies within the airframe radius plus ``ZONE_CLEARANCE``
+    (0.315 + 0.05 m for the firefly) of a zone, the target within ``goal_radius`` of the
+    start, a coordinate or the arena (the layout plus 10 m) beyond the observation bound of
+    +-1000 m, or the arena has more map cells than a map may (64 M: an arena of about
+    240 x 240 x 8.5 m at 0.2 m). Random layouts span up to about 80 x 80 x 10.5 m: at a
+    ``map_resolution`` that no random layout fits ``gym.make`` refuses; below 0.11 m a large
+    drawn layout may not fit and ``reset()`` refuses it. The base arguments
     (``vehicle``, ``action_mode``, ``yaw_mode``, ``max_offset``, ``max_speed``, ``decision_hz``,
     ``physics_hz``, ``rig``, ``map_resolution``, ``map_backend``, ``map_window``,
     ``goal_radius``, ``odometry_noise``, ``reward_weights``, ``terminate_on_intrusion``,
@@ -109,36 +130,79 @@ class UavRestrictedAreaEnv(UavNavEnv):
         case: str | None = None,
         target: Sequence[float] | None = None,
         zones: Sequence[Sequence[float]] | None = None,
-        start: Sequence[float] = (0.0, 0.0, 0.0),
+        start: Sequence[float] | None = None,
         sensor_every: int = 2,
         **kwargs: Any,
     ) -> None:
         super().__init__(sensor_every=sensor_every, **kwargs)
+        given = {"target": target, "zones": zones, "start": start}
         self.fixed: RestrictedAreaScenario | None = named_or_custom(
-            case, TABLE_I, "Table I", {"target": target, "zones": zones}, ("target", "zones"),
+            case, TABLE_I, "Table I", given, ("target", "zones"),
             lambda: RestrictedAreaScenario(
-                tuple(start),  # type: ignore[arg-type]
-                tuple(target),  # type: ignore[arg-type]
-                tuple(Zone.of(z) for z in zones or ()),
+                (0.0, 0.0, 0.0) if start is None else start,  # type: ignore[arg-type]
+                target,  # type: ignore[arg-type]
+                zones,  # type: ignore[arg-type]
             ),
         )  # fmt: skip
-        if self.fixed is not None and len(self.fixed.zones) > self.max_zones:
-            raise ValueError(
-                f"{len(self.fixed.zones)} zones but max_zones is {self.max_zones}; raise max_zones"
-            )
+        if self.fixed is not None:
+            self._check_scenario(self.fixed, "layout")
+        else:
+            self._check_random_layouts_fit()
         self.scenario: RestrictedAreaScenario | None = None
+
+    def _check_scenario(self, scenario: RestrictedAreaScenario, what: str) -> None:
+        """Refuse a layout this env cannot fly (see the class docstring's Arguments)."""
+        if len(scenario.zones) > self.max_zones:
+            raise ValueError(
+                f"{what} has {len(scenario.zones)} zones but max_zones is {self.max_zones}; "
+                "raise max_zones"
+            )
+        for n, zone in enumerate(scenario.zones):
+            for edge, v in zip(("xmin", "xmax", "ymin", "ymax"), zone.as_tuple(), strict=True):
+                if not abs(v) <= POSITION_BOUND:
+                    raise ValueError(
+                        f"{what} zones[{n}] {edge} = {v:g} m lies beyond the observation bound "
+                        f"of +-{POSITION_BOUND:g} m (POSITION_BOUND)"
+                    )
+        self._check_layout_limits(scenario.start, scenario.target, scenario.arena(), what)
+        radius = self.vehicle.radius
+        need = radius + ZONE_CLEARANCE
+        for n, zone in enumerate(scenario.zones):
+            for name, p in (("start", scenario.start), ("target", scenario.target)):
+                d = zone.signed_distance(p[0], p[1])
+                if d <= need:
+                    raise ValueError(
+                        f"{what} {name} {p} is {d:.3g} m from zones[{n}] {zone.as_tuple()}: the "
+                        f"airframe (radius {radius:g} m) would be in the zone there; keep {name} "
+                        f"more than {need:g} m (radius + ZONE_CLEARANCE) from every zone"
+                    )
+
+    def _check_random_layouts_fit(self) -> None:
+        """Refuse a map resolution at which no random layout fits the map."""
+        arena = smallest_random_arena()
+        cells = map_cells(arena, self.map_resolution)
+        if cells > MAX_CELLS:
+            raise ValueError(
+                f"random layouts span at least {arena.size} m, {cells:.3g} map cells at "
+                f"map_resolution {self.map_resolution:g} m, more than the {MAX_CELLS} a map may "
+                "have (MAX_CELLS); use a coarser map_resolution (0.11 m or more fits every "
+                "random layout)"
+            )
 
     def _build_scene(
         self, world: SimWorld, options: dict[str, Any] | None
     ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
         if options and "scenario" in options:
-            scenario = RestrictedAreaScenario.from_dict(options["scenario"])
-            if len(scenario.zones) > self.max_zones:
-                raise ValueError(f"{len(scenario.zones)} zones but max_zones is {self.max_zones}")
+            try:
+                scenario = RestrictedAreaScenario.from_dict(options["scenario"])
+            except ValueError as err:
+                raise ValueError(f"options['scenario']: {err}") from None
+            self._check_scenario(scenario, "replayed scenario")
         elif self.fixed is not None:
             scenario = self.fixed
         else:
             scenario = random_restricted_area(self.np_random, self.max_zones)
+            self._check_scenario(scenario, "random layout")
         self.scenario = scenario
         return scenario.start, scenario.target, scenario.arena(), scenario.to_dict()
 
