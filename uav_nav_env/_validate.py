@@ -168,3 +168,27 @@ def scalar(value: T) -> T:
     if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in "fiu":
         return value[()]  # type: ignore[return-value]
     return value
+
+
+def positive_triple(
+    name: str, value: object, hi: float = math.inf, unit: str = "m"
+) -> tuple[float, float, float]:
+    """``value`` as three finite floats in ``(0, hi]`` (sizes such as half extents)."""
+    triple = finite_triple(name, value)
+    if not all(0 < v <= hi for v in triple):
+        most = "" if math.isinf(hi) else f" up to {hi:g}"
+        raise ValueError(f"{name} must be 3 positive numbers{most} {unit}, got {triple}")
+    return triple
+
+
+def triple_within(
+    name: str, value: object, lo: Sequence[float], hi: Sequence[float], unit: str = "m"
+) -> tuple[float, float, float]:
+    """``value`` as three finite floats with ``lo[i] <= value[i] <= hi[i]`` on every axis."""
+    triple = finite_triple(name, value)
+    if not all(a <= v <= b for a, v, b in zip(lo, triple, hi, strict=True)):
+        box = ", ".join(
+            f"{axis} in [{a:g}, {b:g}]" for axis, a, b in zip("xyz", lo, hi, strict=True)
+        )
+        raise ValueError(f"{name} must have {box} {unit}, got {triple}")
+    return triple
