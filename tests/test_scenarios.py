@@ -12,7 +12,7 @@ import pytest
 from experiments.evaluate import shortest_safe_path
 from uav_nav_env.geometry.planar import Rect, shortest_path_around
 from uav_nav_env.scenarios import TABLE_I, RestrictedAreaScenario, Zone, random_restricted_area
-from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN
+from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN, as_zone
 
 
 def test_table_i_is_the_papers():
@@ -76,7 +76,7 @@ def test_zone_geometry():
         (lambda: Zone(5, 5, 0, 1), "xmin < xmax"),
         (lambda: Zone(0, 1, 2, -2), "ymin < ymax"),
         (lambda: Zone(0, float("nan"), 0, 1), "finite"),
-        (lambda: Zone.of((1, 2, 3)), "xmin, xmax, ymin, ymax"),
+        (lambda: as_zone("zone", (1, 2, 3)), "xmin, xmax, ymin, ymax"),
         (lambda: RestrictedAreaScenario((0, 0, 0), (5, 0, -1), ()), "below the ground"),
         (lambda: RestrictedAreaScenario((0, 0), (5, 0, 1), ()), "start must be 3"),
         (lambda: RestrictedAreaScenario.from_dict({"start": [0, 0, 0]}), "missing"),

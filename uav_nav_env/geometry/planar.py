@@ -90,6 +90,10 @@ class Rect:
         object.__setattr__(self, "ymin", ymin)
         object.__setattr__(self, "ymax", ymax)
 
+    def as_tuple(self) -> tuple[float, float, float, float]:
+        """``(xmin, xmax, ymin, ymax)``."""
+        return (self.xmin, self.xmax, self.ymin, self.ymax)
+
     @property
     def corners(self) -> tuple[Point, Point, Point, Point]:
         """The four corners, counter-clockwise from (xmin, ymin)."""

@@ -17,6 +17,7 @@ import numpy as np
 
 from uav_nav_env._validate import check_keys, finite_number, finite_triple, sequence_of
 from uav_nav_env.geometry.aabb import AABB
+from uav_nav_env.geometry.planar import Rect, segment_intersects_rect
 
 __all__ = [
     "TABLE_I",
@@ -35,47 +36,12 @@ RANDOM_HEIGHT = (1.0, 4.0)
 """Range of a random layout's target height, m."""
 
 
-@dataclass(frozen=True)
-class Zone:
-    """A restricted area: the vertical prism over ``[xmin, xmax] x [ymin, ymax]``, m."""
+Zone = Rect
+"""A restricted area: the vertical prism over ``[xmin, xmax] x [ymin, ymax]``, m (all heights).
 
-    xmin: float
-    xmax: float
-    ymin: float
-    ymax: float
-
-    def __post_init__(self) -> None:
-        for name in ("xmin", "xmax", "ymin", "ymax"):
-            object.__setattr__(self, name, finite_number(f"zone {name}", getattr(self, name)))
-        if not self.xmin < self.xmax:
-            raise ValueError(f"zone needs xmin < xmax, got xmin={self.xmin} xmax={self.xmax}")
-        if not self.ymin < self.ymax:
-            raise ValueError(f"zone needs ymin < ymax, got ymin={self.ymin} ymax={self.ymax}")
-
-    @classmethod
-    def of(cls, value: Zone | Sequence[float]) -> Zone:
-        """A zone from itself or from ``(xmin, xmax, ymin, ymax)`` (see ``as_zone``)."""
-        return as_zone("zone", value)
-
-    def as_tuple(self) -> tuple[float, float, float, float]:
-        """``(xmin, xmax, ymin, ymax)``."""
-        return (self.xmin, self.xmax, self.ymin, self.ymax)
-
-    def inflate(self, margin: float) -> Zone:
-        """The zone grown by ``margin`` metres on every side."""
-        return Zone(self.xmin - margin, self.xmax + margin, self.ymin - margin, self.ymax + margin)
-
-    def contains(self, x: float, y: float) -> bool:
-        """Whether the point lies in the closed zone."""
-        return self.xmin <= x <= self.xmax and self.ymin <= y <= self.ymax
-
-    def signed_distance(self, x: float, y: float) -> float:
-        """Horizontal distance from a point to the zone's boundary, negative inside, m."""
-        dx = max(self.xmin - x, 0.0, x - self.xmax)
-        dy = max(self.ymin - y, 0.0, y - self.ymax)
-        if dx > 0.0 or dy > 0.0:
-            return math.hypot(dx, dy)
-        return -min(x - self.xmin, self.xmax - x, y - self.ymin, self.ymax - y)
+It is the planar rectangle the planners and the evaluator use (``geometry.planar.Rect``), so a
+zone has one set of rules: inflation, containment, signed distance, segment crossings.
+"""
 
 
 def as_zone(name: str, value: object) -> Zone:
@@ -184,22 +150,6 @@ TABLE_I: dict[str, RestrictedAreaScenario] = {
 """The paper's Table I: target and restricted area per case; the start is (0, 0, 0)."""
 
 
-def _segment_hits_rect(p: tuple[float, float], q: tuple[float, float], z: Zone) -> bool:
-    """Whether the segment p-q meets the closed rectangle (slab test)."""
-    t0, t1 = 0.0, 1.0
-    for a, b, lo, hi in ((p[0], q[0], z.xmin, z.xmax), (p[1], q[1], z.ymin, z.ymax)):
-        d = b - a
-        if abs(d) < 1e-12:
-            if not lo <= a <= hi:
-                return False
-            continue
-        ta, tb = (lo - a) / d, (hi - a) / d
-        t0, t1 = max(t0, min(ta, tb)), min(t1, max(ta, tb))
-        if t0 > t1:
-            return False
-    return True
-
-
 def random_restricted_area(
     rng: np.random.Generator, max_zones: int = 4, margin: float = SAFETY_MARGIN
 ) -> RestrictedAreaScenario:
@@ -248,7 +198,7 @@ def random_restricted_area(
         if not zones:
             continue
         path = ((start[0], start[1]), (target[0], target[1]))
-        if any(_segment_hits_rect(*path, z) for z in zones):
+        if any(segment_intersects_rect(*path, z) for z in zones):
             return RestrictedAreaScenario(start, target, tuple(zones), "random")
     raise RuntimeError("could not draw a feasible restricted-area layout")  # pragma: no cover
 
