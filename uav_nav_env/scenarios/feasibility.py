@@ -33,10 +33,18 @@ from uav_nav_env._jit import inline_kernel, kernel
 from uav_nav_env._validate import finite_triple, positive_number
 from uav_nav_env.geometry.aabb import AABB
 
-__all__ = ["GroundTruthGrid", "is_feasible", "path_length", "plan"]
+__all__ = ["MAX_GRID_CELLS", "GroundTruthGrid", "is_feasible", "path_length", "plan"]
 
 Point3 = tuple[float, float, float]
 """A point in the world frame, m."""
+
+MAX_GRID_CELLS = 8_000_000
+"""Most cells a grid may have: 125 000 m^3 at 0.25 m, ten times the largest of 300 random
+worlds drawn (0.78 M cells). A plan takes about 50 bytes a cell (the grid, its padded copy and
+the search's six arrays), so 400 MB at most; proving a world of 7.7 M cells infeasible was
+measured at 7 s."""
+BYTES_PER_CELL = 50
+"""Memory a plan takes per grid cell, bytes."""
 
 # Slack on the distance tests, m: a centre at exactly ``clearance`` counts as blocked whatever
 # the rounding of the subtraction that produced it.
@@ -124,8 +132,9 @@ class GroundTruthGrid:
             middle of the axis (or objects with those attributes).
 
     Raises:
-        ValueError: A non-positive or non-finite resolution or clearance, or a malformed box
-            or cylinder; the message names the value.
+        ValueError: A non-positive or non-finite resolution or clearance, a malformed box
+            or cylinder, or bounds that need more than ``MAX_GRID_CELLS`` cells at this
+            resolution; the message names the value.
     """
 
     def __init__(
@@ -144,6 +153,15 @@ class GroundTruthGrid:
 
         lo = np.array(self._bounds.lo)
         hi = np.array(self._bounds.hi)
+        # Counted in floats first: absurd bounds must not overflow the int64 shape.
+        estimate = float(np.prod(np.maximum(np.ceil((hi - lo) / self._res - 1e-9), 1.0)))
+        if not estimate <= MAX_GRID_CELLS:
+            size = tuple(round(float(v), 3) for v in hi - lo)
+            raise ValueError(
+                f"bounds {size} m at resolution {self._res} m need {estimate:.3g} grid cells "
+                f"(about {estimate * BYTES_PER_CELL / 2**30:.3g} GiB to plan on), more than "
+                f"the {MAX_GRID_CELLS} allowed; use smaller bounds or a coarser resolution"
+            )
         # The tolerance keeps an arena that is a whole number of cells from gaining a sliver.
         shape = np.maximum(np.ceil((hi - lo) / self._res - 1e-9), 1).astype(np.int64)
         self._lo = lo
