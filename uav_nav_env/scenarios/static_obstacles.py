@@ -9,6 +9,7 @@ truth (``uav_nav_env.scenarios.feasibility``), which never reaches the policy.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -16,23 +17,68 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env._validate import check_keys, finite_triple, positive_number
+from uav_nav_env._validate import (
+    check_keys,
+    integer,
+    is_real,
+    number_in,
+    positive_triple,
+    sequence_of,
+    triple_within,
+)
 from uav_nav_env.geometry.aabb import AABB
 
 __all__ = [
     "DENSITIES",
+    "FEASIBILITY_MARGIN",
+    "MAX_DENSITY",
+    "MAX_OBSTACLES",
     "STATIC_CASES",
+    "WORLD_EXTENT",
     "BoxObstacle",
     "CylinderObstacle",
     "StaticObstacleScenario",
+    "density_fraction",
     "random_static_obstacles",
+    "world_point",
 ]
 
 START_CLEARANCE = 0.5
 """Start and target must lie at least this far from every obstacle, m."""
 
+WORLD_EXTENT = 500.0
+"""Every point of a scenario (start, target, obstacle centres) lies within this many metres of
+the origin on each axis (and z >= 0), and no obstacle is larger: the observation carries
+positions relative to the UAV within +-1000 m, which two points 1000 m apart still fit."""
+
+MAX_OBSTACLES = 1000
+"""Most obstacles (boxes and cylinders together) a static world may hold: each is a PyBullet
+body, and a random world places at most 400 (a wall is two boxes), so 800 at the most."""
+
+FEASIBILITY_MARGIN = 0.25
+"""Safety margin on top of the vehicle's radius that a feasible world's path keeps from every
+obstacle and the ground, m: the planner's clearance is ``vehicle radius + FEASIBILITY_MARGIN``
+(the margin also covers the planner's straight moves between cell centres)."""
+
+FEASIBILITY_RESOLUTION = 0.25
+"""Cell edge of the ground-truth grid that proves a world feasible, m."""
+
 DENSITIES: dict[str, float] = {"sparse": 0.03, "medium": 0.07, "dense": 0.14}
 """Named densities: the fraction of the arena's ground area that obstacle footprints cover."""
+
+MAX_DENSITY = 0.5
+"""Largest footprint fraction a random world may be asked for (a number in (0, 0.5])."""
+
+Point = tuple[float, float, float]
+"""A point or a size in the world frame, m."""
+
+_LOWEST = (-WORLD_EXTENT, -WORLD_EXTENT, 0.0)
+_HIGHEST = (WORLD_EXTENT, WORLD_EXTENT, WORLD_EXTENT)
+
+
+def world_point(name: str, value: object) -> tuple[float, float, float]:
+    """``value`` as a point of a scenario: 3 finite numbers within ``WORLD_EXTENT``, z >= 0."""
+    return triple_within(name, value, _LOWEST, _HIGHEST)
 
 
 @dataclass(frozen=True)
@@ -43,10 +89,8 @@ class BoxObstacle:
     half_extents: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", finite_triple("box center", self.center))
-        half = finite_triple("box half_extents", self.half_extents)
-        if min(half) <= 0:
-            raise ValueError(f"box half_extents must be positive, got {half}")
+        center, half = _box_values("box", self.center, self.half_extents)
+        object.__setattr__(self, "center", center)
         object.__setattr__(self, "half_extents", half)
 
     @property
@@ -73,9 +117,9 @@ class CylinderObstacle:
     height: float
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", finite_triple("cylinder center", self.center))
-        object.__setattr__(self, "radius", positive_number("cylinder radius", self.radius))
-        object.__setattr__(self, "height", positive_number("cylinder height", self.height))
+        values = _cylinder_values("cylinder", self.center, self.radius, self.height)
+        for field, value in zip(("center", "radius", "height"), values, strict=True):
+            object.__setattr__(self, field, value)
 
     def distance(self, p: Sequence[float]) -> float:
         """Distance from a point to the cylinder, m (0 inside)."""
@@ -94,6 +138,12 @@ class CylinderObstacle:
 class StaticObstacleScenario:
     """Start, target and the obstacles of one episode.
 
+    Every point lies within ``WORLD_EXTENT`` (500 m) of the origin on each axis and not below
+    the ground; start and target keep ``START_CLEARANCE`` (0.5 m) from every obstacle; there
+    are at most ``MAX_OBSTACLES`` (1000) obstacles. Anything else raises ``ValueError`` naming
+    the value and what is allowed. Whether a path exists is a separate question
+    (``check_feasible``), asked by the env of custom and replayed layouts.
+
     Attributes:
         start: Where the vehicle stands (its feet), m; z = 0 is on the ground.
         target: Where it must go, m.
@@ -109,25 +159,64 @@ class StaticObstacleScenario:
     name: str = "custom"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "start", finite_triple("start", self.start))
-        object.__setattr__(self, "target", finite_triple("target", self.target))
-        object.__setattr__(self, "boxes", tuple(_box(b) for b in self.boxes))
-        object.__setattr__(self, "cylinders", tuple(_cylinder(c) for c in self.cylinders))
-        if self.target[2] < 0 or self.start[2] < 0:
+        object.__setattr__(self, "start", world_point("start", self.start))
+        object.__setattr__(self, "target", world_point("target", self.target))
+        object.__setattr__(self, "boxes", boxes_of("boxes", self.boxes))
+        object.__setattr__(self, "cylinders", cylinders_of("cylinders", self.cylinders))
+        if len(self.boxes) + len(self.cylinders) > MAX_OBSTACLES:
             raise ValueError(
-                f"start and target must not be below the ground: {self.start}, {self.target}"
+                f"a static world holds at most {MAX_OBSTACLES} obstacles, got "
+                f"{len(self.boxes)} boxes and {len(self.cylinders)} cylinders"
             )
+        if not isinstance(self.name, str):
+            raise ValueError(f"name must be a string, got {self.name!r}")
         for what, p in (("start", self.start), ("target", self.target)):
-            near = self.clearance(p)
+            near, which = self._nearest(p)
             if near < START_CLEARANCE:
                 raise ValueError(
-                    f"{what} {p} is {near:.2f} m from an obstacle; it needs {START_CLEARANCE} m"
+                    f"{what} {p} is {near:.2f} m from an obstacle, {which}; start and target "
+                    f"must keep {START_CLEARANCE} m from every obstacle"
                 )
 
     def clearance(self, p: Sequence[float]) -> float:
         """Distance from a point to the nearest obstacle, m (inf with none)."""
-        d = [b.distance(p) for b in self.boxes] + [c.distance(p) for c in self.cylinders]
-        return min(d, default=math.inf)
+        return self._nearest(p)[0]
+
+    def _nearest(self, p: Sequence[float]) -> tuple[float, str]:
+        """Distance from a point to the nearest obstacle, m, and which one it is."""
+        best, which = math.inf, "no obstacle"
+        for i, b in enumerate(self.boxes):
+            d = b.distance(p)
+            if d < best:
+                best, which = d, f"boxes[{i}] {(b.center, b.half_extents)}"
+        for i, c in enumerate(self.cylinders):
+            d = c.distance(p)
+            if d < best:
+                best, which = d, f"cylinders[{i}] {(c.center, c.radius, c.height)}"
+        return best, which
+
+    def check_feasible(self, clearance: float) -> None:
+        """Refuse a world where no path keeps ``clearance`` from start to target.
+
+        The ground-truth planner (``uav_nav_env.scenarios.feasibility``) searches a grid of
+        ``FEASIBILITY_RESOLUTION`` cells from above the start, where the vehicle has climbed
+        clear of the ground (as low as it can fly, or 1 m up as random worlds are proven), to
+        the target, raised as far off the ground as the clearance needs. Start and target snap
+        to their cells: one nearer an obstacle than the clearance plus about a cell may count
+        as blocked. The answer is cached per layout and clearance, so a replayed world costs
+        the search once per process (a few milliseconds for the named layouts' sizes).
+
+        Args:
+            clearance: The vehicle's radius plus ``FEASIBILITY_MARGIN``, m.
+
+        Raises:
+            ValueError: No such path, saying which end is blocked or that none joins them,
+                and naming the clearance; or the world is too large for the planner's grid.
+        """
+        clearance = number_in("clearance", clearance, 0.0, 10.0, "m", open_lo=True)
+        problem = _infeasibility(self, clearance)
+        if problem is not None:
+            raise ValueError(problem)
 
     def arena(self, margin: float = 4.0, headroom: float = 3.0) -> AABB:
         """The region the episode may use.
@@ -162,34 +251,131 @@ class StaticObstacleScenario:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> StaticObstacleScenario:
-        """Read a scenario written by ``to_dict``; unknown or missing keys raise ``ValueError``."""
+        """Read a scenario written by ``to_dict``.
+
+        Raises:
+            ValueError: Unknown or missing keys, or any value the constructor refuses.
+        """
         check_keys(data, {"name", "start", "target", "boxes", "cylinders"}, {"start", "target"})
         return cls(
             data["start"], data["target"],
-            tuple(_box(b) for b in data.get("boxes", [])),
-            tuple(_cylinder(c) for c in data.get("cylinders", [])),
-            str(data.get("name", "custom")),
+            boxes_of("scenario boxes", data.get("boxes", [])),
+            cylinders_of("scenario cylinders", data.get("cylinders", [])),
+            data.get("name", "custom"),
         )  # fmt: skip
 
 
-def _box(value: BoxObstacle | Sequence[Any]) -> BoxObstacle:
+def boxes_of(name: str, value: object) -> tuple[BoxObstacle, ...]:
+    """A list of boxes, each a ``BoxObstacle`` or ``(center, half_extents)``, m."""
+    _count(name, value)
+    return tuple(sequence_of(name, value, _box, "boxes ((cx, cy, cz), (hx, hy, hz))"))
+
+
+def cylinders_of(name: str, value: object) -> tuple[CylinderObstacle, ...]:
+    """A list of cylinders, each a ``CylinderObstacle`` or ``(center, radius, height)``, m."""
+    _count(name, value)
+    return tuple(sequence_of(name, value, _cylinder, "cylinders ((cx, cy, cz), radius, height)"))
+
+
+def _count(name: str, value: object) -> None:
+    """Refuse a list longer than ``MAX_OBSTACLES`` before looking at its items."""
+    if isinstance(value, Sequence | np.ndarray) and len(value) > MAX_OBSTACLES:
+        raise ValueError(
+            f"{name} holds {len(value)} obstacles; a static world holds at most {MAX_OBSTACLES}"
+        )
+
+
+def _box_values(name: str, center: object, half: object) -> tuple[Point, Point]:
+    # A box may reach below the ground (its centre may not): a block sunk into it is fine.
+    return (
+        world_point(f"{name} center", center),
+        positive_triple(f"{name} half_extents", half, WORLD_EXTENT),
+    )
+
+
+def _cylinder_values(
+    name: str, center: object, radius: object, height: object
+) -> tuple[Point, float, float]:
+    return (
+        world_point(f"{name} center", center),
+        number_in(f"{name} radius", radius, 0.0, WORLD_EXTENT, "m", open_lo=True),
+        number_in(f"{name} height", height, 0.0, WORLD_EXTENT, "m", open_lo=True),
+    )
+
+
+def _parts(name: str, value: object, parts: str, count: int) -> Sequence[Any] | np.ndarray:
+    if (
+        isinstance(value, str | bytes | Mapping)
+        or not isinstance(value, Sequence | np.ndarray)
+        or len(value) != count
+    ):
+        raise ValueError(f"{name} must be {parts}, got {value!r}")
+    return value
+
+
+def _box(name: str, value: object) -> BoxObstacle:
     if isinstance(value, BoxObstacle):
         return value
-    try:
-        center, half = value
-    except (TypeError, ValueError):
-        raise ValueError(f"a box is (center, half_extents), got {value!r}") from None
-    return BoxObstacle(center, half)
+    center, half = _parts(name, value, "(center, half_extents)", 2)
+    return BoxObstacle(*_box_values(name, center, half))
 
 
-def _cylinder(value: CylinderObstacle | Sequence[Any]) -> CylinderObstacle:
+def _cylinder(name: str, value: object) -> CylinderObstacle:
     if isinstance(value, CylinderObstacle):
         return value
-    try:
-        center, radius, height = value
-    except (TypeError, ValueError):
-        raise ValueError(f"a cylinder is (center, radius, height), got {value!r}") from None
-    return CylinderObstacle(center, radius, height)
+    center, radius, height = _parts(name, value, "(center, radius, height)", 3)
+    return CylinderObstacle(*_cylinder_values(name, center, radius, height))
+
+
+@functools.lru_cache(maxsize=256)
+def _infeasibility(scenario: StaticObstacleScenario, clearance: float) -> str | None:
+    """Why no path keeps ``clearance`` from the start to the target, or None if one does."""
+    from uav_nav_env.scenarios.feasibility import MAX_GRID_CELLS, GroundTruthGrid, plan
+
+    arena = scenario.arena()
+    cells = math.prod(max(math.ceil(v / FEASIBILITY_RESOLUTION), 1) for v in arena.size)
+    if cells > MAX_GRID_CELLS:
+        size = tuple(round(v, 1) for v in arena.size)
+        return (
+            f"the layout's arena {size} m is too large to prove a path through it: "
+            f"{cells:.3g} cells at {FEASIBILITY_RESOLUTION} m, more than the {MAX_GRID_CELLS} "
+            "the planner allows; bring the start, target and obstacles closer together"
+        )
+    grid = GroundTruthGrid(
+        arena, FEASIBILITY_RESOLUTION, clearance, scenario.boxes, scenario.cylinders
+    )
+    # The lowest cell centre clear of the ground's inflation: where the vehicle can fly.
+    low = next(
+        z for z in (grid.center((0, 0, k))[2] for k in range(grid.shape[2])) if z > clearance
+    )
+    sx, sy, sz = scenario.start
+    tx, ty, tz = scenario.target
+    # It takes off straight up, from as low as it can fly or from 1 m (as random worlds are
+    # proven), whichever is clear: a low block beside the start or a shelf above it.
+    take_offs = [(sx, sy, max(sz, low)), (sx, sy, max(sz + 1.0, low))]
+    take_offs = [p for p in take_offs if not grid.blocked(p)]
+    goal = (tx, ty, max(tz, low))
+    rule = (
+        f"a path must keep {clearance:.3g} m (the vehicle's radius plus a margin) from every "
+        "obstacle and the ground"
+    )
+    if not take_offs:
+        return (
+            f"the start {scenario.start} has no room to take off: straight above it, up to 1 m, "
+            f"every point lies within {clearance:.3g} m of an obstacle; {rule}"
+        )
+    if grid.blocked(goal):
+        return (
+            f"the target {scenario.target} cannot be reached: {goal} lies within "
+            f"{clearance:.3g} m of an obstacle; {rule}"
+        )
+    if all(plan(grid, p, goal) is None for p in take_offs):
+        return (
+            f"no path from the start {scenario.start} to the target {scenario.target} keeps a "
+            f"clearance of {clearance:.3g} m from every obstacle and the ground (the vehicle's "
+            "radius plus a margin): the layout is infeasible"
+        )
+    return None
 
 
 def _wall_with_gap(
@@ -237,18 +423,25 @@ across the cruise height, and a corridor with a low block to climb over."""
 
 
 def density_fraction(density: str | float) -> float:
-    """The footprint fraction of a named density or of a number in (0, 0.5]."""
+    """The footprint fraction of a named density or of a number in (0, 0.5].
+
+    Raises:
+        ValueError: Neither a name in ``DENSITIES`` nor a real number in (0, 0.5] (``None``,
+            a list, a bool, NaN); the message lists the names and the range.
+
+    >>> density_fraction("dense"), density_fraction(0.2)
+    (0.14, 0.2)
+    """
+    allowed = f"one of {sorted(DENSITIES)} or a footprint fraction in (0, {MAX_DENSITY:g}]"
     if isinstance(density, str):
         if density not in DENSITIES:
-            raise ValueError(
-                f"unknown density {density!r}; use one of {sorted(DENSITIES)} or a fraction"
-            )
+            raise ValueError(f"unknown density {density!r}; density must be {allowed}")
         return DENSITIES[density]
+    if not is_real(density):
+        raise ValueError(f"density must be {allowed}, got {density!r}")
     f = float(density)
-    if not (math.isfinite(f) and 0.0 < f <= 0.5):
-        raise ValueError(
-            f"density must be a named density or a fraction in (0, 0.5], got {density!r}"
-        )
+    if not (math.isfinite(f) and 0.0 < f <= MAX_DENSITY):
+        raise ValueError(f"density must be {allowed}, got {density!r}")
     return f
 
 
@@ -268,6 +461,7 @@ def random_static_obstacles(
     from uav_nav_env.scenarios.feasibility import GroundTruthGrid, plan
 
     fraction = density_fraction(density)
+    max_attempts = integer("max_attempts", max_attempts, 1, 1000)
     for _ in range(max_attempts):
         distance = float(rng.uniform(10.0, 30.0))
         heading = float(rng.uniform(-math.pi, math.pi))
