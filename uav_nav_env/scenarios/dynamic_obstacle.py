@@ -16,11 +16,17 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env._validate import check_keys, finite_triple, positive_number
+from uav_nav_env._validate import check_keys, integer, number_in, sequence_of
 from uav_nav_env.geometry.aabb import AABB
+from uav_nav_env.scenarios.static_obstacles import world_point
 
 __all__ = [
     "CROSSING_KINDS",
+    "MAX_OBSTACLE_SPEED",
+    "MAX_RANDOM_OBSTACLES",
+    "MIN_FLIGHT_HEIGHT",
+    "MIN_OBSTACLE_SPEED",
+    "MIN_PATH_LENGTH",
     "TABLE_III",
     "DynamicObstacleScenario",
     "ObstaclePath",
@@ -29,6 +35,9 @@ __all__ = [
 
 CROSSING_KINDS = ("head-on", "crossing", "overtaking", "from above", "from below")
 """The kinds of conflict ``random_crossing`` draws."""
+
+Point = tuple[float, float, float]
+"""A point in the world frame, m."""
 
 MIN_START_SEPARATION = 2.0
 """Starts (the UAV's and every obstacle's) must lie at least this far apart, m, and so must
@@ -39,6 +48,25 @@ RANDOM_TARGET_CLEARANCE = 3.0
 UAV_NOMINAL_SPEED = 1.3
 """The baseline's typical ground speed, m/s: random conflicts are timed with it."""
 
+MIN_FLIGHT_HEIGHT = 0.5
+"""Lowest a vehicle in the air may start or end, m (its centre of gravity): every obstacle's
+start and target, and the UAV's start when it starts hovering (z > 0)."""
+MIN_PATH_LENGTH = 0.5
+"""Shortest path an obstacle may fly, m: one that starts at its target is a hovering vehicle,
+not a moving obstacle."""
+MAX_PATHS = 100
+"""Most obstacle paths a scenario may hold (the env observes at most ``max_obstacles``)."""
+MAX_RANDOM_OBSTACLES = 4
+"""Most obstacles a random crossing draws: they meet the UAV at evenly spaced points of its
+12-20 m path, and more would crowd it."""
+MIN_OBSTACLE_SPEED, MAX_OBSTACLE_SPEED = 0.1, 2.0
+"""Obstacle cruise speeds the scenarios take, m/s. Slower than 0.1 m/s an obstacle barely
+leaves its start in a 60 s episode. The cap is the speed limit of its position controller; it
+flies waypoints 1 m apart and is measured to cruise at 0.9 m/s with the default 1 m/s cap,
+never above 1.25 m/s (firefly) or 1.7 m/s (hummingbird) with a higher one, so a cap above
+2 m/s would change nothing but the timing of random crossings, which start an obstacle as
+far away as the cap times the time to meet."""
+
 
 @dataclass(frozen=True)
 class ObstaclePath:
@@ -48,16 +76,7 @@ class ObstaclePath:
     target: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        start = finite_triple("obstacle start", self.start)
-        target = finite_triple("obstacle target", self.target)
-        if math.dist(start, target) < 0.5:
-            raise ValueError(
-                f"an obstacle must move at least 0.5 m, got start {start} and target {target}"
-            )
-        if min(start[2], target[2]) < 0.5:
-            raise ValueError(
-                f"an obstacle flies at least 0.5 m above the ground, got {start} -> {target}"
-            )
+        start, target = _path_values("obstacle", self.start, self.target)
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "target", target)
 
@@ -71,11 +90,17 @@ class ObstaclePath:
 class DynamicObstacleScenario:
     """The UAV's start and target and the moving obstacles' paths of one episode.
 
+    Every point lies within 500 m of the origin on each axis and not below the ground; the
+    UAV's start is on the ground (z = 0) or at least ``MIN_FLIGHT_HEIGHT`` (0.5 m) up, as
+    every obstacle's start and target are; each obstacle flies at least ``MIN_PATH_LENGTH``
+    (0.5 m); starts lie ``MIN_START_SEPARATION`` (2 m) apart and so do obstacles' targets
+    from the UAV's. Anything else raises ``ValueError`` naming the value and the rule.
+
     Attributes:
         start: Where the UAV starts, m: its feet on the ground at z = 0, or hovering with its
             centre of gravity there when z > 0 (Table III starts at 2 m).
         target: Where it must go, m.
-        obstacles: One path per moving obstacle.
+        obstacles: One path per moving obstacle (1 to 100).
         name: The Table III case, the crossing kind, or "custom".
     """
 
@@ -85,20 +110,24 @@ class DynamicObstacleScenario:
     name: str = "custom"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "start", finite_triple("start", self.start))
-        object.__setattr__(self, "target", finite_triple("target", self.target))
-        object.__setattr__(self, "obstacles", tuple(_path(o) for o in self.obstacles))
-        if self.start[2] < 0 or self.target[2] < 0:
+        start = world_point("start", self.start)
+        if 0.0 < start[2] < MIN_FLIGHT_HEIGHT:
             raise ValueError(
-                f"start and target must not be below the ground: {self.start}, {self.target}"
+                f"start must stand on the ground (z = 0) or hover at least {MIN_FLIGHT_HEIGHT} "
+                f"m up (its centre of gravity), got z = {start[2]:g} in {start}"
             )
+        object.__setattr__(self, "start", start)
+        object.__setattr__(self, "target", world_point("target", self.target))
+        object.__setattr__(self, "obstacles", paths_of("obstacles", self.obstacles))
+        if not isinstance(self.name, str):
+            raise ValueError(f"name must be a string, got {self.name!r}")
         if not self.obstacles:
             raise ValueError("a dynamic-obstacle scenario needs at least one obstacle path")
-        for o in self.obstacles:
+        for i, o in enumerate(self.obstacles):
             gap = math.dist(o.target, self.target)
             if gap < MIN_START_SEPARATION:
                 raise ValueError(
-                    f"obstacle target {o.target} is {gap:.2f} m from the UAV's target "
+                    f"obstacles[{i}] target {o.target} is {gap:.2f} m from the UAV's target "
                     f"{self.target}; a vehicle hovering there would block it (need "
                     f"{MIN_START_SEPARATION} m)"
                 )
@@ -130,22 +159,52 @@ class DynamicObstacleScenario:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> DynamicObstacleScenario:
-        """Read a scenario written by ``to_dict``; unknown or missing keys raise ``ValueError``."""
+        """Read a scenario written by ``to_dict``.
+
+        Raises:
+            ValueError: Unknown or missing keys, or any value the constructor refuses.
+        """
         check_keys(data, {"name", "start", "target", "obstacles"}, {"start", "target", "obstacles"})
         return cls(
-            data["start"], data["target"], tuple(_path(o) for o in data["obstacles"]),
-            str(data.get("name", "custom")),
+            data["start"], data["target"], paths_of("scenario obstacles", data["obstacles"]),
+            data.get("name", "custom"),
         )  # fmt: skip
 
 
-def _path(value: ObstaclePath | Sequence[Any]) -> ObstaclePath:
+def paths_of(name: str, value: object) -> tuple[ObstaclePath, ...]:
+    """A list of obstacle paths, each an ``ObstaclePath`` or ``(start, target)``, m."""
+    if isinstance(value, Sequence | np.ndarray) and len(value) > MAX_PATHS:
+        raise ValueError(f"{name} holds {len(value)} paths; a scenario holds at most {MAX_PATHS}")
+    return tuple(sequence_of(name, value, _path, "obstacle paths ((sx, sy, sz), (tx, ty, tz))"))
+
+
+def _path_values(name: str, start: object, target: object) -> tuple[Point, Point]:
+    s = world_point(f"{name} start", start)
+    t = world_point(f"{name} target", target)
+    low = min(s[2], t[2])
+    if low < MIN_FLIGHT_HEIGHT:
+        raise ValueError(
+            f"{name} start and target must be at least {MIN_FLIGHT_HEIGHT} m above the ground "
+            f"(the obstacle flies), got z = {low:g} in {s} -> {t}"
+        )
+    if math.dist(s, t) < MIN_PATH_LENGTH:
+        raise ValueError(
+            f"{name} must move at least {MIN_PATH_LENGTH} m: its start {s} and target {t} are "
+            f"{math.dist(s, t):.2f} m apart"
+        )
+    return s, t
+
+
+def _path(name: str, value: object) -> ObstaclePath:
     if isinstance(value, ObstaclePath):
         return value
-    try:
-        start, target = value
-    except (TypeError, ValueError):
-        raise ValueError(f"an obstacle path is (start, target), got {value!r}") from None
-    return ObstaclePath(start, target)
+    if (
+        isinstance(value, str | bytes | Mapping)
+        or not isinstance(value, Sequence | np.ndarray)
+        or len(value) != 2
+    ):
+        raise ValueError(f"{name} must be an obstacle path (start, target), got {value!r}")
+    return ObstaclePath(*_path_values(name, value[0], value[1]))
 
 
 def _case(name: str, uav: tuple[Any, Any], obstacle: tuple[Any, Any]) -> DynamicObstacleScenario:
@@ -180,13 +239,12 @@ def random_crossing(
         rng: The env's ``np_random``.
         kind: One of ``CROSSING_KINDS``, or ``None`` to draw one per obstacle.
         obstacles: Number of obstacles (1-4).
-        obstacle_speed: Obstacles' cruise speed, m/s.
+        obstacle_speed: Obstacles' cruise speed, in [0.1, 2] m/s.
     """
-    if kind is not None and kind not in CROSSING_KINDS:
+    if kind is not None and not (isinstance(kind, str) and kind in CROSSING_KINDS):
         raise ValueError(f"unknown crossing kind {kind!r}; choose from {list(CROSSING_KINDS)}")
-    if not (isinstance(obstacles, int) and 1 <= obstacles <= 4):
-        raise ValueError(f"obstacles must be an int in [1, 4], got {obstacles!r}")
-    speed = positive_number("obstacle_speed", obstacle_speed)
+    obstacles = integer("obstacles", obstacles, 1, MAX_RANDOM_OBSTACLES)
+    speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
     for _ in range(100):
         heading = rng.uniform(-math.pi, math.pi)
         u = np.array([math.cos(heading), math.sin(heading), 0.0])
@@ -208,6 +266,11 @@ def random_crossing(
         except ValueError:
             continue  # starts too close: draw again
     raise RuntimeError("could not draw a crossing in 100 tries")  # pragma: no cover
+
+
+def obstacle_speed_of(name: str, value: object) -> float:
+    """An obstacle cruise speed in [``MIN_OBSTACLE_SPEED``, ``MAX_OBSTACLE_SPEED``] m/s."""
+    return number_in(name, value, MIN_OBSTACLE_SPEED, MAX_OBSTACLE_SPEED, "m/s")
 
 
 def _conflict(
