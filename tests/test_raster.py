@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uav_nav_env.envs.raster import Canvas, grid_lines
+from uav_nav_env.envs.raster import Canvas
 
 RED = (255, 0, 0)
 BLUE = (0, 0, 255)
@@ -172,22 +172,9 @@ def test_far_outside_does_not_raise() -> None:
     assert canvas.image.shape == (101, 101, 3)
 
 
-def test_grid_lines() -> None:
-    canvas = _unit_canvas()
-    grid_lines(canvas, 2.0, (200, 200, 200))
-    hit = _is(canvas.image, (200, 200, 200))
-    for k in range(0, 101, 20):
-        assert hit[:, k].all() and hit[k, :].all()
-    assert not hit[:, 10].all()
-    dense = _unit_canvas()
-    grid_lines(dense, 0.01, (200, 200, 200))  # finer than a pixel: skipped
-    assert np.all(_is(dense.image, WHITE))
-
-
 def test_deterministic() -> None:
     def draw() -> np.ndarray:
         c = Canvas(120, 90, bounds=(-3.0, 3.0, -2.0, 2.0))
-        grid_lines(c, 1.0, (230, 230, 230))
         c.polyline(np.cumsum(np.full((30, 2), 0.1), axis=0) - 1.5, BLUE, width=2)
         c.rect(-1.0, 0.5, -0.5, 1.0, RED, width=2, dash=6)
         c.circle((0.3, 0.2), 0.4, BLUE, fill=False, width=2)
@@ -241,5 +228,3 @@ def test_bad_drawing_args_raise() -> None:
         canvas.marker((0, 0), RED, kind="star")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="size_px"):
         canvas.marker((0, 0), RED, size_px=0)
-    with pytest.raises(ValueError, match="spacing_m"):
-        grid_lines(canvas, 0.0, RED)

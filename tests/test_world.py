@@ -67,19 +67,6 @@ def test_contact_with_static_box_and_cylinder():
         assert contact.distance < 0
 
 
-def test_moving_sphere_and_remove_body():
-    with SimWorld() as world:
-        sphere = world.add_moving_sphere((0, 0, 2), 0.2)
-        world.set_pose(sphere, (1, 2, 3))
-        assert world.kinematics(sphere).position == pytest.approx((1, 2, 3))
-        world.remove_body(sphere)
-        assert sphere not in world.bodies
-        with pytest.raises(ValueError, match="no removable body"):
-            world.remove_body(sphere)
-        with pytest.raises(ValueError, match="no removable body"):
-            world.remove_body(world.ground_id)
-
-
 def test_reset_clears_bodies_and_clock():
     with SimWorld() as world:
         world.add_box((3, 0, 1), (1, 1, 1))

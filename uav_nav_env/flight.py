@@ -16,7 +16,7 @@ import numpy as np
 
 from uav_nav_env.control.gains import ControllerLimits, LeeGains
 from uav_nav_env.control.lee import LeeController
-from uav_nav_env.geometry.rotations import quat_from_yaw
+from uav_nav_env.geometry.rotations import quat_from_yaw, tilt_angle
 from uav_nav_env.sensors.odometry import Odometry
 from uav_nav_env.sim.world import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint, VehicleState
@@ -137,9 +137,7 @@ class FlightLog:
     @property
     def tilt(self) -> np.ndarray:
         """Tilt (angle of body z from world z) per sample, rad."""
-        q = self.orientation
-        c = 1.0 - 2.0 * (q[:, 0] ** 2 + q[:, 1] ** 2)
-        return np.arccos(np.clip(c, -1.0, 1.0))
+        return np.array([tilt_angle(q) for q in self.orientation], dtype=float)
 
     @property
     def yaw(self) -> np.ndarray:

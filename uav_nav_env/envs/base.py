@@ -32,6 +32,7 @@ from uav_nav_env._validate import (
 from uav_nav_env.control import LeeController
 from uav_nav_env.flight import Multirotor
 from uav_nav_env.geometry import AABB, wrap_angle
+from uav_nav_env.geometry.rotations import tilt_angle
 from uav_nav_env.mapping import OccupancyMap, make_map
 from uav_nav_env.mapping.base import (
     BYTES_PER_CELL,
@@ -355,7 +356,6 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         n_window = int(np.prod(self.window_shape))
         p, v, r = POSITION_BOUND, VELOCITY_BOUND, RATE_BOUND
         state_lo = np.array([-p] * 3 + [-v] * 3 + [-1.0] * 4 + [-r] * 3, dtype=np.float32)
-        self._obs_boxes: dict[str, spaces.Box] = {}
         self.observation_space = spaces.Dict(  # type: ignore[assignment]
             {
                 "state": spaces.Box(state_lo, -state_lo, dtype=np.float32),
@@ -369,7 +369,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             }
         )  # fmt: skip
 
-        self._obs_boxes = dict(self.observation_space.spaces)  # type: ignore[attr-defined]
+        self._obs_boxes: dict[str, spaces.Box] = dict(self.observation_space.spaces)  # type: ignore[attr-defined]
         self.world: SimWorld | None = None
         self.uav: Multirotor | None = None
         self.map: OccupancyMap | None = None
@@ -737,7 +737,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         p = np.asarray(pos, dtype=np.float64)
         distance = float(np.linalg.norm(self.target - p))
         finite = bool(np.all(np.isfinite(p))) and all(math.isfinite(v) for v in orn)
-        tilt = _tilt(orn)
+        tilt = tilt_angle(orn)
         crash = not finite or tilt > CRASH_TILT
         zone_distance = self._zone_distance(p)
         assert self.arena is not None
@@ -770,7 +770,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     def _observation(self, state: VehicleState) -> dict[str, np.ndarray]:
         assert self.map is not None
         p = np.asarray(state.position, dtype=np.float64)
-        vec = np.concatenate([state.position, state.velocity, state.orientation, state.body_rates])
+        vec = state.as_array()
         window = self.map.window(p, self.window_shape, self.window_level)
         space = self._obs_boxes
         obs = {
@@ -808,8 +808,3 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         info.update(self._extra_info())
         info.update(terms)
         return info
-
-
-def _tilt(q: Sequence[float]) -> float:
-    x, y = float(q[0]), float(q[1])
-    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))

@@ -22,7 +22,7 @@ from typing import Any, Literal, TypeAlias
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["MAX_LINE_WIDTH", "MAX_SIZE", "Canvas", "grid_lines"]
+__all__ = ["MAX_LINE_WIDTH", "MAX_SIZE", "Canvas"]
 
 MAX_SIZE = 4096
 """Largest accepted canvas width or height, pixels."""
@@ -563,54 +563,3 @@ class Canvas:
                 ((cx - diag, cy + diag), (cx + diag, cy - diag)),
             ]
         self._stroke_pixels(segments, rgb, line_width)
-
-
-def grid_lines(
-    canvas: Canvas,
-    spacing_m: float,
-    color: ColorLike = (230, 230, 230),
-    width: int = 1,
-) -> None:
-    """Draw a metric grid over ``canvas.bounds``: lines at every multiple of ``spacing_m``.
-
-    Lines are anchored at the world origin and span the bounds only. A grid finer than 2 pixels
-    per cell would just paint the area over, so it is skipped.
-
-    Args:
-        canvas: The canvas to draw on.
-        spacing_m: Grid spacing, metres (``> 0``).
-        color: RGB, 3 integers in ``[0, 255]``; a light grey by default.
-        width: Line width, pixels, in ``[1, 64]``.
-
-    Raises:
-        ValueError: On a non-positive or non-finite spacing, or a bad colour or width.
-
-    >>> c = Canvas(11, 11, bounds=(0.0, 10.0, 0.0, 10.0), background=(0, 0, 0))
-    >>> grid_lines(c, 5.0, color=(9, 9, 9))
-    >>> [int(v) for v in c.image[3, :, 0]]
-    [9, 0, 0, 0, 0, 9, 0, 0, 0, 0, 9]
-    """
-    spacing = _finite("spacing_m", spacing_m)
-    if spacing <= 0.0:
-        raise ValueError(f"spacing_m must be > 0, got {spacing}")
-    rgb, line_width = _color(color), _line_width(width)
-    if spacing * canvas.pixels_per_metre < 2.0:
-        return
-    xmin, xmax, ymin, ymax = canvas.bounds
-    c0, r0 = canvas.to_pixel(xmin, ymax)
-    c1, r1 = canvas.to_pixel(xmax, ymin)
-    col_lo, col_hi = max(math.ceil(c0 - 1e-9), 0), min(math.floor(c1 + 1e-9), canvas.width - 1)
-    row_lo, row_hi = max(math.ceil(r0 - 1e-9), 0), min(math.floor(r1 + 1e-9), canvas.height - 1)
-    shift = 0.5 * (line_width - 1)
-    for k in range(math.ceil(xmin / spacing - 1e-9), math.floor(xmax / spacing + 1e-9) + 1):
-        c = canvas.to_pixel(k * spacing, 0.0)[0]
-        start = math.floor(c - shift + 0.5)
-        lo, hi = max(start, col_lo), min(start + line_width - 1, col_hi)
-        if lo <= hi:
-            canvas._paint_block(row_lo, row_hi, lo, hi, rgb)
-    for k in range(math.ceil(ymin / spacing - 1e-9), math.floor(ymax / spacing + 1e-9) + 1):
-        r = canvas.to_pixel(0.0, k * spacing)[1]
-        start = math.floor(r - shift + 0.5)
-        lo, hi = max(start, row_lo), min(start + line_width - 1, row_hi)
-        if lo <= hi:
-            canvas._paint_block(lo, hi, col_lo, col_hi, rgb)

@@ -1,8 +1,8 @@
 """The PyBullet world: one ``DIRECT`` client per instance, and the only module that calls PyBullet.
 
-It holds a ground plane, multirotor bodies built from ``VehicleParams``, static boxes and
-cylinders, and kinematic moving bodies. It knows nothing about control or tasks: callers apply
-body-frame wrenches and step it.
+It holds a ground plane, multirotor bodies built from ``VehicleParams`` (the UAV and the moving
+obstacles, each flown by its own controller), and static boxes and cylinders. It knows nothing
+about control or tasks: callers apply body-frame wrenches and step it.
 """
 
 from __future__ import annotations
@@ -322,16 +322,6 @@ class SimWorld:
             center, rgba, pb.GEOM_CYLINDER, {"radius": r}, {"height": h}, {"length": h}
         )
 
-    def add_moving_sphere(
-        self,
-        center: Sequence[float],
-        radius: float,
-        rgba: Sequence[float] = (0.9, 0.3, 0.2, 1.0),
-    ) -> int:
-        """Add a kinematic sphere that callers move with ``set_pose`` (m)."""
-        r = _positive("radius", radius)
-        return self._add_fixed(center, rgba, pb.GEOM_SPHERE, {"radius": r}, {})
-
     def _add_fixed(
         self,
         center: Sequence[float],
@@ -353,18 +343,6 @@ class SimWorld:
         self._bodies.add(body)
         self._rgba[body] = color
         return body
-
-    def remove_body(self, body: int) -> None:
-        """Remove a body from the simulation.
-
-        PyBullet keeps the body's shapes until the next ``reset()``; build scenes anew with
-        ``reset()`` rather than by removing and re-adding bodies in a loop.
-        """
-        if body == self.ground_id or body not in self._bodies:
-            raise ValueError(f"no removable body with id {body!r} in this world")
-        pb.removeBody(body, physicsClientId=self._cid)
-        self._bodies.discard(body)
-        self._rgba.pop(body, None)
 
     @property
     def bodies(self) -> tuple[int, ...]:
