@@ -8,12 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env._validate import positive_number
+from uav_nav_env._validate import finite_triple, number_in, scalar
 from uav_nav_env.envs.base import UavNavEnv, named_or_custom
 from uav_nav_env.geometry import AABB
+from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION
 from uav_nav_env.scenarios.static_obstacles import (
+    FEASIBILITY_MARGIN,
     STATIC_CASES,
     StaticObstacleScenario,
+    boxes_of,
     density_fraction,
     random_static_obstacles,
 )
@@ -67,14 +70,23 @@ class UavStaticObstaclesEnv(UavNavEnv):
 
     ## Arguments
     ``case`` (``"wall"``, ``"pillars"``, ``"overhang"``, ``"corridor"``), or ``obstacles=[((cx,
-    cy, cz), (hx, hy, hz)), ...]`` boxes with ``target`` (and ``start``), or neither: a random
-    world per reset at ``density`` (``"sparse"``, ``"medium"`` (default), ``"dense"`` or a
-    footprint fraction), start and target 10-30 m apart, proven feasible by a ground-truth
-    planner at generation time. ``reset(options={"scenario": info["scenario"]})`` replays an
-    episode. ``rig`` (default ``None``: the sized cube map above), ``sensor_every`` (default
-    3), ``map_resolution`` (0.2 m), ``map_window`` (2 m half extents) and ``yaw_mode``
-    (``"fixed"``) have their own defaults here; the other base arguments are documented on
-    ``UavNavEnv``.
+    cy, cz), (hx, hy, hz)), ...]`` boxes with ``target`` (and ``start``, default (0, 0, 0)),
+    or neither: a random world per reset at ``density`` (``"sparse"``, ``"medium"``
+    (default), ``"dense"`` or a footprint fraction in (0, 0.5]), start and target 10-30 m
+    apart, proven feasible by a ground-truth planner at generation time.
+    ``reset(options={"scenario": info["scenario"]})`` replays an episode. ``rig`` (default
+    ``None``: the sized cube map above), ``sensor_every`` (default 3), ``map_resolution``
+    (0.2 m, in [0.01, 5] m), ``map_window`` (2 m half extents) and ``yaw_mode`` (``"fixed"``)
+    have their own defaults here; the other base arguments are documented on ``UavNavEnv``.
+
+    Custom and replayed layouts pass the same checks as random ones: points within 500 m of
+    the origin and not below the ground, at most 1000 obstacles, start and target 0.5 m clear
+    of every obstacle and the target farther than ``goal_radius`` from the start, the map of
+    the arena within the map's size limit, and a path from start to target that keeps the
+    vehicle's radius plus 0.25 m from every obstacle and the ground, proven by the same
+    ground-truth planner (cached per layout; a few milliseconds for the named sizes). A layout
+    that fails raises ``ValueError`` saying which rule and value; a named case is known good,
+    and a ``start`` given with it must be the case's own (it is not silently replaced).
 
     ## Version History
     * v0: first release.
@@ -95,7 +107,7 @@ class UavStaticObstaclesEnv(UavNavEnv):
         case: str | None = None,
         obstacles: Sequence[Sequence[Sequence[float]]] | None = None,
         target: Sequence[float] | None = None,
-        start: Sequence[float] = (0.0, 0.0, 0.0),
+        start: Sequence[float] | None = None,
         density: str | float = "medium",
         rig: Any = None,
         sensor_every: int = 3,
@@ -104,36 +116,57 @@ class UavStaticObstaclesEnv(UavNavEnv):
         yaw_mode: str = "fixed",
         **kwargs: Any,
     ) -> None:
+        density, map_resolution = scalar(density), scalar(map_resolution)
         if rig is None:
-            rig = surround_rig_for_map(positive_number("map_resolution", map_resolution))
+            resolution = number_in(
+                "map_resolution", map_resolution, MIN_RESOLUTION, MAX_RESOLUTION, "m"
+            )
+            rig = surround_rig_for_map(resolution)
         super().__init__(
             rig=rig, sensor_every=sensor_every, map_resolution=map_resolution,
             map_window=map_window, yaw_mode=yaw_mode, **kwargs,
         )  # fmt: skip
         self.density = density
         density_fraction(density)  # validate early
+        # What a feasible world's path keeps from every obstacle and the ground, m.
+        self.clearance = self.vehicle.radius + FEASIBILITY_MARGIN
         given = {"obstacles": obstacles, "target": target}
         self.fixed: StaticObstacleScenario | None = named_or_custom(
-            case, STATIC_CASES, "the named layouts", given, ("target",),
+            case, STATIC_CASES, "STATIC_CASES", given, ("target",),
             lambda: StaticObstacleScenario(
-                tuple(start),  # type: ignore[arg-type]
-                tuple(target),  # type: ignore[arg-type]
-                tuple(obstacles or ()),  # type: ignore[arg-type]
+                (0.0, 0.0, 0.0) if start is None else start,  # type: ignore[arg-type]
+                target,  # type: ignore[arg-type]
+                boxes_of("obstacles", [] if obstacles is None else obstacles),
             ),
         )  # fmt: skip
+        if case is not None and start is not None:
+            _check_case_start(case, start, STATIC_CASES[case].start, "obstacles and target")
+        if self.fixed is not None and case is None:
+            self._check_layout(self.fixed, "layout")
         self.scenario: StaticObstacleScenario | None = None
         self._obstacle_ids: tuple[int, ...] = ()
+
+    def _check_layout(self, scenario: StaticObstacleScenario, what: str) -> None:
+        """Refuse a custom or replayed layout that no episode could be flown in.
+
+        The base's limits (observation bounds, map size, target beyond ``goal_radius``), then
+        a path that keeps ``self.clearance``: the check random worlds get when drawn.
+        """
+        self._check_layout_limits(scenario.start, scenario.target, scenario.arena(), what)
+        scenario.check_feasible(self.clearance)
 
     def _build_scene(
         self, world: SimWorld, options: dict[str, Any] | None
     ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
         if options and "scenario" in options:
             scenario = StaticObstacleScenario.from_dict(options["scenario"])
+            self._check_layout(scenario, "replayed scenario")
         elif self.fixed is not None:
             scenario = self.fixed
         else:
-            radius = self.vehicle.radius + 0.25
-            scenario = random_static_obstacles(self.np_random, self.density, clearance=radius)
+            scenario = random_static_obstacles(
+                self.np_random, self.density, clearance=self.clearance
+            )
         self.scenario = scenario
         ids = [world.add_box(b.center, b.half_extents) for b in scenario.boxes]
         ids += [world.add_cylinder(c.center, c.radius, c.height) for c in scenario.cylinders]
@@ -161,3 +194,14 @@ class UavStaticObstaclesEnv(UavNavEnv):
         keep = (values >= self.map.model.log_occupancy) & (np.abs(centers[:, 2] - z) < 0.5)
         for x, y in centers[keep][:, :2][:: max(1, math.ceil(keep.sum() / 4000))]:
             canvas.marker((float(x), float(y)), (30, 30, 30), size_px=1, kind="dot")
+
+
+def _check_case_start(
+    case: str, start: object, case_start: tuple[float, float, float], custom: str
+) -> None:
+    """A start given with a named case must be the case's own: it is not silently ignored."""
+    if finite_triple("start", start) != case_start:
+        raise ValueError(
+            f"start={start!r} differs from the named case {case!r}'s start {case_start}; a "
+            f"case sets its start: give another start only with a custom layout ({custom})"
+        )
