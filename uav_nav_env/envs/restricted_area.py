@@ -38,8 +38,9 @@ class UavRestrictedAreaEnv(UavNavEnv):
     The paper's space-awareness scenario (Li, He, Tiwari, section IV-A): restricted areas are
     vertical prisms over ``[xmin, xmax] x [ymin, ymax]`` whose size and position the UAV knows
     in advance. A firefly hexacopter (RotorS parameters) flies under Lee's geometric controller
-    on PyBullet; every step also renders the forward depth camera and updates the occupancy map,
-    which starts all unknown and is never given to the policy in advance.
+    on PyBullet. The forward depth camera renders and the occupancy map learns every
+    ``sensor_every`` decisions (every second one by default, 5 Hz); the map starts all unknown
+    and is never given to the policy in advance.
 
     ## Action Space
     ``Box(-1, 1, (3,), float32)``. With ``action_mode="waypoint"`` (default) the action is a
@@ -86,7 +87,9 @@ class UavRestrictedAreaEnv(UavNavEnv):
     Terminated: within ``goal_radius`` (0.3 m) of the target (``info["is_success"]``); the body
     enters a zone (unless ``terminate_on_intrusion=False``); a collision (any contact except
     resting on the ground before take-off); a crash (tilt beyond 90 deg or a non-finite state);
-    leaving the arena (the layout's bounds plus 10 m). Truncated: the time limit only
+    leaving the arena (the box around start, target and zones plus 10 m on each side, from
+    0.5 m below the ground to 6 m above the higher of start and target: the ceiling ends an
+    episode like a wall). Truncated: the time limit only
     (``max_episode_steps`` = 1200, 120 s).
 
     ## Arguments
@@ -104,11 +107,13 @@ class UavRestrictedAreaEnv(UavNavEnv):
     +-1000 m, or the arena has more map cells than a map may (64 M: an arena of about
     240 x 240 x 8.5 m at 0.2 m). Random layouts span up to about 80 x 80 x 10.5 m: at a
     ``map_resolution`` that no random layout fits ``gym.make`` refuses; below 0.11 m a large
-    drawn layout may not fit and ``reset()`` refuses it. The base arguments
-    (``vehicle``, ``action_mode``, ``yaw_mode``, ``max_offset``, ``max_speed``, ``decision_hz``,
+    drawn layout may not fit and ``reset()`` refuses it. ``sensor_every`` (default 2) is how
+    many decisions pass between captures. The base arguments (``vehicle``, ``action_mode``,
+    ``yaw_mode``, ``max_offset``, ``max_speed``, ``max_yaw_rate``, ``decision_hz``,
     ``physics_hz``, ``rig``, ``map_resolution``, ``map_backend``, ``map_window``,
-    ``goal_radius``, ``odometry_noise``, ``reward_weights``, ``terminate_on_intrusion``,
-    ``render_mode``) are documented on ``UavNavEnv``.
+    ``map_window_cell``, ``goal_radius``, ``max_zones``, ``max_obstacles``,
+    ``obstacle_history``, ``odometry_noise``, ``reward_weights``, ``terminate_on_intrusion``,
+    ``render_mode``) are documented in the Args of ``UavNavEnv.__init__``.
 
     ## Version History
     * v0: first release.

@@ -7,9 +7,9 @@ that keeping them current costs one memory access per level. A bit per leaf mark
 the current scan has updated, for OctoMap's once-per-scan rule.
 
 A box query takes every node lying wholly inside the box from its counts and reads the rest
-leaf by leaf, so its cost grows with the box's surface, not its volume (about 9 us for a 1 m
-cube and 80 us for an 8 x 8 x 3 m box at 0.1 m); the yes/no ``box_is_clear`` stops at the
-first occupied or unknown leaf.
+leaf by leaf, so its cost grows with the box's surface, not its volume (the ``mapping``
+benchmark section times small, medium and large boxes); the yes/no ``box_is_clear`` stops at
+the first occupied or unknown leaf.
 
 Scan insertion follows OctoMap's ``computeUpdate`` and ``computeRayKeys`` step by step,
 including their float32 arithmetic, so both backends visit the same cells. Label changes
