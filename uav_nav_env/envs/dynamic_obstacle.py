@@ -8,19 +8,31 @@ from typing import Any
 
 import numpy as np
 
+from uav_nav_env._validate import integer, number_in, scalar
 from uav_nav_env.control import ControllerLimits, LeeController
 from uav_nav_env.envs.base import UavNavEnv, named_or_custom
+from uav_nav_env.envs.static_obstacles import _check_case_start
 from uav_nav_env.flight import Multirotor
 from uav_nav_env.geometry import AABB
 from uav_nav_env.scenarios.dynamic_obstacle import (
     CROSSING_KINDS,
+    MAX_RANDOM_OBSTACLES,
     TABLE_III,
     DynamicObstacleScenario,
     ObstaclePath,
+    obstacle_speed_of,
+    paths_of,
     random_crossing,
 )
 from uav_nav_env.sensors import DepthCameraConfig
-from uav_nav_env.sensors.tracker import ObstacleTracker, TrackerConfig
+from uav_nav_env.sensors.tracker import (
+    MAX_LATENCY,
+    MAX_NOISE_STD,
+    MAX_RATE_HZ,
+    MIN_RATE_HZ,
+    ObstacleTracker,
+    TrackerConfig,
+)
 from uav_nav_env.sim import SimWorld
 from uav_nav_env.state import Setpoint
 from uav_nav_env.vehicle import get_vehicle
@@ -132,14 +144,26 @@ class UavDynamicObstacleEnv(UavNavEnv):
     (``max_episode_steps`` = 600, 60 s).
 
     ## Arguments
-    ``case`` (``"4.1"`` to ``"4.5"``, the paper's Table III), or ``target`` (and ``start``) with
-    ``obstacle_paths=[((sx, sy, sz), (tx, ty, tz)), ...]``, or neither: each reset draws a
-    conflict from ``np_random`` (``crossing``: one of ``CROSSING_KINDS`` or ``None`` for any;
-    ``num_obstacles`` of them). ``obstacle_speed`` (1 m/s), ``obstacle_vehicle`` (firefly).
-    The tracker: ``track_hz`` (100 Hz), ``track_noise`` (position noise std per axis, m, 0)
-    and ``track_latency`` (s, 0); the observation holds the last ``obstacle_history`` (51)
-    samples, 0.5 s at 100 Hz. Sensing by default (``rig=None``): the front camera with a 5 m
-    range, with the map, every third decision (``sensor_every=3``, 3.3 Hz). The map holds
+    ``case`` (``"4.1"`` to ``"4.5"``, the paper's Table III), or ``target`` (and ``start``,
+    default (0, 0, 2)) with ``obstacle_paths=[((sx, sy, sz), (tx, ty, tz)), ...]`` (up to
+    ``max_obstacles``), or neither: each reset draws a conflict from ``np_random``
+    (``crossing``: one of ``CROSSING_KINDS`` or ``None`` for any; ``num_obstacles`` of them,
+    1 to ``min(max_obstacles, 4)``, default 1; both only for random conflicts).
+    ``obstacle_speed``: the obstacles' speed limit, in [0.1, 2] m/s (1 m/s; they fly
+    waypoints 1 m apart and cruise at about 0.9 m/s at the default, never above 1.25 m/s for
+    the firefly, whatever the limit). ``obstacle_vehicle`` (firefly).
+    The tracker: ``track_hz`` (100 Hz, in [1, min(1000, physics_hz)]: samples are taken on
+    physics steps), ``track_noise`` (position noise std per axis, in [0, 1] m, 0) and
+    ``track_latency`` (in [0, 1] s, 0: a latency as long as an episode would hide the
+    obstacles for all of it); the observation holds the last ``obstacle_history`` (51, at most
+    1000) samples, 0.5 s at 100 Hz. Custom and replayed layouts follow the scenario's rules
+    (``DynamicObstacleScenario``: points within 500 m, starts on the ground or hovering at
+    least 0.5 m up), and a hovering start must also clear the vehicle's rest height, the
+    target must lie farther than ``goal_radius`` from the start and the arena's map must fit
+    the map's size limit; a ``start`` given with a case must be the case's own. A bad value
+    raises ``ValueError`` naming it and what is allowed. Sensing by default (``rig=None``):
+    the front camera with a 5 m range, with the map, every third decision
+    (``sensor_every=3``, 3.3 Hz). The map holds
     only the static world here (the ground); with the 10 m camera every second decision the
     env ran at 53x real time, short of 60x.
     ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
@@ -168,9 +192,9 @@ class UavDynamicObstacleEnv(UavNavEnv):
         case: str | None = None,
         obstacle_paths: Sequence[Sequence[Sequence[float]]] | None = None,
         target: Sequence[float] | None = None,
-        start: Sequence[float] = (0.0, 0.0, 2.0),
+        start: Sequence[float] | None = None,
         crossing: str | None = None,
-        num_obstacles: int = 1,
+        num_obstacles: int | None = None,
         obstacle_speed: float = 1.0,
         obstacle_vehicle: str = "firefly",
         track_hz: float = 100.0,
@@ -184,49 +208,95 @@ class UavDynamicObstacleEnv(UavNavEnv):
         if rig is None:
             rig = (DepthCameraConfig(max_range=5.0),)
         super().__init__(sensor_every=sensor_every, yaw_mode=yaw_mode, rig=rig, **kwargs)
-        if crossing is not None and crossing not in CROSSING_KINDS:
-            raise ValueError(f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)}")
-        if not (isinstance(num_obstacles, int) and 1 <= num_obstacles <= self.max_obstacles):
-            raise ValueError(
-                f"num_obstacles must be an int in [1, max_obstacles={self.max_obstacles}], "
-                f"got {num_obstacles!r}"
-            )
-        self.crossing, self.num_obstacles = crossing, num_obstacles
-        self.obstacle_speed = float(obstacle_speed)
-        if not (math.isfinite(self.obstacle_speed) and self.obstacle_speed > 0):
-            raise ValueError(f"obstacle_speed must be a positive number, got {obstacle_speed!r}")
+        # A 0-d array is a number too, as in the base.
+        num_obstacles, obstacle_speed = scalar(num_obstacles), scalar(obstacle_speed)
+        track_hz, track_noise, track_latency = (
+            scalar(v) for v in (track_hz, track_noise, track_latency)
+        )
+        fixed_layout = case is not None or target is not None or obstacle_paths is not None
+        if crossing is not None:
+            if not (isinstance(crossing, str) and crossing in CROSSING_KINDS):
+                raise ValueError(
+                    f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)} or None"
+                )
+            if fixed_layout:
+                raise ValueError(
+                    f"crossing={crossing!r} applies to random conflicts only; give it without "
+                    "case, target and obstacle_paths"
+                )
+        most = min(self.max_obstacles, MAX_RANDOM_OBSTACLES)
+        if num_obstacles is not None:
+            if fixed_layout:
+                raise ValueError(
+                    f"num_obstacles={num_obstacles!r} applies to random conflicts only; a case "
+                    "or obstacle_paths sets the obstacles"
+                )
+            name = f"num_obstacles (at most max_obstacles={self.max_obstacles} and 4)"
+            num_obstacles = integer(name, num_obstacles, 1, most)
+        self.crossing, self.num_obstacles = crossing, 1 if num_obstacles is None else num_obstacles
+        self.obstacle_speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
         self.obstacle_vehicle = get_vehicle(obstacle_vehicle)
-        # The observation's history sets the tracker's; the rest are checked by the config.
-        config = TrackerConfig(track_hz, track_noise, track_latency, self.obstacle_history)
-        self.tracker_config = config
+        # The env's names for the tracker's settings; the config checks the same ranges.
+        physics = self.sim_config.physics_hz
+        rate = number_in(
+            "track_hz (the tracker's rate_hz, at most physics_hz)", track_hz, MIN_RATE_HZ,
+            min(MAX_RATE_HZ, physics), "Hz",
+        )  # fmt: skip
+        noise = number_in(
+            "track_noise (the tracker's noise_std)", track_noise, 0.0, MAX_NOISE_STD, "m"
+        )
+        latency = number_in("track_latency", track_latency, 0.0, MAX_LATENCY, "s")
+        # The observation's history sets the tracker's.
+        self.tracker_config = TrackerConfig(rate, noise, latency, self.obstacle_history)
         given = {"target": target, "obstacle_paths": obstacle_paths}
         self.fixed: DynamicObstacleScenario | None = named_or_custom(
             case, TABLE_III, "Table III", given, ("target", "obstacle_paths"),
             lambda: DynamicObstacleScenario(
-                tuple(start),  # type: ignore[arg-type]
-                tuple(target),  # type: ignore[arg-type]
-                tuple(obstacle_paths or ()),  # type: ignore[arg-type]
+                (0.0, 0.0, 2.0) if start is None else start,  # type: ignore[arg-type]
+                target,  # type: ignore[arg-type]
+                paths_of("obstacle_paths", obstacle_paths),
             ),
         )  # fmt: skip
+        if case is not None and start is not None:
+            _check_case_start(case, start, TABLE_III[case].start, "target and obstacle_paths")
         if self.fixed is not None:
-            self._check_count(self.fixed)
+            self._check_layout(self.fixed, "layout")
         self.scenario: DynamicObstacleScenario | None = None
         self.obstacles: list[MovingObstacle] = []
         self.tracker: ObstacleTracker | None = None
         self._positions: list[tuple[float, float, float]] = []
 
-    def _check_count(self, scenario: DynamicObstacleScenario) -> None:
+    def _check_layout(self, scenario: DynamicObstacleScenario, what: str) -> None:
+        """Refuse a layout this env cannot fly: too many obstacles, a start in the ground.
+
+        Then the base's limits (observation bounds, map size, target beyond ``goal_radius``).
+        """
         if len(scenario.obstacles) > self.max_obstacles:
             raise ValueError(
-                f"{len(scenario.obstacles)} obstacles but max_obstacles is {self.max_obstacles}"
+                f"the {what} has {len(scenario.obstacles)} obstacles but the observation holds "
+                f"max_obstacles={self.max_obstacles}; make the env with "
+                f"max_obstacles={len(scenario.obstacles)}"
             )
+        z, rest = scenario.start[2], self.vehicle.rest_height
+        if 0.0 < z < rest:
+            raise ValueError(
+                f"{what} start z = {z:g} m would put the {self.vehicle.name}'s feet below the "
+                f"ground: a hovering start (its centre of gravity) must be at least its rest "
+                f"height {rest:g} m up, or z = 0 to stand on the ground"
+            )
+        self._check_layout_limits(self._feet(scenario), scenario.target, scenario.arena(), what)
+
+    def _feet(self, scenario: DynamicObstacleScenario) -> tuple[float, float, float]:
+        """Where the UAV's feet start: on the ground, or below a hovering centre of gravity."""
+        x, y, z = scenario.start
+        return (x, y, z - self.vehicle.rest_height if z > 0 else z)
 
     def _build_scene(
         self, world: SimWorld, options: dict[str, Any] | None
     ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
         if options and "scenario" in options:
             scenario = DynamicObstacleScenario.from_dict(options["scenario"])
-            self._check_count(scenario)
+            self._check_layout(scenario, "replayed scenario")
         elif self.fixed is not None:
             scenario = self.fixed
         else:
@@ -245,12 +315,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         self._positions = [o.position() for o in self.obstacles]
         self.tracker.observe(world.time, self._positions)
         # In the air, the UAV starts hovering with its centre of gravity at the start.
-        feet = list(scenario.start)
-        if feet[2] > 0:
-            feet[2] -= self.vehicle.rest_height
-        return (
-            (feet[0], feet[1], feet[2]), scenario.target, scenario.arena(), scenario.to_dict()
-        )  # fmt: skip
+        return self._feet(scenario), scenario.target, scenario.arena(), scenario.to_dict()
 
     def _advance_scene(self, dt: float) -> None:
         assert self.world is not None and self.tracker is not None
