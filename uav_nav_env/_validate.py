@@ -27,8 +27,10 @@ __all__ = [
     "non_negative_number",
     "number_in",
     "positive_number",
+    "positive_triple",
     "scalar",
     "sequence_of",
+    "triple_within",
 ]
 
 T = TypeVar("T")

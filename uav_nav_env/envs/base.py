@@ -42,6 +42,7 @@ from uav_nav_env.mapping.base import (
     WINDOW_LEVELS,
 )
 from uav_nav_env.sensors import DepthCameraConfig, Odometry, OdometryNoise, SensorRig
+from uav_nav_env.sensors.tracker import MAX_HISTORY
 from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint, VehicleState
 from uav_nav_env.vehicle import get_vehicle
@@ -84,8 +85,8 @@ MAX_ZONES = 64
 """Most restricted zones an observation holds (5 floats each)."""
 MAX_OBSTACLES = 16
 """Most moving obstacles an observation tracks."""
-MAX_OBSTACLE_HISTORY = 1000
-"""Most timestamped positions kept per tracked obstacle (4 floats each)."""
+MAX_OBSTACLE_HISTORY = MAX_HISTORY
+"""Most timestamped positions kept per tracked obstacle (4 floats each): the tracker's bound."""
 MAX_WINDOW_CELLS = 2**20
 """Most cells of the ``local_map`` window (1 M float32, 4 MiB per observation)."""
 MAX_OFFSET = 100.0

@@ -169,7 +169,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
     ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
     nearest obstacle, and ``info["obstacle_positions"]`` the obstacles' true positions (metrics
     and plots only). ``reset(options={"scenario": info["scenario"]})`` replays
-    an episode. The base arguments are documented on ``UavNavEnv``.
+    an episode. The base arguments are documented in the Args of ``UavNavEnv.__init__``.
 
     ## Version History
     * v0: first release.

@@ -72,12 +72,14 @@ class UavStaticObstaclesEnv(UavNavEnv):
     ``case`` (``"wall"``, ``"pillars"``, ``"overhang"``, ``"corridor"``), or ``obstacles=[((cx,
     cy, cz), (hx, hy, hz)), ...]`` boxes with ``target`` (and ``start``, default (0, 0, 0)),
     or neither: a random world per reset at ``density`` (``"sparse"``, ``"medium"``
-    (default), ``"dense"`` or a footprint fraction in (0, 0.5]), start and target 10-30 m
-    apart, proven feasible by a ground-truth planner at generation time.
+    (default), ``"dense"`` or a footprint fraction in (0, 0.5]; refused with a case or a custom
+    layout, which have their own obstacles), start and target 10-30 m apart, proven feasible
+    by a ground-truth planner at generation time.
     ``reset(options={"scenario": info["scenario"]})`` replays an episode. ``rig`` (default
     ``None``: the sized cube map above), ``sensor_every`` (default 3), ``map_resolution``
     (0.2 m, in [0.01, 5] m), ``map_window`` (2 m half extents) and ``yaw_mode`` (``"fixed"``)
-    have their own defaults here; the other base arguments are documented on ``UavNavEnv``.
+    have their own defaults here; the other base arguments are documented in the Args of
+    ``UavNavEnv.__init__``.
 
     Custom and replayed layouts pass the same checks as random ones: points within 500 m of
     the origin and not below the ground, at most 1000 obstacles, start and target 0.5 m clear
@@ -108,7 +110,7 @@ class UavStaticObstaclesEnv(UavNavEnv):
         obstacles: Sequence[Sequence[Sequence[float]]] | None = None,
         target: Sequence[float] | None = None,
         start: Sequence[float] | None = None,
-        density: str | float = "medium",
+        density: str | float | None = None,
         rig: Any = None,
         sensor_every: int = 3,
         map_resolution: float = 0.2,
@@ -126,8 +128,14 @@ class UavStaticObstaclesEnv(UavNavEnv):
             rig=rig, sensor_every=sensor_every, map_resolution=map_resolution,
             map_window=map_window, yaw_mode=yaw_mode, **kwargs,
         )  # fmt: skip
-        self.density = density
-        density_fraction(density)  # validate early
+        fixed_layout = case is not None or obstacles is not None or target is not None
+        if density is not None and fixed_layout:
+            raise ValueError(
+                f"density ({density!r}) sets random worlds only; a named case or a custom layout "
+                "has its own obstacles (give one or the other)"
+            )
+        self.density = "medium" if density is None else density
+        density_fraction(self.density)  # validate early
         # What a feasible world's path keeps from every obstacle and the ground, m.
         self.clearance = self.vehicle.radius + FEASIBILITY_MARGIN
         given = {"obstacles": obstacles, "target": target}

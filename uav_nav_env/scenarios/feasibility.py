@@ -11,10 +11,8 @@ a 26-connected grid.
 A diagonal move is allowed only when every axis-aligned cell it sweeps past is free as well,
 so a path never slips between two obstacles that touch at a cell corner. Costs and the
 heuristic are Euclidean; the heuristic is consistent, so each cell is expanded at most once.
-The search runs in one compiled kernel over flat arrays with an indexed binary heap. On a
-160 x 160 x 32 grid (40 x 40 x 8 m at 0.25 m) with 30 random boxes it was measured at 15 to
-110 ms per plan once compiled (median about 65 ms); proving such a world infeasible visits
-every reachable cell, about 0.2 s.
+The search runs in one compiled kernel over flat arrays with an indexed binary heap; proving
+a world infeasible visits every reachable cell, so it costs the most.
 
 The clearance holds at cell centres. A straight move between two free centres can pass a
 little nearer a solid: at 0.25 m cells and 0.3 m clearance no nearer than about 0.25 m, so the
