@@ -1,4 +1,9 @@
-"""The default map backend: a pointerless occupancy octree, compiled.
+"""The default map backend: a complete pointerless occupancy octree, compiled.
+
+Complete: every node of every level is allocated, the leaves as a dense grid over the whole
+arena, so its memory grows with the arena's volume, not with what the sensor has seen (the
+real OctoMap allocates only the nodes a scan touched; backend ``"octomap"``). What it buys is
+speed: a leaf or a node is found by index arithmetic, with no pointers to chase.
 
 Storage is a dense leaf level over the arena (float32 log-odds as OctoMap stores them, NaN for
 unknown) and coarser levels that summarise their eight children by two counts, occupied leaves
