@@ -30,8 +30,10 @@ from uav_nav_env._validate import (
     scalar,
 )
 from uav_nav_env.control import LeeController
+from uav_nav_env.envs import learning_obs
 from uav_nav_env.flight import Multirotor
 from uav_nav_env.geometry import AABB, wrap_angle
+from uav_nav_env.geometry.planar import Rect
 from uav_nav_env.geometry.rotations import tilt_angle
 from uav_nav_env.mapping import OccupancyMap, make_map
 from uav_nav_env.mapping.base import (
@@ -48,13 +50,19 @@ from uav_nav_env.state import Setpoint, VehicleState
 from uav_nav_env.vehicle import get_vehicle
 
 __all__ = [
+    "ACTION_FRAMES",
     "ACTION_MODES",
+    "ANCHORS",
+    "BASELINE_KEYS",
+    "LEARNING_KEYS",
     "MAX_OBSTACLES",
     "MAX_OBSTACLE_HISTORY",
     "MAX_OFFSET",
     "MAX_WINDOW_CELLS",
     "MAX_ZONES",
+    "OBSERVATIONS",
     "POSITION_BOUND",
+    "POTENTIALS",
     "YAW_MODES",
     "RewardWeights",
     "StepEvents",
@@ -67,6 +75,18 @@ T = TypeVar("T")
 
 ACTION_MODES = ("waypoint", "velocity")
 YAW_MODES = ("travel", "fixed")
+OBSERVATIONS = ("baseline", "learning", "both")
+"""What the observation holds: the raw blocks the baseline reads, the features for learning
+(``uav_nav_env.envs.learning_obs``), or both."""
+ACTION_FRAMES = ("world", "task")
+"""The frame of an action's x and y: the world's, or the episode's task frame (x towards the
+target as seen from the start)."""
+ANCHORS = ("position", "setpoint")
+"""Where a waypoint offset starts: the measured position, or the last waypoint (a zero action
+then holds it)."""
+BASELINE_KEYS = ("state", "target", "local_map", "zones", "obstacles")
+LEARNING_KEYS = ("goal", "velocity", "arena", "zone_ranges", "nearest_zones", "movers",
+                 "prev_action")  # fmt: skip
 
 POSITION_BOUND = 1000.0
 """Bound of every position-like observation, m (arenas are far smaller)."""
@@ -108,6 +128,18 @@ class RewardWeights:
             it, leaving would be a free way out of the time penalty).
         time: Penalty per step.
         smoothness: Penalty per unit squared change of the action between steps.
+        proximity: Penalty per step at a zone's edge, falling linearly to 0 at
+            ``proximity_margin`` from it (the airframe's distance; 0 turns it off).
+        proximity_margin: How far from a zone the proximity cost reaches, m (the baseline
+            keeps the paper's 2 m).
+        shaping_gamma: The discount of the progress shaping, in (0, 1]: the term is
+            ``progress * (shaping_gamma * Phi(d') - Phi(d))`` with ``Phi = -potential(d)``,
+            potential-based (Ng et al.) when it equals the training gamma. 1 with the
+            ``"linear"`` potential is the distance gained, ``d - d'``.
+        potential: ``"linear"`` (``d``, m) or ``"log"`` (``log(1 + d)``). With a
+            ``shaping_gamma`` below 1, standing still earns ``(1 - shaping_gamma) *
+            progress * potential(d)`` per step; the log potential keeps that below a small
+            ``time`` penalty at every distance (``progress_hover_bound`` says how small).
     """
 
     progress: float = 1.0
@@ -117,11 +149,28 @@ class RewardWeights:
     out_of_arena: float = 10.0
     time: float = 0.01
     smoothness: float = 0.01
+    proximity: float = 0.0
+    proximity_margin: float = 2.0
+    shaping_gamma: float = 1.0
+    potential: str = "linear"
 
     def __post_init__(self) -> None:
         for name in _WEIGHT_NAMES:
             value = non_negative_number(f"reward_weights {name}", getattr(self, name))
             object.__setattr__(self, name, value)
+        gamma = number_in(
+            "reward_weights shaping_gamma", self.shaping_gamma, 0.0, 1.0, open_lo=True
+        )
+        object.__setattr__(self, "shaping_gamma", gamma)
+        choice("reward_weights potential", self.potential, POTENTIALS)
+
+    def potential_of(self, distance: float) -> float:
+        """``potential(d)``: the shaping's measure of the distance to the target."""
+        return distance if self.potential == "linear" else math.log1p(distance)
+
+    def progress_hover_bound(self, distance: float) -> float:
+        """What standing still at ``distance`` earns per step from the progress shaping."""
+        return (1.0 - self.shaping_gamma) * self.progress * self.potential_of(distance)
 
     @classmethod
     def of(cls, value: object) -> RewardWeights:
@@ -135,15 +184,21 @@ class RewardWeights:
         if isinstance(value, RewardWeights):
             return value
         if isinstance(value, Mapping):
-            check_keys(value, _WEIGHT_NAMES, (), "reward_weights")
+            check_keys(value, _FIELD_NAMES, (), "reward_weights")
             return cls(**value)
         raise ValueError(
             f"reward_weights must be a RewardWeights, a mapping of its fields "
-            f"{list(_WEIGHT_NAMES)} or None, got {value!r}"
+            f"{list(_FIELD_NAMES)} or None, got {value!r}"
         )
 
 
-_WEIGHT_NAMES = ("progress", "goal", "intrusion", "collision", "out_of_arena", "time", "smoothness")
+_WEIGHT_NAMES = (
+    "progress", "goal", "intrusion", "collision", "out_of_arena", "time", "smoothness",
+    "proximity", "proximity_margin",
+)  # fmt: skip
+_FIELD_NAMES = (*_WEIGHT_NAMES, "shaping_gamma", "potential")
+POTENTIALS = ("linear", "log")
+"""Forms of the progress shaping's potential (``RewardWeights.potential``)."""
 
 
 @dataclass(frozen=True)
@@ -253,6 +308,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         odometry_noise: OdometryNoise | None = None,
         reward_weights: RewardWeights | None = None,
         terminate_on_intrusion: bool = True,
+        observation: str = "baseline",
+        action_frame: str = "world",
+        anchor: str = "position",
         render_mode: str | None = None,
     ) -> None:
         """Check every argument and build the spaces; the world is made at ``reset()``.
@@ -288,6 +346,14 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 config file gives; unknown names are refused, missing ones keep their
                 defaults), or ``None`` for the defaults.
             terminate_on_intrusion: ``True`` or ``False`` (a string such as ``"no"`` is refused).
+            observation: ``"baseline"`` (the raw blocks the rule-based baseline reads),
+                ``"learning"`` (features for learning agents, plus ``local_map`` where the
+                scenario's obstacles are mapped) or ``"both"``; see the env docstring.
+            action_frame: ``"world"`` or ``"task"`` (the action's x and y in the episode's
+                task frame, x towards the target as seen from the start).
+            anchor: Where a waypoint offset starts, ``"position"`` (the measured position)
+                or ``"setpoint"`` (the last waypoint, so a zero action holds it; the waypoint
+                is kept within ``max_offset`` of the measured position per axis).
             render_mode: ``None`` or ``"rgb_array"``.
 
         Raises:
@@ -352,25 +418,31 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.odometry_noise = odometry_noise
         self.weights = RewardWeights.of(reward_weights)
         self.terminate_on_intrusion = boolean("terminate_on_intrusion", terminate_on_intrusion)
+        self.observation_mode = choice("observation", observation, OBSERVATIONS)
+        self.action_frame = choice("action_frame", action_frame, ACTION_FRAMES)
+        self.anchor = choice("anchor", anchor, ANCHORS)
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         n_window = int(np.prod(self.window_shape))
         p, v, r = POSITION_BOUND, VELOCITY_BOUND, RATE_BOUND
         state_lo = np.array([-p] * 3 + [-v] * 3 + [-1.0] * 4 + [-r] * 3, dtype=np.float32)
+        boxes = {
+            "state": spaces.Box(state_lo, -state_lo, dtype=np.float32),
+            "target": spaces.Box(-p, p, shape=(3,), dtype=np.float32),
+            "local_map": spaces.Box(-1.0, 1.0, shape=(n_window,), dtype=np.float32),
+            "zones": spaces.Box(-p, p, shape=(self.max_zones * 5,), dtype=np.float32),
+            "obstacles": spaces.Box(
+                -p, p, shape=(self.max_obstacles * self.obstacle_history * 4,),
+                dtype=np.float32,
+            ),
+            **_learning_boxes(self.max_zones, self.max_obstacles),
+        }  # fmt: skip
         self.observation_space = spaces.Dict(  # type: ignore[assignment]
-            {
-                "state": spaces.Box(state_lo, -state_lo, dtype=np.float32),
-                "target": spaces.Box(-p, p, shape=(3,), dtype=np.float32),
-                "local_map": spaces.Box(-1.0, 1.0, shape=(n_window,), dtype=np.float32),
-                "zones": spaces.Box(-p, p, shape=(self.max_zones * 5,), dtype=np.float32),
-                "obstacles": spaces.Box(
-                    -p, p, shape=(self.max_obstacles * self.obstacle_history * 4,),
-                    dtype=np.float32,
-                ),
-            }
-        )  # fmt: skip
-
-        self._obs_boxes: dict[str, spaces.Box] = dict(self.observation_space.spaces)  # type: ignore[attr-defined]
+            {k: boxes[k] for k in self._observation_keys()}
+        )
+        self._obs_boxes: dict[str, spaces.Box] = boxes
+        self._task_yaw = 0.0
+        self._anchor = np.zeros(3)
         self.world: SimWorld | None = None
         self.uav: Multirotor | None = None
         self.map: OccupancyMap | None = None
@@ -504,6 +576,23 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         """Signed horizontal distance from the body to the nearest zone, m (inf: none)."""
         return math.inf
 
+    def _zone_rects(self) -> tuple[Rect, ...]:
+        """The episode's known restricted zones, world frame (for the learning features)."""
+        return ()
+
+    maps_obstacles: ClassVar[bool] = False
+    """Whether the scenario's obstacles are known only through the map (the learning
+    observation then keeps ``local_map``)."""
+
+    def _observation_keys(self) -> tuple[str, ...]:
+        """The keys of this env's observation, in order."""
+        learning = (*LEARNING_KEYS, *(("local_map",) if self.maps_obstacles else ()))
+        if self.observation_mode == "baseline":
+            return BASELINE_KEYS
+        if self.observation_mode == "learning":
+            return learning
+        return (*BASELINE_KEYS, *(k for k in learning if k not in BASELINE_KEYS))
+
     def _advance_scene(self, dt: float) -> None:
         """Move the scenario's moving bodies by one physics step."""
 
@@ -563,6 +652,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.uav.reset(cog, yaw, rotor_speed=None)
         self.map = make_map(arena, self.map_resolution, self.map_backend)
         self._setpoint_yaw = yaw
+        self._task_yaw = yaw
+        self._anchor = cog.copy()
         self._airborne = False
         self._prev_action = np.zeros(3, dtype=np.float32)
         self._steps = 0
@@ -701,11 +792,24 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         # The offset is from where odometry put the UAV in the observation the policy acted on.
         assert self._state is not None
         p = np.asarray(self._state.position)
+        command = action.astype(np.float64)
+        if self.action_frame == "task":
+            c, s = math.cos(self._task_yaw), math.sin(self._task_yaw)
+            command[0], command[1] = (
+                c * command[0] - s * command[1],
+                s * command[0] + c * command[1],
+            )
         if self.action_mode == "waypoint":
-            offset = action.astype(np.float64) * self.max_offset
+            offset = command * self.max_offset
+            if self.anchor == "setpoint":
+                # From the last waypoint, kept within max_offset of where the UAV is, so a
+                # blocked vehicle's waypoint does not run away from it.
+                reach = self.max_offset
+                offset = np.clip(self._anchor + offset, p - reach, p + reach) - p
+                self._anchor = p + offset
             direction = offset[:2]
         else:
-            velocity = action.astype(np.float64) * self.max_speed
+            velocity = command * self.max_speed
             direction = velocity[:2]
         if self.yaw_mode == "travel" and float(np.hypot(*direction)) > 0.05:
             # Turn towards the direction of travel at a bounded rate: a heading step near
@@ -756,10 +860,17 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     def _reward_terms(self, events: StepEvents, action: np.ndarray) -> dict[str, float]:
         w = self.weights
-        progress = self._prev_distance - events.distance if math.isfinite(events.distance) else 0.0
+        progress = 0.0
+        if math.isfinite(events.distance):
+            before, after = w.potential_of(self._prev_distance), w.potential_of(events.distance)
+            progress = before - w.shaping_gamma * after  # gamma Phi' - Phi, Phi = -potential
         change = action - self._prev_action
+        near = 0.0
+        if w.proximity > 0.0 and w.proximity_margin > 0.0 and math.isfinite(events.zone_distance):
+            near = max(0.0, 1.0 - max(events.zone_distance, 0.0) / w.proximity_margin)
         return {
             "reward_progress": w.progress * progress,
+            "reward_proximity": -w.proximity * near,
             "reward_goal": w.goal if events.success else 0.0,
             "reward_intrusion": -w.intrusion if events.intrusion else 0.0,
             "reward_collision": -w.collision if (events.collision or events.crash) else 0.0,
@@ -771,24 +882,50 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     def _observation(self, state: VehicleState) -> dict[str, np.ndarray]:
         assert self.map is not None
         p = np.asarray(state.position, dtype=np.float64)
-        vec = state.as_array()
-        window = self.map.window(p, self.window_shape, self.window_level)
-        space = self._obs_boxes
-        obs = {
-            "state": vec,
-            "target": self.target - p,
-            "zones": self._zone_observation(p).reshape(-1),
-            "obstacles": self._obstacle_observation(p).reshape(-1),
-        }
+        keys = self.observation_space.spaces  # type: ignore[attr-defined]
+        obs: dict[str, np.ndarray] = {}
+        tracks = None
+        if "state" in keys:
+            obs["state"] = state.as_array()
+            obs["target"] = self.target - p
+            obs["zones"] = self._zone_observation(p).reshape(-1)
+            tracks = self._obstacle_observation(p)
+            obs["obstacles"] = tracks.reshape(-1)
+        if "goal" in keys:
+            if tracks is None:
+                tracks = self._obstacle_observation(p)
+            obs.update(self._learning_features(state, p, tracks))
         # Keep every value inside its box; a non-finite state ends the episode (a crash).
+        space = self._obs_boxes
         out = {
             key: np.clip(np.nan_to_num(v, nan=0.0), space[key].low, space[key].high).astype(
                 np.float32
             )
             for key, v in obs.items()
         }
-        out["local_map"] = window.reshape(-1).astype(np.float32)
-        return out
+        if "local_map" in keys:
+            window = self.map.window(p, self.window_shape, self.window_level)
+            out["local_map"] = window.reshape(-1).astype(np.float32)
+        return {k: out[k] for k in keys}
+
+    def _learning_features(
+        self, state: VehicleState, p: np.ndarray, tracks: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """The learning observation's features (see ``uav_nav_env.envs.learning_obs``)."""
+        assert self.arena is not None
+        yaw, zones, radius = self._task_yaw, self._zone_rects(), self.vehicle.radius
+        velocity = np.asarray(state.velocity, dtype=np.float64)
+        return {
+            "goal": learning_obs.goal_features(self.target - p, yaw),
+            "velocity": learning_obs.to_frame(velocity, yaw) / self.max_speed,
+            "arena": learning_obs.arena_ranges(p, self.arena, yaw),
+            "zone_ranges": learning_obs.zone_ranges(p, zones, yaw, radius),
+            "nearest_zones": learning_obs.nearest_zones(
+                p, zones, yaw, radius, self.max_zones
+            ).reshape(-1),
+            "movers": learning_obs.obstacle_features(tracks, yaw, self.max_speed).reshape(-1),
+            "prev_action": self._prev_action.astype(np.float64),
+        }
 
     def _info(self, events: StepEvents, terms: dict[str, float]) -> dict[str, Any]:
         assert self.world is not None and self.uav is not None
@@ -809,3 +946,21 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         info.update(self._extra_info())
         info.update(terms)
         return info
+
+
+def _learning_boxes(max_zones: int, max_obstacles: int) -> dict[str, spaces.Box]:
+    """The learning features' boxes (their meanings: ``uav_nav_env.envs.learning_obs``)."""
+    lo = learning_obs
+
+    def box(low: float, high: float, n: int) -> spaces.Box:
+        return spaces.Box(low, high, shape=(n,), dtype=np.float32)
+
+    return {
+        "goal": box(-1.0, 1.5, 5),
+        "velocity": box(-3.0, 3.0, 3),
+        "arena": box(0.0, 1.0, lo.WALL_RAYS + 2),
+        "zone_ranges": box(0.0, 1.0, lo.ZONE_RAYS),
+        "nearest_zones": box(-3.0, 3.0, max_zones * lo.NEAREST_ZONE_FIELDS),
+        "movers": box(-3.0, 3.0, max_obstacles * lo.OBSTACLE_FIELDS),
+        "prev_action": box(-1.0, 1.0, 3),
+    }

@@ -8,13 +8,16 @@ from typing import Any
 
 import numpy as np
 
+from uav_nav_env._validate import scalar
 from uav_nav_env.envs.base import POSITION_BOUND, UavNavEnv, map_cells, named_or_custom
 from uav_nav_env.geometry import AABB
+from uav_nav_env.geometry.planar import Rect
 from uav_nav_env.mapping.base import MAX_CELLS
 from uav_nav_env.scenarios.restricted_area import (
     SAFETY_MARGIN,
     TABLE_I,
     RestrictedAreaScenario,
+    difficulty_ranges,
     random_restricted_area,
     smallest_random_arena,
 )
@@ -71,13 +74,45 @@ class UavRestrictedAreaEnv(UavNavEnv):
     The window covers +-(max_offset + 1) m horizontally and +-1 m vertically by default
     (``map_window``) at ``map_resolution`` (0.2 m): 21 x 21 x 11 cells.
 
+    With ``observation="learning"`` (or ``"both"``, beside the blocks above) the observation
+    holds features for learning agents instead (``uav_nav_env.envs.learning_obs``), in the
+    episode's *task frame* (x along the horizontal bearing from the start to the target at
+    reset, z up), each scaled to about unit range:
+
+    | key | shape | meaning (5) | scale | bounds |
+    | --- | --- | --- | --- | --- |
+    | ``goal`` | (5,) | direction to the target, two distance terms (6) | - | [-1, 1.5] |
+    | ``velocity`` | (3,) | velocity | ``max_speed`` | +-3 |
+    | ``arena`` | (10,) | ranges to the walls along 8 rays, floor, ceiling (7) | 20 m | [0, 1] |
+    | ``zone_ranges`` | (16,) | free flight along 16 rays before a zone (7) | 20 m | [0, 1] |
+    | ``nearest_zones`` | (max_zones * 4,) | closest point, signed distance, valid (8) | 10 m | +-3 |
+    | ``movers`` | (max_obstacles * 7,) | position, velocity, valid (9); zeros here | 10 m | +-3 |
+    | ``prev_action`` | (3,) | the previous action | - | [-1, 1] |
+
+    (5) Vectors in the task frame. (6) The unit vector, ``log(1 + d) / log(101)`` and
+    ``min(d, 10) / 10``, d in m. (7) Rays 45 (22.5) deg apart from the frame's x axis; 1 means
+    nothing within 20 m; zone ranges are the airframe's (the body less its radius). (8) Per
+    zone, nearest first: the vector to its closest point (x, y) and the airframe's signed
+    distance (negative: intruding). (9) Per tracked obstacle: relative position (10 m),
+    velocity over 0.04 s (``max_speed``).
+
+    ``action_frame="task"`` gives the action's x and y in the same frame, and
+    ``anchor="setpoint"`` starts each waypoint offset at the last waypoint, so a zero action
+    holds it (with ``action_mode="velocity"`` a zero action holds too).
+
     ## Rewards
     Named terms, each in ``info``: ``reward_progress`` (distance to the target gained, m, times
     ``progress``), ``reward_goal`` (+``goal`` on success), ``reward_intrusion`` (-``intrusion``
     while the body is inside a zone), ``reward_collision`` (-``collision`` on a collision or
     crash), ``reward_out_of_arena`` (-``out_of_arena`` on leaving the arena), ``reward_time``
     (-``time`` per step), ``reward_smoothness`` (-``smoothness`` times the
-    squared change of the action). Weights: ``reward_weights=RewardWeights(...)``.
+    squared change of the action), ``reward_proximity`` (-``proximity`` at a zone's edge,
+    falling to 0 at ``proximity_margin``; off by default). Weights:
+    ``reward_weights=RewardWeights(...)``. The progress term is ``progress * (Phi(d) -
+    shaping_gamma * Phi(d'))`` for the ``potential`` ``"linear"`` (d, the default, with
+    ``shaping_gamma`` 1: the distance gained) or ``"log"`` (``log(1 + d)``); with the
+    training gamma and the log potential it is potential-based shaping that does not pay
+    for standing still (see ``RewardWeights``).
 
     ## Starting State
     Standing on the ground at ``start`` (default (0, 0, 0)), level, facing the target, rotors
@@ -97,8 +132,9 @@ class UavRestrictedAreaEnv(UavNavEnv):
     ``zones=[(xmin, xmax, ymin, ymax), ...]`` (up to ``max_zones``, default 4; an empty list is
     allowed) and ``start`` (default (0, 0, 0)); with none of them, every reset draws a layout
     from ``np_random`` (1 to ``max_zones`` zones across the straight path, the target 15-40 m
-    away, always feasible). ``reset(options={"scenario": info["scenario"]})`` replays an
-    episode.
+    away, always feasible), at ``difficulty`` in [0, 1] (default 1; 0: the target 8-15 m away
+    behind one 3 m zone; ``set_difficulty`` changes it for the next resets, a curriculum's
+    lever). ``reset(options={"scenario": info["scenario"]})`` replays an episode.
 
     A custom or replayed layout is refused (``ValueError``, at ``gym.make`` for a custom one)
     when the start or the target lies within the airframe radius plus ``ZONE_CLEARANCE``
@@ -116,7 +152,9 @@ class UavRestrictedAreaEnv(UavNavEnv):
     ``render_mode``) are documented in the Args of ``UavNavEnv.__init__``.
 
     ## Version History
-    * v0: first release.
+    * v0: first release. Later additions are keyword arguments whose defaults keep v0's
+      spaces, dynamics and rewards: ``observation``, ``action_frame``, ``anchor``,
+      ``difficulty``, and the reward's ``proximity``, ``shaping_gamma`` and ``potential``.
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
@@ -136,10 +174,19 @@ class UavRestrictedAreaEnv(UavNavEnv):
         target: Sequence[float] | None = None,
         zones: Sequence[Sequence[float]] | None = None,
         start: Sequence[float] | None = None,
+        difficulty: float | None = None,
         sensor_every: int = 2,
         **kwargs: Any,
     ) -> None:
         super().__init__(sensor_every=sensor_every, **kwargs)
+        self.difficulty = 1.0
+        if difficulty is not None:
+            if case is not None or target is not None or zones is not None:
+                raise ValueError(
+                    f"difficulty ({difficulty!r}) sets random layouts only; a named case or a "
+                    "custom layout has its own (give one or the other)"
+                )
+            self.set_difficulty(difficulty)
         given = {"target": target, "zones": zones, "start": start}
         self.fixed: RestrictedAreaScenario | None = named_or_custom(
             case, TABLE_I, "Table I", given, ("target", "zones"),
@@ -154,6 +201,21 @@ class UavRestrictedAreaEnv(UavNavEnv):
         else:
             self._check_random_layouts_fit()
         self.scenario: RestrictedAreaScenario | None = None
+
+    def set_difficulty(self, difficulty: float) -> None:
+        """Draw the next random layouts at ``difficulty`` in [0, 1] (a curriculum's lever).
+
+        1 is the default and the paper-like distribution: targets 15-40 m away behind up to
+        ``max_zones`` zones of 3-12 m; 0 is a target 8-15 m away behind one 3 m zone (see
+        ``scenarios.restricted_area.difficulty_ranges``). Vector envs reach it with
+        ``env_method("set_difficulty", d)`` (SB3) or ``call("set_difficulty", d)``.
+        """
+        difficulty_ranges(scalar(difficulty), self.max_zones)  # validate
+        self.difficulty = float(scalar(difficulty))
+
+    def _zone_rects(self) -> tuple[Rect, ...]:
+        assert self.scenario is not None
+        return self.scenario.zones
 
     def _check_scenario(self, scenario: RestrictedAreaScenario, what: str) -> None:
         """Refuse a layout this env cannot fly (see the class docstring's Arguments)."""
@@ -206,7 +268,9 @@ class UavRestrictedAreaEnv(UavNavEnv):
         elif self.fixed is not None:
             scenario = self.fixed
         else:
-            scenario = random_restricted_area(self.np_random, self.max_zones)
+            scenario = random_restricted_area(
+                self.np_random, self.max_zones, difficulty=self.difficulty
+            )
             self._check_scenario(scenario, "random layout")
         self.scenario = scenario
         return scenario.start, scenario.target, scenario.arena(), scenario.to_dict()

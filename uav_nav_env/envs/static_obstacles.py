@@ -104,6 +104,8 @@ class UavStaticObstaclesEnv(UavNavEnv):
     >>> env.close()
     """
 
+    maps_obstacles = True  # the learning observation keeps local_map: the map is the only view
+
     def __init__(
         self,
         case: str | None = None,

@@ -15,7 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env._validate import check_keys, finite_number, finite_triple, sequence_of
+from uav_nav_env._validate import (
+    check_keys,
+    finite_number,
+    finite_triple,
+    number_in,
+    sequence_of,
+)
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.geometry.planar import Rect, segment_intersects_rect
 
@@ -24,6 +30,7 @@ __all__ = [
     "RestrictedAreaScenario",
     "Zone",
     "as_zone",
+    "difficulty_ranges",
     "random_restricted_area",
     "smallest_random_arena",
 ]
@@ -150,21 +157,43 @@ TABLE_I: dict[str, RestrictedAreaScenario] = {
 """The paper's Table I: target and restricted area per case; the start is (0, 0, 0)."""
 
 
+def difficulty_ranges(
+    difficulty: float, max_zones: int
+) -> tuple[tuple[float, float], int, tuple[float, float]]:
+    """What a random layout at ``difficulty`` draws from: distances, most zones, zone sides.
+
+    At 1 (the hardest, and the default) the target is 15-40 m away with up to ``max_zones``
+    zones of 3-12 m sides; at 0 it is 8-15 m away behind one zone of 3 m sides. The ranges
+    grow linearly in between.
+    """
+    d = number_in("difficulty", difficulty, 0.0, 1.0)
+    distance = (8.0 + 7.0 * d, 15.0 + 25.0 * d)
+    zones = 1 + round(d * (max_zones - 1))
+    sides = (3.0, 3.0 + 9.0 * d)
+    return distance, zones, sides
+
+
 def random_restricted_area(
-    rng: np.random.Generator, max_zones: int = 4, margin: float = SAFETY_MARGIN
+    rng: np.random.Generator,
+    max_zones: int = 4,
+    margin: float = SAFETY_MARGIN,
+    difficulty: float = 1.0,
 ) -> RestrictedAreaScenario:
     """A feasible random layout drawn from ``rng``.
 
-    The target lies 15-40 m from the start at 1-4 m height; 1 to ``max_zones`` zones of 3-12 m
-    sides are placed so that the straight path crosses at least one. Start and target keep
-    more than the safety margin (plus 1 m) from every zone, and the zones' inflated boxes stay
-    at least 1 m apart, so a path that keeps the margin always exists.
+    At ``difficulty`` 1 (the default) the target lies 15-40 m from the start at 1-4 m height;
+    1 to ``max_zones`` zones of 3-12 m sides are placed so that the straight path crosses at
+    least one. Lower difficulties draw nearer targets and fewer, smaller zones
+    (``difficulty_ranges``). Start and target keep more than the safety margin (plus 1 m)
+    from every zone, and the zones' inflated boxes stay at least 1 m apart, so a path that
+    keeps the margin always exists.
     """
     if not (isinstance(max_zones, int) and max_zones >= 1):
         raise ValueError(f"max_zones must be a positive int, got {max_zones!r}")
+    distances, most_zones, sides = difficulty_ranges(difficulty, max_zones)
     clearance = margin + 1.0
     for _ in range(1000):
-        distance = float(rng.uniform(*RANDOM_DISTANCE))
+        distance = float(rng.uniform(*distances))
         heading = float(rng.uniform(-math.pi, math.pi))
         start = (0.0, 0.0, 0.0)
         target = (
@@ -172,7 +201,7 @@ def random_restricted_area(
             distance * math.sin(heading),
             float(rng.uniform(*RANDOM_HEIGHT)),
         )
-        n_zones = int(rng.integers(1, max_zones + 1))
+        n_zones = int(rng.integers(1, most_zones + 1))
         zones: list[Zone] = []
         for k in range(50 * n_zones):
             if len(zones) == n_zones:
@@ -184,7 +213,7 @@ def random_restricted_area(
             else:
                 cx = float(rng.uniform(min(0.0, target[0]) - 5, max(0.0, target[0]) + 5))
                 cy = float(rng.uniform(min(0.0, target[1]) - 5, max(0.0, target[1]) + 5))
-            w, h = (float(v) for v in rng.uniform(3.0, 12.0, size=2))
+            w, h = (float(v) for v in rng.uniform(*sides, size=2))
             cx += float(rng.uniform(-0.4, 0.4)) * w
             cy += float(rng.uniform(-0.4, 0.4)) * h
             zone = Zone(cx - w / 2, cx + w / 2, cy - h / 2, cy + h / 2)
