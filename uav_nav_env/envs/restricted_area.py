@@ -85,7 +85,7 @@ class UavRestrictedAreaEnv(UavNavEnv):
     | ``velocity`` | (3,) | velocity | ``max_speed`` | +-3 |
     | ``arena`` | (10,) | ranges to the walls along 8 rays, floor, ceiling (7) | 20 m | [0, 1] |
     | ``zone_ranges`` | (16,) | free flight along 16 rays before a zone (7) | 20 m | [0, 1] |
-    | ``nearest_zones`` | (max_zones * 4,) | closest point, signed distance, valid (8) | 10 m | +-3 |
+    | ``nearest_zones`` | (max_zones * 4,) | closest point, distance, valid (8) | 10 m | +-3 |
     | ``movers`` | (max_obstacles * 7,) | position, velocity, valid (9); zeros here | 10 m | +-3 |
     | ``prev_action`` | (3,) | the previous action | - | [-1, 1] |
 
