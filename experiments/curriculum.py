@@ -1,0 +1,142 @@
+"""A difficulty curriculum for training, and fixed validation layouts for model selection.
+
+``DifficultyCurriculum`` decides, from the success of the episodes that finished, when to raise
+or lower an env's ``difficulty`` (Aerial Gym's rule: raise above 70 % success, lower below
+60 %). ``curriculum_callback`` applies it to a stable-baselines3 training through the vector
+env's ``env_method("set_difficulty", d)``. ``FixedLayouts`` makes an evaluation env replay the
+same seeds at every evaluation, so the best model is chosen on a stable figure rather than on
+the luck of newly drawn layouts.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+
+from uav_nav_env._validate import integer, number_in
+
+__all__ = ["DifficultyCurriculum", "FixedLayouts", "curriculum_callback"]
+
+
+@dataclass
+class DifficultyCurriculum:
+    """When to change the difficulty, from a moving window of episode outcomes.
+
+    Attributes:
+        start: The first difficulty, in [0, 1].
+        step: How much one change moves it, in (0, 1].
+        raise_at: Raise when the window's success rate is above this.
+        lower_at: Lower when it is below this (below ``raise_at``).
+        window: Episodes in the window; a change waits for a full window and then clears it,
+            so each level is judged on episodes flown at that level.
+        difficulty: The current difficulty.
+    """
+
+    start: float = 0.0
+    step: float = 0.1
+    raise_at: float = 0.7
+    lower_at: float = 0.6
+    window: int = 100
+    difficulty: float = field(init=False)
+    _outcomes: deque[bool] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.start = number_in("curriculum start", self.start, 0.0, 1.0)
+        self.step = number_in("curriculum step", self.step, 0.0, 1.0, open_lo=True)
+        self.raise_at = number_in("curriculum raise_at", self.raise_at, 0.0, 1.0)
+        self.lower_at = number_in("curriculum lower_at", self.lower_at, 0.0, 1.0)
+        if not self.lower_at < self.raise_at:
+            raise ValueError(
+                f"curriculum lower_at ({self.lower_at}) must be below raise_at ({self.raise_at})"
+            )
+        self.window = integer("curriculum window", self.window, 1)
+        self.difficulty = self.start
+        self._outcomes = deque(maxlen=self.window)
+
+    @property
+    def success_rate(self) -> float | None:
+        """The window's success rate (None before any episode)."""
+        if not self._outcomes:
+            return None
+        return sum(self._outcomes) / len(self._outcomes)
+
+    def record(self, success: bool) -> float | None:
+        """Count a finished episode; return the new difficulty if it changed, else None."""
+        self._outcomes.append(bool(success))
+        if len(self._outcomes) < self.window:
+            return None
+        rate = self.success_rate
+        assert rate is not None
+        if rate > self.raise_at and self.difficulty < 1.0:
+            new = min(1.0, self.difficulty + self.step)
+        elif rate < self.lower_at and self.difficulty > 0.0:
+            new = max(0.0, self.difficulty - self.step)
+        else:
+            return None
+        self.difficulty = round(new, 10)
+        self._outcomes.clear()
+        return self.difficulty
+
+
+def curriculum_callback(curriculum: DifficultyCurriculum, verbose: int = 0) -> Any:
+    """An SB3 callback that applies ``curriculum`` to the training envs.
+
+    Episode ends are read from the ``infos`` of each step (``Monitor``'s ``episode`` entry,
+    with ``is_success``); each change goes to every training env through
+    ``env_method("set_difficulty", d)``, is logged as ``curriculum/difficulty`` and recorded
+    in the callback's ``history`` as (timestep, difficulty). Needs stable-baselines3.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class CurriculumCallback(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__(verbose)
+            self.curriculum = curriculum
+            self.history: list[tuple[int, float]] = []
+
+        def _on_training_start(self) -> None:
+            self._apply(self.curriculum.difficulty)
+
+        def _on_step(self) -> bool:
+            for info in self.locals.get("infos", ()):
+                if "episode" in info:
+                    changed = self.curriculum.record(bool(info.get("is_success", False)))
+                    if changed is not None:
+                        self._apply(changed)
+            self.logger.record("curriculum/difficulty", self.curriculum.difficulty)
+            return True
+
+        def _apply(self, difficulty: float) -> None:
+            self.training_env.env_method("set_difficulty", difficulty)
+            self.history.append((int(self.num_timesteps), difficulty))
+            if self.verbose:
+                print(f"curriculum: difficulty {difficulty:.2f} at {self.num_timesteps} steps")
+
+    return CurriculumCallback()
+
+
+class FixedLayouts(gym.Wrapper[Any, Any, Any, Any]):
+    """Resets cycle through fixed seeds, so every evaluation flies the same layouts.
+
+    A reset without a seed takes the next of ``seeds`` (from the first again after the last);
+    an explicit seed is passed through. With ``n_eval_episodes = len(seeds)`` each evaluation
+    of SB3's ``EvalCallback`` sees exactly these layouts.
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], seeds: Sequence[int]) -> None:
+        super().__init__(env)
+        if not seeds:
+            raise ValueError("FixedLayouts needs at least one seed")
+        self.seeds = [integer(f"seeds[{i}]", s, 0) for i, s in enumerate(seeds)]
+        self._next = 0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        """Reset with the next fixed seed (or the one given)."""
+        if seed is None:
+            seed = self.seeds[self._next % len(self.seeds)]
+            self._next += 1
+        return self.env.reset(seed=seed, options=options)
