@@ -35,18 +35,25 @@ from __future__ import annotations
 
 import argparse
 import ast
+import difflib
 import importlib
+import inspect
 import json
+import math
 import time
+import types
+import typing
 import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments._args import check_count, check_output_dir
+from uav_nav_env._validate import integer, is_real
 from uav_nav_env.envs.registration import ENVS
 
-__all__ = ["ALGOS", "load_hyperparams", "main", "parse_policy_kwargs", "train"]
+__all__ = ["ALGOS", "check_hyperparams", "load_hyperparams", "main", "parse_policy_kwargs", "train"]
 
 ALGOS = ("ppo", "sac", "td3")
 HYPERPARAMS = Path(__file__).with_name("hyperparams")
@@ -57,26 +64,201 @@ ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "policy_kwargs", "env_kwargs", "n
 ZOO_ONLY_KEYS = ("normalize", "frame_stack", "env_wrapper", "vec_env_wrapper", "callback",
                  "monitor_kwargs")  # fmt: skip
 SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
 # Module aliases rl-zoo3's eval of policy_kwargs has in scope (``from torch import nn``,
 # ``import torch as th``), e.g. ``activation_fn=nn.Tanh``.
 _MODULE_ALIASES = {"nn": "torch.nn", "th": "torch"}
 
 
+def _config_path(algo: str, config: Path | None) -> Path:
+    return config if config is not None else HYPERPARAMS / f"{algo}.yml"
+
+
 def load_hyperparams(algo: str, env_id: str, config: Path | None = None) -> dict[str, Any]:
-    """The env's entry of the algorithm's hyperparameter file (rl-zoo3 layout)."""
+    """The env's entry of the algorithm's hyperparameter file (rl-zoo3 layout).
+
+    Raises:
+        ValueError: If the file is missing, unreadable or not YAML, is not a mapping of env
+            ids to entries, or has no entry (a mapping) for ``env_id``.
+    """
     import yaml
 
-    path = config if config is not None else HYPERPARAMS / f"{algo}.yml"
+    path = _config_path(algo, config)
     try:
         doc = yaml.safe_load(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ValueError(f"no hyperparameter file {str(path)!r}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"cannot read hyperparameter file {str(path)!r}: {err}") from None
     except yaml.YAMLError as err:
         raise ValueError(f"malformed hyperparameter file {str(path)!r}: {err}") from None
-    if not isinstance(doc, dict) or env_id not in doc or not isinstance(doc[env_id], dict):
-        known = sorted(doc) if isinstance(doc, dict) else []
-        raise ValueError(f"{str(path)!r} has no entry for {env_id!r}; it has {known}")
+    if not isinstance(doc, dict):
+        raise ValueError(
+            f"hyperparameter file {str(path)!r} must map env ids to entries (rl-zoo3's "
+            f"layout, 'UavRestrictedArea-v0: {{n_envs: 2, ...}}'), got {type(doc).__name__}"
+        )
+    if env_id not in doc:
+        raise ValueError(
+            f"{str(path)!r} has no entry for {env_id!r}; it has {sorted(map(str, doc))}"
+        )
+    if not isinstance(doc[env_id], dict):
+        raise ValueError(
+            f"{str(path)!r}'s entry for {env_id!r} must be a mapping of hyperparameters, "
+            f"got {doc[env_id]!r:.80}"
+        )
     return dict(doc[env_id])
+
+
+TRAINER_PASSES = frozenset(
+    ("self", "policy", "env", "seed", "verbose", "tensorboard_log", "policy_kwargs",
+     "_init_setup_model")
+)  # fmt: skip
+"""The algorithm's constructor parameters the trainer sets itself (not from the file)."""
+
+
+def _did_you_mean(key: str, allowed: list[str]) -> str:
+    close = difflib.get_close_matches(key, allowed, n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
+def _yaml_kinds(annotation: Any) -> list[tuple[str, Callable[[Any], bool]]]:
+    """What a YAML value may be for a parameter of this annotation: (description, test).
+
+    Only the kinds YAML can write are listed (numbers, strings, lists, mappings, null); a
+    callable, a class or an object cannot come from a file. Empty: nothing is checked.
+    """
+    if annotation is inspect.Parameter.empty or annotation is Any:
+        return []
+    args = typing.get_args(annotation)
+    kinds: list[tuple[str, Callable[[Any], bool]]] = []
+    for arg in (
+        args
+        if isinstance(annotation, types.UnionType) or typing.get_origin(annotation) is typing.Union
+        else (annotation,)
+    ):
+        origin = typing.get_origin(arg) or arg
+        if arg is bool:
+            kinds.append(("true or false", lambda v: isinstance(v, bool)))
+        elif arg is int:
+            kinds.append(("an int", lambda v: isinstance(v, int) and not isinstance(v, bool)))
+        elif arg is float:
+            kinds.append(("a number", is_real))
+        elif arg is str:
+            kinds.append(("a string", lambda v: isinstance(v, str)))
+        elif arg is type(None):
+            kinds.append(("null", lambda v: v is None))
+        elif origin in (dict, Mapping):
+            kinds.append(("a mapping", lambda v: isinstance(v, dict)))
+        elif origin in (tuple, list):
+            kinds.append(("a list", lambda v: isinstance(v, list | tuple)))
+    return kinds
+
+
+def check_hyperparams(cls: Any, hyper: Mapping[str, Any], where: str) -> None:
+    """Refuse keys the algorithm does not take and values of the wrong kind, by name.
+
+    The allowed keys are the algorithm's constructor parameters (``inspect.signature``) less
+    those the trainer passes itself; a misspelt key names the close match.
+    """
+    params = inspect.signature(cls.__init__).parameters
+    allowed = sorted(set(params) - TRAINER_PASSES - {"action_noise"})
+    for key, value in hyper.items():
+        if key in TRAINER_PASSES:
+            raise ValueError(
+                f"{where}: {key!r} is set by experiments.train itself (--seed, --out and the "
+                "policy's own keys); remove it from the file"
+            )
+        if key == "action_noise":
+            raise ValueError(
+                f"{where}: give the action noise as noise_type ('normal' or "
+                "'ornstein-uhlenbeck') and noise_std, as rl-zoo3 reads them, not action_noise"
+            )
+        if key not in params:
+            raise ValueError(
+                f"{where}: unknown {cls.__name__} hyperparameter {key!r}"
+                f"{_did_you_mean(key, allowed)} {cls.__name__} takes {allowed} (and "
+                f"rl-zoo3's {list(ZOO_KEYS)})"
+            )
+        kinds = _yaml_kinds(params[key].annotation)
+        if kinds and not any(test(value) for _, test in kinds):
+            hint = ""
+            if isinstance(value, str) and _looks_like_a_float(value):
+                hint = f" (YAML reads {value} as a string; write it with a dot, e.g. 3.0e-4)"
+            raise ValueError(
+                f"{where}: {key} must be {' or '.join(k for k, _ in kinds)}, got {value!r}{hint}"
+            )
+
+
+def _looks_like_a_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _count(where: str, key: str, value: Any) -> int:
+    """A positive whole number from the file (rl-zoo3 takes ``2e5`` written as a float)."""
+    if not (is_real(value) and float(value).is_integer() and value >= 1):
+        hint = ""
+        if isinstance(value, str) and _looks_like_a_float(value):
+            hint = f" (YAML reads {value} as a string; write it as a plain int)"
+        raise ValueError(f"{where}: {key} must be a positive whole number, got {value!r}{hint}")
+    return int(value)
+
+
+def _check_policy(cls: Any, policy: Any, where: str) -> str:
+    if policy != "MultiInputPolicy":
+        raise ValueError(
+            f"{where}: policy must be 'MultiInputPolicy' (the envs' observations are a Dict; "
+            f"{cls.__name__} also names {sorted(set(cls.policy_aliases) - {'MultiInputPolicy'})}, "
+            f"which cannot read them), got {policy!r}"
+        )
+    return policy
+
+
+def _check_policy_kwargs(
+    cls: Any, kwargs: Mapping[str, Any], where: str, default_extractor: type
+) -> None:
+    """``policy_kwargs`` against the policy's and the features extractor's parameters."""
+    policy_cls = cls.policy_aliases["MultiInputPolicy"]
+    params = set(inspect.signature(policy_cls.__init__).parameters)
+    allowed = sorted(params - {"self", "observation_space", "action_space", "lr_schedule"})
+    for key in kwargs:
+        if key not in allowed:
+            raise ValueError(
+                f"{where}: unknown policy_kwargs key {key!r}{_did_you_mean(str(key), allowed)} "
+                f"{policy_cls.__name__} takes {allowed}"
+            )
+    extractor = kwargs.get("features_extractor_class", default_extractor)
+    extractor_kwargs = kwargs.get("features_extractor_kwargs")
+    if extractor_kwargs is not None and not isinstance(extractor_kwargs, Mapping):
+        raise ValueError(
+            f"{where}: policy_kwargs' features_extractor_kwargs must be a mapping, got "
+            f"{extractor_kwargs!r}"
+        )
+    if isinstance(extractor, type) and extractor_kwargs:
+        taken = set(inspect.signature(extractor).parameters)
+        allowed = sorted(taken - {"self", "observation_space"})
+        for key in extractor_kwargs:
+            if key not in allowed:
+                raise ValueError(
+                    f"{where}: unknown features_extractor_kwargs key {key!r}"
+                    f"{_did_you_mean(str(key), allowed)} {extractor.__name__} takes {allowed}"
+                )
+
+
+def _check_noise(noise_type: Any, noise_std: Any, where: str) -> None:
+    if noise_type is None:
+        return
+    if not isinstance(noise_type, str) or not any(w in noise_type for w in NOISE_TYPES):
+        raise ValueError(
+            f"{where}: unknown noise_type {noise_type!r}; use one of {list(NOISE_TYPES)}"
+        )
+    if not (is_real(noise_std) and math.isfinite(noise_std) and noise_std >= 0):
+        raise ValueError(
+            f"{where}: noise_type {noise_type!r} needs noise_std, a number >= 0, got {noise_std!r}"
+        )
 
 
 def parse_policy_kwargs(value: Any) -> dict[str, Any]:
@@ -170,6 +352,13 @@ def _action_noise(noise_type: Any, noise_std: Any, n_actions: int) -> Any:
 
 def _refuse_zoo_only(hyper: dict[str, Any]) -> None:
     """A clear error for the rl-zoo3 features this trainer does not implement."""
+    for key in SCHEDULE_KEYS:
+        value = hyper.get(key)
+        if isinstance(value, str) and _looks_like_a_float(value):
+            raise ValueError(
+                f"{key} must be a number, got the string {value!r} (YAML reads {value} as a "
+                "string; write it with a dot, e.g. 3.0e-4)"
+            )
     used = [k for k in ZOO_ONLY_KEYS if hyper.get(k) not in (None, False)]
     used += [k for k in SCHEDULE_KEYS if isinstance(hyper.get(k), str)]
     if used:
@@ -228,21 +417,50 @@ def train(
         raise ValueError(f"unknown env {env_id!r}; choose from {sorted(ENVS)}")
     if algo not in ALGOS:
         raise ValueError(f"unknown algo {algo!r}; choose from {list(ALGOS)}")
+    # Everything the file and the arguments say is checked before any env is built.
     hyper = load_hyperparams(algo, env_id, config)
+    where = f"hyperparameter file {str(_config_path(algo, config))!r}, entry {env_id!r}"
+    cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
     zoo = {k: hyper.pop(k) for k in ZOO_KEYS if k in hyper}
-    _refuse_zoo_only(hyper)
-    policy_kwargs = parse_policy_kwargs(zoo.get("policy_kwargs"))
-    steps = int(timesteps if timesteps is not None else zoo.get("n_timesteps", 100_000))
-    n = int(n_envs if n_envs is not None else zoo.get("n_envs", 1))
-    if steps < 1 or n < 1:
-        raise ValueError(f"timesteps and n_envs must be positive, got {steps} and {n}")
-    if max_minutes is not None and not max_minutes > 0:
+    try:
+        _refuse_zoo_only(hyper)
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+    check_hyperparams(cls, hyper, where)
+    _check_policy(cls, zoo.get("policy", "MultiInputPolicy"), where)
+    try:
+        policy_kwargs = parse_policy_kwargs(zoo.get("policy_kwargs"))
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+    _check_policy_kwargs(cls, policy_kwargs, where, UavFeatures)
+    _check_noise(zoo.get("noise_type"), zoo.get("noise_std"), where)
+    # The file's counts are checked even where the arguments override them.
+    file_steps = _count(where, "n_timesteps", zoo.get("n_timesteps", 100_000))
+    file_envs = _count(where, "n_envs", zoo.get("n_envs", 1))
+    steps = integer("timesteps", timesteps, 1) if timesteps is not None else file_steps
+    n = integer("n_envs", n_envs, 1) if n_envs is not None else file_envs
+    integer("seed", seed, 0, 2**32 - 1 - 10_000)  # the eval env's is seed + 10000
+    integer("eval_freq", eval_freq, 1)
+    integer("eval_episodes", eval_episodes, 1)
+    if max_minutes is not None and not (is_real(max_minutes) and max_minutes > 0):
         raise ValueError(f"max_minutes must be positive, got {max_minutes!r}")
-    env_kwargs = dict(zoo.get("env_kwargs") or {})
+    env_kwargs = zoo.get("env_kwargs") or {}
+    if not isinstance(env_kwargs, Mapping):
+        raise ValueError(f"{where}: env_kwargs must be a mapping, got {env_kwargs!r}")
+    env_kwargs = dict(env_kwargs)
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out must be a directory, and {str(out)!r} is a file")
     torch.set_num_threads(1)  # deterministic, and no oversubscription beside the workers
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"cannot make the output directory {str(out)!r}: {err}") from None
 
-    probe = gym.make(env_id, **env_kwargs)
+    try:
+        probe = gym.make(env_id, **env_kwargs)
+    except TypeError as err:  # an unknown keyword
+        raise ValueError(f"{where}: env_kwargs {env_kwargs} do not fit {env_id}: {err}") from None
     window_shape = tuple(probe.unwrapped.window_shape)  # type: ignore[attr-defined]
     n_actions = int(np.prod(probe.action_space.shape or (1,)))
     probe.close()
@@ -255,7 +473,6 @@ def train(
     env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor")
     eval_env = _make_vec(env_id, 1, seed + 10_000, env_kwargs, None)
     try:
-        cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
         if algo == "td3" and "action_noise" not in hyper:
             hyper["action_noise"] = NormalActionNoise(
                 mean=np.zeros(n_actions), sigma=np.full(n_actions, 0.1)
@@ -337,12 +554,13 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     """Train; returns the process exit status."""
     parser = build_parser(prog)
     args = parser.parse_args(argv)
-    for name in ("timesteps", "n_envs"):
-        value = getattr(args, name)
-        if value is not None and value < 1:
-            parser.error(f"--{name.replace('_', '-')} must be a positive count, got {value}")
-    if args.eval_freq < 1 or args.eval_episodes < 1:
-        parser.error("--eval-freq and --eval-episodes must be positive")
+    if args.seed < 0:
+        parser.error(f"--seed must be an int >= 0, got {args.seed}")
+    if args.max_minutes is not None and not args.max_minutes > 0:
+        parser.error(f"--max-minutes must be a positive number of minutes, got {args.max_minutes}")
+    check_output_dir(parser, "--out", args.out)
+    for name in ("timesteps", "n_envs", "eval_freq", "eval_episodes"):
+        check_count(parser, f"--{name.replace('_', '-')}", getattr(args, name))
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:

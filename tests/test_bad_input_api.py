@@ -214,7 +214,107 @@ MAP_ROWS = [
         "assert c.total == 2 and c.unknown == 2, c", error=None),
 ]  # fmt: skip
 
-ROWS = POLICY_ROWS + MAP_ROWS
+
+def train_file(text: str | bytes, *argv: str) -> str:
+    """A row that trains from a hyperparameter file holding ``text``.
+
+    For 64 steps (a short rollout, should the file be accepted by mistake), not the file's.
+    """
+    return (
+        "import pathlib, tempfile\n"
+        "from experiments.train import main\n"
+        "with tempfile.TemporaryDirectory() as d:\n"
+        "    path = pathlib.Path(d, 'ppo.yml')\n"
+        f"    path.write_bytes({text.encode() if isinstance(text, str) else text!r})\n"
+        "    cli(main, ['--config', str(path), '--out', d + '/out', '--no-progress', "
+        f"'--timesteps', '64', *{list(argv)!r}])\n"
+    )
+
+
+ENTRY = "UavRestrictedArea-v0:\n  policy: MultiInputPolicy\n"
+SMALL = ENTRY + (
+    "  n_steps: 64\n  batch_size: 64\n  n_epochs: 1\n  policy_kwargs: {net_arch: [32]}\n"
+    "  n_timesteps: !!float 6.4e1\n"
+)
+
+CONFIG_ROWS = [
+    Bad("train-n-timesteps-a-word", train_file(ENTRY + "  n_timesteps: lots\n"),
+        r"entry 'UavRestrictedArea-v0': n_timesteps must be a positive whole number, got 'lots'"),
+    Bad("train-n-timesteps-true", train_file(ENTRY + "  n_timesteps: true\n"),
+        r"n_timesteps must be a positive whole number, got True"),
+    Bad("train-n-envs-a-word", train_file(ENTRY + "  n_envs: two\n"),
+        r"n_envs must be a positive whole number, got 'two'"),
+    Bad("train-n-envs-a-fraction", train_file(ENTRY + "  n_envs: 2.5\n"),
+        r"n_envs must be a positive whole number, got 2.5"),
+    Bad("train-n-envs-zero", train_file(ENTRY + "  n_envs: 0\n"),
+        r"n_envs must be a positive whole number, got 0"),
+    Bad("train-misspelt-hyperparameter", train_file(ENTRY + "  learning_rat: 0.001\n"),
+        r"unknown PPO hyperparameter 'learning_rat'; did you mean 'learning_rate'\? PPO takes "
+        r"\['batch_size', .*'gamma'"),
+    Bad("train-sac-hyperparameter-given-to-ppo", train_file(ENTRY + "  buffer_size: 1000\n"),
+        r"unknown PPO hyperparameter 'buffer_size'.*PPO takes"),
+    Bad("train-hyperparameter-of-the-wrong-kind", train_file(ENTRY + "  n_steps: lots\n"),
+        r"n_steps must be an int, got 'lots'"),
+    Bad("train-gamma-a-word", train_file(ENTRY + "  gamma: high\n"),
+        r"gamma must be a number, got 'high'"),
+    Bad("train-learning-rate-yaml-string", train_file(ENTRY + "  learning_rate: 3e-4\n"),
+        r"learning_rate must be a number, got the string '3e-4' \(YAML reads 3e-4 as a "
+        r"string; write it with a dot"),
+    Bad("train-seed-in-the-file", train_file(ENTRY + "  seed: 3\n"),
+        r"'seed' is set by experiments.train itself \(--seed"),
+    Bad("train-action-noise-object", train_file(ENTRY + "  action_noise: normal\n"),
+        r"give the action noise as noise_type \('normal' or 'ornstein-uhlenbeck'\)"),
+    Bad("train-unknown-noise-type", train_file(ENTRY + "  noise_type: pink\n  noise_std: 0.1\n"),
+        r"unknown noise_type 'pink'; use one of \['normal', 'ornstein-uhlenbeck'\]"),
+    Bad("train-misspelt-policy-kwarg", train_file(ENTRY + "  policy_kwargs: dict(net_arc=[64])\n"),
+        r"unknown policy_kwargs key 'net_arc'; did you mean 'net_arch'\? "
+        r"MultiInputActorCriticPolicy takes"),
+    Bad("train-misspelt-extractor-kwarg", train_file(
+        ENTRY + "  policy_kwargs: {features_extractor_kwargs: {window_shap: [21, 21, 11]}}\n"),
+        r"unknown features_extractor_kwargs key 'window_shap'; did you mean 'window_shape'\? "
+        r"UavFeatures takes"),
+    Bad("train-policy-mlp", train_file("UavRestrictedArea-v0:\n  policy: MlpPolicy\n"),
+        r"policy must be 'MultiInputPolicy' \(the envs' observations are a Dict"),
+    Bad("train-policy-a-number", train_file("UavRestrictedArea-v0:\n  policy: 3\n"),
+        r"policy must be 'MultiInputPolicy'.*got 3"),
+    Bad("train-env-kwargs-a-list", train_file(ENTRY + "  env_kwargs: [1]\n"),
+        r"env_kwargs must be a mapping, got \[1\]"),
+    Bad("train-env-kwargs-misspelt", train_file(ENTRY + "  env_kwargs: {casee: '1.1'}\n"),
+        r"env_kwargs \{'casee': '1.1'\} do not fit UavRestrictedArea-v0.*'casee'"),
+    Bad("train-file-a-list", train_file("- n_envs: 2\n"),
+        r"hyperparameter file '.*ppo.yml' must map env ids to entries \(rl-zoo3's layout.*"
+        r"got list"),
+    Bad("train-file-empty", train_file(""), r"must map env ids to entries.*got NoneType"),
+    Bad("train-entry-missing", train_file("CartPole-v1:\n  policy: MlpPolicy\n"),
+        r"has no entry for 'UavRestrictedArea-v0'; it has \['CartPole-v1'\]"),
+    Bad("train-entry-a-list", train_file("UavRestrictedArea-v0: [1, 2]\n"),
+        r"entry for 'UavRestrictedArea-v0' must be a mapping of hyperparameters, got \[1, 2\]"),
+    Bad("train-file-malformed-yaml", train_file("UavRestrictedArea-v0:\n  policy: [\n"),
+        r"malformed hyperparameter file '.*ppo.yml'"),
+    Bad("train-file-not-text", train_file(b"\x80\x81"), r"cannot read hyperparameter file"),
+    Bad("train-the-shipped-files-pass-every-check",
+        "from experiments.train import HYPERPARAMS, check_hyperparams, load_hyperparams\n"
+        "from experiments.train import ZOO_KEYS\n"
+        "from stable_baselines3 import PPO, SAC, TD3\n"
+        "for algo, cls in (('ppo', PPO), ('sac', SAC), ('td3', TD3)):\n"
+        "    for env_id in ('UavRestrictedArea-v0', 'UavStaticObstacles-v0', "
+        "'UavDynamicObstacle-v0'):\n"
+        "        h = load_hyperparams(algo, env_id)\n"
+        "        check_hyperparams(cls, {k: v for k, v in h.items() if k not in ZOO_KEYS}, "
+        "env_id)\n", error=None),
+    Bad("train-n-timesteps-as-rl-zoo3-writes-a-float",
+        "import json, pathlib, tempfile\n"
+        "from experiments.train import train\n"
+        "with tempfile.TemporaryDirectory() as d:\n"
+        f"    pathlib.Path(d, 'ppo.yml').write_text({SMALL!r})\n"
+        "    train('UavRestrictedArea-v0', 'ppo', None, 1, 0, pathlib.Path(d, 'out'),\n"
+        "          pathlib.Path(d, 'ppo.yml'), eval_freq=10**6, progress=False)\n"
+        "    record = json.loads(pathlib.Path(d, 'out', 'train.json').read_text())\n"
+        "    assert record['timesteps'] == 64, record\n", error=None),
+]  # fmt: skip
+
+
+ROWS = POLICY_ROWS + MAP_ROWS + CONFIG_ROWS
 
 
 @pytest.mark.parametrize("row", [row.param() for row in ROWS])

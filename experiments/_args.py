@@ -1,0 +1,119 @@
+"""Command-line checks the experiments share: comma-separated lists, counts and output paths.
+
+A bad value must stop a command before it flies or trains anything, with argparse's exit
+status 2 and a message naming the option, the value and what is allowed (never a traceback
+from the first write, after the work is done).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Callable, Collection
+from pathlib import Path
+from typing import TypeVar
+
+__all__ = [
+    "check_count",
+    "check_output_dir",
+    "check_output_file",
+    "comma_list",
+    "name_in",
+    "number_in",
+]
+
+T = TypeVar("T")
+
+
+def comma_list(item: Callable[[str], T], what: str) -> Callable[[str], list[T]]:
+    """An argparse ``type``: a non-empty comma-separated list, each item read by ``item``.
+
+    An empty list (``""`` or ``","``) and empty items (``"a,,b"``) are refused: a study over
+    nothing would print an empty table and exit 0.
+    """
+
+    def parse(text: str) -> list[T]:
+        parts = [p.strip() for p in text.split(",")]
+        if not any(parts):
+            raise argparse.ArgumentTypeError(f"expected a comma-separated list of {what}, got "
+                                             f"{text!r} (an empty list)")  # fmt: skip
+        if not all(parts):
+            raise argparse.ArgumentTypeError(
+                f"expected a comma-separated list of {what}, got {text!r} (an empty item)"
+            )
+        return [item(p) for p in parts]
+
+    return parse
+
+
+def number_in(
+    lo: float, hi: float, unit: str = "", *, open_lo: bool = False, noun: str = "a number"
+) -> Callable[[str], float]:
+    """An argparse ``type`` or list item: a number in ``[lo, hi]`` (``(lo, hi]`` with ``open_lo``).
+
+    ``noun`` words it in the message (``"numbers"`` for a list's items).
+    """
+    left = "(" if open_lo else "["
+    allowed = f"{noun} in {left}{lo:g}, {hi:g}]{' ' + unit if unit else ''}"
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {allowed}, got {text!r}") from None
+        if not (math.isfinite(v) and (v > lo if open_lo else v >= lo) and v <= hi):
+            raise argparse.ArgumentTypeError(f"expected {allowed}, got {text!r}")
+        return v
+
+    return parse
+
+
+def name_in(choices: Collection[str], what: str) -> Callable[[str], str]:
+    """An item reader: one of ``choices``."""
+
+    def parse(text: str) -> str:
+        if text not in choices:
+            raise argparse.ArgumentTypeError(f"unknown {what} {text!r}; use {sorted(choices)}")
+        return text
+
+    return parse
+
+
+def check_count(parser: argparse.ArgumentParser, option: str, value: int | None) -> None:
+    """``value`` (an int argparse read) is a positive count, or ``None`` (not given)."""
+    if value is not None and value < 1:
+        parser.error(f"{option} must be a positive count, got {value}")
+
+
+def _first_existing(path: Path) -> Path:
+    for p in (path, *path.parents):
+        if p.exists():
+            return p
+    return Path(".")
+
+
+def check_output_file(parser: argparse.ArgumentParser, option: str, path: Path | None) -> None:
+    """``path`` can be written as a file: its directory exists and it is not a directory."""
+    if path is None:
+        return
+    if path.is_dir():
+        parser.error(f"{option} {str(path)!r} is a directory; give a file name")
+    parent = path.parent
+    if not parent.is_dir():
+        what = "is a file" if parent.exists() else "does not exist"
+        parser.error(f"{option} {str(path)!r}: directory {str(parent)!r} {what}")
+    if not os.access(parent, os.W_OK):
+        parser.error(f"{option} {str(path)!r}: directory {str(parent)!r} is not writable")
+
+
+def check_output_dir(parser: argparse.ArgumentParser, option: str, path: Path | None) -> None:
+    """``path`` is a directory or can be made one: no file stands on it or on its way."""
+    if path is None:
+        return
+    found = _first_existing(path)
+    if not found.is_dir():
+        where = "is a file" if found == path else f"lies under {str(found)!r}, a file"
+        parser.error(f"{option} {str(path)!r} {where}; give a directory")
+    if not os.access(found, os.W_OK):
+        parser.error(f"{option} {str(path)!r}: directory {str(found)!r} is not writable")
