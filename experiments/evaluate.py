@@ -34,6 +34,7 @@ import json
 import math
 import sys
 import time
+import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -43,6 +44,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments._args import check_count, check_output_dir, check_output_file
 from experiments._plotting import pyplot, save
 from experiments._table import text_table
 from uav_nav_env.envs.registration import ENVS
@@ -58,7 +60,7 @@ CASES: dict[str, tuple[str, ...]] = {
 }
 """The named cases of each env (the paper's Table I for the restricted area)."""
 
-__all__ = ["EpisodeResult", "evaluate", "main", "make_policy", "run_episode"]
+__all__ = ["EpisodeResult", "check_policy_spec", "evaluate", "main", "make_policy", "run_episode"]
 
 Predictor = Any
 
@@ -164,13 +166,36 @@ class _RandomPolicy:
         return self.space.sample(), state
 
 
+POLICIES = ("baseline", "random", "sb3:PATH")
+
+
+def check_policy_spec(spec: object) -> str:
+    """``spec`` as a policy name this evaluator knows, its model file found for ``sb3:PATH``.
+
+    Raises:
+        ValueError: Naming the spec and what is allowed (a saved model's path must be a file).
+    """
+    if not isinstance(spec, str) or not (spec in POLICIES[:2] or spec.startswith("sb3:")):
+        raise ValueError(f"unknown policy {spec!r}; use baseline, random or sb3:PATH")
+    if spec.startswith("sb3:"):
+        path = spec[4:]
+        if not path:
+            raise ValueError("sb3:PATH needs the path of a saved model, e.g. sb3:models/ppo.zip")
+        if Path(path).is_dir():
+            raise ValueError(f"{path!r} is a directory, not a saved model (a .zip file)")
+        if not Path(path).exists():
+            raise ValueError(f"no saved model at {path!r}")
+        if not zipfile.is_zipfile(path):
+            raise ValueError(f"{path!r} is not a saved model (SB3 saves a .zip file)")
+    return spec
+
+
 def _load_sb3(path: str) -> Predictor:
     try:
         import stable_baselines3 as sb3
     except ImportError as err:
         raise ValueError("sb3:PATH needs stable-baselines3 (the 'learn' extra)") from err
-    if not Path(path).exists():
-        raise ValueError(f"no saved model at {path!r}")
+    check_policy_spec(f"sb3:{path}")
     errors = []
     for algo in ("PPO", "SAC", "TD3", "A2C", "DDPG"):
         try:
@@ -441,16 +466,23 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     args = parser.parse_args(argv)
     known = CASES.get(args.env, ())
     cases = args.cases if args.cases else ([] if args.seeds else list(known))
-    if args.seeds is not None and args.seeds < 1:
-        parser.error(f"--seeds must be a positive count, got {args.seeds}")
-    if args.workers < 1:
-        parser.error(f"--workers must be a positive count, got {args.workers}")
+    check_count(parser, "--seeds", args.seeds)
+    check_count(parser, "--workers", args.workers)
+    if args.seed_start < 0:
+        parser.error(f"--seed-start must be a non-negative int, got {args.seed_start}")
     for c in cases:
         if c not in known:
             parser.error(f"unknown case {c!r} for {args.env}; its cases are {sorted(known)}")
-    for out in (args.json, args.csv):
-        if out is not None and not out.parent.is_dir():
-            parser.error(f"directory {str(out.parent)!r} does not exist")
+    # A Ray cluster's workers may see other files than this machine: the model is looked for
+    # here only when the runs are.
+    if args.backend == "local" or not args.policy.startswith("sb3:"):
+        try:
+            check_policy_spec(args.policy)
+        except ValueError as err:
+            parser.error(f"--policy {args.policy!r}: {err}")
+    check_output_file(parser, "--json", args.json)
+    check_output_file(parser, "--csv", args.csv)
+    check_output_dir(parser, "--plots", args.plots)
     try:
         results = evaluate(
             args.env, args.policy, cases, args.seeds or 0, args.seed_start,

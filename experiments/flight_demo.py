@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments._args import check_output_dir
 from experiments._plotting import pyplot, save
 from uav_nav_env.control.reference import CircleReference, MinimumJerkMove
 from uav_nav_env.flight import FlightLog, FlightSim, Reference
@@ -335,7 +336,9 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         argv: Command-line arguments; ``None`` reads ``sys.argv``.
         prog: Program name for usage and error messages.
     """
-    args = build_parser(prog).parse_args(argv)
+    parser = build_parser(prog)
+    args = parser.parse_args(argv)
+    check_output_dir(parser, "--plot", args.plot)
     vehicles = sorted(PRESETS) if args.vehicle == "all" else [args.vehicle]
     for vehicle in vehicles:
         t0 = time.perf_counter()

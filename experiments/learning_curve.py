@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments._args import check_count, check_output_file
 from experiments._plotting import pyplot, save
 
 __all__ = ["Curve", "eval_curve", "main", "training_curve"]
@@ -113,8 +114,12 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     parser.add_argument("--window", type=int, default=100, help="episodes per training point")
     parser.add_argument("--points", type=int, default=15, help="rows of the printed table")
     args = parser.parse_args(argv)
-    if args.window < 1 or args.points < 1:
-        parser.error("--window and --points must be positive")
+    check_count(parser, "--window", args.window)
+    check_count(parser, "--points", args.points)
+    if not args.directory.is_dir():
+        what = "is a file" if args.directory.exists() else "does not exist"
+        parser.error(f"directory {str(args.directory)!r} {what}; give a training run's --out")
+    check_output_file(parser, "--plot", args.plot)
     try:
         train = training_curve(args.directory, args.window)
     except ValueError as err:

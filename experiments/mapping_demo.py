@@ -25,12 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments._args import check_output_dir, number_in
 from experiments._plotting import pyplot, save
 from experiments.mapping_scene import ARENA, add_boxes, occupied_precision, surface_recall
 from uav_nav_env.control.reference import MinimumJerkMove
 from uav_nav_env.flight import FlightSim
 from uav_nav_env.geometry import AABB
 from uav_nav_env.mapping import BACKENDS, OccupancyMap, make_map
+from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION
 from uav_nav_env.sensors import RIG_PRESETS, SensorRig
 
 __all__ = ["MappingFlight", "fly_and_map", "main"]
@@ -196,7 +198,10 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     )
     parser.add_argument("--rig", choices=sorted(RIG_PRESETS), default="front")
     parser.add_argument("--backend", choices=sorted(BACKENDS), default="octree")
-    parser.add_argument("--resolution", type=float, default=0.1, help="map cell size, m")
+    parser.add_argument(
+        "--resolution", type=number_in(MIN_RESOLUTION, MAX_RESOLUTION, "m"), default=0.1,
+        help=f"map cell size in [{MIN_RESOLUTION}, {MAX_RESOLUTION}] m (default 0.1)",
+    )  # fmt: skip
     parser.add_argument("--plot", type=Path, metavar="DIR", help="write the PNG and .bt here")
     return parser
 
@@ -205,6 +210,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     """Run the mapping flight; returns the process exit status."""
     parser = build_parser(prog)
     args = parser.parse_args(argv)
+    check_output_dir(parser, "--plot", args.plot)
     try:
         flight = fly_and_map(args.rig, args.backend, args.resolution)
     except ValueError as err:

@@ -38,9 +38,18 @@ from typing import Any
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments._args import (
+    check_count,
+    check_output_dir,
+    check_output_file,
+    comma_list,
+    name_in,
+    number_in,
+)
 from experiments._plotting import pyplot, save
 from experiments._table import text_table
 from experiments.sweep import BACKENDS, Run, SweepError, sweep
+from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION, WINDOW_LEVELS
 from uav_nav_env.scenarios.static_obstacles import DENSITIES
 
 __all__ = ["StudyCell", "main", "run_cell"]
@@ -161,16 +170,19 @@ def save_heatmaps(cells: list[StudyCell], directory: Path) -> list[Path]:
     return written
 
 
-def _floats(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
+MAX_STEP = 5.0
+"""Largest step of the study, m: the window grows with it (a 5 m step sees a 13 m cube)."""
+
+
+def _resolution(text: str) -> float:
+    res = number_in(MIN_RESOLUTION, MAX_RESOLUTION, "m", noun="numbers")(text)
+    ratio = max(WINDOW_CELL, res) / res
+    if not any(abs(ratio - 2**k) < 1e-6 for k in range(WINDOW_LEVELS + 1)):
         raise argparse.ArgumentTypeError(
-            f"expected comma-separated numbers, got {text!r}"
-        ) from None
-    if not all(math.isfinite(v) and v > 0 for v in values):
-        raise argparse.ArgumentTypeError(f"values must be positive, got {text!r}")
-    return values
+            f"resolution {text} m does not divide the {WINDOW_CELL} m window cell by 1, 2, 4, 8 "
+            f"or 16; use one of 0.2, 0.1, 0.05, 0.025, 0.0125 or one above {WINDOW_CELL}"
+        )
+    return res
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
@@ -180,11 +192,20 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         description="Step size x map resolution x density for the static-obstacle baseline.",
     )
     parser.add_argument("--seeds", type=int, default=5, help="worlds per setting (default 5)")
-    parser.add_argument("--steps", type=_floats, default=list(STEPS), help="e.g. 0.5,1,2")
+    step = number_in(0.0, MAX_STEP, "m", open_lo=True, noun="numbers")
     parser.add_argument(
-        "--resolutions", type=_floats, default=list(RESOLUTIONS), help="e.g. 0.05,0.1,0.2"
-    )
-    parser.add_argument("--densities", default="sparse,medium,dense", help="names, comma-separated")
+        "--steps", type=comma_list(step, "steps"), default=list(STEPS),
+        help=f"waypoint steps in (0, {MAX_STEP:g}] m, e.g. 0.5,1,2",
+    )  # fmt: skip
+    parser.add_argument(
+        "--resolutions", type=comma_list(_resolution, "map resolutions"),
+        default=list(RESOLUTIONS), help="map cell sizes, m, e.g. 0.05,0.1,0.2",
+    )  # fmt: skip
+    parser.add_argument(
+        "--densities", type=comma_list(name_in(DENSITIES, "density"), "densities"),
+        default=["sparse", "medium", "dense"],
+        help=f"comma-separated, of {', '.join(sorted(DENSITIES))}",
+    )  # fmt: skip
     parser.add_argument(
         "--workers",
         "--jobs",
@@ -207,14 +228,12 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     """Run the study; returns the process exit status."""
     parser = build_parser(prog)
     args = parser.parse_args(argv)
-    densities = [d.strip() for d in args.densities.split(",") if d.strip()]
-    for d in densities:
-        if d not in DENSITIES:
-            parser.error(f"unknown density {d!r}; use {sorted(DENSITIES)}")
-    if args.seeds < 1:
-        parser.error(f"--seeds must be a positive count, got {args.seeds}")
-    if args.workers < 1:
-        parser.error(f"--workers must be a positive count, got {args.workers}")
+    densities = args.densities
+    check_count(parser, "--seeds", args.seeds)
+    check_count(parser, "--workers", args.workers)
+    for option, path in (("--out", args.out), ("--json", args.json), ("--csv", args.csv)):
+        check_output_file(parser, option, path)
+    check_output_dir(parser, "--plots", args.plots)
     grid = list(itertools.product(densities, args.steps, args.resolutions))
     t0 = time.perf_counter()
     seeds = range(args.seeds)

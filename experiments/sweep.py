@@ -77,6 +77,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments._args import check_output_file
 from experiments._table import text_table
 from uav_nav_env.envs.registration import ENVS
 
@@ -150,8 +151,12 @@ class Run:
                 json.dumps(dict(value), sort_keys=True, allow_nan=False)
             except (TypeError, ValueError) as err:
                 raise SweepError(f"{name} must hold plain YAML/JSON values: {err}") from None
+        if self.case is not None and not isinstance(self.case, str):
+            raise SweepError(f"case must be a case's name (a string), got {self.case!r}")
         if self.kind == "evaluate":
-            if not (self.policy in ("baseline", "random") or self.policy.startswith("sb3:")):
+            if not isinstance(self.policy, str) or not (
+                self.policy in ("baseline", "random") or self.policy.startswith("sb3:")
+            ):
                 raise SweepError(
                     f"unknown policy {self.policy!r}; use baseline, random or sb3:PATH"
                 )
@@ -161,8 +166,7 @@ class Run:
             bad = sorted(set(self.train) - set(TRAIN_KEYS))
             if bad:
                 raise SweepError(f"unknown train settings {bad}; allowed: {list(TRAIN_KEYS)}")
-            if self.train.get("algo", "ppo") not in ("ppo", "sac", "td3"):
-                raise SweepError(f"unknown algo {self.train.get('algo')!r}; use ppo, sac or td3")
+            _check_train_settings(self.train)
 
     def __hash__(self) -> int:
         return hash(self.key)
@@ -204,6 +208,21 @@ class Run:
                 out[f"{prefix}.{k}"] = v
                 out.setdefault(k, v)
         return out
+
+
+def _check_train_settings(train: Mapping[str, Any]) -> None:
+    """A training run's settings, each of the kind ``experiments.train`` takes."""
+    if train.get("algo", "ppo") not in ("ppo", "sac", "td3"):
+        raise SweepError(f"unknown algo {train.get('algo')!r}; use ppo, sac or td3")
+    for name in ("timesteps", "n_envs", "eval_seeds"):
+        value = train.get(name)
+        if value is not None and not (
+            isinstance(value, int) and not isinstance(value, bool) and value >= 1
+        ):
+            raise SweepError(f"train.{name} must be a positive int, got {value!r}")
+    config = train.get("config")
+    if config is not None and not (isinstance(config, str) and config):
+        raise SweepError(f"train.config must be the path of a hyperparameter file, got {config!r}")
 
 
 # --- building runs -------------------------------------------------------------------------
@@ -304,10 +323,16 @@ def _expand_seeds(point: Mapping[str, Any]) -> list[Run]:
         if seeds < 1:
             raise SweepError(f"'seeds' must be a positive count or a list, got {seeds!r}")
         chosen = list(range(start, start + seeds))
-    elif isinstance(seeds, list) and seeds and all(isinstance(s, int) for s in seeds):
+    elif (
+        isinstance(seeds, list)
+        and seeds
+        and all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds)
+    ):
         chosen = [int(s) for s in seeds]
     else:
-        raise SweepError(f"'seeds' must be a positive count or a list of ints, got {seeds!r}")
+        raise SweepError(
+            f"'seeds' must be a positive count or a non-empty list of ints >= 0, got {seeds!r}"
+        )
     return [Run(seed=s, **common) for s in chosen]
 
 
@@ -328,6 +353,8 @@ def read_spec(path: Path) -> dict[str, Any]:
         doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise SweepError(f"no sweep file {str(path)!r}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise SweepError(f"cannot read sweep file {str(path)!r}: {err}") from None
     except yaml.YAMLError as err:
         raise SweepError(f"malformed sweep file {str(path)!r}: {err}") from None
     if not isinstance(doc, dict):
@@ -463,6 +490,8 @@ class ResultsFile:
         self.path = Path(path)
         if not self.path.parent.is_dir():
             raise SweepError(f"directory {str(self.path.parent)!r} does not exist")
+        if self.path.is_dir():
+            raise SweepError(f"results file {str(self.path)!r} is a directory; give a file name")
 
     def load(self) -> dict[str, dict[str, Any]]:
         """The records already there, by key; a last line cut short by a kill is dropped."""
@@ -849,6 +878,17 @@ def _spec_from_args(args: argparse.Namespace) -> dict[str, Any]:
     return spec
 
 
+def _check_models(runs: Sequence[Run]) -> None:
+    """Every ``sb3:PATH`` of the evaluation runs names a saved model here."""
+    from experiments.evaluate import check_policy_spec
+
+    for policy in sorted({r.policy for r in runs if r.kind == "evaluate"}):
+        try:
+            check_policy_spec(policy)
+        except ValueError as err:
+            raise SweepError(f"policy {policy!r}: {err}") from None
+
+
 def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     """Run a sweep; returns the process exit status."""
     parser = build_parser(prog)
@@ -861,9 +901,15 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         parser.error(f"--seed-start must be a non-negative int, got {args.seed_start}")
     if args.backend == "local" and (args.ray_address or args.ray_runtime_env):
         parser.error("--ray-address and --ray-runtime-env need --backend ray")
-    group_by = [g.strip() for g in args.group_by.split(",") if g.strip()]
+    group_by = [g.strip() for g in args.group_by.split(",")] if args.group_by.strip() else []
+    if not all(group_by):
+        parser.error(f"--group-by must be parameter names, comma-separated, with no empty "
+                     f"items, got {args.group_by!r}")  # fmt: skip
+    check_output_file(parser, "--out", args.out)
     try:
         runs = runs_from_spec(_spec_from_args(args))
+        if args.backend == "local":  # Ray's workers may see other files than this machine
+            _check_models(runs)
         names = set().union(*(r.params() for r in runs))
         unknown = [g for g in group_by if g not in names]
         if unknown:  # before any run, not after the whole sweep

@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments._args import check_output_dir, check_output_file
 from experiments._plotting import pyplot, save
 from policies.dynamic_avoidance import estimate_obstacles
 from uav_nav_env.envs.dynamic_obstacle import MovingObstacle
@@ -199,10 +200,11 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     args = parser.parse_args(argv)
     if not (math.isfinite(args.speed) and 0.1 <= args.speed <= 5.0):
         parser.error(f"--speed must be in [0.1, 5] m/s, got {args.speed}")
+    check_output_file(parser, "--json", args.json)
+    check_output_dir(parser, "--plots", args.plots)
     results = study(args.speed)
     print(format_table(results))
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps([asdict(r) for r in results], indent=2) + "\n")
         print(f"wrote {args.json}")
     if args.plots is not None:

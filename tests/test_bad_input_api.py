@@ -314,7 +314,181 @@ CONFIG_ROWS = [
 ]  # fmt: skip
 
 
-ROWS = POLICY_ROWS + MAP_ROWS + CONFIG_ROWS
+def sweep_file(text: str | bytes, *argv: str) -> str:
+    """A row that runs ``uav-nav sweep`` on a file holding ``text``."""
+    return (
+        "import pathlib, tempfile\n"
+        "from experiments.sweep import main\n"
+        "with tempfile.TemporaryDirectory() as d:\n"
+        "    path = pathlib.Path(d, 'sweep.yml')\n"
+        f"    path.write_bytes({text.encode() if isinstance(text, str) else text!r})\n"
+        f"    cli(main, [str(path), '--no-progress', *{list(argv)!r}])\n"
+    )
+
+
+def command(module: str, *argv: str) -> str:
+    """A row that runs a command line in a scratch directory holding a file and a directory."""
+    return (
+        "import os, pathlib, tempfile\n"
+        f"from {module} import main\n"
+        "with tempfile.TemporaryDirectory() as d:\n"
+        "    pathlib.Path(d, 'afile').write_text('x')\n"
+        "    pathlib.Path(d, 'adir').mkdir()\n"
+        "    cli(main, [a.replace('@', d + '/') for a in "
+        f"{list(argv)!r}])\n"
+    )
+
+
+STUDY = "experiments.static_study"
+EVAL = "experiments.evaluate"
+SWEEP = "experiments.sweep"
+ONE_STUDY_EPISODE = ("--seeds", "1", "--densities", "sparse", "--steps", "1",
+                     "--resolutions", "0.2")  # fmt: skip
+"""Put first, so that a bad value accepted by mistake flies one episode, not the whole study
+(the option under test, given later, wins)."""
+
+
+def study(*argv: str) -> str:
+    """A static-study row: one episode's options, then ``argv``."""
+    return command(STUDY, *ONE_STUDY_EPISODE, *argv)
+
+
+def evaluate(*argv: str) -> str:
+    """An evaluate row: one case (1.2) unless ``argv`` chooses seeds or cases."""
+    one = () if {"--seeds", "--cases"} & set(argv) else ("--cases", "1.2")
+    return command(EVAL, *one, *argv)
+
+
+COMMAND_ROWS = [
+    Bad("study-densities-empty", study("--densities", ","),
+        r"argument --densities: expected a comma-separated list of densities, got ',' "
+        r"\(an empty list\)"),
+    Bad("study-densities-empty-item", study("--densities", "sparse,,dense"),
+        r"argument --densities: .*\(an empty item\)"),
+    Bad("study-densities-unknown", study("--densities", "sparse,foggy"),
+        r"argument --densities: unknown density 'foggy'; use \['dense', 'medium', 'sparse'\]"),
+    Bad("study-steps-empty", study("--steps", ""),
+        r"argument --steps: expected a comma-separated list of steps, got '' \(an empty list\)"),
+    Bad("study-steps-negative", study("--steps", "0.5,-1"),
+        r"argument --steps: expected numbers in \(0, 5\] m, got '-1'"),
+    Bad("study-steps-nan", study("--steps", "nan"),
+        r"argument --steps: expected numbers in \(0, 5\] m, got 'nan'"),
+    Bad("study-steps-huge", study("--steps", "100"),
+        r"argument --steps: expected numbers in \(0, 5\] m, got '100'"),
+    Bad("study-resolutions-too-fine", study("--resolutions", "0.001"),
+        r"argument --resolutions: expected numbers in \[0.01, 5\] m, got '0.001'"),
+    Bad("study-resolution-off-the-window-grid", study("--resolutions", "0.03"),
+        r"argument --resolutions: resolution 0.03 m does not divide the 0.2 m window cell by "
+        r"1, 2, 4, 8 or 16"),
+    Bad("study-seeds-zero", study("--seeds", "0"),
+        r"--seeds must be a positive count, got 0"),
+    Bad("study-workers-zero", study("--workers", "0"),
+        r"--workers must be a positive count, got 0"),
+    Bad("study-json-in-a-missing-directory", study("--json", "@nope/cells.json"),
+        r"--json '.*nope/cells.json': directory '.*nope' does not exist"),
+    Bad("study-csv-under-a-file", study("--csv", "@afile/cells.csv"),
+        r"--csv '.*afile/cells.csv': directory '.*afile' is a file"),
+    Bad("study-json-a-directory", study("--json", "@adir"),
+        r"--json '.*adir' is a directory; give a file name"),
+    Bad("study-plots-a-file", study("--plots", "@afile"),
+        r"--plots '.*afile' is a file; give a directory"),
+    Bad("study-lists-with-spaces-and-fine-resolutions-parse",
+        "from experiments.static_study import build_parser\n"
+        "a = build_parser().parse_args(['--steps', '0.5, 1,2', '--resolutions', '0.025,0.4',\n"
+        "                               '--densities', 'dense'])\n"
+        "assert (a.steps, a.resolutions, a.densities) == ([0.5, 1.0, 2.0], [0.025, 0.4], "
+        "['dense'])\n", error=None),
+    Bad("evaluate-unknown-env", evaluate("--env", "UavNope-v0"),
+        r"argument --env: invalid choice: 'UavNope-v0' \(choose from 'UavDynamicObstacle-v0'"),
+    Bad("evaluate-unknown-case", evaluate("--env", "UavStaticObstacles-v0", "--cases", "1.1"),
+        r"unknown case '1.1' for UavStaticObstacles-v0; its cases are \['corridor'"),
+    Bad("evaluate-policy-greedy", evaluate("--policy", "greedy"),
+        r"--policy 'greedy': unknown policy 'greedy'; use baseline, random or sb3:PATH"),
+    Bad("evaluate-policy-missing-model", evaluate("--policy", "sb3:/nope.zip"),
+        r"--policy 'sb3:/nope.zip': no saved model at '/nope.zip'"),
+    Bad("evaluate-policy-empty-model-path", evaluate("--policy", "sb3:"),
+        r"--policy 'sb3:': sb3:PATH needs the path of a saved model"),
+    Bad("evaluate-policy-a-directory", evaluate("--policy", "sb3:@adir"),
+        r"--policy 'sb3:.*adir': '.*adir' is a directory, not a saved model"),
+    Bad("evaluate-policy-not-a-zip", evaluate("--policy", "sb3:@afile"),
+        r"--policy 'sb3:.*afile': '.*afile' is not a saved model \(SB3 saves a .zip file\)"),
+    Bad("evaluate-seeds-not-a-number", evaluate("--seeds", "ten"),
+        r"argument --seeds: invalid int value: 'ten'"),
+    Bad("evaluate-seed-start-negative", evaluate("--seeds", "1", "--seed-start", "-1"),
+        r"--seed-start must be a non-negative int, got -1"),
+    Bad("evaluate-json-a-directory", evaluate("--json", "@adir"),
+        r"--json '.*adir' is a directory; give a file name"),
+    Bad("evaluate-plots-a-file", evaluate("--plots", "@afile"),
+        r"--plots '.*afile' is a file; give a directory"),
+    Bad("evaluate-plots-under-a-file", evaluate("--plots", "@afile/plots"),
+        r"--plots '.*afile/plots' lies under '.*afile', a file; give a directory"),
+    Bad("sweep-file-malformed-yaml", sweep_file("env: [\n"), r"malformed sweep file '.*sweep.yml'"),
+    Bad("sweep-file-a-list", sweep_file("- env: UavRestrictedArea-v0\n"),
+        r"sweep file '.*sweep.yml' must hold a mapping, got \["),
+    Bad("sweep-file-not-text", sweep_file(b"\x80\x81"), r"cannot read sweep file '.*sweep.yml'"),
+    Bad("sweep-file-a-directory", command(SWEEP, "@adir"), r"cannot read sweep file '.*adir'"),
+    Bad("sweep-policy-a-number", sweep_file("env: UavRestrictedArea-v0\npolicy: 5\n"),
+        r"unknown policy 5; use baseline, random or sb3:PATH"),
+    Bad("sweep-policy-missing-model",
+        sweep_file("env: UavRestrictedArea-v0\npolicy: sb3:/nope.zip\n"),
+        r"policy 'sb3:/nope.zip': no saved model at '/nope.zip'"),
+    Bad("sweep-seed-list-with-a-negative",
+        sweep_file("env: UavRestrictedArea-v0\nseeds: [0, -1]\n"),
+        r"'seeds' must be a positive count or a non-empty list of ints >= 0, got \[0, -1\]"),
+    Bad("sweep-train-timesteps-a-word", sweep_file(
+        "env: UavRestrictedArea-v0\nkind: train\ntrain: {algo: ppo, timesteps: lots}\n"),
+        r"train.timesteps must be a positive int, got 'lots'"),
+    Bad("sweep-train-eval-seeds-negative", sweep_file(
+        "env: UavRestrictedArea-v0\nkind: train\ntrain: {timesteps: 8, eval_seeds: -1}\n"),
+        r"train.eval_seeds must be a positive int, got -1"),
+    Bad("sweep-train-config-a-number", sweep_file(
+        "env: UavRestrictedArea-v0\nkind: train\ntrain: {timesteps: 8, config: 3}\n"),
+        r"train.config must be the path of a hyperparameter file, got 3"),
+    Bad("sweep-group-by-empty-items", sweep_file("env: UavRestrictedArea-v0\n", "--group-by", ","),
+        r"--group-by must be parameter names, comma-separated, with no empty items, got ','"),
+    Bad("sweep-out-a-directory", command(SWEEP, "--env", "UavRestrictedArea-v0", "--out", "@adir"),
+        r"--out '.*adir' is a directory; give a file name"),
+    Bad("sweep-out-under-a-file",
+        command(SWEEP, "--env", "UavRestrictedArea-v0", "--out", "@afile/r.jsonl"),
+        r"--out '.*afile/r.jsonl': directory '.*afile' is a file"),
+    Bad("train-out-a-file", command("experiments.train", "--out", "@afile"),
+        r"--out '.*afile' is a file; give a directory"),
+    Bad("train-seed-negative", command("experiments.train", "--out", "@o", "--seed", "-1"),
+        r"--seed must be an int >= 0, got -1"),
+    Bad("train-max-minutes-nan",
+        command("experiments.train", "--out", "@o", "--max-minutes", "nan"),
+        r"--max-minutes must be a positive number of minutes, got nan"),
+    Bad("train-eval-episodes-zero",
+        command("experiments.train", "--out", "@o", "--eval-episodes", "0"),
+        r"--eval-episodes must be a positive count, got 0"),
+    Bad("train-config-a-directory",
+        command("experiments.train", "--out", "@o", "--config", "@adir"),
+        r"cannot read hyperparameter file '.*adir'"),
+    Bad("velocity-window-json-in-a-missing-directory",
+        command("experiments.velocity_window", "--json", "@nope/v.json"),
+        r"--json '.*nope/v.json': directory '.*nope' does not exist"),
+    Bad("velocity-window-plots-a-file", command("experiments.velocity_window", "--plots", "@afile"),
+        r"--plots '.*afile' is a file; give a directory"),
+    Bad("learning-curve-missing-directory", command("experiments.learning_curve", "@nope"),
+        r"directory '.*nope' does not exist; give a training run's --out"),
+    Bad("learning-curve-a-file", command("experiments.learning_curve", "@afile"),
+        r"directory '.*afile' is a file; give a training run's --out"),
+    Bad("learning-curve-window-zero",
+        command("experiments.learning_curve", "@adir", "--window", "0"),
+        r"--window must be a positive count, got 0"),
+    Bad("demo-plot-a-file", command("experiments.flight_demo", "--plot", "@afile"),
+        r"--plot '.*afile' is a file; give a directory"),
+    Bad("map-command-resolution-zero", command("experiments.mapping_demo", "--resolution", "0"),
+        r"argument --resolution: expected a number in \[0.01, 5\] m, got '0'"),
+    Bad("map-plot-a-file", command("experiments.mapping_demo", "--plot", "@afile"),
+        r"--plot '.*afile' is a file; give a directory"),
+    Bad("uav-nav-unknown-command", command("experiments.cli", "fly"),
+        r"argument command: invalid choice: 'fly' \(choose from 'evaluate', 'train'"),
+    Bad("uav-nav-forwards-to-the-study", command("experiments.cli", "static-study", "--steps", ","),
+        r"uav-nav static-study: error: argument --steps: .*\(an empty list\)"),
+]  # fmt: skip
+
+ROWS = POLICY_ROWS + MAP_ROWS + CONFIG_ROWS + COMMAND_ROWS
 
 
 @pytest.mark.parametrize("row", [row.param() for row in ROWS])
