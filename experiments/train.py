@@ -50,12 +50,16 @@ from typing import Any
 
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments._args import check_count, check_output_dir
+from experiments.curriculum import DifficultyCurriculum, FixedLayouts, curriculum_callback
 from uav_nav_env._validate import integer, is_real
 from uav_nav_env.envs.registration import ENVS
 
 __all__ = ["ALGOS", "check_hyperparams", "load_hyperparams", "main", "parse_policy_kwargs", "train"]
 
 ALGOS = ("ppo", "sac", "td3")
+VALIDATION_SEED = 50_000
+"""First seed of the validation layouts the evaluations during training fly (apart from the
+seeds evaluations after training use, 0.. and 1000.., and from the training envs' draws)."""
 HYPERPARAMS = Path(__file__).with_name("hyperparams")
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "policy_kwargs", "env_kwargs", "noise_type",
             "noise_std")  # fmt: skip
@@ -371,8 +375,10 @@ def _refuse_zoo_only(hyper: dict[str, Any]) -> None:
 
 
 def _make_vec(
-    env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], monitor_dir: Path | None
-) -> Any:
+    env_id: str, n_envs: int, seed: int | None, env_kwargs: dict[str, Any],
+    monitor_dir: Path | None, layouts: list[int] | None = None,
+) -> Any:  # fmt: skip
+    """Training envs, or (with ``layouts``) an evaluation env cycling through fixed seeds."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -383,6 +389,8 @@ def _make_vec(
         vec_env_kwargs={"start_method": "forkserver"} if n_envs > 1 else None,
         monitor_dir=None if monitor_dir is None else str(monitor_dir),
         monitor_kwargs={"info_keywords": ("is_success",)},
+        wrapper_class=None if layouts is None else FixedLayouts,  # type: ignore[arg-type]
+        wrapper_kwargs=None if layouts is None else {"seeds": layouts},
     )  # fmt: skip
 
 
@@ -391,13 +399,17 @@ def train(
     config: Path | None = None, eval_freq: int = 10_000, eval_episodes: int = 5,
     progress: bool = True, max_minutes: float | None = None,
     clock: Callable[[], float] = time.perf_counter,
+    curriculum: DifficultyCurriculum | None = None,
 ) -> Path:  # fmt: skip
     """Train and save; returns the final model's path (see the module docstring).
 
     ``max_minutes`` stops the training at the first step after that much wall time (then
     saves as usual); ``train.json`` records the steps done and ``stopped_on_budget``. A run
     stopped so is not reproducible in length, only in what it did up to its stop. ``clock``
-    (seconds) is what the budget is measured on.
+    (seconds) is what the budget is measured on. ``curriculum`` raises and lowers the
+    training envs' difficulty by their success (envs with ``set_difficulty``); evaluations
+    fly the env as configured, on the same ``eval_episodes`` validation layouts each time
+    (seeds from ``VALIDATION_SEED``), so the best model is chosen on a stable figure.
     """
     import gymnasium as gym
     import numpy as np
@@ -411,7 +423,7 @@ def train(
     )
     from stable_baselines3.common.noise import NormalActionNoise
 
-    from policies.sb3_features import UavFeatures
+    from policies.sb3_features import VECTOR_KEYS, UavFeatures
 
     if env_id not in ENVS:
         raise ValueError(f"unknown env {env_id!r}; choose from {sorted(ENVS)}")
@@ -463,15 +475,23 @@ def train(
         raise ValueError(f"{where}: env_kwargs {env_kwargs} do not fit {env_id}: {err}") from None
     window_shape = tuple(probe.unwrapped.window_shape)  # type: ignore[attr-defined]
     n_actions = int(np.prod(probe.action_space.shape or (1,)))
+    keys = set(probe.observation_space.spaces)  # type: ignore[attr-defined]
+    graded = hasattr(probe.unwrapped, "set_difficulty")
     probe.close()
-    policy_kwargs.setdefault("features_extractor_class", UavFeatures)
-    if policy_kwargs["features_extractor_class"] is UavFeatures:
+    if curriculum is not None and not graded:
+        raise ValueError(f"{env_id} has no difficulty to raise: train it without a curriculum")
+    # UavFeatures reads the baseline's raw blocks; the learning observation's features are
+    # already at unit scale, and SB3's own extractor (each key flattened) takes them as is.
+    if {"local_map", *VECTOR_KEYS} <= keys:
+        policy_kwargs.setdefault("features_extractor_class", UavFeatures)
+    if policy_kwargs.get("features_extractor_class") is UavFeatures:
         policy_kwargs.setdefault("features_extractor_kwargs", {"window_shape": window_shape})
     if zoo.get("noise_type") is not None:
         hyper["action_noise"] = _action_noise(zoo["noise_type"], zoo.get("noise_std"), n_actions)
 
     env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor")
-    eval_env = _make_vec(env_id, 1, seed + 10_000, env_kwargs, None)
+    validation = list(range(VALIDATION_SEED, VALIDATION_SEED + eval_episodes))
+    eval_env = _make_vec(env_id, 1, None, env_kwargs, None, validation)
     try:
         if algo == "td3" and "action_noise" not in hyper:
             hyper["action_noise"] = NormalActionNoise(
@@ -497,8 +517,10 @@ def train(
                 return not self.spent
 
         budget = WallClockBudget()
+        graded_by = [] if curriculum is None else [curriculum_callback(curriculum)]
         callbacks = CallbackList([
             budget,
+            *graded_by,
             EvalCallback(
                 eval_env, n_eval_episodes=eval_episodes, eval_freq=every, deterministic=True,
                 best_model_save_path=str(out / "best"), log_path=str(out / "eval"), verbose=0,
@@ -523,7 +545,12 @@ def train(
         "n_envs": n, "seed": seed, "wall_s": wall, "steps_per_s": done / wall,
         "max_minutes": max_minutes, "stopped_on_budget": budget.spent, "hyperparameters": {
             k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
-        }, "env_kwargs": env_kwargs, "model": path.name,
+        }, "env_kwargs": env_kwargs, "model": path.name, "validation_seeds": validation,
+        "curriculum": None if curriculum is None else {
+            "start": curriculum.start, "step": curriculum.step, "raise_at": curriculum.raise_at,
+            "lower_at": curriculum.lower_at, "window": curriculum.window,
+            "history": graded_by[0].history,
+        },
     }  # fmt: skip
     (out / "train.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     return path
@@ -546,8 +573,28 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--eval-episodes", type=int, default=5)
     parser.add_argument("--max-minutes", type=float, metavar="M",
                         help="stop after M minutes of wall time (then save as usual)")  # fmt: skip
+    parser.add_argument("--curriculum", type=_curriculum, metavar="START[,STEP]",
+                        help="raise the training envs' difficulty from START by STEP "
+                        "(default 0.1) above 70%% success over 100 episodes, lower it "
+                        "below 60%%")  # fmt: skip
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
+
+
+def _curriculum(text: str) -> DifficultyCurriculum:
+    parts = [p.strip() for p in text.split(",")]
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected START or START,STEP (numbers in [0, 1]), got {text!r}"
+        ) from None
+    if len(values) not in (1, 2):
+        raise argparse.ArgumentTypeError(f"expected START or START,STEP, got {text!r}")
+    try:
+        return DifficultyCurriculum(start=values[0], step=values[1] if len(values) > 1 else 0.1)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
@@ -570,7 +617,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         path = train(
             args.env, args.algo, args.timesteps, args.n_envs, args.seed, args.out,
             args.config, args.eval_freq, args.eval_episodes, progress=not args.no_progress,
-            max_minutes=args.max_minutes,
+            max_minutes=args.max_minutes, curriculum=args.curriculum,
         )  # fmt: skip
     except ValueError as err:
         parser.error(str(err))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import gymnasium as gym
 import pytest
@@ -84,3 +85,27 @@ def test_fixed_layouts_replay_the_same_seeds_at_every_evaluation():
         env.close()
     with pytest.raises(ValueError, match="at least one seed"):
         FixedLayouts(gym.make("UavRestrictedArea-v0"), seeds=[])
+
+
+def test_training_records_its_curriculum_and_validation_layouts(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import json
+
+    from stable_baselines3 import PPO
+
+    from experiments.train import VALIDATION_SEED, train
+
+    recipe = Path("experiments/hyperparams/ppo_learning.yml")
+    curriculum = DifficultyCurriculum(start=0.2, step=0.2, window=5)
+    path = train("UavRestrictedArea-v0", "ppo", 2048, 2, 0, tmp_path, config=recipe,
+                 eval_freq=2048, eval_episodes=2, progress=False,
+                 curriculum=curriculum)  # fmt: skip
+    record = json.loads((tmp_path / "train.json").read_text())
+    assert record["validation_seeds"] == [VALIDATION_SEED, VALIDATION_SEED + 1]
+    assert record["curriculum"]["history"][0] == [0, 0.2]
+    # The learning observation's features go to SB3's own extractor, not the map CNN.
+    model = PPO.load(path, device="cpu")
+    assert type(model.policy.features_extractor).__name__ == "CombinedExtractor"
+    with pytest.raises(ValueError, match="has no difficulty to raise"):
+        train("UavStaticObstacles-v0", "ppo", 64, 1, 0, tmp_path / "s", curriculum=curriculum,
+              progress=False)  # fmt: skip

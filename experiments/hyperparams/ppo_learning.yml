@@ -1,0 +1,38 @@
+# PPO on the learning observation (env_kwargs below), in rl-zoo3's format: experiments.train
+# --config experiments/hyperparams/ppo_learning.yml, or rl_zoo3.train -conf with this file.
+# The env: features in the task frame (observation: learning), velocity actions in that frame
+# (a zero action hovers), potential-based shaping with the training gamma and a log
+# potential (hovering earns less than the time penalty at any distance), distinct failure
+# penalties and a proximity cost near zones. The map is not observed here, so it is captured
+# once per episode (sensor_every beyond the episode's 1200 steps).
+UavRestrictedArea-v0:
+  n_envs: 2
+  n_timesteps: 1000000
+  policy: MultiInputPolicy
+  n_steps: 2048
+  batch_size: 256
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.995
+  gae_lambda: 0.95
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-0.5)"
+  env_kwargs:
+    observation: learning
+    action_mode: velocity
+    action_frame: task
+    yaw_mode: fixed
+    sensor_every: 1200
+    reward_weights:
+      progress: 2.0
+      goal: 50.0
+      intrusion: 20.0
+      collision: 20.0
+      out_of_arena: 20.0
+      time: 0.05
+      smoothness: 0.01
+      proximity: 0.05
+      proximity_margin: 2.0
+      shaping_gamma: 0.995
+      potential: log
