@@ -189,7 +189,7 @@ def test_lifecycle(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_case_and_custom_layout_errors_name_the_arguments(env_id):
-    from experiments.evaluate import CASES
+    from uav_nav_env.envs.registration import CASES
 
     case = CASES[env_id][0]
     with pytest.raises(ValueError, match=r"give either case or .*target.*, not both"):

@@ -1,10 +1,13 @@
-"""The one place the envs are registered with Gymnasium (idempotent)."""
+"""The one place the envs are registered with Gymnasium (idempotent), and their named cases."""
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Iterator, Mapping
+
 import gymnasium as gym
 
-__all__ = ["ENVS", "register_envs"]
+__all__ = ["CASES", "ENVS", "register_envs"]
 
 ENVS: dict[str, tuple[str, int]] = {
     "UavRestrictedArea-v0": ("uav_nav_env.envs.restricted_area:UavRestrictedAreaEnv", 1200),
@@ -12,6 +15,39 @@ ENVS: dict[str, tuple[str, int]] = {
     "UavDynamicObstacle-v0": ("uav_nav_env.envs.dynamic_obstacle:UavDynamicObstacleEnv", 600),
 }
 """Env id -> (entry point, max_episode_steps at 10 Hz decisions)."""
+
+CASE_TABLES: dict[str, str] = {
+    "UavRestrictedArea-v0": "uav_nav_env.scenarios.restricted_area:TABLE_I",
+    "UavStaticObstacles-v0": "uav_nav_env.scenarios.static_obstacles:STATIC_CASES",
+    "UavDynamicObstacle-v0": "uav_nav_env.scenarios.dynamic_obstacle:TABLE_III",
+}
+"""Env id -> the table of its named cases (``module:NAME``, a mapping of name -> scenario)."""
+
+
+class _NamedCases(Mapping[str, tuple[str, ...]]):
+    """Env id -> the names of its cases, read from the scenario tables when first asked.
+
+    By reference, as the entry points are, so importing the package (which registers the
+    envs) does not load the scenarios.
+    """
+
+    def __getitem__(self, env_id: str) -> tuple[str, ...]:
+        module, _, name = CASE_TABLES[env_id].partition(":")
+        return tuple(getattr(importlib.import_module(module), name))
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(CASE_TABLES)
+
+    def __len__(self) -> int:
+        return len(CASE_TABLES)
+
+    def __repr__(self) -> str:
+        return repr(dict(self))
+
+
+CASES: Mapping[str, tuple[str, ...]] = _NamedCases()
+"""The named cases of each env id (the paper's Table I for the restricted area), e.g.
+``CASES["UavRestrictedArea-v0"] == ("1.1", "1.2", "1.3", "1.4")``."""
 
 
 def register_envs() -> None:
