@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable, Collection, Mapping, Sequence
-from typing import Any, TypeVar
+from typing import Any, TypeGuard, TypeVar
 
 import numpy as np
 
@@ -24,6 +24,7 @@ __all__ = [
     "finite_triple",
     "integer",
     "is_real",
+    "is_sequence",
     "non_negative_number",
     "number_in",
     "positive_number",
@@ -39,6 +40,11 @@ T = TypeVar("T")
 def is_real(value: object) -> bool:
     """Whether ``value`` is a real number: not a string, not ``None``, not a ``bool``."""
     return isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
+
+
+def is_sequence(value: object) -> TypeGuard[Sequence[Any] | np.ndarray]:
+    """Whether ``value`` is a list, tuple or array: not a string, bytes or a mapping."""
+    return isinstance(value, Sequence | np.ndarray) and not isinstance(value, str | bytes | Mapping)
 
 
 def _real(name: str, value: object, allowed: str) -> float:
@@ -109,7 +115,7 @@ def sequence_of(
     name: str, value: object, item: Callable[[str, object], T], what: str = "items"
 ) -> list[T]:
     """``value`` as a list, each element checked by ``item(f"{name}[i]", element)``."""
-    if isinstance(value, str | bytes | Mapping) or not isinstance(value, Sequence | np.ndarray):
+    if not is_sequence(value):
         raise ValueError(f"{name} must be a list of {what}, got {value!r}")
     return [item(f"{name}[{i}]", v) for i, v in enumerate(value)]
 
@@ -119,7 +125,7 @@ def finite_triple(name: str, value: object) -> tuple[float, float, float]:
     if isinstance(value, np.ndarray) and value.shape == (3,) and value.dtype.kind in "fiu":
         triple = (float(value[0]), float(value[1]), float(value[2]))
     else:
-        if isinstance(value, str | bytes | Mapping) or not isinstance(value, Sequence | np.ndarray):
+        if not is_sequence(value):
             raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}")
         items = list(value)
         if len(items) != 3 or not all(is_real(v) for v in items):

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env._validate import check_keys, integer, number_in, sequence_of
+from uav_nav_env._validate import check_keys, integer, is_sequence, number_in, sequence_of
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.scenarios.static_obstacles import world_point
 
@@ -198,11 +198,7 @@ def _path_values(name: str, start: object, target: object) -> tuple[Point, Point
 def _path(name: str, value: object) -> ObstaclePath:
     if isinstance(value, ObstaclePath):
         return value
-    if (
-        isinstance(value, str | bytes | Mapping)
-        or not isinstance(value, Sequence | np.ndarray)
-        or len(value) != 2
-    ):
+    if not is_sequence(value) or len(value) != 2:
         raise ValueError(f"{name} must be an obstacle path (start, target), got {value!r}")
     return ObstaclePath(*_path_values(name, value[0], value[1]))
 

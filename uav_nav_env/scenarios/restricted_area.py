@@ -9,7 +9,7 @@ replayed exactly.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,6 +19,7 @@ from uav_nav_env._validate import (
     check_keys,
     finite_number,
     finite_triple,
+    is_sequence,
     number_in,
     sequence_of,
 )
@@ -58,11 +59,7 @@ def as_zone(name: str, value: object) -> Zone:
     """
     if isinstance(value, Zone):
         return value
-    if (
-        isinstance(value, str | bytes | Mapping)
-        or not isinstance(value, Sequence | np.ndarray)
-        or len(value) != 4
-    ):
+    if not is_sequence(value) or len(value) != 4:
         raise ValueError(f"{name} must be 4 numbers (xmin, xmax, ymin, ymax), m, got {value!r}")
     xmin, xmax, ymin, ymax = (
         finite_number(f"{name} {axis}", v)

@@ -21,6 +21,7 @@ from uav_nav_env._validate import (
     check_keys,
     integer,
     is_real,
+    is_sequence,
     number_in,
     positive_triple,
     sequence_of,
@@ -304,11 +305,7 @@ def _cylinder_values(
 
 
 def _parts(name: str, value: object, parts: str, count: int) -> Sequence[Any] | np.ndarray:
-    if (
-        isinstance(value, str | bytes | Mapping)
-        or not isinstance(value, Sequence | np.ndarray)
-        or len(value) != count
-    ):
+    if not is_sequence(value) or len(value) != count:
         raise ValueError(f"{name} must be {parts}, got {value!r}")
     return value
 
