@@ -1,4 +1,4 @@
-"""Command-line checks the experiments share: comma-separated lists, counts and output paths.
+"""Command-line checks the experiments share: lists, counts, output paths, NAME=VALUE settings.
 
 A bad value must stop a command before it flies or trains anything, with argparse's exit
 status 2 and a message naming the option, the value and what is allowed (never a traceback
@@ -10,9 +10,11 @@ from __future__ import annotations
 import argparse
 import math
 import os
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Sequence
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
+
+import yaml
 
 __all__ = [
     "check_count",
@@ -20,6 +22,8 @@ __all__ = [
     "check_output_file",
     "comma_list",
     "name_in",
+    "name_value",
+    "nested_settings",
     "number_in",
 ]
 
@@ -78,6 +82,42 @@ def name_in(choices: Collection[str], what: str) -> Callable[[str], str]:
         return text
 
     return parse
+
+
+def name_value(text: str) -> tuple[str, Any]:
+    """An argparse ``type``: ``NAME=VALUE``, the value read as YAML.
+
+    ``3``, ``0.5``, ``velocity``, ``[1, 2]``, ``{a: 1}`` and ``null`` are what they look like.
+    """
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    try:
+        return name, yaml.safe_load(value)
+    except yaml.YAMLError:
+        raise argparse.ArgumentTypeError(f"bad value in {text!r}") from None
+
+
+def nested_settings(
+    pairs: Sequence[tuple[str, Any]], heads: Sequence[str], option: str = "--set"
+) -> dict[str, dict[str, Any]]:
+    """``HEAD.NAME=VALUE`` pairs (read by :func:`name_value`) by head, a later pair winning.
+
+    ``[("env_kwargs.density", "dense")]`` gives ``{"env_kwargs": {"density": "dense"}}``.
+
+    Raises:
+        ValueError: A name whose head is not one of ``heads``, or without a ``.NAME``.
+    """
+    out: dict[str, dict[str, Any]] = {}
+    for name, value in pairs:
+        head, _, sub = name.partition(".")
+        if head not in heads or not sub:
+            allowed = [f"{h}.NAME" for h in heads]
+            words = " or ".join([", ".join(allowed[:-1]), allowed[-1]] if len(allowed) > 1
+                                else allowed)  # fmt: skip
+            raise ValueError(f"{option} {name!r}: use {words}")
+        out.setdefault(head, {})[sub] = value
+    return out
 
 
 def check_count(parser: argparse.ArgumentParser, option: str, value: int | None) -> None:

@@ -120,7 +120,8 @@ def test_a_corner_leg_that_meets_a_second_obstacle_gives_way_to_the_next_corner(
 
 def test_two_obstacle_crossings_without_a_collision():
     """Seed 16 with two obstacles collided while only the nearest box was checked."""
-    from experiments.evaluate import evaluate, summary
+    from experiments.episodes import summary
+    from experiments.evaluate import evaluate
 
     s = summary(
         evaluate("UavDynamicObstacle-v0", "baseline", seeds=3, seed_start=15, num_obstacles=2)

@@ -10,7 +10,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from experiments.evaluate import main, make_policy, run_episode, shortest_safe_path
+from experiments.episodes import make_policy, run_episode, shortest_safe_path
+from experiments.evaluate import main
 
 
 def test_shortest_safe_path_is_exact_for_case_1_1():
@@ -91,7 +92,7 @@ def test_moving_obstacles_are_recorded_and_plotted(tmp_path, capsys):
     assert sorted(p.name for p in plots.iterdir()) == ["cases_4_1_3d.png", "cases_4_1_xy.png"]
     import gymnasium as gym
 
-    from experiments.evaluate import make_policy, run_episode
+    from experiments.episodes import make_policy, run_episode
 
     env = gym.make("UavDynamicObstacle-v0", case="4.1")
     try:

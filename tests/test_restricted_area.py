@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import uav_nav_env  # noqa: F401
-from experiments.evaluate import evaluate, run_episode, summary
+from experiments.episodes import run_episode, summary
+from experiments.evaluate import evaluate
 from policies import CognitionPolicy
 from uav_nav_env.scenarios import TABLE_I
 

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from experiments.evaluate import shortest_safe_path
+from experiments.episodes import shortest_safe_path
 from uav_nav_env.geometry.planar import Rect, shortest_path_around
 from uav_nav_env.scenarios import TABLE_I, RestrictedAreaScenario, Zone, random_restricted_area
 from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN, as_zone

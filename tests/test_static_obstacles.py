@@ -116,7 +116,7 @@ def test_box_geometry():
 
 @pytest.mark.parametrize("case", sorted(STATIC_CASES))
 def test_the_baseline_gets_through_every_named_layout(case):
-    from experiments.evaluate import run_episode
+    from experiments.episodes import run_episode
     from policies import CognitionPolicy
 
     env = gym.make(ENV, case=case)
@@ -131,7 +131,7 @@ def test_the_baseline_gets_through_every_named_layout(case):
 def test_the_baseline_in_random_medium_worlds(seed):
     """Seeds 29, 36 and 65 once timed out hovering around the target: the loop memory took
     the slow final approach inside one cell for a loop."""
-    from experiments.evaluate import run_episode
+    from experiments.episodes import run_episode
     from policies import CognitionPolicy
 
     env = gym.make(ENV)
@@ -180,7 +180,7 @@ def _replay(policy, observations):
 
 def test_a_finer_map_behind_a_coarse_window():
     """A 0.1 m map seen through a 0.2 m window: the observation keeps its size."""
-    from experiments.evaluate import run_episode
+    from experiments.episodes import run_episode
     from policies import CognitionPolicy
 
     fine = gym.make(ENV, case="wall", map_resolution=0.1, map_window_cell=0.2)

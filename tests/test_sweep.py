@@ -331,7 +331,7 @@ def test_a_training_sweep_trains_saves_and_evaluates(tmp_path):
     here = sweep(runs[:1], out=tmp_path / "b.jsonl")
     import gymnasium as gym
 
-    from experiments.evaluate import make_policy, run_episode
+    from experiments.episodes import make_policy, run_episode
 
     for run, outcome in zip(runs, parallel, strict=True):
         result = outcome.record["result"]

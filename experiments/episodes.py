@@ -1,0 +1,305 @@
+"""One episode of a policy in an env, and its figures.
+
+Everything with a ``predict()`` (the rule-based baseline, a random policy, or a
+stable-baselines3 model) flies through :func:`run_episode`, so every agent is measured on equal
+terms. Per episode it records the ground-truth path (from ``info``, never shown to the policy)
+and computes:
+
+* ``success``: the target reached within the time limit;
+* ``time_s``: simulated time to the target (NaN when not reached);
+* ``path_m``: length of the flown path, m;
+* ``ratio``: path length over the shortest safe path: for restricted areas the one that keeps
+  the 2 m margin around every zone (a visibility graph over the extended zones' corners, with
+  the climb spread along it); among obstacles the grid-A* path on the ground truth for the
+  airframe's radius (0.25 m cells, so slightly long: ratios can dip a little below 1);
+* ``min_zone_m``: minimum signed distance from the body to any zone, m (negative: intrusion);
+* ``min_separation_m``: minimum distance between the centres of the UAV and a moving obstacle,
+  m (inf where there is none);
+* ``in_zone_s``: time with the body inside a zone, s;
+* ``collision``: the episode ended in a collision or crash;
+* ``max_tilt_deg``: largest tilt, deg;
+* ``policy_ms``: wall time of one ``predict`` call, ms.
+
+A training run of a sweep flies its model here too, with :func:`run_episodes`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import zipfile
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import uav_nav_env  # noqa: F401  (registers the envs)
+from uav_nav_env.geometry.planar import Rect, shortest_path_around
+from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN
+
+__all__ = [
+    "POLICIES",
+    "EpisodeResult",
+    "Predictor",
+    "check_policy_spec",
+    "make_policy",
+    "run_episode",
+    "run_episodes",
+    "shortest_obstacle_path",
+    "shortest_safe_path",
+    "summary",
+]
+
+Predictor = Any
+"""Anything with SB3's ``predict(obs, state, episode_start, deterministic)``."""
+
+POLICIES = ("baseline", "random", "sb3:PATH")
+
+
+@dataclass
+class EpisodeResult:
+    """One episode's figures (see the module docstring) and its path."""
+
+    label: str
+    seed: int
+    success: bool
+    time_s: float
+    path_m: float
+    shortest_m: float
+    ratio: float
+    min_zone_m: float
+    min_separation_m: float
+    in_zone_s: float
+    collision: bool
+    max_tilt_deg: float
+    policy_ms: float
+    steps: int
+    end: str
+    scenario: dict[str, Any]
+    path: np.ndarray = field(repr=False)
+    occupied: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
+    obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
+    """Moving obstacles' true paths, (steps + 1, M, 3); empty without moving obstacles."""
+
+    def row(self) -> dict[str, Any]:
+        """The figures without the paths and map cells, JSON-serialisable."""
+        d = asdict(self)
+        for key in ("path", "occupied", "obstacles"):
+            d.pop(key)
+        return d
+
+
+def shortest_safe_path(scenario: dict[str, Any], start: Sequence[float]) -> float:
+    """Length of the shortest path from ``start`` to the target keeping the safety margin."""
+    target = scenario["target"]
+    rects = [Rect(*z).inflate(SAFETY_MARGIN) for z in scenario.get("zones", [])]
+    # A start or target within a margin (a custom layout) is allowed the margin it has.
+    usable = [
+        r for r in rects
+        if not r.contains(start[0], start[1], strict=True)
+        and not r.contains(target[0], target[1], strict=True)
+    ]  # fmt: skip
+    flat, _ = shortest_path_around((start[0], start[1]), (target[0], target[1]), usable)
+    return math.hypot(flat, float(target[2]) - float(start[2]))
+
+
+def shortest_obstacle_path(
+    scenario: dict[str, Any], start: Sequence[float], radius: float
+) -> float:
+    """Length of the shortest path around the obstacles for a body of ``radius``.
+
+    A* on a 0.25 m grid of the ground truth, so a little longer than the true shortest path.
+    """
+    from uav_nav_env.scenarios.feasibility import GroundTruthGrid, path_length, plan
+    from uav_nav_env.scenarios.static_obstacles import StaticObstacleScenario
+
+    s = StaticObstacleScenario.from_dict(scenario)
+    grid = GroundTruthGrid(
+        s.arena(), 0.25, radius, [(b.center, b.half_extents) for b in s.boxes],
+        [(c.center, c.radius, c.height) for c in s.cylinders],
+    )  # fmt: skip
+    lift = (float(start[0]), float(start[1]), max(float(start[2]), radius + 0.3))
+    path = plan(grid, lift, s.target)
+    if path is None:
+        return math.nan
+    return path_length(path) + (lift[2] - float(start[2]))
+
+
+def make_policy(spec: str, env: gym.Env[Any, Any], seed: int, **params: Any) -> Predictor:
+    """``baseline``, ``random`` or ``sb3:PATH`` as an object with SB3's ``predict``.
+
+    ``params`` go to the baseline (``CognitionPolicy``'s parameters, e.g. ``step``); the other
+    policies take none.
+    """
+    if spec == "baseline":
+        from policies import CognitionPolicy
+
+        try:
+            return CognitionPolicy.for_env(env, seed=seed, **params)
+        except TypeError as err:
+            raise ValueError(f"bad baseline parameters {sorted(params)}: {err}") from None
+    if params:
+        raise ValueError(f"policy {spec!r} takes no parameters, got {sorted(params)}")
+    if spec == "random":
+        return _RandomPolicy(env.action_space, seed)
+    if spec.startswith("sb3:"):
+        return _load_sb3(spec[4:])
+    raise ValueError(f"unknown policy {spec!r}; use baseline, random or sb3:PATH")
+
+
+class _RandomPolicy:
+    def __init__(self, action_space: gym.Space[Any], seed: int) -> None:
+        self.space = action_space
+        self.space.seed(seed)
+
+    def predict(self, obs: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        return self.space.sample(), state
+
+
+def check_policy_spec(spec: object) -> str:
+    """``spec`` as a policy name this evaluator knows, its model file found for ``sb3:PATH``.
+
+    Raises:
+        ValueError: Naming the spec and what is allowed (a saved model's path must be a file).
+    """
+    if not isinstance(spec, str) or not (spec in POLICIES[:2] or spec.startswith("sb3:")):
+        raise ValueError(f"unknown policy {spec!r}; use baseline, random or sb3:PATH")
+    if spec.startswith("sb3:"):
+        path = spec[4:]
+        if not path:
+            raise ValueError("sb3:PATH needs the path of a saved model, e.g. sb3:models/ppo.zip")
+        if Path(path).is_dir():
+            raise ValueError(f"{path!r} is a directory, not a saved model (a .zip file)")
+        if not Path(path).exists():
+            raise ValueError(f"no saved model at {path!r}")
+        if not zipfile.is_zipfile(path):
+            raise ValueError(f"{path!r} is not a saved model (SB3 saves a .zip file)")
+    return spec
+
+
+def _load_sb3(path: str) -> Predictor:
+    try:
+        import stable_baselines3 as sb3
+    except ImportError as err:
+        raise ValueError("sb3:PATH needs stable-baselines3 (the 'learn' extra)") from err
+    check_policy_spec(f"sb3:{path}")
+    errors = []
+    for algo in ("PPO", "SAC", "TD3", "A2C", "DDPG"):
+        try:
+            return getattr(sb3, algo).load(path, device="cpu")
+        except Exception as err:  # any failure: try the next algorithm
+            errors.append(f"{algo}: {err}")
+    raise ValueError(f"could not load {path!r} with any SB3 algorithm: {'; '.join(errors)}")
+
+
+def run_episode(
+    env: gym.Env[Any, Any], policy: Predictor, seed: int, label: str,
+    options: dict[str, Any] | None = None,
+) -> EpisodeResult:  # fmt: skip
+    """Run one episode to its end and compute its figures."""
+    obs, info = env.reset(seed=seed, options=options)
+    scenario = info["scenario"]
+    dt = 1.0 / env.unwrapped.decision_hz  # type: ignore[attr-defined]
+    path = [info["position"]]
+    min_zone, in_zone, max_tilt, policy_s, steps = info["zone_distance"], 0.0, info["tilt"], 0.0, 0
+    min_sep = info.get("obstacle_distance", math.inf)
+    movers = [info["obstacle_positions"]] if "obstacle_positions" in info else []
+    start = True
+    terminated = truncated = False
+    while not (terminated or truncated):
+        t0 = time.perf_counter()
+        action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
+        policy_s += time.perf_counter() - t0
+        start = False
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        path.append(info["position"])
+        min_zone = min(min_zone, info["zone_distance"])
+        min_sep = min(min_sep, info.get("obstacle_distance", math.inf))
+        if movers:
+            movers.append(info["obstacle_positions"])
+        in_zone += dt if info["intrusion"] else 0.0
+        max_tilt = max(max_tilt, info["tilt"])
+    p = np.asarray(path)
+    occupied = _occupied_cells(env)
+    length = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+    if "zones" in scenario:
+        shortest = shortest_safe_path(scenario, p[0])
+    elif "boxes" in scenario:
+        radius = float(env.unwrapped.vehicle.radius)  # type: ignore[attr-defined]
+        shortest = shortest_obstacle_path(scenario, p[0], radius)
+    else:
+        shortest = math.nan
+    success = bool(info["is_success"])
+    end = next(
+        (k for k in ("is_success", "collision", "intrusion", "out_of_arena") if info.get(k)),
+        "time limit" if truncated else "other",
+    )
+    return EpisodeResult(
+        label=label, seed=seed, success=success, time_s=info["sim_time"] if success else math.nan,
+        path_m=length, shortest_m=shortest, ratio=length / shortest if success else math.nan,
+        min_zone_m=float(min_zone), min_separation_m=float(min_sep), in_zone_s=in_zone,
+        collision=bool(info["collision"]),
+        max_tilt_deg=math.degrees(max_tilt), policy_ms=policy_s / max(steps, 1) * 1e3,
+        steps=steps, end="success" if end == "is_success" else end, scenario=scenario, path=p,
+        occupied=occupied,
+        obstacles=(
+            np.asarray(movers, dtype=np.float64) if movers else np.zeros((0, 0, 3))
+        ),
+    )  # fmt: skip
+
+
+def _occupied_cells(env: gym.Env[Any, Any], limit: int = 20_000) -> np.ndarray:
+    """Centres of the occupied cells of the env's final map above the ground (for plots)."""
+    m = getattr(env.unwrapped, "map", None)
+    if m is None:
+        return np.zeros((0, 3))
+    idx, values = m.known_cells()
+    centers = m.cell_centers(idx[values >= m.model.log_occupancy])
+    centers = centers[centers[:, 2] > m.resolution]
+    return centers[:: max(1, math.ceil(len(centers) / limit))]
+
+
+def run_episodes(
+    env_id: str, policy_spec: str, seeds: Iterable[int], *,
+    env_kwargs: Mapping[str, Any] | None = None, policy_kwargs: Mapping[str, Any] | None = None,
+) -> list[EpisodeResult]:  # fmt: skip
+    """Fly ``policy_spec`` on the random layouts of ``seeds``, in this process, in order.
+
+    Each episode has an env of its own (``gym.make(env_id, **env_kwargs)``) and a policy made
+    for it with the episode's seed, as a sweep's evaluation run has.
+    """
+    results = []
+    for seed in seeds:
+        env = gym.make(env_id, **dict(env_kwargs or {}))
+        try:
+            policy = make_policy(policy_spec, env, seed, **dict(policy_kwargs or {}))
+            results.append(run_episode(env, policy, seed, f"seed {seed}"))
+        finally:
+            env.close()
+    return results
+
+
+def summary(results: Sequence[EpisodeResult]) -> dict[str, Any]:
+    """Success rate, intrusions, collisions and means over the episodes; failures by seed."""
+    ok = [r for r in results if r.success]
+    return {
+        "episodes": len(results),
+        "success_rate": len(ok) / len(results) if results else math.nan,
+        "intrusions": sum(r.min_zone_m < 0 for r in results),
+        "collisions": sum(r.collision for r in results),
+        "mean_ratio": float(np.mean([r.ratio for r in ok])) if ok else math.nan,
+        "max_ratio": float(np.max([r.ratio for r in ok])) if ok else math.nan,
+        "mean_time_s": float(np.mean([r.time_s for r in ok])) if ok else math.nan,
+        "min_zone_m": float(min(r.min_zone_m for r in results)) if results else math.nan,
+        "min_separation_m": (
+            float(min(r.min_separation_m for r in results)) if results else math.nan
+        ),
+        "failures": [
+            {"label": r.label, "seed": r.seed, "end": r.end} for r in results if not r.success
+        ],
+    }

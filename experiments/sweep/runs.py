@@ -1,0 +1,139 @@
+"""One run of a sweep, executed to its end in whatever process calls :func:`execute_run`.
+
+An evaluation run flies one episode (``experiments.episodes``) and adds the map's figures; a
+training run trains with ``experiments.train`` and flies the saved model on its evaluation
+layouts, here, episode after episode (never through another sweep).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments.episodes import make_policy, run_episode, run_episodes, summary
+from experiments.sweep.spec import Run, SweepError
+
+__all__ = ["EVAL_SEED", "TIMING_FIELDS", "Outcome", "execute_run"]
+
+TIMING_FIELDS = frozenset({"policy_ms", "mapper_ms", "wall_s", "steps_per_s"})
+"""Result fields that measure the machine; every other field is the same on any backend."""
+EVAL_SEED = 10_000
+"""First layout a training run's model is evaluated on (seeds EVAL_SEED, EVAL_SEED + 1, ...)."""
+
+
+@dataclass
+class Outcome:
+    """What a worker sends back: the stored record and, when asked, the full episode."""
+
+    record: dict[str, Any]
+    episode: Any = None
+
+
+def execute_run(run: Run, keep_episode: bool = False, workdir: str | None = None) -> Outcome:
+    """Run one run to its end (in whatever process calls it) and return its figures."""
+    t0 = time.perf_counter()
+    try:
+        if run.kind == "train":
+            result = _train_run(run, Path(workdir or ".") / run.key)
+            episode = None
+        else:
+            result, episode = _episode_run(run)
+    except (ValueError, TypeError) as err:  # a bad kwarg, case or policy: name the run
+        raise SweepError(f"run {json.dumps(run.to_dict())} failed: {err}") from None
+    record = {
+        "key": run.key, "run": run.to_dict(), "result": _plain(result),
+        "wall_s": time.perf_counter() - t0,
+    }  # fmt: skip
+    return Outcome(record, episode if keep_episode else None)
+
+
+def _episode_run(run: Run) -> tuple[dict[str, Any], Any]:
+    kwargs = dict(run.env_kwargs)
+    if run.case is not None:
+        kwargs["case"] = run.case
+    env = _InsertTimer(gym.make(run.env, **kwargs))
+    try:
+        policy = make_policy(run.policy, env, run.seed, **run.policy_kwargs)
+        episode = run_episode(env, policy, run.seed, run.label)
+        rig = env.unwrapped.rig  # type: ignore[attr-defined]
+        captures = env.scans / max(len(rig.cameras), 1)
+        row = episode.row()
+        row.pop("scenario")
+        row["rays"] = int(rig.num_rays)
+        row["captures"] = round(captures)
+        row["mapper_ms"] = env.seconds / captures * 1e3 if captures else math.nan
+    finally:
+        env.close()
+    return row, episode
+
+
+def _train_run(run: Run, out: Path) -> dict[str, Any]:
+    from experiments.train import train  # needs the 'learn' extra
+
+    t = dict(run.train)
+    config = t.get("config")
+    path = train(
+        run.env, t.get("algo", "ppo"), t.get("timesteps"), t.get("n_envs", 1), run.seed, out,
+        Path(config) if config else None, progress=False,
+    )  # fmt: skip
+    record = json.loads((out / "train.json").read_text(encoding="utf-8"))
+    n = int(t.get("eval_seeds", 10))
+    episodes = run_episodes(
+        run.env, f"sb3:{path}", range(EVAL_SEED, EVAL_SEED + n), env_kwargs=run.env_kwargs
+    )
+    s = summary(episodes)
+    return {
+        "model": str(path), "timesteps": record["timesteps"], "wall_s": record["wall_s"],
+        "steps_per_s": record["steps_per_s"], "eval_episodes": n,
+        "success": s["success_rate"], "collisions": s["collisions"],
+        "intrusions": s["intrusions"], "time_s": s["mean_time_s"],
+        "min_zone_m": s["min_zone_m"],
+    }  # fmt: skip
+
+
+class _InsertTimer(gym.Wrapper[Any, Any, Any, Any]):
+    """Times every map insert of the wrapped env (its map is new at every reset)."""
+
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        self.seconds = 0.0
+        self.scans = 0
+
+    def reset(self, **kwargs: Any) -> Any:
+        out = self.env.reset(**kwargs)
+        self.seconds, self.scans = 0.0, 0
+        occupancy = self.env.unwrapped.map  # type: ignore[attr-defined]
+        insert = occupancy.insert
+
+        def timed(cloud: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return insert(cloud)
+            finally:
+                self.seconds += time.perf_counter() - t0
+                self.scans += 1
+
+        occupancy.insert = timed
+        return out
+
+
+def _plain(value: Any) -> Any:
+    """JSON-ready values: NumPy scalars and arrays to Python; NaN and inf stay floats."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
