@@ -21,6 +21,10 @@ and computes:
 * ``policy_ms``: wall time of one ``predict`` call, ms.
 
 A training run of a sweep flies its model here too, with :func:`run_episodes`.
+
+Which episodes count as successes, collisions and intrusions is decided by one rule,
+:func:`ending`, that every summary of episodes applies: :func:`summary` here and the sweep's
+grouped summary (``experiments.sweep``).
 """
 
 from __future__ import annotations
@@ -42,9 +46,11 @@ from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN
 
 __all__ = [
     "POLICIES",
+    "Ending",
     "EpisodeResult",
     "Predictor",
     "check_policy_spec",
+    "ending",
     "make_policy",
     "run_episode",
     "run_episodes",
@@ -90,6 +96,36 @@ class EpisodeResult:
         for key in ("path", "occupied", "obstacles"):
             d.pop(key)
         return d
+
+
+@dataclass(frozen=True)
+class Ending:
+    """How one episode ended and what counts against it."""
+
+    end: str
+    """``success``, ``collision``, ``intrusion``, ``out_of_arena``, ``time limit`` or ``other``."""
+    success: bool
+    """The target was reached."""
+    collision: bool
+    """The episode ended in a collision or a crash."""
+    intrusion: bool
+    """The body was inside a restricted zone at some time (its minimum zone distance < 0),
+    whether or not the episode ended there."""
+
+
+def ending(figures: Mapping[str, Any]) -> Ending:
+    """The one rule for what an episode counts as, from its figures.
+
+    ``figures`` is an episode's :meth:`EpisodeResult.row` or a sweep record's ``result`` (the
+    same fields); a figure a record lacks counts as absent (no zone: no intrusion).
+    """
+    success = bool(figures.get("success"))
+    return Ending(
+        end=str(figures.get("end", "success" if success else "other")),
+        success=success,
+        collision=bool(figures.get("collision")),
+        intrusion=bool(figures.get("min_zone_m", math.inf) < 0),
+    )
 
 
 def shortest_safe_path(scenario: dict[str, Any], start: Sequence[float]) -> float:
@@ -285,13 +321,17 @@ def run_episodes(
 
 
 def summary(results: Sequence[EpisodeResult]) -> dict[str, Any]:
-    """Success rate, intrusions, collisions and means over the episodes; failures by seed."""
-    ok = [r for r in results if r.success]
+    """Success rate, intrusions, collisions and means over the episodes; failures by seed.
+
+    Successes, collisions and intrusions are counted by :func:`ending`.
+    """
+    ends = [ending(r.row()) for r in results]
+    ok = [r for r, e in zip(results, ends, strict=True) if e.success]
     return {
         "episodes": len(results),
         "success_rate": len(ok) / len(results) if results else math.nan,
-        "intrusions": sum(r.min_zone_m < 0 for r in results),
-        "collisions": sum(r.collision for r in results),
+        "intrusions": sum(e.intrusion for e in ends),
+        "collisions": sum(e.collision for e in ends),
         "mean_ratio": float(np.mean([r.ratio for r in ok])) if ok else math.nan,
         "max_ratio": float(np.max([r.ratio for r in ok])) if ok else math.nan,
         "mean_time_s": float(np.mean([r.time_s for r in ok])) if ok else math.nan,
@@ -300,6 +340,8 @@ def summary(results: Sequence[EpisodeResult]) -> dict[str, Any]:
             float(min(r.min_separation_m for r in results)) if results else math.nan
         ),
         "failures": [
-            {"label": r.label, "seed": r.seed, "end": r.end} for r in results if not r.success
+            {"label": r.label, "seed": r.seed, "end": e.end}
+            for r, e in zip(results, ends, strict=True)
+            if not e.success
         ],
     }

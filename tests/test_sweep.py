@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from experiments.episodes import summary
 from experiments.sweep import (
     TIMING_FIELDS,
     ResultsFile,
@@ -131,7 +132,7 @@ def test_a_bad_kwarg_names_the_run():
 
 def test_workers_give_the_same_figures_as_one_process(tmp_path):
     runs = runs_from_spec(SMALL)
-    one = sweep(runs)
+    one = sweep(runs, keep_episodes=True)
     two = sweep(runs, workers=2, out=tmp_path / "two.jsonl")
     for a, b in zip(one, two, strict=True):
         assert a.record["key"] == b.record["key"]
@@ -147,6 +148,11 @@ def test_workers_give_the_same_figures_as_one_process(tmp_path):
         ("baseline", 3, 1.0), ("random", 3, 0.0)
     ]  # fmt: skip
     assert rows[0]["failures"] == "-" and rows[1]["failures"] == "collision 3"
+    for row in rows:  # the evaluator's summary of the same episodes counts them alike
+        s = summary([o.episode for o in one if o.record["run"]["policy"] == row["policy"]])
+        assert (row["success"], row["collisions"], row["intrusions"]) == (
+            s["success_rate"], s["collisions"], s["intrusions"]
+        )  # fmt: skip
     assert "baseline" in format_summary(rows)
     with pytest.raises(SweepError, match="cannot group by 'colour'"):
         group_summary([o.record for o in one], ["colour"])

@@ -10,15 +10,37 @@ from typing import Any
 import numpy as np
 
 from experiments._table import text_table
+from experiments.episodes import ending
 from experiments.sweep.spec import Run, SweepError
 
 __all__ = ["format_summary", "group_summary"]
 
 
+def _episode_counts(record: Mapping[str, Any]) -> tuple[int, int, int, int]:
+    """A run's ``(episodes, successes, collisions, intrusions)``.
+
+    An evaluation run is one episode, judged by ``experiments.episodes.ending``; a training
+    run holds the counts of its evaluation episodes, each judged by the same rule when the
+    run summed them up.
+    """
+    result = record["result"]
+    if record["run"].get("kind") == "train":
+        n = int(result.get("eval_episodes", 1))
+        successes = round(float(result.get("success", 0.0)) * n)  # the rate is k / n
+        return n, successes, int(result.get("collisions", 0)), int(result.get("intrusions", 0))
+    e = ending(result)
+    return 1, int(e.success), int(e.collision), int(e.intrusion)
+
+
 def group_summary(
     records: Iterable[Mapping[str, Any]], group_by: Sequence[str] = ()
 ) -> list[dict[str, Any]]:
-    """One row per distinct value of the ``group_by`` parameters, in first-seen order."""
+    """One row per distinct value of the ``group_by`` parameters, in first-seen order.
+
+    ``success`` is the share of the group's episodes that reached the target, ``collisions``
+    and ``intrusions`` count episodes (an evaluation run is one episode; a training run counts
+    its evaluation's), as ``experiments.episodes.summary`` counts them.
+    """
     groups: dict[tuple[Any, ...], list[Mapping[str, Any]]] = {}
     for rec in records:
         params = Run.from_dict(rec["run"]).params()
@@ -29,15 +51,15 @@ def group_summary(
         groups.setdefault(key, []).append(rec)
     rows = []
     for key, recs in groups.items():
+        counts = [_episode_counts(r) for r in recs]
+        episodes, successes, collisions, intrusions = (sum(c) for c in zip(*counts, strict=True))
         res = [r["result"] for r in recs]
-        ok = [r for r in res if r.get("success")]
+        ok = [r for r, c in zip(res, counts, strict=True) if c[1] > 0]
         row: dict[str, Any] = {n: json.loads(v) for n, v in zip(group_by, key, strict=True)}
         row["runs"] = len(recs)
-        row["success"] = len(ok) / len(res)
-        row["collisions"] = sum(bool(r.get("collision") or r.get("collisions")) for r in res)
-        row["intrusions"] = sum(
-            (r.get("min_zone_m", math.inf) < 0) or bool(r.get("intrusions")) for r in res
-        )
+        row["success"] = successes / episodes if episodes else math.nan
+        row["collisions"] = collisions
+        row["intrusions"] = intrusions
         row["time_s"] = _mean([r.get("time_s", math.nan) for r in ok])
         row["ratio"] = _mean([r.get("ratio", math.nan) for r in ok])
         row["min_zone_m"] = min((r.get("min_zone_m", math.inf) for r in res), default=math.inf)

@@ -1,0 +1,83 @@
+"""What an episode counts as: one rule for the evaluator's summary and the sweep's groups."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from experiments.episodes import EpisodeResult, ending, summary
+from experiments.sweep import Run, group_summary
+
+ENV = "UavRestrictedArea-v0"
+
+
+def _episode(seed, end, *, min_zone=1.0, collision=False):
+    success = end == "success"
+    return EpisodeResult(
+        label=f"seed {seed}", seed=seed, success=success, time_s=10.0 if success else math.nan,
+        path_m=12.0, shortest_m=11.0, ratio=12.0 / 11.0 if success else math.nan,
+        min_zone_m=min_zone, min_separation_m=math.inf, in_zone_s=0.3 if min_zone < 0 else 0.0,
+        collision=collision, max_tilt_deg=10.0, policy_ms=0.1, steps=100, end=end,
+        scenario={"target": [10.0, 0.0, 2.0], "zones": []}, path=np.zeros((101, 3)),
+    )  # fmt: skip
+
+
+EPISODES = [
+    _episode(0, "success"),
+    _episode(1, "success", min_zone=-0.2),  # through a zone's edge, and on to the target
+    _episode(2, "intrusion", min_zone=-0.5),
+    _episode(3, "collision", collision=True),
+    _episode(4, "collision", min_zone=-0.1, collision=True),  # into a zone, then the ground
+    _episode(5, "time limit"),
+    _episode(6, "out_of_arena", min_zone=math.inf),  # no zone at all
+]
+
+
+def _record(episode, run):
+    result = episode.row()
+    result.pop("scenario")
+    return {"key": run.key, "run": run.to_dict(), "result": result, "wall_s": 1.0}
+
+
+def test_the_rule_reads_each_ending():
+    judged = [ending(e.row()) for e in EPISODES]
+    assert [j.end for j in judged] == [e.end for e in EPISODES]
+    assert [j.success for j in judged] == [True, True, False, False, False, False, False]
+    assert [j.collision for j in judged] == [False, False, False, True, True, False, False]
+    assert [j.intrusion for j in judged] == [False, True, True, False, True, False, False]
+    # A record without zone figures (an env without zones) counts no intrusion.
+    assert not ending({"success": False, "collision": True, "end": "collision"}).intrusion
+
+
+def test_the_summary_and_the_sweep_count_the_same_episodes_alike():
+    s = summary(EPISODES)
+    records = [_record(e, Run(env=ENV, seed=e.seed)) for e in EPISODES]
+    (row,) = group_summary(records)
+    assert (s["episodes"], s["collisions"], s["intrusions"]) == (7, 2, 3)
+    assert (row["runs"], row["collisions"], row["intrusions"]) == (7, 2, 3)
+    assert row["success"] == pytest.approx(s["success_rate"]) == pytest.approx(2 / 7)
+    assert [f["end"] for f in s["failures"]] == [
+        "intrusion", "collision", "collision", "time limit", "out_of_arena"
+    ]  # fmt: skip
+    assert row["failures"] == "collision 2, intrusion 1, out_of_arena 1, time limit 1"
+
+
+def test_a_training_run_counts_its_evaluation_episodes():
+    """A training run's figures are its model's evaluation (summed by ``summary``): its group
+    counts those episodes, as it would count them flown one run each."""
+    flown = EPISODES[:4]
+    s = summary(flown)
+    run = Run(env=ENV, kind="train", seed=0, train={"eval_seeds": len(flown)})
+    result = {
+        "model": "ppo.zip", "timesteps": 128, "wall_s": 1.0, "steps_per_s": 128.0,
+        "eval_episodes": len(flown), "success": s["success_rate"], "collisions": s["collisions"],
+        "intrusions": s["intrusions"], "time_s": s["mean_time_s"], "min_zone_m": s["min_zone_m"],
+    }  # fmt: skip
+    trained = {"key": run.key, "run": run.to_dict(), "result": result, "wall_s": 1.0}
+    (row,) = group_summary([trained])
+    one_each = group_summary([_record(e, Run(env=ENV, seed=e.seed)) for e in flown])[0]
+    for name in ("success", "collisions", "intrusions"):
+        assert row[name] == pytest.approx(one_each[name]), name
+    assert (row["success"], row["collisions"], row["intrusions"]) == (0.5, 1, 2)
