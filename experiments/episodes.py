@@ -182,7 +182,9 @@ def make_policy(spec: str, env: gym.Env[Any, Any], seed: int, **params: Any) -> 
     if spec == "random":
         return _RandomPolicy(env.action_space, seed)
     if spec.startswith("sb3:"):
-        return _load_sb3(spec[4:])
+        model = _load_sb3(spec[4:])
+        _check_observations(model.observation_space, env.observation_space, spec[4:])
+        return model
     raise ValueError(f"unknown policy {spec!r}; use baseline, random or sb3:PATH")
 
 
@@ -230,6 +232,38 @@ def _load_sb3(path: str) -> Predictor:
         except Exception as err:  # any failure: try the next algorithm
             errors.append(f"{algo}: {err}")
     raise ValueError(f"could not load {path!r} with any SB3 algorithm: {'; '.join(errors)}")
+
+
+def _shapes(space: gym.Space[Any]) -> dict[str, tuple[int, ...]]:
+    """Each observation key's shape (the one key ``""`` for a space that is not a Dict)."""
+    if isinstance(space, gym.spaces.Dict):
+        return {str(k): tuple(s.shape or ()) for k, s in space.spaces.items()}
+    return {"": tuple(space.shape or ())}
+
+
+def _check_observations(model: gym.Space[Any], env: gym.Space[Any], path: str) -> None:
+    """A saved model reads the env's observations: the same keys, each of the same shape.
+
+    Only what ``predict`` needs is compared (bounds may differ between layouts).
+
+    Raises:
+        ValueError: Naming the keys and shapes that differ.
+    """
+    want, have = _shapes(model), _shapes(env)
+    if want == have:
+        return
+    lacks = sorted(set(want) - set(have))
+    unseen = sorted(set(have) - set(want))
+    resized = sorted(k for k in set(want) & set(have) if want[k] != have[k])
+    differ = (
+        ([f"the env lacks {', '.join(lacks)}"] if lacks else [])
+        + ([f"the model never saw {', '.join(unseen)}"] if unseen else [])
+        + [f"{k or 'the observation'} is {have[k]} here, {want[k]} for the model" for k in resized]
+    )
+    raise ValueError(
+        f"the model at {path!r} was trained on other observations than this env gives "
+        f"({'; '.join(differ)}): make the env with the env kwargs the model was trained with"
+    )
 
 
 def run_episode(

@@ -25,7 +25,13 @@ from typing import Any
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
-from experiments._args import check_count, check_output_dir, check_output_file
+from experiments._args import (
+    check_count,
+    check_output_dir,
+    check_output_file,
+    name_value,
+    nested_settings,
+)
 from experiments._plotting import pyplot, save
 from experiments._table import text_table
 from experiments.episodes import EpisodeResult, check_policy_spec, summary
@@ -33,6 +39,9 @@ from experiments.sweep import Run, SweepError, sweep
 from uav_nav_env.envs.registration import CASES, ENVS
 
 __all__ = ["evaluate", "format_table", "main", "save_plots"]
+
+SETTINGS = ("env_kwargs", "policy_kwargs")
+"""What ``--set HEAD.NAME=VALUE`` sets, as the sweep's ``--set`` does."""
 
 
 def evaluate(
@@ -194,6 +203,14 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
     parser.add_argument("--backend", choices=("local", "ray"), default="local",
                         help="where the episodes run (see experiments.sweep)")  # fmt: skip
+    parser.add_argument(
+        "--set", type=name_value, action="append", default=[], metavar="NAME=VALUE",
+        help="env_kwargs.NAME=VALUE goes to gym.make for every episode (an agent trained with "
+        "env kwargs is evaluated with them, e.g. --set env_kwargs.observation=learning --set "
+        "env_kwargs.action_mode=velocity); policy_kwargs.NAME=VALUE to the policy (the "
+        "baseline's parameters, e.g. policy_kwargs.step=1.0). VALUE is read as YAML (3, "
+        "velocity, [1, 2], {a: 1}); repeat for more, as uav-nav sweep's --set",
+    )  # fmt: skip
     parser.add_argument("--json", type=Path, metavar="OUT", help="write results and summary")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write one row per episode")
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write trajectory plots here")
@@ -213,6 +230,11 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     for c in cases:
         if c not in known:
             parser.error(f"unknown case {c!r} for {args.env}; its cases are {sorted(known)}")
+    try:
+        settings = nested_settings(args.set, SETTINGS)
+    except ValueError as err:
+        parser.error(str(err))
+    env_kwargs, policy_kwargs = settings.get("env_kwargs", {}), settings.get("policy_kwargs", {})
     # A Ray cluster's workers may see other files than this machine: the model is looked for
     # here only when the runs are.
     if args.backend == "local" or not args.policy.startswith("sb3:"):
@@ -227,7 +249,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         results = evaluate(
             args.env, args.policy, cases, args.seeds or 0, args.seed_start,
             progress=lambda line: print(line, file=sys.stderr, flush=True),
-            workers=args.workers, backend=args.backend,
+            workers=args.workers, backend=args.backend, policy_kwargs=policy_kwargs,
+            **env_kwargs,
         )  # fmt: skip
     except ValueError as err:
         parser.error(str(err))
@@ -235,7 +258,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         title = "table_I" if args.env == "UavRestrictedArea-v0" else "cases"
     else:
         title = f"seeds_{args.seed_start}_{args.seed_start + len(results) - 1}"
-    print(f"\n{args.env}, policy {args.policy}\n")
+    given = "".join(f", {head} {json.dumps(v)}" for head, v in settings.items())
+    print(f"\n{args.env}, policy {args.policy}{given}\n")
     print(format_table(results))
     s = summary(results)
     print(
@@ -251,7 +275,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     for f in s["failures"]:
         print(f"  failed: {f['label']} (seed {f['seed']}): {f['end']}")
     if args.json is not None:
-        doc = {"env": args.env, "policy": args.policy, "summary": s,
+        doc = {"env": args.env, "policy": args.policy, "env_kwargs": env_kwargs,
+               "policy_kwargs": policy_kwargs, "summary": s,
                "episodes": [r.row() for r in results]}  # fmt: skip
         args.json.write_text(json.dumps(doc, indent=2, default=_jsonable) + "\n", encoding="utf-8")
         print(f"wrote {args.json}")

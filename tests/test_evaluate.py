@@ -47,6 +47,13 @@ def test_cli_writes_table_json_csv_and_plots(tmp_path, capsys):
         (["--seeds", "0"], "positive"),
         (["--policy", "magic", "--cases", "1.2"], "unknown policy 'magic'"),
         (["--policy", "sb3:/no/such/model.zip", "--cases", "1.2"], "no saved model"),
+        (["--set", "observation=learning"], "use env_kwargs.NAME or policy_kwargs.NAME"),
+        (["--set", "env_kwargs.observation"], "expected NAME=VALUE"),
+        (["--cases", "1.2", "--set", "env_kwargs.action_mode=warp"], "action_mode"),
+        (
+            ["--policy", "random", "--cases", "1.2", "--set", "policy_kwargs.step=1"],
+            "takes no parameters",
+        ),
     ],
 )
 def test_cli_rejects_bad_input(argv, message, capsys):
@@ -104,6 +111,43 @@ def test_moving_obstacles_are_recorded_and_plotted(tmp_path, capsys):
     gaps = np.linalg.norm(r.obstacles[:, 0] - r.path, axis=1)
     assert gaps.min() == pytest.approx(r.min_separation_m, abs=1e-9)
     assert "obstacles" not in r.row()
+
+
+def test_a_learned_agent_is_evaluated_with_the_env_kwargs_it_was_trained_with(tmp_path, capsys):
+    """``--set env_kwargs.NAME=VALUE`` reaches gym.make for every episode: an agent trained on
+    the learning observation with velocity actions flies that env, as it would here."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    kwargs = {"observation": "learning", "action_mode": "velocity", "max_episode_steps": 20}
+    env = gym.make("UavRestrictedArea-v0", **kwargs)
+    try:
+        model = sb3.PPO("MultiInputPolicy", env, n_steps=32, batch_size=16, n_epochs=1,
+                        seed=0, device="cpu")  # fmt: skip
+        model.learn(32)
+    finally:
+        env.close()
+    path = tmp_path / "ppo.zip"
+    model.save(path)
+    out = tmp_path / "r.json"
+    settings = [
+        "--set", "env_kwargs.observation=learning", "--set", "env_kwargs.action_mode=velocity",
+        "--set", "env_kwargs.max_episode_steps=20",
+    ]  # fmt: skip
+    assert main(["--policy", f"sb3:{path}", "--seeds", "2", *settings, "--json", str(out)]) == 0
+    assert "env_kwargs {" in capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["env_kwargs"] == kwargs and doc["policy_kwargs"] == {}
+    for e in doc["episodes"]:
+        env = gym.make("UavRestrictedArea-v0", **kwargs)
+        try:
+            here = run_episode(env, make_policy(f"sb3:{path}", env, e["seed"]), e["seed"], "here")
+        finally:
+            env.close()
+        assert (e["steps"], e["path_m"], e["end"]) == (here.steps, here.path_m, here.end)
+    # Without them the model does not fit the env's observations, and the evaluator says so.
+    with pytest.raises(SystemExit):
+        main(["--policy", f"sb3:{path}", "--seeds", "1"])
+    err = capsys.readouterr().err
+    assert "trained on other observations" in err and "the model never saw local_map" in err
 
 
 class _Twins:

@@ -362,6 +362,46 @@ def test_a_training_sweep_trains_saves_and_evaluates(tmp_path):
     _same(a, b)
 
 
+def test_a_training_run_evaluates_in_the_env_it_was_trained_in(tmp_path, monkeypatch):
+    """The model flies the env kwargs train.json records (the hyperparameter file's), with the
+    run's own on top: a model of the learning observation is evaluated on it."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+
+    import experiments.train
+    from experiments.episodes import make_policy, run_episode
+
+    trained_with = {"observation": "learning", "action_mode": "velocity"}
+
+    def train(env_id, algo, timesteps, n_envs, seed, out, config=None, progress=True):
+        # What experiments.train leaves behind: a saved model and its train.json.
+        out.mkdir(parents=True, exist_ok=True)
+        env = gym.make(env_id, **trained_with)
+        try:
+            model = sb3.PPO(
+                "MultiInputPolicy", env, n_steps=32, batch_size=32, seed=seed, device="cpu"
+            )
+        finally:
+            env.close()
+        model.save(out / "ppo.zip")
+        record = {"timesteps": 0, "wall_s": 1.0, "steps_per_s": 0.0, "env_kwargs": trained_with}
+        (out / "train.json").write_text(json.dumps(record))
+        return out / "ppo.zip"
+
+    monkeypatch.setattr(experiments.train, "train", train)
+    run = Run(env=ENV, kind="train", train={"eval_seeds": 1}, env_kwargs={"max_episode_steps": 10})
+    (outcome,) = sweep([run], out=tmp_path / "t.jsonl")
+    result = outcome.record["result"]
+    env = gym.make(ENV, max_episode_steps=10, **trained_with)
+    try:
+        model = make_policy(f"sb3:{result['model']}", env, 10_000)
+        here = run_episode(env, model, 10_000, "here")
+    finally:
+        env.close()
+    assert result["eval_episodes"] == 1 and result["min_zone_m"] == here.min_zone_m
+    assert result["success"] == float(here.success)
+
+
 @pytest.mark.parametrize(
     ("text", "message"), [("- a\n- b\n", "must hold a mapping"), ("env: [\n", "malformed")]
 )

@@ -87,8 +87,12 @@ def _train_run(run: Run, out: Path) -> dict[str, Any]:
     )  # fmt: skip
     record = json.loads((out / "train.json").read_text(encoding="utf-8"))
     n = int(t.get("eval_seeds", 10))
+    # The model flies the env it was trained in (the hyperparameter file's env_kwargs, as
+    # train.json records them; another observation or action space would not fit it), with
+    # the run's own env_kwargs on top.
+    env_kwargs = {**dict(record.get("env_kwargs") or {}), **run.env_kwargs}
     episodes = run_episodes(
-        run.env, f"sb3:{path}", range(EVAL_SEED, EVAL_SEED + n), env_kwargs=run.env_kwargs
+        run.env, f"sb3:{path}", range(EVAL_SEED, EVAL_SEED + n), env_kwargs=env_kwargs
     )
     s = summary(episodes)
     return {
