@@ -42,6 +42,10 @@ class Curve:
 
 def training_curve(directory: Path, window: int = 100) -> Curve:
     """Moving averages over the training episodes of every worker, by env steps."""
+    # Read here rather than with SB3's load_results, which merges the same way (each row's t
+    # plus its file's t_start, sorted by that time) but needs pandas, a dependency of neither
+    # the package nor its 'learn' extra; it also asserts on a file that is not a Monitor log
+    # where this names it. The rows are SB3's ResultsWriter's (tests/test_learning_curve.py).
     files = sorted((Path(directory) / "monitor").glob("*.monitor.csv"))
     if not files:
         raise ValueError(f"no monitor files under {str(Path(directory) / 'monitor')!r}")

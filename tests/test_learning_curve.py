@@ -27,6 +27,26 @@ def test_workers_are_merged_in_the_order_episodes_ended(tmp_path):
     np.testing.assert_allclose(curve.returns, [-9.0, -1.5, 6.0])
 
 
+def test_the_files_sb3s_monitor_writes_are_read(tmp_path):
+    """SB3's own writer (what ``Monitor`` logs through): its header, columns and booleans."""
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.monitor import ResultsWriter
+
+    episodes = {0: [(-10.0, 10, 1.0, False), (5.0, 30, 3.0, True)],
+                1: [(-8.0, 20, 1.5, False), (7.0, 40, 3.5, True)]}  # fmt: skip
+    for rank, rows in episodes.items():
+        writer = ResultsWriter(str(tmp_path / "monitor" / f"{rank}.monitor.csv"),
+                               header={"t_start": 100.0 + 0.5 * rank, "env_id": "X"},
+                               extra_keys=("is_success",))  # fmt: skip
+        for r, length, t, ok in rows:
+            writer.write_row({"r": r, "l": length, "t": t, "is_success": ok})
+        writer.close()
+    curve = training_curve(tmp_path, window=1)
+    np.testing.assert_array_equal(curve.steps, [10, 30, 60, 100])  # ended at 1, 2, 3, 4 s
+    np.testing.assert_allclose(curve.success, [0.0, 0.0, 1.0, 1.0])
+    np.testing.assert_allclose(curve.returns, [-10.0, -8.0, 5.0, 7.0])
+
+
 def test_evaluations_and_the_command_line(tmp_path, capsys):
     _monitor(tmp_path / "monitor/0.monitor.csv", 0.0, [(1, 5, 1.0, True)] * 3)
     (tmp_path / "eval").mkdir()
