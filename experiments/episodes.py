@@ -29,6 +29,7 @@ grouped summary (``experiments.sweep``).
 
 from __future__ import annotations
 
+import json
 import math
 import time
 import zipfile
@@ -162,6 +163,39 @@ def shortest_obstacle_path(
     if path is None:
         return math.nan
     return path_length(path) + (lift[2] - float(start[2]))
+
+
+def model_card_path(model: str | Path) -> Path:
+    """Where a saved model's card lies: beside the ``.zip``, as ``.json``.
+
+    The card (``experiments.train`` writes it for the final and the best model) records the
+    env the model was trained in, above all its ``env_kwargs``: another observation or action
+    space would not fit the model.
+    """
+    return Path(model).with_suffix(".json")
+
+
+def model_env_kwargs(spec: str) -> dict[str, Any]:
+    """The ``env_kwargs`` of ``sb3:PATH``'s model card, or ``{}`` (no card, or not a model).
+
+    Raises:
+        ValueError: The card exists but cannot be read, or its ``env_kwargs`` is no mapping.
+    """
+    if not (isinstance(spec, str) and spec.startswith("sb3:")):
+        return {}
+    card = model_card_path(spec[4:])
+    if not card.is_file():
+        return {}
+    try:
+        data = json.loads(card.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"cannot read the model card {str(card)!r}: {err}") from None
+    kwargs = data.get("env_kwargs", {}) if isinstance(data, Mapping) else None
+    if not isinstance(kwargs, Mapping):
+        raise ValueError(
+            f"the model card {str(card)!r} must hold a mapping with an 'env_kwargs' mapping"
+        )
+    return dict(kwargs)
 
 
 def make_policy(spec: str, env: gym.Env[Any, Any], seed: int, **params: Any) -> Predictor:

@@ -34,7 +34,7 @@ from experiments._args import (
 )
 from experiments._plotting import pyplot, save
 from experiments._table import text_table
-from experiments.episodes import EpisodeResult, check_policy_spec, summary
+from experiments.episodes import EpisodeResult, check_policy_spec, model_env_kwargs, summary
 from experiments.sweep import Run, SweepError, sweep
 from uav_nav_env.envs.registration import CASES, ENVS
 
@@ -259,6 +259,9 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     else:
         title = f"seeds_{args.seed_start}_{args.seed_start + len(results) - 1}"
     given = "".join(f", {head} {json.dumps(v)}" for head, v in settings.items())
+    carded = model_env_kwargs(args.policy) if args.backend == "local" else {}
+    if carded:
+        given += f", env_kwargs from the model card {json.dumps(carded)}"
     print(f"\n{args.env}, policy {args.policy}{given}\n")
     print(format_table(results))
     s = summary(results)

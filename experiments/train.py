@@ -51,6 +51,7 @@ from typing import Any
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments._args import check_count, check_output_dir
 from experiments.curriculum import DifficultyCurriculum, FixedLayouts, curriculum_callback
+from experiments.episodes import model_card_path
 from uav_nav_env._validate import integer, is_real
 from uav_nav_env.envs.registration import ENVS
 
@@ -552,7 +553,12 @@ def train(
             "history": graded_by[0].history,
         },
     }  # fmt: skip
-    (out / "train.json").write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    text = json.dumps(record, indent=2) + "\n"
+    (out / "train.json").write_text(text, encoding="utf-8")
+    # Each saved model's card: the env it flies in, read back by the evaluator.
+    for model_file in (path, out / "best" / "best_model.zip"):
+        if model_file.is_file():
+            model_card_path(model_file).write_text(text, encoding="utf-8")
     return path
 
 

@@ -57,3 +57,31 @@ def test_a_short_training_on_an_easy_level_beats_random(tmp_path):
         env.close()
     assert chance == 0.0
     assert learned >= 0.8, learned
+
+
+def test_the_evaluator_flies_a_saved_model_in_the_env_of_its_card(tmp_path, capsys):
+    """Training writes a card beside each model; the evaluator reads its env_kwargs, so a
+    model trained on the learning observation is evaluated as it was trained."""
+    pytest.importorskip("stable_baselines3")
+    import json
+
+    from experiments.episodes import model_card_path, model_env_kwargs
+    from experiments.evaluate import main
+    from experiments.train import train
+
+    config = yaml.safe_load(RECIPE.read_text())
+    config[ENV]["env_kwargs"].update(EASY)
+    path = tmp_path / "easy.yml"
+    path.write_text(yaml.safe_dump(config))
+    model = train(ENV, "ppo", 2048, 2, 0, tmp_path / "run", config=path, eval_freq=2048,
+                  eval_episodes=1, progress=False)  # fmt: skip
+    card = json.loads(model_card_path(model).read_text())
+    assert card["env_kwargs"] == config[ENV]["env_kwargs"]
+    assert model_env_kwargs(f"sb3:{model}") == card["env_kwargs"]
+    assert model_card_path(tmp_path / "run/best/best_model.zip").is_file()
+    assert main(["--policy", f"sb3:{model}", "--seeds", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "env_kwargs from the model card" in out and "of 2" in out
+    model_card_path(model).write_text("[1, 2]")
+    with pytest.raises(ValueError, match="must hold a mapping with an 'env_kwargs' mapping"):
+        model_env_kwargs(f"sb3:{model}")

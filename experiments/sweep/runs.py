@@ -19,7 +19,13 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
-from experiments.episodes import make_policy, run_episode, run_episodes, summary
+from experiments.episodes import (
+    make_policy,
+    model_env_kwargs,
+    run_episode,
+    run_episodes,
+    summary,
+)
 from experiments.sweep.spec import Run, SweepError
 
 __all__ = ["EVAL_SEED", "TIMING_FIELDS", "Outcome", "execute_run"]
@@ -57,7 +63,8 @@ def execute_run(run: Run, keep_episode: bool = False, workdir: str | None = None
 
 
 def _episode_run(run: Run) -> tuple[dict[str, Any], Any]:
-    kwargs = dict(run.env_kwargs)
+    # A saved model flies the env it was trained in (its card's env_kwargs), the run's on top.
+    kwargs = {**model_env_kwargs(run.policy), **run.env_kwargs}
     if run.case is not None:
         kwargs["case"] = run.case
     env = _InsertTimer(gym.make(run.env, **kwargs))
