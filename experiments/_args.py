@@ -120,6 +120,21 @@ def nested_settings(
     return out
 
 
+def read_yaml(path: Path, what: str) -> Any:
+    """The document in a YAML (or JSON) file, or a ``ValueError`` naming the ``what`` file.
+
+    Missing, unreadable and malformed files each get their own message, with the path.
+    """
+    try:
+        return yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"no {what} file {str(path)!r}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"cannot read {what} file {str(path)!r}: {err}") from None
+    except yaml.YAMLError as err:
+        raise ValueError(f"malformed {what} file {str(path)!r}: {err}") from None
+
+
 def check_count(parser: argparse.ArgumentParser, option: str, value: int | None) -> None:
     """``value`` (an int argparse read) is a positive count, or ``None`` (not given)."""
     if value is not None and value < 1:

@@ -49,7 +49,7 @@ from pathlib import Path
 from typing import Any
 
 import uav_nav_env  # noqa: F401  (registers the envs)
-from experiments._args import check_count, check_output_dir
+from experiments._args import check_count, check_output_dir, read_yaml
 from experiments.curriculum import DifficultyCurriculum, FixedLayouts, curriculum_callback
 from experiments.episodes import model_card_path
 from uav_nav_env._validate import integer, is_real
@@ -86,17 +86,8 @@ def load_hyperparams(algo: str, env_id: str, config: Path | None = None) -> dict
         ValueError: If the file is missing, unreadable or not YAML, is not a mapping of env
             ids to entries, or has no entry (a mapping) for ``env_id``.
     """
-    import yaml
-
     path = _config_path(algo, config)
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"no hyperparameter file {str(path)!r}") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise ValueError(f"cannot read hyperparameter file {str(path)!r}: {err}") from None
-    except yaml.YAMLError as err:
-        raise ValueError(f"malformed hyperparameter file {str(path)!r}: {err}") from None
+    doc = read_yaml(path, "hyperparameter")
     if not isinstance(doc, dict):
         raise ValueError(
             f"hyperparameter file {str(path)!r} must map env ids to entries (rl-zoo3's "

@@ -15,8 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from experiments._args import read_yaml
 from uav_nav_env.envs.registration import CASES, ENVS
 
 __all__ = [
@@ -278,13 +277,9 @@ def _check_cases(env_id: str, cases: Sequence[Any]) -> None:
 def read_spec(path: Path) -> dict[str, Any]:
     """The mapping in a sweep file (YAML, or JSON, which is YAML)."""
     try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise SweepError(f"no sweep file {str(path)!r}") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise SweepError(f"cannot read sweep file {str(path)!r}: {err}") from None
-    except yaml.YAMLError as err:
-        raise SweepError(f"malformed sweep file {str(path)!r}: {err}") from None
+        doc = read_yaml(path, "sweep")
+    except ValueError as err:
+        raise SweepError(str(err)) from None
     if not isinstance(doc, dict):
         raise SweepError(f"sweep file {str(path)!r} must hold a mapping, got {doc!r}")
     return doc
