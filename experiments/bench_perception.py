@@ -3,14 +3,20 @@
 Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pose tour.
 
 ``sensor``
-    * ``capture_ms``: one ``DepthCamera.capture`` of the default 64 x 48 camera (render plus
-      depth-to-cloud), the carrier excluded.
-    * ``render_ms``: the ``SimWorld.render_depth`` share of it.
-    * ``to_cloud_us``: the ``depth_to_cloud`` share of it.
-    * ``rig_surround_ms``: one capture of the six-camera ``surround`` rig.
-    * ``rig_static_ms``: one capture of the static-obstacle env's rig (six 25 x 25 faces to
-      5 m, ``surround_rig_for_map(0.2)``), bodies beyond its reach hidden from the renders;
-      ``rig_static_insert_ms``: its six clouds into a new 0.2 m map, per capture.
+    * ``capture_ms``: one ``DepthCamera.capture`` of the default 64 x 48 camera, the carrier
+      excluded, as the envs sense (``method="auto"``: the exact ray cast in these worlds of
+      primitives).
+    * ``cast_us``: the ``DepthCamera.cast`` share of it (cast plus depth-to-cloud, the
+      world's solids read once).
+    * ``capture_render_ms``: the same capture through PyBullet's tiny renderer
+      (``method="render"``); ``render_ms``: its ``SimWorld.render_depth`` share;
+      ``to_cloud_us``: its ``depth_to_cloud`` share.
+    * ``rig_surround_ms``, ``rig_surround_render_ms``: one capture of the six-camera
+      ``surround`` rig, cast and rendered.
+    * ``rig_static_ms``, ``rig_static_render_ms``: one capture of the static-obstacle env's
+      rig (six 25 x 25 faces to 5 m, ``surround_rig_for_map(0.2)``), cast and rendered (bodies
+      beyond its reach hidden from the renders); ``rig_static_insert_ms``: its six clouds into
+      a new 0.2 m map, per capture.
 
 ``mapping``
     Clouds from a 64 x 48 (3072 rays) or 128 x 96 (12288 rays) camera with an 8 m range.
@@ -64,13 +70,15 @@ OCTOMAP_SCANS = 5
 
 def bench_sensor(repeats: int) -> list[Metric]:
     """Time the depth camera and the surround rig in the world of boxes."""
-    capture = Metric("capture_ms", "ms", "DepthCamera.capture, 64 x 48, carrier excluded")
+    capture = Metric("capture_ms", "ms", "DepthCamera.capture, 64 x 48, as the envs sense (cast)")
+    cast = Metric("cast_us", "us", "DepthCamera.cast, 64 x 48, plus the world's solids")
+    capture_render = Metric("capture_render_ms", "ms", "the same capture, rendered")
     render = Metric("render_ms", "ms", "SimWorld.render_depth, 64 x 48")
     convert = Metric("to_cloud_us", "us", "DepthCamera.depth_to_cloud, 64 x 48")
-    rig_ms = Metric("rig_surround_ms", "ms", "SensorRig('surround').capture, 6 x 48 x 48")
-    static_ms = Metric(
-        "rig_static_ms", "ms", "static env's rig capture, 6 x 25 x 25 to 5 m, far bodies hidden"
-    )
+    rig_ms = Metric("rig_surround_ms", "ms", "SensorRig('surround').capture, 6 x 48 x 48, cast")
+    rig_render = Metric("rig_surround_render_ms", "ms", "the same, rendered")
+    static_ms = Metric("rig_static_ms", "ms", "static env's rig capture, 6 x 25 x 25 to 5 m, cast")
+    static_render = Metric("rig_static_render_ms", "ms", "the same, rendered (far bodies hidden)")
     static_map_ms = Metric(
         "rig_static_insert_ms", "ms", "its six clouds into a 0.2 m map (octree backend)"
     )
@@ -87,9 +95,13 @@ def bench_sensor(repeats: int) -> list[Metric]:
         view, proj = cam.matrices(*poses[0])
         buffer = world.render_depth(view, proj, 64, 48, (uav,))
 
-        def run_capture() -> None:
+        def run_capture(method: str = "auto") -> None:
             for p, q in poses:
-                cam.capture(world, p, q, exclude=(uav,))
+                cam.capture(world, p, q, exclude=(uav,), method=method)
+
+        def run_cast() -> None:
+            for p, q in poses:
+                cam.cast(world.primitives((uav,)), p, q)
 
         def run_render() -> None:
             for _ in poses:
@@ -99,13 +111,13 @@ def bench_sensor(repeats: int) -> list[Metric]:
             for _ in poses:
                 cam.depth_to_cloud(buffer, eye, rot)
 
-        def run_rig() -> None:
+        def run_rig(method: str = "auto") -> None:
             for p, q in poses:
-                rig.capture(world, p, q, exclude=(uav,))
+                rig.capture(world, p, q, exclude=(uav,), method=method)
 
-        def run_static_rig() -> None:
+        def run_static_rig(method: str = "auto") -> None:
             for p, q in poses:
-                static_rig.capture(world, p, q, exclude=(uav,))
+                static_rig.capture(world, p, q, exclude=(uav,), method=method)
 
         def run_static_insert() -> None:
             occupancy = make_map(scene.arena, 0.2)
@@ -117,14 +129,21 @@ def bench_sensor(repeats: int) -> list[Metric]:
         n = len(poses)
         for _ in range(repeats):
             capture.samples.append(time_call(run_capture) / n * 1e3)
+            cast.samples.append(time_call(run_cast) / n * 1e6)
+            capture_render.samples.append(time_call(lambda: run_capture("render")) / n * 1e3)
             render.samples.append(time_call(run_render) / n * 1e3)
             convert.samples.append(time_call(run_convert) / n * 1e6)
             rig_ms.samples.append(time_call(run_rig) / n * 1e3)
+            rig_render.samples.append(time_call(lambda: run_rig("render")) / n * 1e3)
             static_ms.samples.append(time_call(run_static_rig) / n * 1e3)
+            static_render.samples.append(time_call(lambda: run_static_rig("render")) / n * 1e3)
             static_map_ms.samples.append(time_call(run_static_insert) / n * 1e3)
     finally:
         scene.world.close()
-    return [capture, render, convert, rig_ms, static_ms, static_map_ms]
+    return [
+        capture, cast, capture_render, render, convert, rig_ms, rig_render, static_ms,
+        static_render, static_map_ms,
+    ]  # fmt: skip
 
 
 def _insert_times(m: OccupancyMap, clouds: list[PointCloud]) -> list[float]:

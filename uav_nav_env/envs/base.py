@@ -44,6 +44,7 @@ from uav_nav_env.mapping.base import (
     WINDOW_LEVELS,
 )
 from uav_nav_env.sensors import DepthCameraConfig, Odometry, OdometryNoise, SensorRig
+from uav_nav_env.sensors.depth_camera import DEPTH_METHODS
 from uav_nav_env.sensors.tracker import MAX_HISTORY
 from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint, VehicleState
@@ -296,6 +297,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         decision_hz: float = 10.0,
         physics_hz: float = 240.0,
         rig: str | Sequence[DepthCameraConfig] = "front",
+        depth_method: str = "auto",
         sensor_every: int = 1,
         map_resolution: float = 0.2,
         map_backend: str = "octree",
@@ -327,6 +329,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             physics_hz: Physics rate, Hz, in [10, 10000] (see ``SimConfig``).
             rig: A rig preset name (``"front"``, ``"surround"``) or a list of
                 ``DepthCameraConfig``.
+            depth_method: How the rig senses depth: ``"raycast"`` (exact casts against the
+                world's boxes, cylinders and spheres, compiled), ``"render"`` (PyBullet's
+                tiny renderer, for any shape) or ``"auto"`` (the cast wherever the world is
+                all primitives, as every world of these envs is).
             sensor_every: Capture every this many decisions, an int >= 1.
             map_resolution: Map cell size, m, in [0.01, 5].
             map_backend: ``"octree"`` or ``"octomap"``.
@@ -405,6 +411,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             )
         self.render_mode = render_mode
         self.rig = SensorRig(rig)
+        self.depth_method = choice("depth_method", depth_method, DEPTH_METHODS)
         self.map_resolution = number_in(
             "map_resolution", map_resolution, MIN_RESOLUTION, MAX_RESOLUTION, "m"
         )
@@ -826,7 +833,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     def _sense(self, pos: Sequence[float], orn: Sequence[float]) -> None:
         assert self.world is not None and self.uav is not None and self.map is not None
-        for cloud in self.rig.capture(self.world, pos, orn, exclude=self._sensor_exclude()):
+        clouds = self.rig.capture(
+            self.world, pos, orn, exclude=self._sensor_exclude(), method=self.depth_method
+        )
+        for cloud in clouds:
             self.map.insert(cloud)
 
     def _collided(self, body: int) -> bool:

@@ -30,16 +30,21 @@ import math
 from collections.abc import Iterable, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field, replace
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
 from uav_nav_env._jit import kernel
 from uav_nav_env._validate import finite_number
+from uav_nav_env.geometry.primitives import Primitives
 from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
 from uav_nav_env.sensors.pointcloud import PointCloud
+from uav_nav_env.sensors.raycast import cast_depth
 
-__all__ = ["DepthCamera", "DepthCameraConfig", "DepthRenderer"]
+__all__ = ["DEPTH_METHODS", "DepthCamera", "DepthCameraConfig", "DepthRenderer", "depth_method"]
+
+DEPTH_METHODS = ("auto", "raycast", "render")
+"""How depth is sensed: exact ray casts, the tiny renderer, or the cast where it can."""
 
 FAR_TOLERANCE = 1e-4
 """Depths within this fraction of the far plane are no-returns (the cleared buffer's value)."""
@@ -191,29 +196,53 @@ def _view_matrix(eye: np.ndarray, rot_wc: np.ndarray) -> tuple[float, ...]:
 
 
 @kernel
-def _cloud_kernel(
-    b: np.ndarray, rays: np.ndarray, ray_norm: np.ndarray, rot: np.ndarray, eye: np.ndarray,
-    near: float, far: float, max_range: float, noise: np.ndarray, noise_std: float,
-    noise_quadratic: float, points: np.ndarray, hit: np.ndarray,
+def _end_points(
+    depth: np.ndarray, is_hit: np.ndarray, rays: np.ndarray, ray_norm: np.ndarray,
+    rot: np.ndarray, eye: np.ndarray, near: float, max_range: float, noise: np.ndarray,
+    noise_std: float, noise_quadratic: float, points: np.ndarray, hit: np.ndarray,
 ) -> None:  # fmt: skip
-    """Depth buffer to world-frame end points and hit flags (see the module docstring)."""
+    """End points and hit flags from the rays' depths and hits (see the module docstring)."""
     noisy = noise.shape[0] > 0
+    for n in range(depth.shape[0]):
+        z = depth[n]
+        if is_hit[n] and noisy:
+            z += noise[n] * (noise_std + noise_quadratic * z * z)
+            z_max = max_range * (1.0 - HIT_RANGE_MARGIN) / ray_norm[n]
+            z = min(max(z, near), z_max)
+        hit[n] = is_hit[n]
+        scale = z if is_hit[n] else max_range / ray_norm[n]
+        rx, ry, rz = rays[n, 0] * scale, rays[n, 1] * scale, rays[n, 2] * scale
+        for a in range(3):
+            points[n, a] = eye[a] + rot[a, 0] * rx + rot[a, 1] * ry + rot[a, 2] * rz
+
+
+@kernel
+def _buffer_depths(
+    b: np.ndarray, ray_norm: np.ndarray, near: float, far: float, max_range: float,
+    depth: np.ndarray, is_hit: np.ndarray,
+) -> None:  # fmt: skip
+    """Depth along the axis and hit flag of each pixel of an OpenGL depth buffer."""
     # The cleared depth buffer is not always exactly 1: for some far planes the tiny renderer
     # leaves 1 - 2**-24 (measured at far = 3 and 5 m), a "surface" a few tenths of a
     # millimetre before the far plane. Depths that close to it are no-returns.
     far_cut = far * (1.0 - FAR_TOLERANCE)
     for n in range(b.shape[0]):
         z = far * near / (far - (far - near) * b[n])
-        is_hit = b[n] < 1.0 and 0.0 < z < far_cut and z * ray_norm[n] <= max_range
-        if is_hit and noisy:
-            z += noise[n] * (noise_std + noise_quadratic * z * z)
-            z_max = max_range * (1.0 - HIT_RANGE_MARGIN) / ray_norm[n]
-            z = min(max(z, near), z_max)
-        hit[n] = is_hit
-        scale = z if is_hit else max_range / ray_norm[n]
-        rx, ry, rz = rays[n, 0] * scale, rays[n, 1] * scale, rays[n, 2] * scale
-        for a in range(3):
-            points[n, a] = eye[a] + rot[a, 0] * rx + rot[a, 1] * ry + rot[a, 2] * rz
+        depth[n] = z
+        is_hit[n] = b[n] < 1.0 and 0.0 < z < far_cut and z * ray_norm[n] <= max_range
+
+
+@kernel
+def _exact_depths(
+    exact: np.ndarray, ray_norm: np.ndarray, near: float, far: float, max_range: float,
+    depth: np.ndarray, is_hit: np.ndarray,
+) -> None:  # fmt: skip
+    """The same for exact depths (inf: no surface), by the buffer's rules."""
+    far_cut = far * (1.0 - FAR_TOLERANCE)
+    for n in range(exact.shape[0]):
+        z = exact[n]
+        depth[n] = z
+        is_hit[n] = near <= z < far_cut and z * ray_norm[n] <= max_range
 
 
 class DepthCamera:
@@ -263,6 +292,15 @@ class DepthCamera:
         eye, rot_wc = self.pose(position, orientation)
         return _view_matrix(eye, rot_wc), self._proj
 
+    def _noise(self, rng: np.random.Generator | None) -> np.ndarray:
+        """One standard normal draw per pixel for a noisy camera, none for an ideal one."""
+        cfg = self.config
+        if cfg.noise_std > 0 or cfg.noise_quadratic > 0:
+            if rng is None:
+                raise ValueError("a noisy camera needs an rng (numpy Generator)")
+            return rng.standard_normal(cfg.num_pixels)
+        return np.zeros(0)
+
     def depth_to_cloud(
         self,
         depth_buffer: np.ndarray,
@@ -272,23 +310,45 @@ class DepthCamera:
     ) -> PointCloud:
         """Convert an OpenGL depth buffer rendered from ``(eye, rot_wc)`` into a point cloud."""
         cfg = self.config
-        near, far = cfg.min_range, cfg.max_range
         b = np.asarray(depth_buffer, dtype=np.float64).reshape(-1)
         if b.shape[0] != cfg.num_pixels:
             raise ValueError(f"depth buffer has {b.shape[0]} pixels, expected {cfg.num_pixels}")
-        noise = np.zeros(0)
-        if cfg.noise_std > 0 or cfg.noise_quadratic > 0:
-            if rng is None:
-                raise ValueError("a noisy camera needs an rng (numpy Generator)")
-            noise = rng.standard_normal(b.shape[0])
-        points = np.empty((b.shape[0], 3))
-        hit = np.empty(b.shape[0], dtype=np.bool_)
-        _cloud_kernel(
-            b, self._rays, self._ray_norm, np.ascontiguousarray(rot_wc),
-            np.asarray(eye, dtype=np.float64), near, far, cfg.max_range, noise,
-            cfg.noise_std, cfg.noise_quadratic, points, hit,
+        return self._cloud(_buffer_depths, b, eye, rot_wc, rng)
+
+    def _cloud(
+        self, to_depth: Any, values: np.ndarray, eye: np.ndarray, rot_wc: np.ndarray,
+        rng: np.random.Generator | None,
+    ) -> PointCloud:  # fmt: skip
+        cfg = self.config
+        noise = self._noise(rng)
+        eye = np.asarray(eye, dtype=np.float64)
+        n = cfg.num_pixels
+        depth, is_hit = np.empty(n), np.empty(n, dtype=np.bool_)
+        to_depth(values, self._ray_norm, cfg.min_range, cfg.max_range, cfg.max_range, depth,
+                 is_hit)  # fmt: skip
+        points, hit = np.empty((n, 3)), np.empty(n, dtype=np.bool_)
+        _end_points(
+            depth, is_hit, self._rays, self._ray_norm, np.ascontiguousarray(rot_wc), eye,
+            cfg.min_range, cfg.max_range, noise, cfg.noise_std, cfg.noise_quadratic, points,
+            hit,
         )  # fmt: skip
-        return PointCloud.trusted(np.asarray(eye, dtype=np.float64), points, hit, cfg.max_range)
+        return PointCloud.trusted(eye, points, hit, cfg.max_range)
+
+    def cast(
+        self,
+        scene: Primitives,
+        position: Sequence[float],
+        orientation: Sequence[float],
+        rng: np.random.Generator | None = None,
+    ) -> PointCloud:
+        """The point cloud of an exact ray cast against primitive solids (``raycast``).
+
+        The same rays, ranges and noise as ``capture``'s render; the depths are exact.
+        """
+        eye, rot_wc = self.pose(position, orientation)
+        cfg = self.config
+        depth, _ = cast_depth(scene, eye, rot_wc, self._rays, cfg.min_range, cfg.max_range)
+        return self._cloud(_exact_depths, depth, eye, rot_wc, rng)
 
     def capture(
         self,
@@ -297,19 +357,45 @@ class DepthCamera:
         orientation: Sequence[float],
         exclude: Sequence[int] = (),
         rng: np.random.Generator | None = None,
+        method: str = "auto",
     ) -> PointCloud:
-        """Render from the pose of the carrying body and return the world-frame point cloud.
+        """Sense from the pose of the carrying body and return the world-frame point cloud.
 
         Args:
-            world: The simulation to render (``SimWorld``).
+            world: The simulation to sense (``SimWorld``).
             position: Body position, m.
             orientation: Body orientation (x, y, z, w).
             exclude: Bodies the camera must not see (its carrier, tracked moving obstacles).
             rng: Random generator for the depth noise (required when the noise is on).
+            method: ``"raycast"`` (exact casts against the world's primitives), ``"render"``
+                (PyBullet's tiny renderer, for any shape) or ``"auto"`` (the cast when every
+                visible body is a primitive, see ``depth_method``).
         """
+        if depth_method(world, method) == "raycast":
+            return self.cast(world.primitives(exclude), position, orientation, rng)  # type: ignore[attr-defined]
         eye, rot_wc = self.pose(position, orientation)
         cfg = self.config
         buffer = world.render_depth(
             _view_matrix(eye, rot_wc), self._proj, cfg.width, cfg.height, exclude
         )
         return self.depth_to_cloud(buffer, eye, rot_wc, rng)
+
+
+def depth_method(world: object, method: str) -> str:
+    """``"raycast"`` or ``"render"``: how a capture of ``world`` with ``method`` is made.
+
+    ``"auto"`` casts rays when the world knows every visible body as a primitive
+    (``SimWorld.all_primitives``) and renders otherwise. ``"raycast"`` on a world that cannot
+    list its solids is refused.
+    """
+    if method not in DEPTH_METHODS:
+        raise ValueError(f"unknown depth method {method!r}; choose from {list(DEPTH_METHODS)}")
+    can_cast = hasattr(world, "primitives") and bool(getattr(world, "all_primitives", False))
+    if method == "auto":
+        return "raycast" if can_cast else "render"
+    if method == "raycast" and not can_cast:
+        raise ValueError(
+            "depth method 'raycast' needs a world whose visible bodies are all primitives "
+            "(boxes, cylinders, spheres: SimWorld.all_primitives); use 'render' or 'auto'"
+        )
+    return method

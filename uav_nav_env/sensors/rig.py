@@ -20,7 +20,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from uav_nav_env._validate import positive_number
-from uav_nav_env.sensors.depth_camera import DepthCamera, DepthCameraConfig, DepthRenderer
+from uav_nav_env.sensors.depth_camera import (
+    DepthCamera,
+    DepthCameraConfig,
+    DepthRenderer,
+    depth_method,
+)
 from uav_nav_env.sensors.pointcloud import PointCloud
 
 __all__ = ["RIG_PRESETS", "SensorRig", "rig_configs", "surround_rig", "surround_rig_for_map"]
@@ -174,16 +179,25 @@ class SensorRig:
         orientation: Sequence[float],
         exclude: Sequence[int] = (),
         rng: np.random.Generator | None = None,
+        method: str = "auto",
     ) -> list[PointCloud]:
         """One point cloud per camera from the carrier's pose (see ``DepthCamera.capture``).
 
-        The carrier (``exclude``) and every body beyond the reach of all cameras are hidden
-        once for the whole capture: the clouds are the same as the cameras' own captures, bit
-        for bit, but the renderer skips the far bodies' triangles.
+        ``method`` is the cameras' (``"auto"``, ``"raycast"`` or ``"render"``). A cast reads
+        the world's solids once for the whole capture. A render hides the carrier
+        (``exclude``) and every body beyond the reach of all cameras once for the whole
+        capture: the clouds are the same as the cameras' own renders, bit for bit, but the
+        renderer skips the far bodies' triangles.
         """
+        if depth_method(world, method) == "raycast":
+            scene = world.primitives(exclude)  # type: ignore[attr-defined]
+            return [c.cast(scene, position, orientation, rng) for c in self.cameras]
         reach = max(
             float(np.linalg.norm(c.config.mount_position)) + c.config.max_range
             for c in self.cameras
         )
         with world.hidden([*exclude, *world.bodies_beyond(position, reach)]):
-            return [c.capture(world, position, orientation, (), rng) for c in self.cameras]
+            return [
+                c.capture(world, position, orientation, (), rng, method="render")
+                for c in self.cameras
+            ]

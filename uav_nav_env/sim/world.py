@@ -1,8 +1,12 @@
 """The PyBullet world: one ``DIRECT`` client per instance, and the only module that calls PyBullet.
 
 It holds a ground plane, multirotor bodies built from ``VehicleParams`` (the UAV and the moving
-obstacles, each flown by its own controller), and static boxes and cylinders. It knows nothing
-about control or tasks: callers apply body-frame wrenches and step it.
+obstacles, each flown by its own controller), and static boxes, cylinders and spheres. It knows
+nothing about control or tasks: callers apply body-frame wrenches and step it.
+
+Every body it builds is a primitive solid, and it keeps their shapes: ``primitives()`` gives
+the scene at the bodies' current poses to an exact ray caster (``uav_nav_env.sensors.raycast``),
+the fast alternative to rendering depth images.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ import numpy as np
 import pybullet as pb
 
 from uav_nav_env._validate import boolean, integer, number_in
+from uav_nav_env.geometry.primitives import BOX, CYLINDER, SPHERE, Primitives
+from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
 from uav_nav_env.vehicle.params import GRAVITY, VehicleParams
 
 __all__ = ["BodyKinematics", "Contact", "SimConfig", "SimWorld"]
@@ -151,6 +157,10 @@ class SimWorld:
         self._bodies: set[int] = set()
         self._rgba: dict[int, tuple[float, ...]] = {}
         self._hidden: set[int] = set()
+        # Primitive shape of every body but the ground: (kind, dims), see ``primitives``.
+        self._shapes: dict[int, tuple[int, tuple[float, float, float]]] = {}
+        self._moving: set[int] = set()  # bodies with mass: their poses are read per query
+        self._static_scene: Primitives | None = None  # the massless bodies, cached
         self.ground_id = -1
         self._time = 0.0
         self._steps = 0
@@ -172,6 +182,9 @@ class SimWorld:
         self._bodies.clear()
         self._rgba.clear()
         self._hidden.clear()
+        self._shapes.clear()
+        self._moving.clear()
+        self._static_scene = None
         self.ground_id = -1
         if self.config.ground:
             plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
@@ -179,6 +192,10 @@ class SimWorld:
             self._bodies.add(self.ground_id)
         self._time = 0.0
         self._steps = 0
+
+    def _check_open(self) -> None:
+        if self._client is None:
+            raise RuntimeError("this SimWorld is closed")
 
     @property
     def _cid(self) -> int:
@@ -209,6 +226,7 @@ class SimWorld:
         client, self._client = self._client, None
         # New containers rather than cleared ones: a clone must not empty the original's.
         self._bodies, self._rgba, self._hidden = set(), {}, set()
+        self._shapes, self._moving, self._static_scene = {}, set(), None
         if client is not None and self._owner == (os.getpid(), id(self)):
             # Already gone (PyBullet torn down, or disconnected elsewhere): nothing to release.
             with contextlib.suppress(Exception):
@@ -294,6 +312,8 @@ class SimWorld:
         )
         self._bodies.add(body)
         self._rgba[body] = color
+        self._shapes[body] = (CYLINDER, (vehicle.radius, vehicle.body_height / 2.0, 0.0))
+        self._moving.add(body)
         return body
 
     def add_box(
@@ -306,7 +326,9 @@ class SimWorld:
         half = _vec("half_extents", half_extents)
         if min(half) <= 0:
             raise ValueError(f"half_extents must be positive, got {half}")
-        return self._add_fixed(center, rgba, pb.GEOM_BOX, {"halfExtents": half}, {})
+        body = self._add_fixed(center, rgba, pb.GEOM_BOX, {"halfExtents": half}, {})
+        self._shapes[body] = (BOX, half)  # type: ignore[assignment]  # three floats
+        return body
 
     def add_cylinder(
         self,
@@ -318,9 +340,23 @@ class SimWorld:
         """Add a static upright cylinder by centre, radius and height (m)."""
         r, h = _positive("radius", radius), _positive("height", height)
         # PyBullet names the cylinder's height "height" for collision and "length" for visuals.
-        return self._add_fixed(
+        body = self._add_fixed(
             center, rgba, pb.GEOM_CYLINDER, {"radius": r}, {"height": h}, {"length": h}
         )
+        self._shapes[body] = (CYLINDER, (r, h / 2.0, 0.0))
+        return body
+
+    def add_sphere(
+        self,
+        center: Sequence[float],
+        radius: float,
+        rgba: Sequence[float] = (0.6, 0.6, 0.6, 1.0),
+    ) -> int:
+        """Add a static sphere by centre and radius (m)."""
+        r = _positive("radius", radius)
+        body = self._add_fixed(center, rgba, pb.GEOM_SPHERE, {"radius": r}, {})
+        self._shapes[body] = (SPHERE, (r, 0.0, 0.0))
+        return body
 
     def _add_fixed(
         self,
@@ -342,6 +378,7 @@ class SimWorld:
         body = pb.createMultiBody(0.0, shape, visual, basePosition=ctr, physicsClientId=c)
         self._bodies.add(body)
         self._rgba[body] = color
+        self._static_scene = None
         return body
 
     @property
@@ -389,6 +426,8 @@ class SimWorld:
             body, _vec("velocity", velocity), _vec("angular_velocity", angular_velocity),
             physicsClientId=c,
         )  # fmt: skip
+        if body not in self._moving:
+            self._static_scene = None
 
     def apply_body_wrench(self, body: int, force: Sequence[float], torque: Sequence[float]) -> None:
         """Apply a force (N) and a torque (N m), both in the body frame, at the centre of mass.
@@ -415,6 +454,71 @@ class SimWorld:
     def touching(self, body: int) -> set[int]:
         """Ids of the bodies touching ``body`` after the last step."""
         return {c.other for c in self.contacts(body)}
+
+    # -- scene geometry ----------------------------------------------------------------------
+
+    @property
+    def all_primitives(self) -> bool:
+        """Whether every body that a camera can see is a primitive ``primitives()`` knows.
+
+        True for every world built through this class's ``add_*`` methods; a body made by
+        other means (a mesh, a URDF) can only be rendered.
+        """
+        return all(body in self._shapes for body in self._rgba)
+
+    def primitives(self, exclude: Iterable[int] = ()) -> Primitives:
+        """The solids a camera can see, at their current poses (see ``Primitives``).
+
+        Bodies in ``exclude`` and bodies inside a ``hidden`` block are left out, as renders
+        leave them out. Massless bodies are read once and cached until one is added or moved
+        with ``set_pose``; the multirotors' poses are read on every call.
+        """
+        self._check_open()
+        if self._static_scene is None:
+            fixed = sorted(b for b in self._shapes if b not in self._moving)
+            self._static_scene = self._scene(fixed)
+        static = self._static_scene
+        skip = {*exclude, *self._hidden}
+        for body in skip:
+            if body not in self._rgba:
+                raise ValueError(
+                    f"cannot exclude body {body!r} from captures: no such body with a visual shape"
+                )
+        moving = self._scene(sorted(b for b in self._moving if b not in skip))
+        keep = np.ones(len(static), dtype=bool)
+        if skip and len(static):
+            keep = ~np.isin(static.bodies, np.fromiter(skip, dtype=np.int64))
+        if keep.all() and not len(moving):
+            return static
+        return Primitives(
+            np.concatenate([static.kinds[keep], moving.kinds]),
+            np.concatenate([static.centers[keep], moving.centers]),
+            np.concatenate([static.rotations[keep], moving.rotations]),
+            np.concatenate([static.dims[keep], moving.dims]),
+            np.concatenate([static.radii[keep], moving.radii]),
+            np.concatenate([static.bodies[keep], moving.bodies]),
+            static.ground,
+        )
+
+    def _scene(self, bodies: Sequence[int]) -> Primitives:
+        n = len(bodies)
+        kinds = np.empty(n, dtype=np.int64)
+        centers = np.empty((n, 3))
+        rotations = np.empty((n, 3, 3))
+        dims = np.empty((n, 3))
+        radii = np.empty(n)
+        for row, body in enumerate(bodies):
+            kind, size = self._shapes[body]
+            pos, orn = self.pose(body)
+            kinds[row] = kind
+            centers[row] = pos
+            rotations[row] = quat_to_rotation_matrix(orn)
+            dims[row] = size
+            radii[row] = Primitives.bounding_radius(kind, dims[row])
+        return Primitives(
+            kinds, centers, rotations, dims, radii, np.asarray(bodies, dtype=np.int64),
+            self.ground_id >= 0,
+        )  # fmt: skip
 
     # -- rendering ---------------------------------------------------------------------------
 

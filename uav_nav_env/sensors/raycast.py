@@ -1,0 +1,205 @@
+"""Exact depth images of primitive scenes: a compiled ray caster for the worlds we build.
+
+Our scenes are a ground plane and boxes, capped cylinders and spheres (``Primitives``), so the
+depth of each camera pixel is computed exactly, per ray, rather than read back from a
+rasterised image. The rays are the cameras' own (``DepthCamera``: the pinhole model, pixel
+corners as the tiny renderer samples them, forward component 1), so a ray's parameter at a
+surface is the depth along the optical axis that the renderer's depth buffer encodes. From
+there the rules are those of the rendered path (``uav_nav_env.sensors.depth_camera``): the near
+plane clips, back faces are not seen (a camera inside a solid sees through it), a pixel with
+no surface within ``max_range`` is a no-return, and the noise moves hits only.
+
+Where the two paths differ, this one is the exact one: the renderer tessellates cylinders and
+spheres (a flat facet lies up to ``r (1 - cos(pi / n))`` inside the true surface), stores depth
+in float32, and decides silhouette pixels by its rasteriser's coverage rule; here a ray meets
+the true surface, in float64. ``tests/test_raycast.py`` holds the two to within 1 cm on at
+least 99.5 % of the pixels, with the same no-return pixels, over the named worlds and random
+ones.
+
+Only the solids that can reach a camera's range and its field of view are tested, per
+capture (the cull is a sphere about each solid, against the range and the frustum's four
+sides); the cost per ray grows with the solids in view, not with the world.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from uav_nav_env._jit import inline_kernel, kernel
+from uav_nav_env.geometry.primitives import BOX, CYLINDER, Primitives
+
+__all__ = ["GROUND", "NOTHING", "cast_depth", "in_range"]
+
+GROUND = -1
+"""``cast_depth``'s solid for a ray that met the ground plane."""
+NOTHING = -2
+"""``cast_depth``'s solid for a ray that met nothing beyond the near plane."""
+
+_PARALLEL = 1e-12
+"""A ray direction component below this (in a solid's frame) counts as parallel to a face."""
+
+
+@inline_kernel
+def _slab(o: float, d: float, h: float, lo: float, hi: float) -> tuple[float, float]:
+    """The span ``[lo, hi]`` cut to where the ray lies between the planes at -h and h."""
+    if abs(d) < _PARALLEL:
+        if o < -h or o > h:
+            return math.inf, -math.inf
+        return lo, hi
+    t0, t1 = (-h - o) / d, (h - o) / d
+    if t0 > t1:
+        t0, t1 = t1, t0
+    return max(lo, t0), min(hi, t1)
+
+
+@inline_kernel
+def _solid_span(
+    kind: int, ox: float, oy: float, oz: float, dx: float, dy: float, dz: float,
+    a: float, b: float, c: float,
+) -> tuple[float, float]:  # fmt: skip
+    """Entry and exit parameters of the ray ``o + t d`` through one solid in its own frame.
+
+    ``lo > hi`` when the ray misses it. ``a, b, c`` are the solid's ``dims``.
+    """
+    if kind == BOX:
+        lo, hi = _slab(ox, dx, a, -math.inf, math.inf)
+        lo, hi = _slab(oy, dy, b, lo, hi)
+        return _slab(oz, dz, c, lo, hi)
+    if kind == CYLINDER:
+        qa = dx * dx + dy * dy
+        qc = ox * ox + oy * oy - a * a
+        if qa < _PARALLEL:
+            if qc > 0.0:
+                return math.inf, -math.inf
+            lo, hi = -math.inf, math.inf
+        else:
+            qb = ox * dx + oy * dy
+            disc = qb * qb - qa * qc
+            if disc < 0.0:
+                return math.inf, -math.inf
+            root = math.sqrt(disc)
+            lo, hi = (-qb - root) / qa, (-qb + root) / qa
+        return _slab(oz, dz, b, lo, hi)
+    # A sphere.
+    qa = dx * dx + dy * dy + dz * dz
+    qb = ox * dx + oy * dy + oz * dz
+    qc = ox * ox + oy * oy + oz * oz - a * a
+    disc = qb * qb - qa * qc
+    if disc < 0.0:
+        return math.inf, -math.inf
+    root = math.sqrt(disc)
+    return (-qb - root) / qa, (-qb + root) / qa
+
+
+@kernel
+def _cast_kernel(
+    eye: np.ndarray, rot: np.ndarray, rays: np.ndarray, kinds: np.ndarray,
+    centers: np.ndarray, rotations: np.ndarray, dims: np.ndarray, chosen: np.ndarray,
+    ground: bool, near: float, depth: np.ndarray, solid: np.ndarray,
+) -> None:  # fmt: skip
+    """Depth (ray parameter) of the nearest surface at or beyond ``near`` on each ray.
+
+    Inf where there is none. Only the faces a ray enters count, and only at or beyond the
+    near plane, as the renderer draws them (it culls back faces and clips at the near plane):
+    a ray from inside a solid, or one whose entry lies nearer than the near plane, passes
+    through that solid.
+    """
+    m = chosen.shape[0]
+    # Each chosen solid's frame: the eye in it, and the camera-to-solid rotation.
+    local_eye = np.empty((m, 3))
+    local_rot = np.empty((m, 3, 3))
+    for s in range(m):
+        q = chosen[s]
+        for i in range(3):
+            acc = 0.0
+            for k in range(3):
+                acc += rotations[q, k, i] * (eye[k] - centers[q, k])
+            local_eye[s, i] = acc
+            for j in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += rotations[q, k, i] * rot[k, j]
+                local_rot[s, i, j] = acc
+    ez = eye[2]
+    for n in range(rays.shape[0]):
+        rx, ry, rz = rays[n, 0], rays[n, 1], rays[n, 2]
+        best = math.inf
+        which = NOTHING
+        if ground:
+            dz = rot[2, 0] * rx + rot[2, 1] * ry + rot[2, 2] * rz
+            # The plane's upper face, seen from above (the solid ground lies below z = 0).
+            if ez > 0.0 and dz < 0.0:
+                t = -ez / dz
+                if t >= near:
+                    best = t
+                    which = GROUND
+        for s in range(m):
+            # Row-wise reads of the solid's rotation (no array views in the inner loop).
+            dx = local_rot[s, 0, 0] * rx + local_rot[s, 0, 1] * ry + local_rot[s, 0, 2] * rz
+            dy = local_rot[s, 1, 0] * rx + local_rot[s, 1, 1] * ry + local_rot[s, 1, 2] * rz
+            dz = local_rot[s, 2, 0] * rx + local_rot[s, 2, 1] * ry + local_rot[s, 2, 2] * rz
+            q = chosen[s]
+            t0, t1 = _solid_span(
+                kinds[q], local_eye[s, 0], local_eye[s, 1], local_eye[s, 2], dx, dy, dz,
+                dims[q, 0], dims[q, 1], dims[q, 2],
+            )  # fmt: skip
+            if near <= t0 < best and t0 <= t1:
+                best = t0
+                which = q
+        depth[n] = best
+        solid[n] = which
+
+
+def in_range(
+    scene: Primitives, eye: np.ndarray, reach: float, rot_wc: np.ndarray | None = None,
+    rays: np.ndarray | None = None,
+) -> np.ndarray:  # fmt: skip
+    """Indices of the scene's solids that come within ``reach`` metres of ``eye``.
+
+    Given a camera (``rot_wc`` and its ``rays``), only those whose bounding sphere meets the
+    camera's frustum, the pyramid of its rays (a cube map's six faces each keep about a sixth).
+    """
+    if not len(scene):
+        return np.zeros(0, dtype=np.int64)
+    rel = scene.centers - eye
+    keep = np.linalg.norm(rel, axis=1) - scene.radii <= reach
+    if rot_wc is not None and rays is not None:
+        local = rel @ rot_wc  # camera frame: x along the optical axis
+        x, r = local[:, 0], scene.radii
+        keep &= x >= -r
+        for axis in (1, 2):
+            slope = float(np.max(np.abs(rays[:, axis])))
+            norm = math.sqrt(1.0 + slope * slope)
+            keep &= (np.abs(local[:, axis]) - slope * x) / norm <= r
+    return np.flatnonzero(keep).astype(np.int64)
+
+
+def cast_depth(
+    scene: Primitives, eye: np.ndarray, rot_wc: np.ndarray, rays: np.ndarray, near: float,
+    reach: float,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Depth along the optical axis of every ray and what it met.
+
+    Returns:
+        ``(depth, solid)``: (N,) depths (inf where no surface lies beyond ``near``) and (N,)
+        the scene row each ray met, ``GROUND`` for the ground plane, ``NOTHING`` for none.
+
+    Args:
+        scene: The solids and the ground.
+        eye: (3,) optical centre, m.
+        rot_wc: (3, 3) camera-to-world rotation (x along the optical axis).
+        rays: (N, 3) rays in the camera frame, forward component 1.
+        near: Near clipping plane, m (depth along the axis).
+        reach: Longest range along any ray that matters, m: farther solids are skipped.
+    """
+    eye = np.ascontiguousarray(eye, dtype=np.float64)
+    depth = np.empty(rays.shape[0])
+    solid = np.empty(rays.shape[0], dtype=np.int64)
+    _cast_kernel(
+        eye, np.ascontiguousarray(rot_wc, dtype=np.float64), rays, scene.kinds,
+        scene.centers, scene.rotations, scene.dims, in_range(scene, eye, reach, rot_wc, rays),
+        scene.ground, float(near), depth, solid,
+    )  # fmt: skip
+    return depth, solid
