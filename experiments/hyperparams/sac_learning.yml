@@ -1,0 +1,41 @@
+# SAC on the learning observation, in rl-zoo3's format: experiments.train --algo sac --config
+# experiments/hyperparams/sac_learning.yml, or rl_zoo3.train -conf with this file. The env is
+# ppo_learning.yml's, term for term (features in the task frame, velocity actions in that
+# frame, log-potential shaping at the training gamma, distinct failure penalties, a proximity
+# cost near zones), and so is the network, so that the two algorithms compare on the same
+# task. One gradient step per two transitions (train_freq 1 on 2 envs): a step of the
+# [128, 128] networks costs about 7 ms on one CPU thread, the run's largest cost. The features
+# are 67 floats, so a transition is small: a million of them (each observation twice) take
+# about 0.55 GB.
+UavRestrictedArea-v0:
+  n_envs: 2
+  n_timesteps: 1000000
+  policy: MultiInputPolicy
+  buffer_size: 1000000
+  learning_starts: 10000
+  batch_size: 256
+  learning_rate: 0.0003
+  gamma: 0.995
+  tau: 0.005
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  policy_kwargs: "dict(net_arch=[128, 128])"
+  env_kwargs:
+    observation: learning
+    action_mode: velocity
+    action_frame: task
+    yaw_mode: fixed
+    sensor_every: 1200
+    reward_weights:
+      progress: 2.0
+      goal: 50.0
+      intrusion: 20.0
+      collision: 20.0
+      out_of_arena: 20.0
+      time: 0.05
+      smoothness: 0.01
+      proximity: 0.05
+      proximity_margin: 2.0
+      shaping_gamma: 0.995
+      potential: log
