@@ -433,7 +433,16 @@ def test_far_queries_are_unknown_not_wrapped(backend, recwarn):
 
 
 def test_an_arena_too_large_says_how_large():
-    with pytest.raises(ValueError, match=r"2\.043e\+08 cells \(1 GiB\), more than the 64000000"):
-        make_map(((-1, -1, 0), (451, 451, 8)), 0.2)
+    # The default backend's fixed tables (brick table, coarse levels) must fit its memory cap.
+    with pytest.raises(ValueError, match=r"spans 50000 x 50000 x 5000 cells, 2\.441e\+10 bricks "
+                       r"of 8 x 8 x 8; the map's fixed tables .* take 3\.061e\+05 MiB, more than "
+                       r"max_memory_bytes=2147483648 \(2048 MiB\)"):  # fmt: skip
+        make_map(((0, 0, 0), (1000, 1000, 100)), 0.02)
     with pytest.raises(ValueError, match="coarser resolution"):
         make_map(((0, 0, 0), (1e300, 1, 1)), 0.1)
+    with pytest.raises(ValueError, match="too large for cell keys"):
+        make_map(((0, 0, 0), (1e308, 1, 1)), 0.01)
+    # The octomap backend reads cells one by one: it keeps its cell limit.
+    with pytest.raises(ValueError, match=r"2\.063e\+08 cells, more than the 64000000 \(MAX_CELLS\) "
+                       "the octomap backend maps"):  # fmt: skip
+        make_map(((-1, -1, 0), (451, 451, 8)), 0.2, backend="octomap")

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from uav_nav_env.mapping import make_map
+from uav_nav_env.mapping import OctreeMap, make_map
 from uav_nav_env.sensors import PointCloud
 
 F32 = np.float32
@@ -169,3 +169,148 @@ def test_scans_give_the_dense_references_log_odds(arena, res, outside):
         np.testing.assert_array_equal(dense_log_odds(m), ref.lo)
     assert np.sum(~np.isnan(ref.lo)) > 2000
     assert np.sum(ref.lo >= ref.l_occ) > 100
+
+
+def labels_of(lo: np.ndarray, l_occ: float) -> np.ndarray:
+    """Dense labels (-1 unknown, 0 free, 1 occupied) of dense log-odds."""
+    out = np.full(lo.shape, -1, dtype=np.int8)
+    known = ~np.isnan(lo)
+    out[known] = lo[known] >= l_occ
+    return out
+
+
+def scanned_pair(seed: int = 3, **kwargs):
+    """An octree map and its dense reference after a few random scans."""
+    arena = ((-1.3, 0.2, -0.4), (5.1, 3.3, 2.6))
+    rng = np.random.default_rng(seed)
+    m = OctreeMap(arena, 0.1, **kwargs)
+    ref = DenseReference(m)
+    for _ in range(8):
+        cloud = random_cloud(rng, *arena, 1.0)
+        m.insert(cloud)
+        ref.insert(cloud)
+    return m, ref
+
+
+def test_queries_read_bricks_never_written_as_unknown():
+    """Boxes (leaf by leaf and through the tree) and windows at every level against the dense
+    reference's labels, cells beyond the region and in bricks no scan wrote unknown."""
+    m, ref = scanned_pair()
+    labels = labels_of(ref.lo, ref.l_occ)
+    padded = np.pad(labels, 40, constant_values=-1)  # beyond the region: unknown
+    assert m.bricks < np.prod([-(-n // 8) for n in m.shape])  # some bricks never written
+    rng = np.random.default_rng(4)
+    for _ in range(60):
+        c = rng.uniform((-2.0, -1.0, -1.0), (6.0, 4.0, 3.0))
+        h = rng.uniform(0.0, 2.5, size=3)
+        a, b = (np.asarray(v) for v in m._box_index_range(c - h, c + h))
+        block = padded[a[0] + 40 : b[0] + 41, a[1] + 40 : b[1] + 41, a[2] + 40 : b[2] + 41]
+        got = m.classify_box(c - h, c + h)
+        want = (int(np.sum(block == 1)), int(np.sum(block == -1)), int(np.sum(block == 0)))
+        assert (got.occupied, got.unknown, got.free) == want
+        assert m.box_is_clear(c - h, c + h) == (want[0] == 0 and want[1] == 0)
+    for level in range(5):
+        n = 1 << level
+        for center in [(2.0, 1.7, 1.0), (-1.2, 0.3, -0.3), (5.0, 3.2, 2.5)]:
+            shape = (9, 7, 5)
+            got = m.window(center, shape, level)
+            node = m.cell_index([center])[0] >> level
+            for idx in np.ndindex(*shape):
+                first = (node + np.array(idx) - np.array(shape) // 2) * n + 40
+                if np.any(first < 0) or np.any(first + n > np.array(padded.shape)):
+                    want = -1
+                else:
+                    cells = padded[first[0] : first[0] + n, first[1] : first[1] + n,
+                                   first[2] : first[2] + n]  # fmt: skip
+                    want = 1 if np.any(cells == 1) else 0 if np.all(cells == 0) else -1
+                assert got[idx] == want, (level, center, idx)
+
+
+def test_a_pool_that_grows_mid_scan_gives_the_same_map():
+    small, ref = scanned_pair(initial_bricks=1)
+    large, _ = scanned_pair(initial_bricks=100_000)
+    assert small.bricks == large.bricks > 100
+    np.testing.assert_array_equal(dense_log_odds(small), ref.lo)
+    np.testing.assert_array_equal(dense_log_odds(small), dense_log_odds(large))
+    for level in range(4):
+        np.testing.assert_array_equal(
+            small.window((2, 1.7, 1), (41, 41, 31), level),
+            large.window((2, 1.7, 1), (41, 41, 31), level),
+        )
+    assert small.classify_box((-1, 0, 0), (5, 3, 2)) == large.classify_box((-1, 0, 0), (5, 3, 2))
+    # One scan that needs many bricks at once, from a pool of one: the same statistics.
+    rng = np.random.default_rng(9)
+    cloud = random_cloud(rng, (0.0, 0.0, 0.0), (4.0, 3.0, 2.0), 0.0)
+    a = OctreeMap(((-1.3, 0.2, -0.4), (5.1, 3.3, 2.6)), 0.1, initial_bricks=1)
+    b = OctreeMap(((-1.3, 0.2, -0.4), (5.1, 3.3, 2.6)), 0.1)
+    assert a.insert(cloud) == b.insert(cloud)
+    np.testing.assert_array_equal(dense_log_odds(a), dense_log_odds(b))
+
+
+BIG_ARENA = ((0.0, 0.0, 0.0), (200.0, 200.0, 30.0))
+
+
+def test_a_large_arena_takes_memory_for_what_was_seen():
+    m = OctreeMap(BIG_ARENA, 0.1)
+    dense = m.num_cells * (4 + 8 / 7 + 1 / 8)  # a dense leaf level, its counts and scan bits
+    assert m.num_cells == 1_200_000_000 and m.memory_bytes() < 0.01 * dense
+    rng = np.random.default_rng(0)
+    for x in np.arange(10.0, 30.0, 2.0):  # a 20 m path, a scan of 3072 rays to 8 m every 2 m
+        origin = np.array([x, 100.0, 2.0])
+        directions = rng.normal(size=(3072, 3))
+        directions /= np.linalg.norm(directions, axis=1)[:, None]
+        points = origin + directions * rng.uniform(1.0, 10.0, size=(3072, 1))
+        m.insert(PointCloud(origin, points, np.ones(3072, dtype=bool), 8.0))
+    assert m.bricks > 1000
+    assert m.memory_bytes() < 0.01 * dense
+    idx, _ = m.known_cells()
+    assert len(idx) > 100_000
+    assert m.label_at((20.0, 100.0, 2.0)).name == "FREE"
+    assert m.label_at((150.0, 150.0, 10.0)).name == "UNKNOWN"
+    with pytest.raises(ValueError, match=r"dense copy .* read known_cells\(\) instead"):
+        m.log_odds  # noqa: B018
+
+
+def test_the_memory_cap_is_checked_when_made_and_when_the_pool_grows():
+    refused = r"fixed tables .* more than max_memory_bytes=100000 \(0\.09537 MiB\) allows"
+    with pytest.raises(ValueError, match=refused + r" with one brick; .* raise max_memory_bytes"):
+        OctreeMap(BIG_ARENA, 0.1, max_memory_bytes=100_000)
+    arena = ((0.0, 0.0, 0.0), (10.0, 10.0, 4.0))
+    one, two = (OctreeMap(arena, 0.1, initial_bricks=n).memory_bytes() for n in (1, 2))
+    per_brick = two - one  # 2 KiB of leaves, their counts and scan bits
+    assert 2048 < per_brick < 2600
+    m = OctreeMap(arena, 0.1, max_memory_bytes=one - per_brick + 20 * per_brick)
+    assert m.memory_bytes() <= m.max_memory_bytes
+    rng = np.random.default_rng(1)
+    points = rng.uniform((0, 0, 0), (10, 10, 4), size=(500, 3))
+    with pytest.raises(MemoryError, match=r"outgrow max_memory_bytes=\d+ .* it holds 20 bricks "
+                       r"of 8 x 8 x 8 cells .* Raise the cap \(OctreeMap\(\.\.\., "
+                       r"max_memory_bytes=\.\.\.\)\)"):  # fmt: skip
+        m.insert_points((5.0, 5.0, 2.0), points)
+    assert m.bricks == 20 and m.memory_bytes() <= m.max_memory_bytes
+    assert m.classify_box((0, 0, 0), (10, 10, 4)).occupied > 0  # what was applied stays
+
+
+@pytest.mark.parametrize("cap", [0, -5, 2.5, True, "2G", None])
+def test_a_bad_memory_cap_is_refused(cap):
+    with pytest.raises(ValueError, match=r"max_memory_bytes must be a whole number of bytes >= 1"):
+        OctreeMap(((0, 0, 0), (1, 1, 1)), 0.1, max_memory_bytes=cap)
+
+
+def test_reset_recycles_the_bricks():
+    m = OctreeMap(BIG_ARENA, 0.1)
+    rng = np.random.default_rng(2)
+    sizes = []
+    for episode in range(6):
+        m.reset()
+        assert m.bricks == 0 and m.known_cells()[0].shape == (0, 3)
+        assert m.classify_box((0, 0, 0), (200, 200, 30)).unknown == m.num_cells
+        assert np.all(m.window((50.0, 100.0, 2.0), (9, 9, 9), 4) == -1)
+        start = 20.0 + 30.0 * episode  # each episode maps another place
+        for x in np.arange(start, start + 10.0, 2.5):
+            origin = np.array([x, 100.0, 2.0])
+            points = origin + rng.normal(size=(2000, 3)) * 3.0
+            m.insert_points(origin, points, max_range=8.0)
+        sizes.append(m.memory_bytes())
+    assert m.bricks > 500
+    assert max(sizes) == min(sizes[1:]) and max(sizes) < 1.5 * sizes[0]

@@ -1,8 +1,9 @@
 """Occupancy mapping on OctoMap's model: free / occupied / unknown, learned from sensor scans only.
 
 Two backends share the ``OccupancyMap`` interface: ``"octree"`` (default), our compiled
-pointerless octree, and ``"octomap"``, the real OctoMap library through ``octomap-python``, for
-paper-faithful runs and as the reference the default is tested against.
+sparse octree, its leaves in bricks allocated as scans observe them, and ``"octomap"``, the real
+OctoMap library through ``octomap-python``, for paper-faithful runs and as the reference the
+default is tested against.
 """
 
 from uav_nav_env.mapping.base import BoxCounts, InsertStats, OccupancyMap

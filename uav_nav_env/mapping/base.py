@@ -22,10 +22,11 @@ Point = Sequence[float] | np.ndarray
 """A point in the world frame: three floats, m."""
 
 MAX_CELLS = 64_000_000
-"""Largest number of leaf cells a map may span: the dense backend allocates about 5.3 bytes
-each (float32 log-odds, the counts of the coarser levels, a bit per leaf), so 340 MB at most."""
+"""Largest number of leaf cells a window may hold, and an ``octomap``-backend map may span
+(that backend reads cells one by one). The default backend is bounded by memory instead
+(``OctreeMap``'s ``max_memory_bytes``)."""
 BYTES_PER_CELL = 4 + 8 / 7 + 1 / 8
-"""The dense backend's storage per leaf cell, bytes."""
+"""Storage per leaf cell of a dense map (float32 log-odds, coarse counts, a scan bit), bytes."""
 _FAR_KEY = 2**52
 """Cell keys are clamped to +-this before the int64 cast (far outside any region)."""
 
@@ -79,12 +80,31 @@ class BoxCounts:
         return self.occupied == 0 and self.unknown == 0
 
 
-def _too_many_cells(size: Sequence[float], resolution: float, cells: float) -> str:
-    gib = cells * BYTES_PER_CELL / 2**30
-    return (
-        f"arena {tuple(size)} m at {resolution} m spans {cells:.4g} cells ({gib:.3g} GiB), more "
-        f"than the {MAX_CELLS} allowed; use a coarser resolution or a smaller arena"
-    )
+def region_keys(
+    bounds: AABB, resolution: float
+) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+    """The key of the mapped region's low corner cell and its shape in cells.
+
+    The region is the arena grown outward to whole cells, its low corner down to a multiple
+    of ``2**WINDOW_LEVELS`` cells, so coarse windows (levels up to ``WINDOW_LEVELS``) fall on
+    a grid fixed in the world, not in the arena. Counted in Python ints: an absurd arena gives
+    absurd numbers here, never an overflow.
+    """
+    inv = 1.0 / resolution
+    if not all(math.isfinite(v * inv) for v in (*bounds.lo, *bounds.hi)):
+        raise ValueError(
+            f"arena {bounds.lo} to {bounds.hi} m is too large for cell keys at {resolution} m; "
+            "use a coarser resolution or a smaller arena"
+        )
+    lo = [(math.floor(v * inv) >> WINDOW_LEVELS) << WINDOW_LEVELS for v in bounds.lo]
+    hi = [math.ceil(v * inv) for v in bounds.hi]
+    shape = [max(h - low, 1) for low, h in zip(lo, hi, strict=True)]
+    return (lo[0], lo[1], lo[2]), (shape[0], shape[1], shape[2])
+
+
+def cell_count(shape: Sequence[int]) -> float:
+    """Cells of a block of this shape, as a float (formattable however absurd the shape)."""
+    return math.prod(float(min(n, 10**100)) for n in shape)
 
 
 def check_resolution(resolution: float) -> float:
@@ -196,26 +216,27 @@ class OccupancyMap(abc.ABC):
         self.model = model if model is not None else SensorModel()
         if not isinstance(self.model, SensorModel):
             raise ValueError(f"model must be a SensorModel, got {model!r}")
-        inv = 1.0 / self.resolution
-        # Counted in floats first: an absurd arena must not overflow the int64 keys.
-        span = np.ceil(np.asarray(self.bounds.hi) * inv) - np.floor(
-            np.asarray(self.bounds.lo) * inv
-        )
-        estimate = float(np.prod(np.maximum(span, 1.0)))
-        if not estimate <= MAX_CELLS:
-            raise ValueError(_too_many_cells(self.bounds.size, self.resolution, estimate))
-        lo = np.floor(np.asarray(self.bounds.lo) * inv).astype(np.int64)
-        # The mapped region starts on a multiple of 2**WINDOW_LEVELS cells, so coarse windows
-        # (levels up to WINDOW_LEVELS) fall on a grid fixed in the world, not in the arena.
-        lo = (lo >> WINDOW_LEVELS) << WINDOW_LEVELS
-        hi = np.ceil(np.asarray(self.bounds.hi) * inv).astype(np.int64)
-        self.key_lo = lo
-        self._key_lo = (int(lo[0]), int(lo[1]), int(lo[2]))
-        self.shape = tuple(int(v) for v in np.maximum(hi - lo, 1))
-        cells = self.shape[0] * self.shape[1] * self.shape[2]
-        if cells > MAX_CELLS:
-            raise ValueError(_too_many_cells(self.bounds.size, self.resolution, cells))
+        lo, shape = region_keys(self.bounds, self.resolution)
+        self._check_size(shape)
+        if not all(abs(k) <= _FAR_KEY for k in lo):
+            raise ValueError(
+                f"arena {self.bounds.lo} to {self.bounds.hi} m lies too far from the origin for "
+                f"cell keys at {self.resolution} m; move it towards the origin"
+            )
+        self.key_lo = np.array(lo, dtype=np.int64)
+        self._key_lo = lo
+        self.shape = shape
         self.scans = 0
+
+    def _check_size(self, shape: tuple[int, int, int]) -> None:
+        """Refuse a region the backend cannot hold (here: more than ``MAX_CELLS`` cells)."""
+        cells = cell_count(shape)
+        if cells > MAX_CELLS:
+            raise ValueError(
+                f"arena {tuple(self.bounds.size)} m at {self.resolution} m spans {cells:.4g} "
+                f"cells, more than the {MAX_CELLS} (MAX_CELLS) the {self.backend} backend maps; "
+                "use a coarser resolution, a smaller arena or the octree backend"
+            )
 
     # -- geometry of the key grid ------------------------------------------------------------
 

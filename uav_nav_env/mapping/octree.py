@@ -1,24 +1,42 @@
-"""The default map backend: a complete pointerless occupancy octree, compiled.
+"""The default map backend: a sparse, bricked occupancy octree, compiled.
 
-Complete: every node of every level is allocated, the leaves as a dense grid over the whole
-arena, so its memory grows with the arena's volume, not with what the sensor has seen (the
-real OctoMap allocates only the nodes a scan touched; backend ``"octomap"``). What it buys is
-speed: a leaf or a node is found by index arithmetic, with no pointers to chase.
+Leaves live in bricks of 8 x 8 x 8 cells, allocated the first time a scan writes one of their
+cells, so the map's memory grows with the volume the sensor has observed, not with the arena's
+(the real OctoMap, backend ``"octomap"``, likewise allocates only the nodes a scan touched).
+Lookups stay index arithmetic, with no pointers to chase.
 
-Storage is a dense leaf level over the arena (float32 log-odds as OctoMap stores them, NaN for
-unknown) and coarser levels that summarise their eight children by two counts, occupied leaves
-and known leaves, packed in one int64 per node (known in the low 32 bits, occupied above) so
-that keeping them current costs one memory access per level. A bit per leaf marks the cells
-the current scan has updated, for OctoMap's once-per-scan rule.
+Storage:
 
-A box query takes every node lying wholly inside the box from its counts and reads the rest
-leaf by leaf, so its cost grows with the box's surface, not its volume (the ``mapping``
-benchmark section times small, medium and large boxes); the yes/no ``box_is_clear`` stops at
-the first occupied or unknown leaf.
+* A dense int32 brick table over the arena's grid of bricks (-1 for a brick never written),
+  4 bytes per 512 cells: a 200 x 200 x 30 m arena at 0.1 m has 2.4 M bricks, a 9.5 MB table.
+  A two-level table or a hash would save that memory at the cost of a second lookup on every
+  ray step; the dense table is the fastest and small next to the bricks it addresses.
+* A pool of bricks, contiguous, each 2 KiB of float32 log-odds as OctoMap stores them (NaN for
+  unknown; cells in a fixed order, z fastest), with per brick the counts of its 64 nodes of
+  2 cells a side and its 8 nodes of 4 cells a side, 64 bytes of "updated in this scan" bits
+  (OctoMap's once-per-scan rule) and the scan those bits belong to: a brick's bits are
+  cleared when a scan first touches it, so no scan pays for the bricks it does not touch.
+  The pool grows as scans need it; ``reset`` recycles its bricks.
+* Coarser levels, from the brick (8 cells a side) up, dense over the grid of bricks: two
+  counts per node, occupied leaves and known leaves, packed in one int64 (known in the low 32
+  bits, occupied above), about 9 bytes per brick of the arena.
+
+A brick never written, and every node over one, reads as unknown. Memory is capped
+(``max_memory_bytes``, 2 GiB by default): the fixed tables are checked when the map is made
+and the pool each time it grows, with an error saying what the map holds and how to raise the
+cap. ``memory_bytes`` reports what is allocated.
+
+A box query takes every node lying wholly inside the box, and every partial node that is all
+unknown, all free or all occupied, from its counts, and reads the rest leaf by leaf, brick by
+brick, so its cost grows with the box's surface, not its volume (the ``mapping`` benchmark
+section times small, medium and large boxes); the yes/no ``box_is_clear`` stops at the first
+occupied or unknown leaf.
 
 Scan insertion follows OctoMap's ``computeUpdate`` and ``computeRayKeys`` step by step,
 including their float32 arithmetic, so both backends visit the same cells. Label changes
-climb the tree as they happen, summed per parent along each ray.
+climb the tree as they happen, summed per parent along each ray. When the pool runs out of
+bricks mid-scan the compiled kernel stops and says where; the pool grows and the same scan
+resumes at the ray it stopped on, whose cells already updated are skipped by the scan's bits.
 """
 
 from __future__ import annotations
@@ -34,23 +52,43 @@ from uav_nav_env._jit import inline_kernel, kernel
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.mapping.base import (
     _FAR_KEY,
+    MAX_CELLS,
     BoxCounts,
     InsertStats,
     OccupancyMap,
     Point,
     as_points,
+    cell_count,
     check_window_shape,
 )
 from uav_nav_env.mapping.model import SensorModel
 from uav_nav_env.sensors.pointcloud import PointCloud
 
-__all__ = ["OctreeMap"]
+__all__ = ["DEFAULT_MAX_MEMORY", "OctreeMap", "fixed_bytes", "size_error"]
+
+DEFAULT_MAX_MEMORY = 2 * 2**30
+"""Default cap on an ``OctreeMap``'s storage, bytes (2 GiB)."""
 
 # Per-scan statistics slots filled by the insert kernel.
 _ST_HITS, _ST_OCC, _ST_FREE, _ST_NONFINITE, _ST_OUTSIDE = range(5)
-# A node's count word: known leaves in the low 32 bits, occupied leaves above.
+# A dense node's count word: known leaves in the low 32 bits, occupied leaves above.
 _OCC_SHIFT = 32
 _KNOWN_MASK = (1 << _OCC_SHIFT) - 1
+# Bricks: 8 cells a side, a cell's place in its brick ((i & 7) * 8 + (j & 7)) * 8 + (k & 7).
+_BRICK_SHIFT = 3
+_BRICK_CELLS = 512
+# A brick's count words (int32, known leaves in the low 16 bits, occupied above): its 64
+# level-1 nodes, then its 8 level-2 nodes, each in the order of the cells.
+_BRICK_WORDS = 72
+_L2_WORDS = 64
+_B_OCC_SHIFT = 16
+_B_KNOWN_MASK = (1 << _B_OCC_SHIFT) - 1
+_SEEN_BYTES = _BRICK_CELLS // 8
+_BYTES_PER_BRICK = 4 * _BRICK_CELLS + 4 * _BRICK_WORDS + _SEEN_BYTES + 8 + 8
+"""Pool storage per brick: leaves, counts, scan bits, their scan and the brick's table key."""
+# The pool's state, shared with the insert kernel: bricks in use, capacity, the current scan,
+# and where a scan stopped for want of bricks (pass 1 or 2, 0: it finished; and the point).
+_M_USED, _M_CAP, _M_SCAN, _M_STOP_PASS, _M_STOP_AT = range(5)
 # Box queries: boxes of at most this many leaves, and partial nodes at or below this level,
 # are read leaf by leaf (measured faster than the tree walk for them).
 _DIRECT_CELLS = 4096
@@ -60,76 +98,109 @@ _SCAN_LEVEL = 2
 _WALK_IN = 1024
 # The end cell of a ray that ends outside the region: no cell the walk can reach.
 _NO_CELL = -(1 << 62)
+_INITIAL_BRICKS = 1024
+"""Bricks the pool holds when a map is made (2.4 MB, committed only as bricks are used)."""
 
 
-@inline_kernel
-def _propagate(
-    i: int, j: int, k: int, delta: int, counts: np.ndarray, offsets: np.ndarray,
-    dims: np.ndarray,
-) -> None:  # fmt: skip
-    """Add a count word's change at leaf (i, j, k) to the counts of all its ancestors.
+def _level_dims(shape: Sequence[int]) -> list[tuple[int, int, int]]:
+    """Nodes per axis at every level, the leaves first, up to the single root."""
+    dims = [(int(shape[0]), int(shape[1]), int(shape[2]))]
+    while max(dims[-1]) > 1:
+        dims.append(tuple((n + 1) // 2 for n in dims[-1]))  # type: ignore[arg-type]
+    return dims
 
-    Deferring the upper levels to one rebuild per scan was measured no faster: the cost is in
-    the first levels' cache misses, and the upper levels are small enough to stay in cache.
+
+def _brick_grid(shape: Sequence[int]) -> tuple[int, int, int]:
+    return (
+        -(-int(shape[0]) // 8),
+        -(-int(shape[1]) // 8),
+        -(-int(shape[2]) // 8),
+    )
+
+
+def fixed_bytes(shape: Sequence[int]) -> int:
+    """Bytes of an ``OctreeMap``'s fixed tables over a region of this shape (in cells).
+
+    The brick table and the dense levels from the brick up, however few bricks it holds.
     """
-    for lev in range(1, dims.shape[0]):
-        ny, nz = dims[lev, 1], dims[lev, 2]
-        counts[offsets[lev] + ((i >> lev) * ny + (j >> lev)) * nz + (k >> lev)] += delta
+    if cell_count(shape) > 2.0**80:  # far beyond any cap; do not count it level by level
+        return 2**80
+    dims = _level_dims(shape)
+    dense = sum(d[0] * d[1] * d[2] for d in dims[_BRICK_SHIFT:])
+    b = _brick_grid(shape)
+    return 4 * b[0] * b[1] * b[2] + 8 * max(dense, 1) + 32 * len(dims)
 
 
-@inline_kernel
-def _update_cell(
-    i: int, j: int, k: int, delta: np.float32, lo: np.ndarray,
-    l_min: np.float32, l_max: np.float32, l_occ: np.float32,
-    counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
-) -> None:  # fmt: skip
-    """OctoMap's ``updateNodeLogOdds`` on one leaf, then the ancestors' counts."""
-    old = lo[i, j, k]
-    was_known = not math.isnan(old)
-    was_occ = was_known and old >= l_occ
-    value = (old if was_known else np.float32(0.0)) + delta
-    if value < l_min:
-        value = l_min
-    elif value > l_max:
-        value = l_max
-    lo[i, j, k] = value
-    is_occ = value >= l_occ
-    d_known = 0 if was_known else 1
-    d_occ = int(is_occ) - int(was_occ)
-    if d_known != 0 or d_occ != 0:
-        _propagate(i, j, k, d_known + (d_occ << _OCC_SHIFT), counts, offsets, dims)
+def size_error(
+    bounds: AABB, resolution: float, shape: Sequence[int], max_memory_bytes: int
+) -> str | None:
+    """Why an ``OctreeMap`` of this region cannot be made under the cap, or ``None``."""
+    fixed = fixed_bytes(shape)
+    need = fixed + _BYTES_PER_BRICK
+    if need <= max_memory_bytes:
+        return None
+    cells = " x ".join(str(n) if n < 10**9 else f"{cell_count((n,)):.3g}" for n in shape)
+    bricks = cell_count(_brick_grid(shape))
+    return (
+        f"arena {tuple(bounds.size)} m at {resolution} m spans {cells} cells, "
+        f"{bricks:.4g} bricks of 8 x 8 x 8; the map's fixed tables (brick table and coarse "
+        f"levels) take {cell_count((fixed,)) / 2**20:.4g} MiB, more than max_memory_bytes="
+        f"{max_memory_bytes} ({max_memory_bytes / 2**20:.4g} MiB) allows with one brick; use a "
+        "coarser resolution or a smaller arena, or raise max_memory_bytes"
+    )
+
+
+def _check_cap(name: str, value: object, lo: int) -> int:
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise ValueError(
+            f"{name} must be a whole number of bytes >= {lo} (an int, e.g. 2 * 2**30), "
+            f"got {value!r}"
+        )
+    if int(value) < lo:
+        raise ValueError(f"{name} must be a whole number of bytes >= {lo}, got {value!r}")
+    return int(value)
 
 
 @kernel
 def _insert_kernel(
     origin: np.ndarray, points: np.ndarray, hit: np.ndarray, max_range: float,
-    res: float, key_lo: np.ndarray, lo: np.ndarray, seen: np.ndarray,
-    l_hit: np.float32, l_miss: np.float32, l_min: np.float32, l_max: np.float32,
-    l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
-    stats: np.ndarray,
+    res: float, key_lo: np.ndarray, ends: np.ndarray, table: np.ndarray, owner: np.ndarray,
+    stamp: np.ndarray, leaves: np.ndarray, bcounts: np.ndarray, seen: np.ndarray,
+    meta: np.ndarray, l_hit: np.float32, l_miss: np.float32, l_min: np.float32,
+    l_max: np.float32, l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray,
+    dims: np.ndarray, bdims: np.ndarray, stats: np.ndarray, start_pass: int, start_at: int,
 ) -> None:  # fmt: skip
-    """One scan into the map (see ``OccupancyMap.insert`` for the rules)."""
+    """One scan into the map (see ``OccupancyMap.insert`` for the rules).
+
+    Starts at point ``start_at`` of pass ``start_pass`` (1: occupied end cells, 2: free
+    cells along the rays). When a brick is needed and the pool is full it stops before that
+    point's update and records where in ``meta``; ``ends`` keeps pass 1's work for pass 2.
+    """
+    meta[_M_STOP_PASS] = 0
+    scan = meta[_M_SCAN]
+    n_lev = dims.shape[0]
     inv = 1.0 / res
     nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
+    bny, bnz = bdims[1], bdims[2]
     kx0, ky0, kz0 = key_lo[0], key_lo[1], key_lo[2]
+    k_lo = (kx0, ky0, kz0)
+    n_region = (nx, ny, nz)
     n = points.shape[0]
     ox, oy, oz = np.float32(origin[0]), np.float32(origin[1]), np.float32(origin[2])
     f_range = np.float32(max_range)
     # The mapped region in world coordinates; nothing beyond ``reach`` from the origin can
     # touch it.
-    box = np.empty((3, 2), dtype=np.float64)
+    box_lo = (kx0 * res, ky0 * res, kz0 * res)
+    box_hi = ((kx0 + nx) * res, (ky0 + ny) * res, (kz0 + nz) * res)
     reach2 = 0.0
     for a in range(3):
-        box[a, 0] = key_lo[a] * res
-        box[a, 1] = (key_lo[a] + dims[0, a]) * res
         o = np.float64((ox, oy, oz)[a])
-        far = max(abs(box[a, 0] - o), abs(box[a, 1] - o))
+        far = max(abs(box_lo[a] - o), abs(box_hi[a] - o))
         reach2 += far * far
     reach = math.sqrt(reach2) + res
-    # Ends of the free-space ray of each point; NaN marks a dropped point.
-    ends = np.empty((n, 3), dtype=np.float32)
-    # Pass 1: occupied end cells. Marking them first makes occupied win over free.
-    for p in range(n):
+    # Pass 1: occupied end cells. Marking them first makes occupied win over free. ``ends``
+    # gets the end of each point's free-space ray; NaN marks a dropped point.
+    for p in range(start_at if start_pass == 1 else n, n):
         px, py, pz = points[p, 0], points[p, 1], points[p, 2]
         ex, ey, ez = np.float32(px), np.float32(py), np.float32(pz)
         # Beyond float32's range a point is as unusable as NaN (OctoMap stores float32).
@@ -162,39 +233,89 @@ def _insert_kernel(
             ends[p, 2] = oz + dz / length * f_range
         elif hit[p]:
             # Compared before the floor, so that no far point overflows the integer key.
-            if _in_region(ex, ey, ez, inv, key_lo, dims):
+            if _in_region(ex, ey, ez, inv, k_lo, n_region):
                 i = math.floor(inv * ex) - kx0
                 j = math.floor(inv * ey) - ky0
                 k = math.floor(inv * ez) - kz0
+                # The brick, allocated if new; its scan bits cleared when this scan first
+                # touches it. (Written out here and in pass 2: see ``_in_region``.)
+                key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
+                b = np.int64(table[key])
+                if b < 0:
+                    b = meta[_M_USED]
+                    if b >= meta[_M_CAP]:
+                        meta[_M_STOP_PASS], meta[_M_STOP_AT] = 1, p
+                        return
+                    meta[_M_USED] = b + 1
+                    table[key] = b
+                    owner[b] = key
+                    stamp[b] = scan
+                    for c in range(b * _BRICK_CELLS, (b + 1) * _BRICK_CELLS):
+                        leaves[c] = np.nan
+                    for c in range(b * _BRICK_WORDS, (b + 1) * _BRICK_WORDS):
+                        bcounts[c] = 0
+                    for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                        seen[c] = 0
+                elif stamp[b] != scan:
+                    stamp[b] = scan
+                    for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                        seen[c] = 0
                 stats[_ST_HITS] += 1
-                c = (i * ny + j) * nz + k
-                if not seen[c >> 3] & (1 << (c & 7)):
-                    seen[c >> 3] |= 1 << (c & 7)
-                    _update_cell(i, j, k, l_hit, lo, l_min, l_max, l_occ, counts, offsets, dims)
+                local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+                sb = b * _SEEN_BYTES + (local >> 3)
+                if not seen[sb] & (1 << (local & 7)):
+                    seen[sb] |= 1 << (local & 7)
+                    # OctoMap's ``updateNodeLogOdds`` on the leaf, then the ancestors' counts.
+                    cell = b * _BRICK_CELLS + local
+                    old = leaves[cell]
+                    was_known = not math.isnan(old)
+                    was_occ = was_known and old >= l_occ
+                    value = (old if was_known else np.float32(0.0)) + l_hit
+                    if value < l_min:
+                        value = l_min
+                    elif value > l_max:
+                        value = l_max
+                    leaves[cell] = value
+                    d_known = 0 if was_known else 1
+                    d_occ = int(value >= l_occ) - int(was_occ)
+                    if d_known != 0 or d_occ != 0:
+                        # The brick's nodes of 2 and 4 cells a side, then the dense levels.
+                        d_brick = d_known + (d_occ << _B_OCC_SHIFT)
+                        w = b * _BRICK_WORDS + (((i & 6) << 3) | ((j & 6) << 1) | ((k & 6) >> 1))
+                        bcounts[w] += d_brick
+                        w = (
+                            b * _BRICK_WORDS
+                            + _L2_WORDS
+                            + ((i & 4) | ((j & 4) >> 1) | ((k & 4) >> 2))
+                        )
+                        bcounts[w] += d_brick
+                        delta = d_known + (d_occ << _OCC_SHIFT)
+                        for lev in range(_BRICK_SHIFT, n_lev):
+                            counts[offsets[lev] + ((i >> lev) * dims[lev, 1] + (j >> lev))
+                                   * dims[lev, 2] + (k >> lev)] += delta  # fmt: skip
                     stats[_ST_OCC] += 1
             else:
                 stats[_ST_OUTSIDE] += 1
     # Pass 2: free cells along every ray, as OctoMap's computeRayKeys walks them. The cell
     # update is written out here rather than called: a call per step costs more than the step.
-    flat_lo = lo.reshape(-1)
     half = np.float32(0.5 * res)
     n_free = 0
-    o_inside = _in_region(ox, oy, oz, inv, key_lo, dims)
+    o_inside = _in_region(ox, oy, oz, inv, k_lo, n_region)
     cells_across = nx + ny + nz
-    for p in range(n):
+    for p in range(start_at if start_pass == 2 else 0, n):
         if math.isnan(ends[p, 0]):
             continue
         ex, ey, ez = ends[p, 0], ends[p, 1], ends[p, 2]
         dx = ex - ox
         dy = ey - oy
         dz = ez - oz
-        e_inside = _in_region(ex, ey, ez, inv, key_lo, dims)
+        e_inside = _in_region(ex, ey, ez, inv, k_lo, n_region)
         # A ray with an end outside the mapped region is clipped to it first: one that misses
         # it updates nothing, and no walk runs through the space outside it for long. (The
         # region is convex: a ray with both ends in it stays in it.)
         u_in = 0.0
         if not (o_inside and e_inside):
-            u_in = _segment_entry(ox, oy, oz, dx, dy, dz, box)
+            u_in = _segment_entry(ox, oy, oz, dx, dy, dz, box_lo, box_hi)
             if u_in > 1.0:
                 continue
         if o_inside and e_inside:
@@ -263,33 +384,73 @@ def _insert_kernel(
         if not live:
             continue
         # Inside the arena every step moves one axis, so only that axis can leave it; the arena
-        # is convex, so a ray that left it never comes back.
-        cell = (i * ny + j) * nz + k
-        stride0, stride1 = s0 * ny * nz, s1 * nz
-        # Label changes along the ray are summed per parent before they go up the tree:
-        # consecutive cells mostly share their parents.
-        pend_parent, pend_i, pend_j, pend_k, pend_delta = -1, 0, 0, 0, 0
+        # is convex, so a ray that left it never comes back. The brick is looked up again
+        # only when the walk enters another.
+        brick_key, b, cell0, seen0, words0 = -1, -1, 0, 0, 0
+        stopped = False
+        # Label changes go into the brick's own counts as they happen, and are summed per
+        # brick before they go up the dense levels: consecutive cells mostly share a brick.
+        pend_i, pend_j, pend_k, pend_delta = 0, 0, 0, 0
+        # The cell's place in its brick follows the walk step by step (a step moves it by a
+        # fixed stride); both are computed afresh when the walk crosses into another brick
+        # (the index along the axis turns from 7 to 0, or from 0 to 7).
+        key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
+        local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
         while True:
-            if not seen[cell >> 3] & (1 << (cell & 7)):
-                seen[cell >> 3] |= 1 << (cell & 7)
+            if key != brick_key:
+                if pend_delta != 0:
+                    for lev in range(_BRICK_SHIFT, n_lev):
+                        counts[offsets[lev] + ((pend_i >> lev) * dims[lev, 1] + (pend_j >> lev))
+                               * dims[lev, 2] + (pend_k >> lev)] += pend_delta  # fmt: skip
+                    pend_delta = 0
+                b = np.int64(table[key])
+                if b < 0:
+                    b = meta[_M_USED]
+                    if b >= meta[_M_CAP]:
+                        stopped = True
+                        break
+                    meta[_M_USED] = b + 1
+                    table[key] = b
+                    owner[b] = key
+                    stamp[b] = scan
+                    for c in range(b * _BRICK_CELLS, (b + 1) * _BRICK_CELLS):
+                        leaves[c] = np.nan
+                    for c in range(b * _BRICK_WORDS, (b + 1) * _BRICK_WORDS):
+                        bcounts[c] = 0
+                    for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                        seen[c] = 0
+                elif stamp[b] != scan:
+                    stamp[b] = scan
+                    for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                        seen[c] = 0
+                brick_key, cell0, seen0, words0 = (
+                    key, b * _BRICK_CELLS, b * _SEEN_BYTES, b * _BRICK_WORDS
+                )  # fmt: skip
+                pend_i, pend_j, pend_k = i, j, k
+            sb = seen0 + (local >> 3)
+            bit = 1 << (local & 7)
+            if not seen[sb] & bit:
+                seen[sb] |= bit
                 n_free += 1
-                old = flat_lo[cell]
-                delta = 0
+                cell = cell0 + local
+                old = leaves[cell]
+                delta, d_brick = 0, 0
                 if old > l_min:
                     value = max(old + l_miss, l_min)
-                    flat_lo[cell] = value
+                    leaves[cell] = value
                     if old >= l_occ and value < l_occ:
-                        delta = -(1 << _OCC_SHIFT)
+                        delta, d_brick = -(1 << _OCC_SHIFT), -(1 << _B_OCC_SHIFT)
                 elif math.isnan(old):
                     value = max(l_miss, l_min)
-                    flat_lo[cell] = value
-                    delta = 1 + (int(value >= l_occ) << _OCC_SHIFT)
+                    leaves[cell] = value
+                    occ = int(value >= l_occ)
+                    delta, d_brick = 1 + (occ << _OCC_SHIFT), 1 + (occ << _B_OCC_SHIFT)
                 if delta != 0:
-                    parent = ((i >> 1) * ny + (j >> 1)) * nz + (k >> 1)
-                    if parent != pend_parent:
-                        if pend_delta != 0:
-                            _propagate(pend_i, pend_j, pend_k, pend_delta, counts, offsets, dims)
-                        pend_parent, pend_i, pend_j, pend_k, pend_delta = parent, i, j, k, 0
+                    # The brick's nodes of 2 and 4 cells a side.
+                    w = words0 + (((i & 6) << 3) | ((j & 6) << 1) | ((k & 6) >> 1))
+                    bcounts[w] += d_brick
+                    w = words0 + _L2_WORDS + ((i & 4) | ((j & 4) >> 1) | ((k & 4) >> 2))
+                    bcounts[w] += d_brick
                     pend_delta += delta
             budget -= 1
             if budget <= 0:
@@ -298,63 +459,91 @@ def _insert_kernel(
                 if tm0 < tm2:
                     i += s0
                     tm0 += td0
-                    cell += stride0
                     if not 0 <= i < nx:
                         break
+                    if (i & 7) == ((s0 >> 1) & 7):
+                        key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
+                        local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+                    else:
+                        local += s0 << 6
                 else:
                     k += s2
                     tm2 += td2
-                    cell += s2
                     if not 0 <= k < nz:
                         break
+                    if (k & 7) == ((s2 >> 1) & 7):
+                        key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
+                        local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+                    else:
+                        local += s2
             elif tm1 < tm2:
                 j += s1
                 tm1 += td1
-                cell += stride1
                 if not 0 <= j < ny:
                     break
+                if (j & 7) == ((s1 >> 1) & 7):
+                    key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
+                    local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+                else:
+                    local += s1 << 3
             else:
                 k += s2
                 tm2 += td2
-                cell += s2
                 if not 0 <= k < nz:
                     break
+                if (k & 7) == ((s2 >> 1) & 7):
+                    key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
+                    local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+                else:
+                    local += s2
             if i == ei and j == ej and k == ek:
                 break
             if min(tm0, tm1, tm2) > length:
                 break
         if pend_delta != 0:
-            _propagate(pend_i, pend_j, pend_k, pend_delta, counts, offsets, dims)
+            for lev in range(_BRICK_SHIFT, n_lev):
+                counts[offsets[lev] + ((pend_i >> lev) * dims[lev, 1] + (pend_j >> lev))
+                       * dims[lev, 2] + (pend_k >> lev)] += pend_delta  # fmt: skip
+        if stopped:
+            # The ray is walked again from its start when the scan resumes: the cells it has
+            # updated are marked, so none is updated twice.
+            stats[_ST_FREE] += n_free
+            meta[_M_STOP_PASS], meta[_M_STOP_AT] = 2, p
+            return
     stats[_ST_FREE] += n_free
 
 
 @inline_kernel
 def _in_region(
-    x: np.float32, y: np.float32, z: np.float32, inv: float, key_lo: np.ndarray, dims: np.ndarray
-) -> bool:
+    x: np.float32, y: np.float32, z: np.float32, inv: float, key_lo: tuple[int, int, int],
+    n: tuple[int, int, int],
+) -> bool:  # fmt: skip
     """Whether a point's cell lies in the mapped region, decided without an integer key.
 
     ``key_lo <= floor(inv * x) < key_lo + n`` holds exactly when ``key_lo <= inv * x <
     key_lo + n``; comparing the floats keeps far points from overflowing the int64 key.
+
+    Hot-path helpers take scalars and tuples, never arrays: an inlined helper with branches
+    that takes an array costs two atomic reference-count updates per array and call.
     """
     return (
-        key_lo[0] <= inv * x < key_lo[0] + dims[0, 0]
-        and key_lo[1] <= inv * y < key_lo[1] + dims[0, 1]
-        and key_lo[2] <= inv * z < key_lo[2] + dims[0, 2]
+        key_lo[0] <= inv * x < key_lo[0] + n[0]
+        and key_lo[1] <= inv * y < key_lo[1] + n[1]
+        and key_lo[2] <= inv * z < key_lo[2] + n[2]
     )
 
 
 @inline_kernel
 def _segment_entry(
     ox: np.float32, oy: np.float32, oz: np.float32, dx: np.float32, dy: np.float32,
-    dz: np.float32, box: np.ndarray,
+    dz: np.float32, box_lo: tuple[float, float, float], box_hi: tuple[float, float, float],
 ) -> float:  # fmt: skip
     """Where the segment ``o + u d``, ``u`` in [0, 1], enters the box (2.0: it misses it)."""
     u0, u1 = 0.0, 1.0
     for a in range(3):
         o = np.float64((ox, oy, oz)[a])
         d = np.float64((dx, dy, dz)[a])
-        lo, hi = box[a, 0], box[a, 1]
+        lo, hi = box_lo[a], box_hi[a]
         if d == 0.0:
             if o < lo or o >= hi:
                 return 2.0
@@ -396,10 +585,11 @@ def _axis_setup(
 
 @kernel
 def _labels_kernel(
-    points: np.ndarray, inv: float, key_lo: np.ndarray, lo: np.ndarray, l_occ: np.float32,
-    out: np.ndarray,
+    points: np.ndarray, inv: float, key_lo: np.ndarray, dims: np.ndarray, bdims: np.ndarray,
+    table: np.ndarray, leaves: np.ndarray, l_occ: np.float32, out: np.ndarray,
 ) -> None:  # fmt: skip
-    nx, ny, nz = lo.shape
+    nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
+    bny, bnz = bdims[1], bdims[2]
     for p in range(points.shape[0]):
         x, y, z = points[p, 0], points[p, 1], points[p, 2]
         out[p] = -1
@@ -414,104 +604,130 @@ def _labels_kernel(
             i = math.floor(x * inv) - key_lo[0]
             j = math.floor(y * inv) - key_lo[1]
             k = math.floor(z * inv) - key_lo[2]
-            v = lo[i, j, k]
-            if not math.isnan(v):
-                out[p] = 1 if v >= l_occ else 0
-
-
-@inline_kernel
-def _scan_leaves(
-    x0: int, x1: int, y0: int, y1: int, z0: int, z1: int, lo: np.ndarray, l_occ: np.float32
-) -> tuple[int, int]:
-    """(occupied, known) leaves of the inclusive index block, read one by one."""
-    n_occ = 0
-    n_known = 0
-    for i in range(x0, x1 + 1):
-        for j in range(y0, y1 + 1):
-            row = lo[i, j]
-            # Branch-free so the compiler can vectorise the contiguous z run; NaN (unknown)
-            # compares false both ways.
-            for k in range(z0, z1 + 1):
-                v = row[k]
-                n_known += v == v
-                n_occ += v >= l_occ
-    return n_occ, n_known
+            b = table[((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)]
+            if b >= 0:
+                v = leaves[b * _BRICK_CELLS + (((i & 7) << 6) | ((j & 7) << 3) | (k & 7))]
+                if not math.isnan(v):
+                    out[p] = 1 if v >= l_occ else 0
 
 
 @kernel
 def _box_kernel(
-    a0: int, a1: int, a2: int, b0: int, b1: int, b2: int, lo: np.ndarray, l_occ: np.float32,
+    a0: int, a1: int, a2: int, b0: int, b1: int, b2: int, bdims: np.ndarray,
+    table: np.ndarray, leaves: np.ndarray, bcounts: np.ndarray, l_occ: np.float32,
     counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray, stop_early: bool,
 ) -> tuple[int, int, int]:  # fmt: skip
     """(occupied, known, cells) of the leaves within the inclusive index box [a, b].
 
     Only leaves inside the mapped region are counted. Small boxes are read leaf by leaf. For
     larger ones the walk starts at the level whose nodes are as large as the box (at most two
-    per axis overlap it), takes each node that lies wholly inside from its counts, and reads
-    the partial nodes of the lowest levels leaf by leaf, which is cheaper than descending
-    into them. With ``stop_early`` the walk ends at the first occupied or unknown leaf.
+    per axis overlap it), takes each node that lies wholly inside, or is all unknown, all free
+    or all occupied, from its counts, and reads the other partial nodes of the lowest levels
+    leaf by leaf (brick by brick: one table lookup per brick), which is cheaper than
+    descending into them. With ``stop_early`` the walk ends at the first occupied or unknown
+    leaf.
     """
     nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
+    bny, bnz = bdims[1], bdims[2]
     ax, ay, az = max(a0, 0), max(a1, 0), max(a2, 0)
     bx, by, bz = min(b0, nx - 1), min(b1, ny - 1), min(b2, nz - 1)
     if ax > bx or ay > by or az > bz:
         return 0, 0, 0
     n_cells = (bx - ax + 1) * (by - ay + 1) * (bz - az + 1)
-    if n_cells <= _DIRECT_CELLS:
-        n_occ, n_known = _scan_leaves(ax, bx, ay, by, az, bz, lo, l_occ)
-        return n_occ, n_known, n_cells
+    # A small box is one block read leaf by leaf: the first pass of the loop below.
+    direct = n_cells <= _DIRECT_CELLS
     extent = max(bx - ax, by - ay, bz - az) + 1
     top = 0
     while (1 << top) < extent and top < dims.shape[0] - 1:
         top += 1
     stack = np.empty((8 * (top + 2), 4), dtype=np.int64)
     sp = 0
-    for i in range(ax >> top, (bx >> top) + 1):
-        for j in range(ay >> top, (by >> top) + 1):
-            for k in range(az >> top, (bz >> top) + 1):
-                stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = top, i, j, k
-                sp += 1
+    if not direct:
+        for i in range(ax >> top, (bx >> top) + 1):
+            for j in range(ay >> top, (by >> top) + 1):
+                for k in range(az >> top, (bz >> top) + 1):
+                    stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = top, i, j, k
+                    sp += 1
     n_occ = 0
     n_known = 0
     n_seen = 0
-    while sp > 0:
-        sp -= 1
-        lev, i, j, k = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
-        x0, y0, z0 = i << lev, j << lev, k << lev
-        x1 = min((i + 1) << lev, nx) - 1
-        y1 = min((j + 1) << lev, ny) - 1
-        z1 = min((k + 1) << lev, nz) - 1
-        cx0, cy0, cz0 = max(x0, ax), max(y0, ay), max(z0, az)
-        cx1, cy1, cz1 = min(x1, bx), min(y1, by), min(z1, bz)
-        if cx0 > cx1 or cy0 > cy1 or cz0 > cz1:
-            continue
-        size = (cx1 - cx0 + 1) * (cy1 - cy0 + 1) * (cz1 - cz0 + 1)
-        if (
-            lev > 0
-            and cx0 == x0
-            and cx1 == x1
-            and cy0 == y0
-            and cy1 == y1
-            and cz0 == z0
-            and cz1 == z1
-        ):
-            word = counts[offsets[lev] + (i * dims[lev, 1] + j) * dims[lev, 2] + k]
-            n_occ += word >> _OCC_SHIFT
-            n_known += word & _KNOWN_MASK
-        elif lev <= _SCAN_LEVEL:
-            d_occ, d_known = _scan_leaves(cx0, cx1, cy0, cy1, cz0, cz1, lo, l_occ)
-            n_occ += d_occ
-            n_known += d_known
+    while direct or sp > 0:
+        if direct:
+            direct = False
+            cx0, cy0, cz0, cx1, cy1, cz1 = ax, ay, az, bx, by, bz
+            size = n_cells
         else:
-            cl = lev - 1
-            for di in range(2):
-                for dj in range(2):
-                    for dk in range(2):
-                        ci, cj, ck = 2 * i + di, 2 * j + dj, 2 * k + dk
-                        if (ci << cl) < nx and (cj << cl) < ny and (ck << cl) < nz:
-                            stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3] = cl, ci, cj, ck
-                            sp += 1
-            continue
+            sp -= 1
+            lev, i, j, k = stack[sp, 0], stack[sp, 1], stack[sp, 2], stack[sp, 3]
+            x0, y0, z0 = i << lev, j << lev, k << lev
+            x1 = min((i + 1) << lev, nx) - 1
+            y1 = min((j + 1) << lev, ny) - 1
+            z1 = min((k + 1) << lev, nz) - 1
+            cx0, cy0, cz0 = max(x0, ax), max(y0, ay), max(z0, az)
+            cx1, cy1, cz1 = min(x1, bx), min(y1, by), min(z1, bz)
+            if cx0 > cx1 or cy0 > cy1 or cz0 > cz1:
+                continue
+            size = (cx1 - cx0 + 1) * (cy1 - cy0 + 1) * (cz1 - cz0 + 1)
+            # The node's counts: dense from the brick up, in its brick below.
+            node_occ, node_known = 0, 0
+            if lev >= _BRICK_SHIFT:
+                word = counts[offsets[lev] + (i * dims[lev, 1] + j) * dims[lev, 2] + k]
+                node_occ, node_known = word >> _OCC_SHIFT, word & _KNOWN_MASK
+            else:
+                s = _BRICK_SHIFT - lev
+                m = (1 << s) - 1
+                brick = table[((i >> s) * bny + (j >> s)) * bnz + (k >> s)]
+                if brick >= 0:
+                    w = np.int64(
+                        bcounts[brick * _BRICK_WORDS + (0 if lev == 1 else _L2_WORDS)
+                                + (((i & m) << (2 * s)) | ((j & m) << s) | (k & m))]
+                    )  # fmt: skip
+                    node_occ, node_known = w >> _B_OCC_SHIFT, w & _B_KNOWN_MASK
+            node_size = (x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1)
+            if size == node_size:
+                n_occ += node_occ
+                n_known += node_known
+                cx1 = cx0 - 1  # nothing to read
+            elif node_known == 0:
+                cx1 = cx0 - 1  # all unknown
+            elif node_known == node_size and (node_occ == 0 or node_occ == node_size):
+                n_known += size  # all free, or all occupied
+                if node_occ != 0:
+                    n_occ += size
+                cx1 = cx0 - 1
+            elif lev > _SCAN_LEVEL:
+                cl = lev - 1
+                for di in range(2):
+                    for dj in range(2):
+                        for dk in range(2):
+                            ci, cj, ck = 2 * i + di, 2 * j + dj, 2 * k + dk
+                            if (ci << cl) < nx and (cj << cl) < ny and (ck << cl) < nz:
+                                stack[sp, 0], stack[sp, 1] = cl, ci
+                                stack[sp, 2], stack[sp, 3] = cj, ck
+                                sp += 1
+                continue
+        # Read the block [c0, c1] leaf by leaf, brick by brick (a brick never written
+        # holds no known leaf). Branch-free inner loop over a contiguous z run, so the
+        # compiler can vectorise it; NaN (unknown) compares false both ways.
+        if cx0 <= cx1:
+            for bi in range(cx0 >> 3, (cx1 >> 3) + 1):
+                i0, i1 = max(cx0, bi << 3), min(cx1, (bi << 3) + 7)
+                for bj in range(cy0 >> 3, (cy1 >> 3) + 1):
+                    j0, j1 = max(cy0, bj << 3), min(cy1, (bj << 3) + 7)
+                    row = (bi * bny + bj) * bnz
+                    for bk in range(cz0 >> 3, (cz1 >> 3) + 1):
+                        brick = table[row + bk]
+                        if brick < 0:
+                            continue
+                        k0, k1 = max(cz0, bk << 3) & 7, min(cz1, (bk << 3) + 7) & 7
+                        base = brick * _BRICK_CELLS
+                        for ii in range(i0, i1 + 1):
+                            for jj in range(j0, j1 + 1):
+                                first = base + ((ii & 7) << 6) + ((jj & 7) << 3)
+                                for c in range(first + k0, first + k1 + 1):
+                                    v = leaves[c]
+                                    n_known += v == v
+                                    n_occ += v >= l_occ
         n_seen += size
         if stop_early and (n_occ > 0 or n_known < n_seen):
             return n_occ, n_known, n_seen
@@ -520,40 +736,90 @@ def _box_kernel(
 
 @kernel
 def _window_kernel(
-    center: np.ndarray, level: int, lo: np.ndarray, l_occ: np.float32, counts: np.ndarray,
-    offsets: np.ndarray, dims: np.ndarray, out: np.ndarray,
+    center: np.ndarray, level: int, bdims: np.ndarray, table: np.ndarray, leaves: np.ndarray,
+    bcounts: np.ndarray, l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray,
+    dims: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     wx, wy, wz = out.shape
     nx, ny, nz = dims[level, 0], dims[level, 1], dims[level, 2]
+    bny, bnz = bdims[1], bdims[2]
     full = 1 << (3 * level)
+    k_first = center[2] - wz // 2
+    # Nodes below the brick level: their brick is node >> s, their count word's place in it
+    # ((i & m) << 2 s) | ((j & m) << s) | (k & m) after the words of the levels below.
+    s = _BRICK_SHIFT - level
+    m = (1 << s) - 1 if s > 0 else 0
+    words = 0 if level == 1 else _L2_WORDS
     for a in range(wx):
         i = center[0] + a - wx // 2
         for b in range(wy):
             j = center[1] + b - wy // 2
-            for c in range(wz):
-                k = center[2] + c - wz // 2
-                label = -1
-                if 0 <= i < nx and 0 <= j < ny and 0 <= k < nz:
-                    if level == 0:
-                        v = lo[i, j, k]
-                        if not math.isnan(v):
-                            label = 1 if v >= l_occ else 0
+            if not (0 <= i < nx and 0 <= j < ny):
+                for c in range(wz):
+                    out[a, b, c] = -1
+                continue
+            if level == 0:
+                # Leaves a brick's z run at a time: one table lookup per run.
+                row = ((i >> 3) * bny + (j >> 3)) * bnz
+                first = ((i & 7) << 6) | ((j & 7) << 3)
+                c = 0
+                while c < wz:
+                    k = k_first + c
+                    if not 0 <= k < nz:
+                        out[a, b, c] = -1
+                        c += 1
+                        continue
+                    run = min(8 - (k & 7), nz - k, wz - c)
+                    brick = table[row + (k >> 3)]
+                    if brick < 0:
+                        for q in range(run):
+                            out[a, b, c + q] = -1
                     else:
+                        cell = brick * _BRICK_CELLS + first + (k & 7)
+                        for q in range(run):
+                            v = leaves[cell + q]
+                            # -1 unknown (NaN compares false both ways), 1 occupied, 0 free.
+                            out[a, b, c + q] = (v >= l_occ) - (v != v)
+                    c += run
+                continue
+            for c in range(wz):
+                k = k_first + c
+                label = -1
+                if 0 <= k < nz:
+                    if level >= _BRICK_SHIFT:
                         word = counts[offsets[level] + (i * ny + j) * nz + k]
-                        if (word >> _OCC_SHIFT) > 0:
-                            label = 1
-                        elif (word & _KNOWN_MASK) == full:
-                            label = 0
+                        n_occ, n_known = word >> _OCC_SHIFT, word & _KNOWN_MASK
+                    else:
+                        n_occ, n_known = 0, 0
+                        brick = table[((i >> s) * bny + (j >> s)) * bnz + (k >> s)]
+                        if brick >= 0:
+                            w = np.int64(
+                                bcounts[brick * _BRICK_WORDS + words
+                                        + (((i & m) << (2 * s)) | ((j & m) << s) | (k & m))]
+                            )  # fmt: skip
+                            n_occ, n_known = w >> _B_OCC_SHIFT, w & _B_KNOWN_MASK
+                    if n_occ > 0:
+                        label = 1
+                    elif n_known == full:
+                        label = 0
                 out[a, b, c] = label
 
 
 class OctreeMap(OccupancyMap):
-    """The compiled pointerless occupancy octree (backend ``"octree"``, the default).
+    """The compiled, sparse, bricked occupancy octree (backend ``"octree"``, the default).
+
+    Leaves are stored in 8 x 8 x 8 bricks allocated when a scan first writes into them, so the
+    map's memory grows with the volume observed; the coarse levels from the brick up are dense
+    over the arena's grid of bricks (see the module docstring).
 
     Args:
         bounds: The arena, an ``AABB`` or ``(lo, hi)``.
         resolution: Leaf cell size, m.
         model: Occupancy update model (OctoMap's defaults).
+        max_memory_bytes: Cap on the map's storage (``memory_bytes``), bytes: the fixed
+            tables must fit it when the map is made (else ``ValueError``), and the brick pool
+            never grows past it (``MemoryError`` from the scan that would need more).
+        initial_bricks: Bricks the pool holds before it first grows.
 
     >>> m = OctreeMap(((0, 0, 0), (4, 4, 2)), resolution=0.1)
     >>> m.classify_box((1, 1, 0.5), (2, 2, 1.5)).unknown  # a new map knows nothing
@@ -563,6 +829,8 @@ class OctreeMap(OccupancyMap):
     (1, 25)
     >>> m.label_at((3.0, 0.5, 1.0)).name, m.label_at((2.0, 0.5, 1.0)).name
     ('OCCUPIED', 'FREE')
+    >>> m.bricks  # the ray crossed four bricks
+    4
     """
 
     backend = "octree"
@@ -572,26 +840,83 @@ class OctreeMap(OccupancyMap):
         bounds: AABB | Sequence[Sequence[float]],
         resolution: float = 0.1,
         model: SensorModel | None = None,
+        *,
+        max_memory_bytes: int = DEFAULT_MAX_MEMORY,
+        initial_bricks: int = _INITIAL_BRICKS,
     ) -> None:
+        self.max_memory_bytes = _check_cap("max_memory_bytes", max_memory_bytes, 1)
+        initial = _check_cap("initial_bricks", initial_bricks, 1)
         super().__init__(bounds, resolution, model)
-        levels = [np.array(self.shape, dtype=np.int64)]
-        while np.any(levels[-1] > 1):
-            levels.append((levels[-1] + 1) // 2)
-        self._dims = np.array(levels, dtype=np.int64)
-        sizes = [0] + [int(np.prod(d)) for d in levels[1:]]
+        dims = _level_dims(self.shape)
+        self._dims = np.array(dims, dtype=np.int64)
+        self._bdims = np.array(_brick_grid(self.shape), dtype=np.int64)
+        self._n_bricks = int(np.prod(self._bdims))
+        # Dense count words for the levels from the brick up, level by level.
+        sizes = [0] * len(dims)
+        for lev in range(_BRICK_SHIFT, len(dims)):
+            sizes[lev] = dims[lev][0] * dims[lev][1] * dims[lev][2]
         self._offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        self._offsets[0] = 0
-        total = int(sum(sizes))
-        self._log_odds = np.empty(self.shape, dtype=np.float32)
-        # One bit per leaf: updated in the current scan (cleared before each scan).
-        self._seen = np.zeros((self.num_cells + 7) // 8, dtype=np.uint8)
-        self._counts = np.zeros(max(total, 1), dtype=np.int64)
-
+        self._counts = np.zeros(max(sum(sizes), 1), dtype=np.int64)
+        self._table = np.full(self._n_bricks, -1, dtype=np.int32)
+        self._fixed_bytes = int(
+            sum(a.nbytes for a in (self._table, self._counts, self._dims, self._offsets))
+        )
+        # The pool: leaves, the bricks' own counts, scan bits, the scan they belong to and
+        # each brick's table key; sized by ``_alloc_pool``.
+        self._meta = np.zeros(5, dtype=np.int64)
+        self._leaves = np.empty(0, dtype=np.float32)
+        self._bcounts = np.empty(0, dtype=np.int32)
+        self._seen = np.empty(0, dtype=np.uint8)
+        self._stamp = np.empty(0, dtype=np.int64)
+        self._owner = np.empty(0, dtype=np.int64)
+        fits = (self.max_memory_bytes - self._fixed_bytes) // _BYTES_PER_BRICK
+        self._alloc_pool(min(initial, self._n_bricks, max(fits, 1)))
         m = self.model
         self._consts = tuple(
             np.float32(v) for v in (m.log_hit, m.log_miss, m.log_min, m.log_max, m.log_occupancy)
         )
-        self.reset()
+
+    def _check_size(self, shape: tuple[int, int, int]) -> None:
+        problem = size_error(self.bounds, self.resolution, shape, self.max_memory_bytes)
+        if problem is not None:
+            raise ValueError(problem)
+
+    def _alloc_pool(self, capacity: int) -> None:
+        """A pool of ``capacity`` bricks holding the bricks in use (none for a new map)."""
+        used = int(self._meta[_M_USED])
+        leaves = np.empty(capacity * _BRICK_CELLS, dtype=np.float32)
+        bcounts = np.empty(capacity * _BRICK_WORDS, dtype=np.int32)
+        seen = np.empty(capacity * _SEEN_BYTES, dtype=np.uint8)
+        stamp = np.empty(capacity, dtype=np.int64)
+        owner = np.empty(capacity, dtype=np.int64)
+        if used:
+            leaves[: used * _BRICK_CELLS] = self._leaves[: used * _BRICK_CELLS]
+            bcounts[: used * _BRICK_WORDS] = self._bcounts[: used * _BRICK_WORDS]
+            seen[: used * _SEEN_BYTES] = self._seen[: used * _SEEN_BYTES]
+            stamp[:used] = self._stamp[:used]
+            owner[:used] = self._owner[:used]
+        self._leaves, self._bcounts, self._seen = leaves, bcounts, seen
+        self._stamp, self._owner = stamp, owner
+        self._meta[_M_CAP] = capacity
+
+    def _grow_pool(self) -> None:
+        """Make room for more bricks, within ``max_memory_bytes``."""
+        capacity = int(self._meta[_M_CAP])
+        want = min(max(capacity + capacity // 2, capacity + 64), self._n_bricks)
+        fits = (self.max_memory_bytes - self._fixed_bytes) // _BYTES_PER_BRICK
+        new = min(want, fits)
+        if new <= capacity:
+            used = int(self._meta[_M_USED])
+            held = self.memory_bytes() / 2**20
+            raise MemoryError(
+                f"the map's storage would outgrow max_memory_bytes={self.max_memory_bytes} "
+                f"({self.max_memory_bytes / 2**20:.4g} MiB): it holds {used} bricks of 8 x 8 x 8 "
+                f"cells (of the {self._n_bricks} its arena spans), {held:.4g} MiB with its "
+                "fixed tables, and the scan needs more; the scan is applied up to the ray that "
+                "needed it. Raise the cap (OctreeMap(..., max_memory_bytes=...)) or use a "
+                "coarser resolution"
+            )
+        self._alloc_pool(new)
 
     @property
     def levels(self) -> int:
@@ -599,28 +924,60 @@ class OctreeMap(OccupancyMap):
         return int(self._dims.shape[0])
 
     @property
+    def bricks(self) -> int:
+        """Bricks of 8 x 8 x 8 leaves in use: the ones scans have written into."""
+        return int(self._meta[_M_USED])
+
+    @property
     def log_odds(self) -> np.ndarray:
-        """Read-only view of the leaf log-odds, shape ``self.shape``; NaN where unknown."""
-        view = self._log_odds.view()
-        view.setflags(write=False)
-        return view
+        """A read-only dense copy of the leaf log-odds, shape ``self.shape``; NaN where unknown.
+
+        Materialised on each call, for small maps (tests, inspection); ``known_cells`` gives
+        the same without the unknown space.
+        """
+        if self.num_cells > MAX_CELLS:
+            raise ValueError(
+                f"a dense copy of this map's {self.num_cells:.4g} cells would take "
+                f"{self.num_cells * 4 / 2**30:.3g} GiB, more than MAX_CELLS ({MAX_CELLS}) cells; "
+                "read known_cells() instead"
+            )
+        dense = np.full(self.shape, np.nan, dtype=np.float32)
+        idx, values = self.known_cells()
+        dense[idx[:, 0], idx[:, 1], idx[:, 2]] = values
+        dense.setflags(write=False)
+        return dense
 
     def reset(self) -> None:
-        """Forget everything: the map becomes all unknown."""
-        self._log_odds.fill(np.nan)
-        self._counts.fill(0)
+        """Forget everything: the map becomes all unknown; its bricks are kept for reuse."""
+        used = int(self._meta[_M_USED])
+        self._table[self._owner[:used]] = -1
+        if self.levels > _BRICK_SHIFT:
+            self._counts[self._offsets[_BRICK_SHIFT] + self._owner[:used]] = 0
+            if self.levels > _BRICK_SHIFT + 1:
+                self._counts[self._offsets[_BRICK_SHIFT + 1] :] = 0
+        self._meta[_M_USED] = 0
         self.scans = 0
 
     def _insert(self, cloud: PointCloud) -> InsertStats:
         stats = np.zeros(5, dtype=np.int64)
-        self._seen.fill(0)
+        ends = np.empty((len(cloud), 3), dtype=np.float32)
         l_hit, l_miss, l_min, l_max, l_occ = self._consts
-        _insert_kernel(
-            cloud.origin, cloud.points, cloud.hit, cloud.max_range, self.resolution,
-            self.key_lo, self._log_odds, self._seen,
-            l_hit, l_miss, l_min, l_max, l_occ, self._counts, self._offsets,
-            self._dims, stats,
-        )  # fmt: skip
+        meta = self._meta
+        meta[_M_SCAN] += 1
+        start_pass, start_at = 1, 0
+        while True:
+            _insert_kernel(
+                cloud.origin, cloud.points, cloud.hit, cloud.max_range, self.resolution,
+                self.key_lo, ends, self._table, self._owner, self._stamp, self._leaves,
+                self._bcounts, self._seen, meta, l_hit, l_miss, l_min, l_max, l_occ,
+                self._counts, self._offsets, self._dims, self._bdims, stats,
+                start_pass, start_at,
+            )  # fmt: skip
+            if meta[_M_STOP_PASS] == 0:
+                break
+            # Out of bricks: grow the pool and resume the same scan where it stopped.
+            start_pass, start_at = int(meta[_M_STOP_PASS]), int(meta[_M_STOP_AT])
+            self._grow_pool()
         return InsertStats(
             rays=len(cloud),
             hits=int(stats[_ST_HITS]),
@@ -635,8 +992,9 @@ class OctreeMap(OccupancyMap):
         pts = as_points(points)
         out = np.empty(pts.shape[0], dtype=np.int8)
         _labels_kernel(
-            pts, 1.0 / self.resolution, self.key_lo, self._log_odds, self._consts[4], out
-        )
+            pts, 1.0 / self.resolution, self.key_lo, self._dims, self._bdims, self._table,
+            self._leaves, self._consts[4], out,
+        )  # fmt: skip
         return out
 
     def log_odds_at(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
@@ -645,15 +1003,22 @@ class OctreeMap(OccupancyMap):
         inside = np.all((idx >= 0) & (idx < np.asarray(self.shape)), axis=1)
         out = np.full(idx.shape[0], np.nan, dtype=np.float32)
         i = idx[inside]
-        out[inside] = self._log_odds[i[:, 0], i[:, 1], i[:, 2]]
+        bny, bnz = int(self._bdims[1]), int(self._bdims[2])
+        b = self._table[((i[:, 0] >> 3) * bny + (i[:, 1] >> 3)) * bnz + (i[:, 2] >> 3)]
+        local = ((i[:, 0] & 7) << 6) | ((i[:, 1] & 7) << 3) | (i[:, 2] & 7)
+        cell = b.astype(np.int64) * _BRICK_CELLS + local
+        written = b >= 0
+        values = np.full(len(i), np.nan, dtype=np.float32)
+        values[written] = self._leaves[cell[written]]
+        out[inside] = values
         return out
 
     def _box(self, lo: Point, hi: Point, stop_early: bool) -> BoxCounts:
         a, b = self._box_index_range(lo, hi)
         total = (b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1)
         n_occ, n_known, _ = _box_kernel(
-            a[0], a[1], a[2], b[0], b[1], b[2], self._log_odds, self._consts[4], self._counts,
-            self._offsets, self._dims, stop_early,
+            a[0], a[1], a[2], b[0], b[1], b[2], self._bdims, self._table, self._leaves,
+            self._bcounts, self._consts[4], self._counts, self._offsets, self._dims, stop_early,
         )  # fmt: skip
         # After an early stop the counts are partial, but they still say "not clear".
         return BoxCounts(
@@ -688,20 +1053,30 @@ class OctreeMap(OccupancyMap):
         )
         out = np.empty(s, dtype=np.int8)
         _window_kernel(
-            leaf >> lev, lev, self._log_odds, self._consts[4], self._counts,
-            self._offsets, self._dims, out,
+            leaf >> lev, lev, self._bdims, self._table, self._leaves, self._bcounts,
+            self._consts[4], self._counts, self._offsets, self._dims, out,
         )  # fmt: skip
         return out
 
     def known_cells(self) -> tuple[np.ndarray, np.ndarray]:
-        """Indices (K, 3) and float32 log-odds (K,) of every known leaf cell."""
-        idx = np.argwhere(~np.isnan(self._log_odds))
-        return idx, self._log_odds[idx[:, 0], idx[:, 1], idx[:, 2]]
+        """Indices (K, 3) and float32 log-odds (K,) of every known leaf cell, in index order."""
+        used = int(self._meta[_M_USED])
+        block = self._leaves[: used * _BRICK_CELLS].reshape(used, _BRICK_CELLS)
+        brick, local = np.nonzero(~np.isnan(block))
+        values = block[brick, local]
+        key = self._owner[:used][brick]
+        bny, bnz = int(self._bdims[1]), int(self._bdims[2])
+        idx = np.empty((len(key), 3), dtype=np.int64)
+        idx[:, 0] = (key // (bny * bnz)) * 8 + (local >> 6)
+        idx[:, 1] = ((key // bnz) % bny) * 8 + ((local >> 3) & 7)
+        idx[:, 2] = (key % bnz) * 8 + (local & 7)
+        ny, nz = self.shape[1], self.shape[2]
+        order = np.argsort((idx[:, 0] * ny + idx[:, 1]) * nz + idx[:, 2], kind="stable")
+        return idx[order], values[order]
 
     def memory_bytes(self) -> int:
-        """Memory the map's storage takes, bytes."""
-        arrays = (self._log_odds, self._seen, self._counts, self._dims, self._offsets)
-        return int(sum(a.nbytes for a in arrays))
+        """Memory the map's storage takes, bytes: its fixed tables and its pool of bricks."""
+        return self._fixed_bytes + int(self._meta[_M_CAP]) * _BYTES_PER_BRICK
 
     def to_octomap(self) -> Any:
         """The map as a real ``octomap.OcTree`` with the same leaves and log-odds."""
