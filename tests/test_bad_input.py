@@ -31,12 +31,18 @@ ROWS = [
         "s = m.insert_points((5.05, 5.05, 2.05), [(1e39, 5.05, 2.05)])\n"
         "assert s.dropped_nonfinite == 1 and s.free_updates == 0, s\n",
         error=None, isolated=True),
-    Bad("map-390M-cells",
-        "make_map(((0, 0, 0), (390, 100, 10)), 0.1)",
-        r"3\.9e\+08 cells .* GiB\), more than the 64000000 allowed", isolated=True),
+    Bad("map-390M-cells-takes-memory-for-what-was-seen",
+        "m = make_map(((0, 0, 0), (390, 100, 10)), 0.1)\n"
+        "assert m.num_cells == 3900 * 1000 * 100 and m.memory_bytes() < 20e6, m.memory_bytes()\n",
+        error=None, isolated=True),
+    Bad("map-390M-cells-octomap",
+        "make_map(((0, 0, 0), (390, 100, 10)), 0.1, backend='octomap')",
+        r"spans 3\.9e\+08 cells, more than the 64000000 \(MAX_CELLS\) the octomap backend "
+        r"maps; use a coarser resolution", isolated=True),
     Bad("map-of-an-absurd-arena",
         "make_map(((-1e300, 0, 0), (1e300, 1, 1)), 0.1)",
-        r"more than the 64000000 allowed; use a coarser resolution", isolated=True),
+        r"spans 2e\+301 x 10 x 10 cells, .* more than max_memory_bytes=2147483648 \(2048 MiB\) "
+        r"allows with one brick; use a coarser resolution", isolated=True),
 ]  # fmt: skip
 
 

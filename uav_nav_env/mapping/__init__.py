@@ -7,7 +7,7 @@ default is tested against.
 """
 
 from uav_nav_env.mapping.base import BoxCounts, InsertStats, OccupancyMap
-from uav_nav_env.mapping.factory import BACKENDS, make_map
+from uav_nav_env.mapping.factory import BACKENDS, make_map, map_size_error
 from uav_nav_env.mapping.model import Label, SensorModel, logodds, probability
 from uav_nav_env.mapping.octree import OctreeMap
 
@@ -21,5 +21,6 @@ __all__ = [
     "SensorModel",
     "logodds",
     "make_map",
+    "map_size_error",
     "probability",
 ]

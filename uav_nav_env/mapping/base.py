@@ -104,7 +104,19 @@ def region_keys(
 
 def cell_count(shape: Sequence[int]) -> float:
     """Cells of a block of this shape, as a float (formattable however absurd the shape)."""
-    return math.prod(float(min(n, 10**100)) for n in shape)
+    return math.prod(float(min(n, 10**307)) for n in shape)
+
+
+def cells_error(bounds: AABB, resolution: float, shape: Sequence[int], backend: str) -> str | None:
+    """Why a backend limited to ``MAX_CELLS`` cannot map this region, or ``None``."""
+    cells = cell_count(shape)
+    if cells <= MAX_CELLS:
+        return None
+    return (
+        f"arena {tuple(bounds.size)} m at {resolution} m spans {cells:.4g} cells, more than "
+        f"the {MAX_CELLS} (MAX_CELLS) the {backend} backend maps; use a coarser resolution, a "
+        "smaller arena or the octree backend"
+    )
 
 
 def check_resolution(resolution: float) -> float:
@@ -230,13 +242,9 @@ class OccupancyMap(abc.ABC):
 
     def _check_size(self, shape: tuple[int, int, int]) -> None:
         """Refuse a region the backend cannot hold (here: more than ``MAX_CELLS`` cells)."""
-        cells = cell_count(shape)
-        if cells > MAX_CELLS:
-            raise ValueError(
-                f"arena {tuple(self.bounds.size)} m at {self.resolution} m spans {cells:.4g} "
-                f"cells, more than the {MAX_CELLS} (MAX_CELLS) the {self.backend} backend maps; "
-                "use a coarser resolution, a smaller arena or the octree backend"
-            )
+        problem = cells_error(self.bounds, self.resolution, shape, self.backend)
+        if problem is not None:
+            raise ValueError(problem)
 
     # -- geometry of the key grid ------------------------------------------------------------
 

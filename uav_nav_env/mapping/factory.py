@@ -5,11 +5,17 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 from uav_nav_env.geometry.aabb import AABB
-from uav_nav_env.mapping.base import OccupancyMap
+from uav_nav_env.mapping.base import (
+    OccupancyMap,
+    cells_error,
+    check_bounds,
+    check_resolution,
+    region_keys,
+)
 from uav_nav_env.mapping.model import SensorModel
-from uav_nav_env.mapping.octree import OctreeMap
+from uav_nav_env.mapping.octree import DEFAULT_MAX_MEMORY, OctreeMap, size_error
 
-__all__ = ["BACKENDS", "make_map"]
+__all__ = ["BACKENDS", "make_map", "map_size_error"]
 
 
 def _octomap_map(
@@ -57,3 +63,27 @@ def make_map(
             f"unknown map backend {backend!r}; choose from {sorted(BACKENDS)}"
         ) from None
     return build(bounds, resolution, model)
+
+
+def map_size_error(
+    bounds: AABB | Sequence[Sequence[float]], resolution: float, backend: str = "octree"
+) -> str | None:
+    """Why ``make_map`` would refuse a map this large, or ``None``; allocates nothing.
+
+    The ``octree`` backend holds any arena whose fixed tables (about 13 bytes per 8 x 8 x 8
+    cells) fit its default memory cap, ``DEFAULT_MAX_MEMORY``; the ``octomap`` backend at most
+    ``MAX_CELLS`` cells.
+
+    >>> map_size_error(((0, 0, 0), (200, 200, 30)), 0.1) is None
+    True
+    >>> map_size_error(((0, 0, 0), (200, 200, 30)), 0.1, "octomap")[:40]
+    'arena (200.0, 200.0, 30.0) m at 0.1 m sp'
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown map backend {backend!r}; choose from {sorted(BACKENDS)}")
+    box = check_bounds(bounds)
+    res = check_resolution(resolution)
+    _, shape = region_keys(box, res)
+    if backend == "octree":
+        return size_error(box, res, shape, DEFAULT_MAX_MEMORY)
+    return cells_error(box, res, shape, backend)

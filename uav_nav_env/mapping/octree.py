@@ -118,13 +118,13 @@ def _brick_grid(shape: Sequence[int]) -> tuple[int, int, int]:
     )
 
 
-def fixed_bytes(shape: Sequence[int]) -> int:
+def fixed_bytes(shape: Sequence[int]) -> float:
     """Bytes of an ``OctreeMap``'s fixed tables over a region of this shape (in cells).
 
     The brick table and the dense levels from the brick up, however few bricks it holds.
     """
-    if cell_count(shape) > 2.0**80:  # far beyond any cap; do not count it level by level
-        return 2**80
+    if cell_count(shape) > 2.0**80:  # far beyond any cap: estimated, not counted level by level
+        return cell_count(_brick_grid(shape)) * (4 + 8 * 8 / 7)
     dims = _level_dims(shape)
     dense = sum(d[0] * d[1] * d[2] for d in dims[_BRICK_SHIFT:])
     b = _brick_grid(shape)
@@ -140,11 +140,12 @@ def size_error(
     if need <= max_memory_bytes:
         return None
     cells = " x ".join(str(n) if n < 10**9 else f"{cell_count((n,)):.3g}" for n in shape)
+    fixed_mib = fixed / 2**20
     bricks = cell_count(_brick_grid(shape))
     return (
         f"arena {tuple(bounds.size)} m at {resolution} m spans {cells} cells, "
         f"{bricks:.4g} bricks of 8 x 8 x 8; the map's fixed tables (brick table and coarse "
-        f"levels) take {cell_count((fixed,)) / 2**20:.4g} MiB, more than max_memory_bytes="
+        f"levels) take {fixed_mib:.4g} MiB, more than max_memory_bytes="
         f"{max_memory_bytes} ({max_memory_bytes / 2**20:.4g} MiB) allows with one brick; use a "
         "coarser resolution or a smaller arena, or raise max_memory_bytes"
     )
