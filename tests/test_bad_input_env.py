@@ -162,9 +162,17 @@ PLACES = [
         "gym.make(R, start=(-600, 0, 0), target=(600, 0, 2), zones=[], map_resolution=5.0)",
         r"layout's arena spans \(1220\.0, 20\.0, 8\.5\) m, more than the 1000 m "
         r"\(POSITION_BOUND\)"),
-    row("arena-of-1.5-GiB-refused-at-make", "gym.make(R, target=(450, 450, 2), zones=[])",
-        r"layout's arena \(470\.0, 470\.0, 8\.5\) m at map_resolution 0\.2 m spans 3\.13e\+08 "
-        r"map cells \(1\.54 GiB\), more than the 64000000 a map may have \(MAX_CELLS\)"),
+    row("arena-of-3e8-cells-fits-the-sparse-map", "gym.make(R, target=(450, 450, 2), zones=[])",
+        error=None),
+    row("arena-beyond-the-map-memory-cap-refused-at-make",
+        "gym.make(R, target=(450, 450, 2), zones=[], map_resolution=0.01, map_window_cell=0.16)",
+        r"layout's arena \(470\.0, 470\.0, 8\.5\) m at 0\.01 m spans 47008 x 47008 x 864 cells, "
+        r"3\.729e\+09 bricks of 8 x 8 x 8; the map's fixed tables .* more than "
+        r"max_memory_bytes=2147483648 \(2048 MiB\)"),
+    row("arena-beyond-the-octomap-cell-limit-refused-at-make",
+        "gym.make(R, target=(450, 450, 2), zones=[], map_backend='octomap')",
+        r"layout's arena \(470\.0, 470\.0, 8\.5\) m at 0\.2 m spans 3\.13e\+08 cells, more "
+        r"than the 64000000 \(MAX_CELLS\) the octomap backend maps"),
     row("a-large-arena-that-fits-works-and-is-counted-as-the-map-counts",
         "from uav_nav_env.envs.base import map_cells\n"
         "env = gym.make(R, target=(200, -7.3, 2.9), zones=[(50, 60, -13.7, 5)])\n"
@@ -172,9 +180,9 @@ PLACES = [
         "cells, arena = env.unwrapped.map.num_cells, env.unwrapped.arena\n"
         "env.close()\n"
         "assert cells == map_cells(arena, 0.2) > 2_000_000, cells\n", error=None),
-    row("no-random-layout-fits-the-map", "gym.make(R, map_resolution=0.04)",
-        r"random layouts span at least \(35\.0, 20\.0, 7\.5\) m, .* map_resolution 0\.04 m, "
-        r"more than the 64000000"),
+    row("no-random-layout-fits-the-map", "gym.make(R, map_resolution=0.04, map_backend='octomap')",
+        r"random layouts span at least \(35\.0, 20\.0, 7\.5\) m, which no map holds at "
+        r"map_resolution 0\.04 m with map_backend 'octomap': .* more than the 64000000"),
 ]  # fmt: skip
 
 # -- numbers -------------------------------------------------------------------------------------
@@ -400,9 +408,9 @@ RESET = [
         rf"replayed scenario target \(8\.2, 0\.0, 2\.0\) is 0\.2 m from zones\[0\].*{AIRFRAME}"),
     row("replay-start-is-the-target", "replay({'target': [0, 0, 0.05]})",
         r"replayed scenario target .* within goal_radius \(0\.3 m\)"),
-    row("replay-arena-too-large", "replay({'target': [450, 450, 2]})",
-        r"replayed scenario's arena \(470\.0, 473\.0, 8\.5\) m at map_resolution 0\.2 m spans "
-        r".* more than the 64000000 a map may have \(MAX_CELLS\)"),
+    row("replay-arena-too-large", "replay({'target': [450, 450, 2]}, map_backend='octomap')",
+        r"replayed scenario's arena \(470\.0, 473\.0, 8\.5\) m at 0\.2 m spans .* more than "
+        r"the 64000000 \(MAX_CELLS\) the octomap backend maps"),
     row("step-after-a-refused-reset",
         "env = gym.make(R)\nenv.reset(seed=0)\n"
         "try:\n    env.reset(options={'scenario': {**SCENARIO, 'zones': 5}})\n"

@@ -120,10 +120,11 @@ STATIC_ROWS = [
                map_resolution="0.4"),
         r"arena .* is too large to prove a path through it: .* more than the 8000000",
         isolated=True),
-    Bad("s-arena-too-fine-for-the-map",
-        static(obstacles="[]", target="(300, 0, 2)", map_resolution="0.05"),
-        r"layout's arena .* at map_resolution 0.05 m spans .* map cells .* more than the "
-        r"64000000 a map may have \(MAX_CELLS\); use a coarser map_resolution",
+    Bad("s-arena-too-fine-for-the-octomap-backend",
+        static(obstacles="[]", target="(300, 0, 2)", map_resolution="0.05",
+               map_backend="'octomap'"),
+        r"layout's arena .* at 0.05 m spans .* cells, more than the 64000000 \(MAX_CELLS\) the "
+        r"octomap backend maps; use a coarser resolution",
         isolated=True),
     # -- start, target and case --
     Bad("s-target-int", static(obstacles=WALL, target="5"),

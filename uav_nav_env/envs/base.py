@@ -35,10 +35,8 @@ from uav_nav_env.flight import Multirotor
 from uav_nav_env.geometry import AABB, wrap_angle
 from uav_nav_env.geometry.planar import Rect
 from uav_nav_env.geometry.rotations import tilt_angle
-from uav_nav_env.mapping import OccupancyMap, make_map
+from uav_nav_env.mapping import OccupancyMap, make_map, map_size_error
 from uav_nav_env.mapping.base import (
-    BYTES_PER_CELL,
-    MAX_CELLS,
     MAX_RESOLUTION,
     MIN_RESOLUTION,
     WINDOW_LEVELS,
@@ -524,7 +522,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         Raises:
             ValueError: A coordinate or the arena lies beyond the observation bound
                 (``POSITION_BOUND``), the arena spans more than the map may hold
-                (``MAX_CELLS`` at ``map_resolution``), or the start is within ``goal_radius``
+                (``map_size_error`` at ``map_resolution``), or the start is within ``goal_radius``
                 of the target (the episode would succeed at once).
         """
         bound = POSITION_BOUND
@@ -554,14 +552,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f"within goal_radius ({self.goal_radius:g} m): the episode would succeed "
                 "before the first step; move the target or lower goal_radius"
             )
-        cells = map_cells(arena, self.map_resolution)
-        if cells > MAX_CELLS:
-            raise ValueError(
-                f"{what}'s arena {arena.size} m at map_resolution {self.map_resolution:g} m "
-                f"spans {cells:.4g} map cells ({cells * BYTES_PER_CELL / 2**30:.3g} GiB), more "
-                f"than the {MAX_CELLS} a map may have (MAX_CELLS); use a coarser "
-                "map_resolution or a smaller layout"
-            )
+        problem = map_size_error(arena, self.map_resolution, self.map_backend)
+        if problem is not None:
+            raise ValueError(f"{what}'s {problem} (map_resolution, map_backend)")
 
     # -- hooks for scenarios -------------------------------------------------------------------
 

@@ -9,10 +9,10 @@ from typing import Any
 import numpy as np
 
 from uav_nav_env._validate import scalar
-from uav_nav_env.envs.base import POSITION_BOUND, UavNavEnv, map_cells, named_or_custom
+from uav_nav_env.envs.base import POSITION_BOUND, UavNavEnv, named_or_custom
 from uav_nav_env.geometry import AABB
 from uav_nav_env.geometry.planar import Rect
-from uav_nav_env.mapping.base import MAX_CELLS
+from uav_nav_env.mapping import map_size_error
 from uav_nav_env.scenarios.restricted_area import (
     SAFETY_MARGIN,
     TABLE_I,
@@ -247,13 +247,12 @@ class UavRestrictedAreaEnv(UavNavEnv):
     def _check_random_layouts_fit(self) -> None:
         """Refuse a map resolution at which no random layout fits the map."""
         arena = smallest_random_arena()
-        cells = map_cells(arena, self.map_resolution)
-        if cells > MAX_CELLS:
+        problem = map_size_error(arena, self.map_resolution, self.map_backend)
+        if problem is not None:
             raise ValueError(
-                f"random layouts span at least {arena.size} m, {cells:.3g} map cells at "
-                f"map_resolution {self.map_resolution:g} m, more than the {MAX_CELLS} a map may "
-                "have (MAX_CELLS); use a coarser map_resolution (0.11 m or more fits every "
-                "random layout)"
+                f"random layouts span at least {arena.size} m, which no map holds at "
+                f"map_resolution {self.map_resolution:g} m with map_backend "
+                f"{self.map_backend!r}: {problem}"
             )
 
     def _build_scene(

@@ -25,8 +25,6 @@ MAX_CELLS = 64_000_000
 """Largest number of leaf cells a window may hold, and an ``octomap``-backend map may span
 (that backend reads cells one by one). The default backend is bounded by memory instead
 (``OctreeMap``'s ``max_memory_bytes``)."""
-BYTES_PER_CELL = 4 + 8 / 7 + 1 / 8
-"""Storage per leaf cell of a dense map (float32 log-odds, coarse counts, a scan bit), bytes."""
 _FAR_KEY = 2**52
 """Cell keys are clamped to +-this before the int64 cast (far outside any region)."""
 
