@@ -1,0 +1,179 @@
+"""Static solids that cost nothing per step when far, and queries by neighbourhood.
+
+Static solids are sleeping rigid bodies in maximal coordinates; before, each was a fixed-base
+multibody (``SimWorld._maximal_static = False`` still builds them so). The tests fly into
+them both ways and compare, and hold the grid-backed queries to the all-bodies scans.
+"""
+
+import math
+
+import numpy as np
+import pybullet as pb
+import pytest
+
+from uav_nav_env.flight import Multirotor
+from uav_nav_env.sim import SimConfig, SimWorld
+from uav_nav_env.state import Setpoint
+from uav_nav_env.vehicle import FIREFLY
+
+OBSTACLES = {
+    "box": lambda w: w.add_box((3.0, 0.0, 2.0), (0.3, 0.4, 2.0)),
+    "cylinder": lambda w: w.add_cylinder((3.0, 0.0, 2.0), 0.35, 4.0),
+    "sphere": lambda w: w.add_sphere((3.0, 0.0, 2.0), 0.45),
+}
+
+
+def _fly_into(kind: str, offset: float, maximal: bool, steps: int = 900) -> list[tuple]:
+    """Per physics step until the first contact with the obstacle: pose and touching ids."""
+    with SimWorld() as world:
+        world._maximal_static = maximal
+        world.add_box((-20.0, -20.0, 1.0), (0.5, 0.5, 1.0))  # a far body, never touched
+        obstacle = OBSTACLES[kind](world)
+        world.add_cylinder((30.0, 5.0, 1.0), 0.3, 2.0)
+        uav = Multirotor(world, "firefly", (0.0, offset, 2.0))
+        uav.reset((0.0, offset, 2.0), rotor_speed=None)
+        setpoint = Setpoint.track_velocity((1.5, 0.0, 0.0))
+        trace = []
+        for _ in range(steps):
+            uav.act(setpoint)
+            world.step()
+            touching = sorted(world.touching_ids(uav.body))
+            contacts = sorted((c.other, round(c.distance, 9)) for c in world.contacts(uav.body))
+            trace.append((world.pose(uav.body), touching, contacts))
+            if obstacle in touching:
+                break
+        return trace
+
+
+@pytest.mark.parametrize("kind", sorted(OBSTACLES))
+@pytest.mark.parametrize("offset", [0.0, 0.55, 0.71])
+def test_a_uav_flown_into_an_obstacle_touches_it_at_the_same_step_as_before(kind, offset):
+    """Head on, off centre and grazing the edge: the same flight and the same contacts."""
+    new = _fly_into(kind, offset, maximal=True)
+    old = _fly_into(kind, offset, maximal=False)
+    assert len(new) == len(old)
+    assert new == old
+    if offset < 0.7:
+        assert new[-1][1], f"the UAV never reached the {kind}"
+
+
+def test_a_static_solid_moved_with_set_pose_collides_where_it_now_stands():
+    for maximal in (True, False):
+        with SimWorld(SimConfig(gravity=0.0)) as world:
+            world._maximal_static = maximal
+            box = world.add_box((10.0, 0.0, 2.0), (0.25, 0.25, 0.25))
+            uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 2.0))
+            world.step()
+            assert world.touching(uav) == set()
+            world.set_pose(box, (0.5, 0.0, 2.0))  # now overlapping the UAV's footprint
+            world.step()
+            assert world.touching(uav) == {box}
+            assert world.clearance(uav) == 0.0
+            world.set_pose(box, (0.0, 6.0, 2.0))
+            world.step()
+            assert world.touching(uav) == set()
+            assert world.clearance(uav) == pytest.approx(6.0 - 0.25 - FIREFLY.radius, abs=1e-3)
+
+
+def _clearance_by_scan(world, body, max_distance=10.0, ignore=()):
+    """``SimWorld.clearance`` as it was: every other body asked."""
+    skip = {body, world.ground_id, *ignore}
+    best = math.inf
+    for other in world.bodies:
+        if other in skip:
+            continue
+        for p in pb.getClosestPoints(body, other, max_distance, physicsClientId=world._cid):
+            best = min(best, max(float(p[8]), 0.0))
+    return best
+
+
+def _random_world(rng, world, n):
+    """Solids of every kind and size, a long wall and a floor slab among them."""
+    for _ in range(n):
+        center = (*rng.uniform(-30.0, 30.0, 2), rng.uniform(0.2, 4.0))
+        kind = rng.integers(3)
+        if kind == 0:
+            world.add_box(center, rng.uniform(0.05, 1.5, 3))
+        elif kind == 1:
+            world.add_cylinder(center, rng.uniform(0.05, 1.0), rng.uniform(0.1, 4.0))
+        else:
+            world.add_sphere(center, rng.uniform(0.05, 1.0))
+    world.add_box((0.0, 10.0, 1.0), (40.0, 0.1, 1.0))  # spans more cells than one is filed in
+    world.add_box((5.0, -5.0, 6.0), (30.0, 30.0, 0.05))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_clearance_by_neighbourhood_is_the_all_bodies_scan(seed):
+    rng = np.random.default_rng(seed)
+    with SimWorld() as world:
+        _random_world(rng, world, int(rng.integers(5, 200)))
+        uavs = [world.add_multirotor(FIREFLY, (*rng.uniform(-30, 30, 2), 2.0)) for _ in range(3)]
+        for _ in range(4):
+            world.step()
+        for _ in range(30):
+            body = uavs[int(rng.integers(len(uavs)))]
+            world.set_pose(body, (*rng.uniform(-35.0, 35.0, 2), rng.uniform(0.5, 7.0)))
+            for max_distance in (0.5, 2.0, 10.0, 100.0, math.inf):
+                ignore = () if rng.random() < 0.5 else tuple(uavs)
+                assert world.clearance(body, max_distance, ignore) == _clearance_by_scan(
+                    world, body, max_distance, ignore
+                )
+
+
+@pytest.mark.parametrize("gap", [-0.02, -1e-3, -1e-4, 1e-4, 1e-3, 0.02])
+@pytest.mark.parametrize("max_distance", [1.0, 3.0, 10.0])
+def test_clearance_by_neighbourhood_at_the_edge_of_max_distance(gap, max_distance):
+    """Solids just inside and just outside ``max_distance``, alone or behind nearer ones."""
+    with SimWorld(SimConfig(gravity=0.0)) as world:
+        uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 2.0))
+        r = FIREFLY.radius
+        d = max_distance + gap
+        world.add_box((r + d + 0.2, 0.0, 2.0), (0.2, 0.2, 0.2))  # face at d along +x
+        world.add_sphere((0.0, -(r + d + 0.3), 2.0), 0.3)
+        world.add_cylinder((-(r + d + 0.1) / math.sqrt(2),) * 2 + (2.0,), 0.1, 1.0)
+        world.step()
+        expected = _clearance_by_scan(world, uav, max_distance)
+        assert world.clearance(uav, max_distance) == expected
+        if gap < 0:
+            assert expected == pytest.approx(d, abs=2e-3)
+        world.add_box((r + 0.5 * max_distance, 1.5, 2.0), (0.1, 0.1, 0.1))
+        assert world.clearance(uav, max_distance) == _clearance_by_scan(world, uav, max_distance)
+
+
+def _beyond_by_scan(world, point, distance):
+    far = []
+    for body in world._rgba:
+        lo, hi = pb.getAABB(body, physicsClientId=world._cid)
+        gap = [max(lo[a] - point[a], 0.0, point[a] - hi[a]) for a in range(3)]
+        if math.sqrt(gap[0] ** 2 + gap[1] ** 2 + gap[2] ** 2) > distance:
+            far.append(body)
+    return sorted(far)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_bodies_beyond_is_the_all_bodies_scan(seed):
+    rng = np.random.default_rng(100 + seed)
+    with SimWorld() as world:
+        _random_world(rng, world, 150)
+        world.add_multirotor(FIREFLY, (1.0, 2.0, 3.0))
+        for _ in range(20):
+            point = (*rng.uniform(-35.0, 35.0, 2), rng.uniform(0.0, 6.0))
+            for distance in (0.0, 1.0, 5.0, 12.0, 80.0):
+                assert world.bodies_beyond(point, distance) == _beyond_by_scan(
+                    world, point, distance
+                )
+
+
+def test_queries_follow_bodies_added_after_a_query():
+    with SimWorld(SimConfig(gravity=0.0)) as world:
+        uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 2.0))
+        world.add_box((5.0, 0.0, 2.0), (0.2, 0.2, 0.2))
+        assert world.clearance(uav) == pytest.approx(4.8 - FIREFLY.radius, abs=1e-3)
+        near = world.add_sphere((0.0, 2.0, 2.0), 0.5)
+        assert world.clearance(uav) == pytest.approx(1.5 - FIREFLY.radius, abs=1e-3)
+        assert near not in world.bodies_beyond((0.0, 0.0, 2.0), 2.0)
+        assert world.clearance(uav, ignore=(near,)) == pytest.approx(4.8 - FIREFLY.radius, abs=1e-3)
+        world.reset()
+        uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 2.0))
+        assert world.clearance(uav) == math.inf
+        assert world.bodies_beyond((0.0, 0.0, 2.0), 1.0) == []
