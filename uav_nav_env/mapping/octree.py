@@ -385,119 +385,145 @@ def _insert_kernel(
         if not live:
             continue
         # Inside the arena every step moves one axis, so only that axis can leave it; the arena
-        # is convex, so a ray that left it never comes back. The brick is looked up again
-        # only when the walk enters another.
-        brick_key, b, cell0, seen0, words0 = -1, -1, 0, 0, 0
+        # is convex, so a ray that left it never comes back. The walk goes brick by brick: the
+        # outer loop finds (or allocates) the brick, the inner one walks the ray's cells in
+        # it. A countdown per axis says how many steps along it stay in the brick and the
+        # region, so the inner loop tests neither; the cell's place in the brick moves by a
+        # fixed stride per step.
         stopped = False
+        # The end cell can be reached only after as many steps as it lies cells away (each
+        # step moves one cell along the ray's signs), so it is looked for only then.
+        end_budget = -1
+        if ei != _NO_CELL:
+            end_budget = budget - (abs(ei - i) + abs(ej - j) + abs(ek - k))
         # Label changes go into the brick's own counts as they happen, and are summed per
         # brick before they go up the dense levels: consecutive cells mostly share a brick.
         pend_i, pend_j, pend_k, pend_delta = 0, 0, 0, 0
-        # The cell's place in its brick follows the walk step by step (a step moves it by a
-        # fixed stride); both are computed afresh when the walk crosses into another brick
-        # (the index along the axis turns from 7 to 0, or from 0 to 7).
-        key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
-        local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+        far = nx + ny + nz + 8  # a countdown that never runs out (an axis the ray keeps)
         while True:
-            if key != brick_key:
-                if pend_delta != 0:
-                    for lev in range(_BRICK_SHIFT, n_lev):
-                        counts[offsets[lev] + ((pend_i >> lev) * dims[lev, 1] + (pend_j >> lev))
-                               * dims[lev, 2] + (pend_k >> lev)] += pend_delta  # fmt: skip
-                    pend_delta = 0
-                b = np.int64(table[key])
-                if b < 0:
-                    b = meta[_M_USED]
-                    if b >= meta[_M_CAP]:
-                        stopped = True
-                        break
-                    meta[_M_USED] = b + 1
-                    table[key] = b
-                    owner[b] = key
-                    stamp[b] = scan
-                    for c in range(b * _BRICK_CELLS, (b + 1) * _BRICK_CELLS):
-                        leaves[c] = np.nan
-                    for c in range(b * _BRICK_WORDS, (b + 1) * _BRICK_WORDS):
-                        bcounts[c] = 0
-                    for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
-                        seen[c] = 0
-                elif stamp[b] != scan:
-                    stamp[b] = scan
-                    for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
-                        seen[c] = 0
-                brick_key, cell0, seen0, words0 = (
-                    key, b * _BRICK_CELLS, b * _SEEN_BYTES, b * _BRICK_WORDS
-                )  # fmt: skip
-                pend_i, pend_j, pend_k = i, j, k
-            sb = seen0 + (local >> 3)
-            bit = 1 << (local & 7)
-            if not seen[sb] & bit:
-                seen[sb] |= bit
-                n_free += 1
-                cell = cell0 + local
-                old = leaves[cell]
-                delta, d_brick = 0, 0
-                if old > l_min:
-                    value = max(old + l_miss, l_min)
-                    leaves[cell] = value
-                    if old >= l_occ and value < l_occ:
-                        delta, d_brick = -(1 << _OCC_SHIFT), -(1 << _B_OCC_SHIFT)
-                elif math.isnan(old):
-                    value = max(l_miss, l_min)
-                    leaves[cell] = value
-                    occ = int(value >= l_occ)
-                    delta, d_brick = 1 + (occ << _OCC_SHIFT), 1 + (occ << _B_OCC_SHIFT)
-                if delta != 0:
-                    # The brick's nodes of 2 and 4 cells a side.
-                    w = words0 + (((i & 6) << 3) | ((j & 6) << 1) | ((k & 6) >> 1))
-                    bcounts[w] += d_brick
-                    w = words0 + _L2_WORDS + ((i & 4) | ((j & 4) >> 1) | ((k & 4) >> 2))
-                    bcounts[w] += d_brick
-                    pend_delta += delta
-            budget -= 1
-            if budget <= 0:
-                break
-            if tm0 < tm1:
-                if tm0 < tm2:
-                    i += s0
-                    tm0 += td0
-                    if not 0 <= i < nx:
-                        break
-                    if (i & 7) == ((s0 >> 1) & 7):
-                        key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
-                        local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
-                    else:
-                        local += s0 << 6
-                else:
-                    k += s2
-                    tm2 += td2
-                    if not 0 <= k < nz:
-                        break
-                    if (k & 7) == ((s2 >> 1) & 7):
-                        key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
-                        local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
-                    else:
-                        local += s2
-            elif tm1 < tm2:
-                j += s1
-                tm1 += td1
-                if not 0 <= j < ny:
+            key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
+            if pend_delta != 0:
+                for lev in range(_BRICK_SHIFT, n_lev):
+                    counts[offsets[lev] + ((pend_i >> lev) * dims[lev, 1] + (pend_j >> lev))
+                           * dims[lev, 2] + (pend_k >> lev)] += pend_delta  # fmt: skip
+                pend_delta = 0
+            b = np.int64(table[key])
+            if b < 0:
+                b = meta[_M_USED]
+                if b >= meta[_M_CAP]:
+                    stopped = True
                     break
-                if (j & 7) == ((s1 >> 1) & 7):
-                    key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
-                    local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+                meta[_M_USED] = b + 1
+                table[key] = b
+                owner[b] = key
+                stamp[b] = scan
+                for c in range(b * _BRICK_CELLS, (b + 1) * _BRICK_CELLS):
+                    leaves[c] = np.nan
+                for c in range(b * _BRICK_WORDS, (b + 1) * _BRICK_WORDS):
+                    bcounts[c] = 0
+                for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                    seen[c] = 0
+            elif stamp[b] != scan:
+                stamp[b] = scan
+                for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                    seen[c] = 0
+            pend_i, pend_j, pend_k = i, j, k
+            local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+            c0 = far if s0 == 0 else min(8 - (i & 7), nx - i) if s0 > 0 else (i & 7) + 1
+            c1 = far if s1 == 0 else min(8 - (j & 7), ny - j) if s1 > 0 else (j & 7) + 1
+            c2 = far if s2 == 0 else min(8 - (k & 7), nz - k) if s2 > 0 else (k & 7) + 1
+            l0, l1 = s0 << 6, s1 << 3
+            # The end cell's place, if it is in this brick (-1: it is not).
+            e_local = -1
+            if (ei >> 3) == (i >> 3) and (ej >> 3) == (j >> 3) and (ek >> 3) == (k >> 3):
+                e_local = ((ei & 7) << 6) | ((ej & 7) << 3) | (ek & 7)
+            seen0, cell0, words0 = b << 6, b << 9, b * _BRICK_WORDS
+            # The inner loop keeps no cell index: only the place in the brick, and which
+            # axis's step left the brick when one does (-1: the ray is done).
+            left = -1
+            while True:
+                # Unsigned indices: no negative-index wraparound on the hot path.
+                sb = np.uint64(seen0 | (local >> 3))
+                bit = 1 << (local & 7)
+                if not seen[sb] & bit:
+                    seen[sb] |= bit
+                    n_free += 1
+                    cell = np.uint64(cell0 | local)
+                    old = leaves[cell]
+                    delta, d_brick = 0, 0
+                    if old > l_min:
+                        value = max(old + l_miss, l_min)
+                        leaves[cell] = value
+                        if old >= l_occ and value < l_occ:
+                            delta, d_brick = -(1 << _OCC_SHIFT), -(1 << _B_OCC_SHIFT)
+                    elif math.isnan(old):
+                        value = max(l_miss, l_min)
+                        leaves[cell] = value
+                        occ = int(value >= l_occ)
+                        delta, d_brick = 1 + (occ << _OCC_SHIFT), 1 + (occ << _B_OCC_SHIFT)
+                    if delta != 0:
+                        # The brick's nodes of 2 and 4 cells a side, from the cell's place.
+                        w = np.uint64(words0 + (((local >> 3) & 0o60) | ((local >> 2) & 0o14)
+                                                | ((local >> 1) & 0o3)))  # fmt: skip
+                        bcounts[w] += d_brick
+                        w = np.uint64(words0 + _L2_WORDS + (((local >> 6) & 4)
+                                      | ((local >> 4) & 2) | ((local >> 2) & 1)))  # fmt: skip
+                        bcounts[w] += d_brick
+                        pend_delta += delta
+                budget -= 1
+                if budget <= 0:
+                    break
+                if tm0 < tm1:
+                    if tm0 < tm2:
+                        tm0 += td0
+                        local += l0
+                        c0 -= 1
+                        if c0 == 0:
+                            left = 0
+                            break
+                    else:
+                        tm2 += td2
+                        local += s2
+                        c2 -= 1
+                        if c2 == 0:
+                            left = 2
+                            break
+                elif tm1 < tm2:
+                    tm1 += td1
+                    local += l1
+                    c1 -= 1
+                    if c1 == 0:
+                        left = 1
+                        break
                 else:
-                    local += s1 << 3
+                    tm2 += td2
+                    local += s2
+                    c2 -= 1
+                    if c2 == 0:
+                        left = 2
+                        break
+                if budget == end_budget and local == e_local:
+                    break
+                if min(tm0, tm1, tm2) > length:
+                    break
+            if left < 0:
+                break
+            # The cell the step left, from its place in the brick; then the step.
+            local -= l0 if left == 0 else l1 if left == 1 else s2
+            i = (i & -8) | (local >> 6)
+            j = (j & -8) | ((local >> 3) & 7)
+            k = (k & -8) | (local & 7)
+            if left == 0:
+                i += s0
+            elif left == 1:
+                j += s1
             else:
                 k += s2
-                tm2 += td2
-                if not 0 <= k < nz:
-                    break
-                if (k & 7) == ((s2 >> 1) & 7):
-                    key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
-                    local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
-                else:
-                    local += s2
-            if i == ei and j == ej and k == ek:
+            # Into the next brick, unless the step left the region, reached the end cell or
+            # passed the ray's end.
+            if not (0 <= i < nx and 0 <= j < ny and 0 <= k < nz):
+                break
+            if budget == end_budget and i == ei and j == ej and k == ek:
                 break
             if min(tm0, tm1, tm2) > length:
                 break
@@ -745,65 +771,60 @@ def _window_kernel(
     nx, ny, nz = dims[level, 0], dims[level, 1], dims[level, 2]
     bny, bnz = bdims[1], bdims[2]
     full = 1 << (3 * level)
-    k_first = center[2] - wz // 2
-    # Nodes below the brick level: their brick is node >> s, their count word's place in it
-    # ((i & m) << 2 s) | ((j & m) << s) | (k & m) after the words of the levels below.
+    fi, fj, fk = center[0] - wx // 2, center[1] - wy // 2, center[2] - wz // 2
+    flat = out.reshape(-1)
+    for c in range(flat.shape[0]):
+        flat[c] = -1  # unknown, unless a brick or a node below says otherwise
+    # The window's nodes inside the region.
+    i0, i1 = max(fi, 0), min(fi + wx, nx) - 1
+    j0, j1 = max(fj, 0), min(fj + wy, ny) - 1
+    k0, k1 = max(fk, 0), min(fk + wz, nz) - 1
+    if i0 > i1 or j0 > j1 or k0 > k1:
+        return
+    if level >= _BRICK_SHIFT:
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                row = offsets[level] + (i * ny + j) * nz
+                for k in range(k0, k1 + 1):
+                    word = counts[row + k]
+                    if (word >> _OCC_SHIFT) > 0:
+                        out[i - fi, j - fj, k - fk] = 1
+                    elif (word & _KNOWN_MASK) == full:
+                        out[i - fi, j - fj, k - fk] = 0
+        return
+    # Below the brick level, brick by brick: one table lookup per brick, none for the bricks
+    # never written. A node's brick is node >> s; its count word's place in the brick
+    # ((i & m) << 2 s) | ((j & m) << s) | (k & m), after the words of the levels below.
     s = _BRICK_SHIFT - level
-    m = (1 << s) - 1 if s > 0 else 0
+    m = (1 << s) - 1
     words = 0 if level == 1 else _L2_WORDS
-    for a in range(wx):
-        i = center[0] + a - wx // 2
-        for b in range(wy):
-            j = center[1] + b - wy // 2
-            if not (0 <= i < nx and 0 <= j < ny):
-                for c in range(wz):
-                    out[a, b, c] = -1
-                continue
-            if level == 0:
-                # Leaves a brick's z run at a time: one table lookup per run.
-                row = ((i >> 3) * bny + (j >> 3)) * bnz
-                first = ((i & 7) << 6) | ((j & 7) << 3)
-                c = 0
-                while c < wz:
-                    k = k_first + c
-                    if not 0 <= k < nz:
-                        out[a, b, c] = -1
-                        c += 1
-                        continue
-                    run = min(8 - (k & 7), nz - k, wz - c)
-                    brick = table[row + (k >> 3)]
-                    if brick < 0:
-                        for q in range(run):
-                            out[a, b, c + q] = -1
-                    else:
-                        cell = brick * _BRICK_CELLS + first + (k & 7)
-                        for q in range(run):
-                            v = leaves[cell + q]
-                            # -1 unknown (NaN compares false both ways), 1 occupied, 0 free.
-                            out[a, b, c + q] = (v >= l_occ) - (v != v)
-                    c += run
-                continue
-            for c in range(wz):
-                k = k_first + c
-                label = -1
-                if 0 <= k < nz:
-                    if level >= _BRICK_SHIFT:
-                        word = counts[offsets[level] + (i * ny + j) * nz + k]
-                        n_occ, n_known = word >> _OCC_SHIFT, word & _KNOWN_MASK
-                    else:
-                        n_occ, n_known = 0, 0
-                        brick = table[((i >> s) * bny + (j >> s)) * bnz + (k >> s)]
-                        if brick >= 0:
-                            w = np.int64(
-                                bcounts[brick * _BRICK_WORDS + words
-                                        + (((i & m) << (2 * s)) | ((j & m) << s) | (k & m))]
-                            )  # fmt: skip
-                            n_occ, n_known = w >> _B_OCC_SHIFT, w & _B_KNOWN_MASK
-                    if n_occ > 0:
-                        label = 1
-                    elif n_known == full:
-                        label = 0
-                out[a, b, c] = label
+    for bi in range(i0 >> s, (i1 >> s) + 1):
+        ia, ib = max(i0, bi << s), min(i1, (bi << s) + m)
+        for bj in range(j0 >> s, (j1 >> s) + 1):
+            ja, jb = max(j0, bj << s), min(j1, (bj << s) + m)
+            row = (bi * bny + bj) * bnz
+            for bk in range(k0 >> s, (k1 >> s) + 1):
+                brick = table[row + bk]
+                if brick < 0:
+                    continue
+                ka, kb = max(k0, bk << s), min(k1, (bk << s) + m)
+                for i in range(ia, ib + 1):
+                    for j in range(ja, jb + 1):
+                        if level == 0:
+                            first = brick * _BRICK_CELLS + ((i & 7) << 6) + ((j & 7) << 3)
+                            for k in range(ka, kb + 1):
+                                v = leaves[first + (k & 7)]
+                                # -1 unknown (NaN compares false both ways), 1 occupied, 0 free.
+                                out[i - fi, j - fj, k - fk] = (v >= l_occ) - (v != v)
+                        else:
+                            first = (brick * _BRICK_WORDS + words + ((i & m) << (2 * s))
+                                     + ((j & m) << s))  # fmt: skip
+                            for k in range(ka, kb + 1):
+                                w = np.int64(bcounts[first + (k & m)])
+                                if (w >> _B_OCC_SHIFT) > 0:
+                                    out[i - fi, j - fj, k - fk] = 1
+                                elif (w & _B_KNOWN_MASK) == full:
+                                    out[i - fi, j - fj, k - fk] = 0
 
 
 class OctreeMap(OccupancyMap):
