@@ -30,15 +30,30 @@ Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pos
       ``box_clear_us`` (the early-exit yes/no test on the large box), ``window_us``
       (41 x 41 x 21 cells, level 0) and ``window_l1_us`` (21 x 21 x 11, level 1): one query
       on the full 0.1 m map, at points along the tour.
-    * ``memory_mb_<res>``: storage of a default-backend map of the scene's arena;
-      ``octomap_memory_mb_0.1``: OctoMap's own figure after the tour.
+    * ``memory_mb_<res>``: storage of a new default-backend map of the scene's arena (its
+      fixed tables and its first pool of bricks); ``memory_tour_mb_0.1``: the same after the
+      tour's 20 scans (3072 rays, 0.1 m); ``octomap_memory_mb_0.1``: OctoMap's own figure
+      after the tour.
     * ``parity_agreement`` and ``parity_occupied_agreement``: the fraction of cells labelled
       alike by both backends after the 20 scans (3072 rays, 0.1 m), among the cells either
       knows and among those either calls occupied.
+    * ``big_arena_ms_per_scan``: a 200 x 200 x 30 m arena at 0.1 m (1.2 G cells), 150 scans of
+      a 64 x 48 camera to 8 m taken every metre along a 150 m straight line, the camera's yaw
+      sweeping +-45 deg, into a new default-backend map: the median scan, the bricks' first
+      allocation included. The clouds are cast with NumPy against the ground and a few
+      hundred pillars (``big_arena_clouds``), before the timing. Each repeat runs in a fresh
+      process; ``big_arena_peak_rss_mb`` is that whole process's peak resident memory
+      (``getrusage``: the interpreter, NumPy, the compiled kernels, the clouds and the map),
+      and ``big_arena_memory_mb`` the map's own ``memory_bytes`` after the 150 scans.
 """
 
 from __future__ import annotations
 
+import json
+import math
+import resource
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 
@@ -57,7 +72,7 @@ from uav_nav_env.sensors import (
 )
 from uav_nav_env.vehicle import FIREFLY
 
-__all__ = ["bench_mapping", "bench_sensor"]
+__all__ = ["BIG_ARENA", "bench_mapping", "bench_sensor", "big_arena_clouds"]
 
 RANGE = 8.0
 """Maximum range of the benchmark's clouds, m."""
@@ -66,6 +81,9 @@ CAMERAS = {3072: (64, 48), 12288: (128, 96)}
 RESOLUTIONS = (0.05, 0.1, 0.2)
 QUERY_CALLS = 200
 OCTOMAP_SCANS = 5
+BIG_ARENA = ((0.0, 0.0, 0.0), (200.0, 200.0, 30.0))
+"""The large arena of the ``big_arena_*`` figures, m."""
+BIG_ARENA_SCANS = 150
 
 
 def bench_sensor(repeats: int) -> list[Metric]:
@@ -218,7 +236,91 @@ def bench_mapping(repeats: int) -> list[Metric]:
         "parity_occupied_agreement", "fraction", "same label, cells either calls occupied"
     )
     parity_occ.samples = [agreement.occupied_agreement] * repeats
-    return [*metrics, octo_mem, parity, parity_occ]
+    tour_mem = Metric("memory_tour_mb_0.1", "MB", "octree storage after the tour, 0.1 m")
+    tour_mem.samples = [ours.memory_bytes() / 1e6] * repeats
+    return [*metrics, tour_mem, octo_mem, parity, parity_occ, *_bench_big_arena(repeats)]
+
+
+def big_arena_clouds(scans: int = BIG_ARENA_SCANS, seed: int = 0) -> list[PointCloud]:
+    """Clouds of a 64 x 48 camera (90 deg across, 8 m) every metre along a straight line.
+
+    The line runs 150 m through the middle of ``BIG_ARENA`` at 2 m up, the camera's yaw
+    sweeping +-45 deg about it. The world is the ground (z = 0.03 m, off the cell grid) and
+    400 pillars 0.4-2 m wide and 1-12 m tall at random places; each pixel's ray is cast
+    against them exactly, and a ray that meets nothing within range is a no-return.
+    """
+    rng = np.random.default_rng(seed)
+    centers = np.column_stack([rng.uniform(5.0, 195.0, 400), rng.uniform(85.0, 115.0, 400)])
+    half = rng.uniform(0.2, 1.0, size=(400, 2))
+    heights = rng.uniform(1.0, 12.0, 400)
+    box_lo = np.column_stack([centers - half, np.zeros(400)])
+    box_hi = np.column_stack([centers + half, heights])
+    w, h = CAMERAS[3072]
+    tan_h = math.tan(math.radians(45.0))
+    u = (np.arange(w) + 0.5) / w * 2.0 - 1.0
+    v = (np.arange(h) + 0.5) / h * 2.0 - 1.0
+    uu, vv = np.meshgrid(u * tan_h, v * tan_h * h / w)
+    camera = np.column_stack([np.ones(w * h), -uu.ravel(), -vv.ravel()])  # forward, left, up
+    camera /= np.linalg.norm(camera, axis=1)[:, None]
+    clouds = []
+    for n in range(scans):
+        origin = np.array([25.0 + 150.0 * n / max(scans - 1, 1), 100.0, 2.0])
+        yaw = math.radians(45.0) * math.sin(n * 0.21)
+        c, s = math.cos(yaw), math.sin(yaw)
+        rays = camera @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+        t = np.full(len(rays), np.inf)
+        down = rays[:, 2] < 0.0
+        t[down] = (0.03 - origin[2]) / rays[down, 2]
+        near = np.all(np.abs(centers - origin[:2]) < RANGE + 2.0, axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / rays
+            for lo, hi in zip(box_lo[near], box_hi[near], strict=True):
+                t0, t1 = (lo - origin) * inv, (hi - origin) * inv
+                enter = np.nanmax(np.minimum(t0, t1), axis=1)
+                leave = np.nanmin(np.maximum(t0, t1), axis=1)
+                hit = (enter <= leave) & (enter > 0.0)
+                t = np.where(hit & (enter < t), enter, t)
+        hit = t <= RANGE
+        points = origin + rays * np.where(hit, t, RANGE)[:, None]
+        clouds.append(PointCloud(origin, points, hit, RANGE))
+    return clouds
+
+
+def _big_arena_run(scans: int) -> None:
+    """The big-arena figures of one repeat, in this (fresh) process; printed as JSON."""
+    clouds = big_arena_clouds(scans)
+    make_map(((0.0, 0.0, 0.0), (1.0, 1.0, 1.0)), 0.1).insert(clouds[0])  # load the kernels
+    m = make_map(BIG_ARENA, 0.1)
+    times = []
+    for cloud in clouds:
+        t0 = time.perf_counter()
+        m.insert(cloud)
+        times.append(time.perf_counter() - t0)
+    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    print(json.dumps({"ms": float(np.median(times)) * 1e3, "peak_mb": peak_kib * 1024 / 1e6,
+                      "memory_mb": m.memory_bytes() / 1e6}))  # fmt: skip
+
+
+def _bench_big_arena(repeats: int) -> list[Metric]:
+    """The big-arena scans, each repeat in a fresh process so that nothing else counts."""
+    per_scan = Metric(
+        "big_arena_ms_per_scan", "ms", "200 x 200 x 30 m at 0.1 m, 150 scans of 3072 rays, median"
+    )
+    peak = Metric("big_arena_peak_rss_mb", "MB", "that process's peak resident memory")
+    storage = Metric("big_arena_memory_mb", "MB", "the map's memory_bytes after the 150 scans")
+    code = (
+        "from experiments.bench_perception import _big_arena_run; "
+        f"_big_arena_run({BIG_ARENA_SCANS})"
+    )
+    for _ in range(repeats):
+        done = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=600
+        )
+        figures = json.loads(done.stdout.strip().splitlines()[-1])
+        per_scan.samples.append(figures["ms"])
+        peak.samples.append(figures["peak_mb"])
+        storage.samples.append(figures["memory_mb"])
+    return [per_scan, peak, storage]
 
 
 def _bench_queries(m: OccupancyMap, repeats: int) -> list[Metric]:
