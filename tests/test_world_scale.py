@@ -1,8 +1,8 @@
 """Static solids that cost nothing per step when far, and queries by neighbourhood.
 
 Static solids are sleeping rigid bodies in maximal coordinates; before, each was a fixed-base
-multibody (``SimWorld._maximal_static = False`` still builds them so). The tests fly into
-them both ways and compare, and hold the grid-backed queries to the all-bodies scans.
+multibody beside an awake ground (``SimWorld._maximal_static = False`` and a ``reset()``
+still build them so). The tests fly into them both ways and compare, and hold the grid-backed queries to the all-bodies scans.
 """
 
 import math
@@ -27,6 +27,7 @@ def _fly_into(kind: str, offset: float, maximal: bool, steps: int = 900) -> list
     """Per physics step until the first contact with the obstacle: pose and touching ids."""
     with SimWorld() as world:
         world._maximal_static = maximal
+        world.reset()  # the ground too, as it was built
         world.add_box((-20.0, -20.0, 1.0), (0.5, 0.5, 1.0))  # a far body, never touched
         obstacle = OBSTACLES[kind](world)
         world.add_cylinder((30.0, 5.0, 1.0), 0.3, 2.0)
@@ -61,6 +62,7 @@ def test_a_static_solid_moved_with_set_pose_collides_where_it_now_stands():
     for maximal in (True, False):
         with SimWorld(SimConfig(gravity=0.0)) as world:
             world._maximal_static = maximal
+            world.reset()
             box = world.add_box((10.0, 0.0, 2.0), (0.25, 0.25, 0.25))
             uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 2.0))
             world.step()
@@ -177,3 +179,32 @@ def test_queries_follow_bodies_added_after_a_query():
         uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 2.0))
         assert world.clearance(uav) == math.inf
         assert world.bodies_beyond((0.0, 0.0, 2.0), 1.0) == []
+
+
+def _take_off_and_land(maximal: bool) -> list[tuple]:
+    with SimWorld() as world:
+        world._maximal_static = maximal
+        world.reset()
+        world.add_box((1.5, 0.0, 1.0), (0.2, 0.2, 1.0))
+        feet = (0.0, 0.0, FIREFLY.rest_height)
+        uav = Multirotor(world, "firefly", feet)
+        uav.reset(feet, rotor_speed=0.0)
+        trace = []
+        for setpoint, steps in (
+            (Setpoint.hold_position(feet), 120),  # standing on the ground
+            (Setpoint.hold_position((0.0, 0.0, 1.5)), 480),
+            (Setpoint.hold_position((0.0, 0.0, 0.0)), 720),  # down onto the ground again
+        ):
+            for _ in range(steps):
+                uav.act(setpoint)
+                world.step()
+                trace.append((world.pose(uav.body), sorted(world.touching_ids(uav.body))))
+        return trace
+
+
+def test_a_uav_standing_on_the_ground_takes_off_and_lands_as_before():
+    """The ground sleeps now, like the static solids: the same contacts, bit for bit."""
+    new, old = _take_off_and_land(True), _take_off_and_land(False)
+    assert new == old
+    assert set(new[0][1]) == set(new[-1][1]) == {0}  # on the ground at both ends
+    assert max(pose[0][2] for pose, _ in new) > 1.0

@@ -231,6 +231,10 @@ class SimWorld:
         self._client: int | None = pb.connect(pb.DIRECT)
         # Who may disconnect the client: this object, in this process (see ``close``).
         self._owner = (os.getpid(), id(self))
+        # How static solids are built: asleep in maximal coordinates (see the module
+        # docstring), or as before, each a fixed-base multibody beside an awake ground (kept
+        # for comparison: set it to False, then ``reset()``).
+        self._maximal_static = True
         self._bodies: set[int] = set()
         self._rgba: dict[int, tuple[float, ...]] = {}
         self._hidden: set[int] = set()
@@ -241,9 +245,6 @@ class SimWorld:
         self._boxes: dict[int, tuple[Vec3, Vec3]] = {}  # massless bodies' bounding boxes
         self._grid: _StaticGrid | None = None  # the boxes on a grid, built on first use
         self._all_primitives: bool | None = None  # cached ``all_primitives``
-        # How static solids are built: asleep in maximal coordinates (see the module
-        # docstring), or as before, each a fixed-base multibody (kept for comparison).
-        self._maximal_static = True
         self.ground_id = -1
         self._time = 0.0
         self._steps = 0
@@ -276,6 +277,11 @@ class SimWorld:
             plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
             self.ground_id = pb.createMultiBody(0.0, plane, physicsClientId=c)
             self._bodies.add(self.ground_id)
+            if self._maximal_static:  # asleep too, or Bullet pairs it with every solid
+                pb.changeDynamics(
+                    self.ground_id, -1, activationState=pb.ACTIVATION_STATE_SLEEP,
+                    physicsClientId=c,
+                )  # fmt: skip
         self._time = 0.0
         self._steps = 0
 
