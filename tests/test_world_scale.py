@@ -2,7 +2,8 @@
 
 Static solids are sleeping rigid bodies in maximal coordinates; before, each was a fixed-base
 multibody beside an awake ground (``SimWorld._maximal_static = False`` and a ``reset()``
-still build them so). The tests fly into them both ways and compare, and hold the grid-backed queries to the all-bodies scans.
+still build them so). The tests fly into them both ways and compare, and hold the grid-backed
+queries to the all-bodies scans.
 """
 
 import math

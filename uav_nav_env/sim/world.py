@@ -12,9 +12,10 @@ A step's cost does not grow with the static world. Static solids are rigid bodie
 coordinates put to sleep: Bullet neither steps them nor updates their bounding boxes, and its
 broadphase keeps them in its tree of fixed objects, while every contact with a moving body is
 found as before (the same points at the same step: measured, 1600 pillars cost a physics step
-about 30 us against 275 us awake and 820 us as multibodies). Their bounding boxes sit on a
-uniform grid (``STATIC_CELL``), so ``clearance`` asks Bullet only about the bodies near the
-queried one, nearest first.
+about 30 us against 275 us awake and 820 us as multibodies). The ground sleeps too: awake, its
+endless bounding box meets every solid's in the broadphase on every step (another 10 us).
+The solids' bounding boxes sit on a uniform grid (``STATIC_CELL``), so ``clearance`` asks
+Bullet only about the bodies near the queried one, nearest first.
 """
 
 from __future__ import annotations
