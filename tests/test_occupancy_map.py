@@ -435,7 +435,7 @@ def test_far_queries_are_unknown_not_wrapped(backend, recwarn):
 def test_an_arena_too_large_says_how_large():
     # The default backend's fixed tables (brick table, coarse levels) must fit its memory cap.
     with pytest.raises(ValueError, match=r"spans 50000 x 50000 x 5000 cells, 2\.441e\+10 bricks "
-                       r"of 8 x 8 x 8; the map's fixed tables .* take 3\.061e\+05 MiB, more than "
+                       r"of 8 x 8 x 8; the map's fixed tables .* take 1\.198e\+05 MiB, more than "
                        r"max_memory_bytes=2147483648 \(2048 MiB\)"):  # fmt: skip
         make_map(((0, 0, 0), (1000, 1000, 100)), 0.02)
     with pytest.raises(ValueError, match="coarser resolution"):

@@ -78,17 +78,24 @@ _KNOWN_MASK = (1 << _OCC_SHIFT) - 1
 _BRICK_SHIFT = 3
 _BRICK_CELLS = 512
 # A brick's count words (int32, known leaves in the low 16 bits, occupied above): its 64
-# level-1 nodes, then its 8 level-2 nodes, each in the order of the cells.
-_BRICK_WORDS = 72
+# level-1 nodes, then its 8 level-2 nodes, each in the order of the cells, then the brick's
+# own (level 3), then its changes in this scan not yet added to the dense levels above.
+_BRICK_WORDS = 74
 _L2_WORDS = 64
+_L3_WORD = 72
+_UP_WORD = 73
 _B_OCC_SHIFT = 16
 _B_KNOWN_MASK = (1 << _B_OCC_SHIFT) - 1
 _SEEN_BYTES = _BRICK_CELLS // 8
-_BYTES_PER_BRICK = 4 * _BRICK_CELLS + 4 * _BRICK_WORDS + _SEEN_BYTES + 8 + 8
-"""Pool storage per brick: leaves, counts, scan bits, their scan and the brick's table key."""
+_BYTES_PER_BRICK = 4 * _BRICK_CELLS + 4 * _BRICK_WORDS + _SEEN_BYTES + 8 + 8 + 8
+"""Pool storage per brick: leaves, counts, scan bits, their scan, the brick's table key and
+its place in the list of bricks the current scan touched."""
+# The levels above the brick: dense over the grid of bricks.
+_DENSE_LEVEL = 4
 # The pool's state, shared with the insert kernel: bricks in use, capacity, the current scan,
-# and where a scan stopped for want of bricks (pass 1 or 2, 0: it finished; and the point).
-_M_USED, _M_CAP, _M_SCAN, _M_STOP_PASS, _M_STOP_AT = range(5)
+# where a scan stopped for want of bricks (pass 1 or 2, 0: it finished; and the point), and
+# the bricks the current scan has touched.
+_M_USED, _M_CAP, _M_SCAN, _M_STOP_PASS, _M_STOP_AT, _M_TOUCHED = range(6)
 # Box queries: boxes of at most this many leaves, and partial nodes at or below this level,
 # are read leaf by leaf (measured faster than the tree walk for them).
 _DIRECT_CELLS = 4096
@@ -124,9 +131,9 @@ def fixed_bytes(shape: Sequence[int]) -> float:
     The brick table and the dense levels from the brick up, however few bricks it holds.
     """
     if cell_count(shape) > 2.0**80:  # far beyond any cap: estimated, not counted level by level
-        return cell_count(_brick_grid(shape)) * (4 + 8 * 8 / 7)
+        return cell_count(_brick_grid(shape)) * (4 + 8 / 7)
     dims = _level_dims(shape)
-    dense = sum(d[0] * d[1] * d[2] for d in dims[_BRICK_SHIFT:])
+    dense = sum(d[0] * d[1] * d[2] for d in dims[_DENSE_LEVEL:])
     b = _brick_grid(shape)
     return 4 * b[0] * b[1] * b[2] + 8 * max(dense, 1) + 32 * len(dims)
 
@@ -167,19 +174,19 @@ def _insert_kernel(
     origin: np.ndarray, points: np.ndarray, hit: np.ndarray, max_range: float,
     res: float, key_lo: np.ndarray, ends: np.ndarray, table: np.ndarray, owner: np.ndarray,
     stamp: np.ndarray, leaves: np.ndarray, bcounts: np.ndarray, seen: np.ndarray,
-    meta: np.ndarray, l_hit: np.float32, l_miss: np.float32, l_min: np.float32,
-    l_max: np.float32, l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray,
-    dims: np.ndarray, bdims: np.ndarray, stats: np.ndarray, start_pass: int, start_at: int,
+    touched: np.ndarray, meta: np.ndarray, l_hit: np.float32, l_miss: np.float32,
+    l_min: np.float32, l_max: np.float32, l_occ: np.float32, dims: np.ndarray,
+    bdims: np.ndarray, stats: np.ndarray, start_pass: int, start_at: int,
 ) -> None:  # fmt: skip
     """One scan into the map (see ``OccupancyMap.insert`` for the rules).
 
     Starts at point ``start_at`` of pass ``start_pass`` (1: occupied end cells, 2: free
     cells along the rays). When a brick is needed and the pool is full it stops before that
     point's update and records where in ``meta``; ``ends`` keeps pass 1's work for pass 2.
+    The bricks' changes reach the dense levels afterwards (``_propagate_touched``).
     """
     meta[_M_STOP_PASS] = 0
     scan = meta[_M_SCAN]
-    n_lev = dims.shape[0]
     inv = 1.0 / res
     nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
     bny, bnz = bdims[1], bdims[2]
@@ -251,6 +258,8 @@ def _insert_kernel(
                     table[key] = b
                     owner[b] = key
                     stamp[b] = scan
+                    touched[meta[_M_TOUCHED]] = b
+                    meta[_M_TOUCHED] += 1
                     for c in range(b * _BRICK_CELLS, (b + 1) * _BRICK_CELLS):
                         leaves[c] = np.nan
                     for c in range(b * _BRICK_WORDS, (b + 1) * _BRICK_WORDS):
@@ -259,6 +268,8 @@ def _insert_kernel(
                         seen[c] = 0
                 elif stamp[b] != scan:
                     stamp[b] = scan
+                    touched[meta[_M_TOUCHED]] = b
+                    meta[_M_TOUCHED] += 1
                     for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
                         seen[c] = 0
                 stats[_ST_HITS] += 1
@@ -280,20 +291,16 @@ def _insert_kernel(
                     d_known = 0 if was_known else 1
                     d_occ = int(value >= l_occ) - int(was_occ)
                     if d_known != 0 or d_occ != 0:
-                        # The brick's nodes of 2 and 4 cells a side, then the dense levels.
+                        # The brick's nodes of 2, 4 and 8 cells a side; the dense levels
+                        # above at the end of the scan.
                         d_brick = d_known + (d_occ << _B_OCC_SHIFT)
-                        w = b * _BRICK_WORDS + (((i & 6) << 3) | ((j & 6) << 1) | ((k & 6) >> 1))
+                        words = b * _BRICK_WORDS
+                        w = words + (((i & 6) << 3) | ((j & 6) << 1) | ((k & 6) >> 1))
                         bcounts[w] += d_brick
-                        w = (
-                            b * _BRICK_WORDS
-                            + _L2_WORDS
-                            + ((i & 4) | ((j & 4) >> 1) | ((k & 4) >> 2))
-                        )
+                        w = words + _L2_WORDS + ((i & 4) | ((j & 4) >> 1) | ((k & 4) >> 2))
                         bcounts[w] += d_brick
-                        delta = d_known + (d_occ << _OCC_SHIFT)
-                        for lev in range(_BRICK_SHIFT, n_lev):
-                            counts[offsets[lev] + ((i >> lev) * dims[lev, 1] + (j >> lev))
-                                   * dims[lev, 2] + (k >> lev)] += delta  # fmt: skip
+                        bcounts[words + _L3_WORD] += d_brick
+                        bcounts[words + _UP_WORD] += d_brick
                     stats[_ST_OCC] += 1
             else:
                 stats[_ST_OUTSIDE] += 1
@@ -396,17 +403,12 @@ def _insert_kernel(
         end_budget = -1
         if ei != _NO_CELL:
             end_budget = budget - (abs(ei - i) + abs(ej - j) + abs(ek - k))
-        # Label changes go into the brick's own counts as they happen, and are summed per
-        # brick before they go up the dense levels: consecutive cells mostly share a brick.
-        pend_i, pend_j, pend_k, pend_delta = 0, 0, 0, 0
+        # Label changes go into the brick's nodes as they happen, and are summed over the
+        # ray's run through the brick for the brick's own count.
+        pend_delta = 0
         far = nx + ny + nz + 8  # a countdown that never runs out (an axis the ray keeps)
         while True:
             key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
-            if pend_delta != 0:
-                for lev in range(_BRICK_SHIFT, n_lev):
-                    counts[offsets[lev] + ((pend_i >> lev) * dims[lev, 1] + (pend_j >> lev))
-                           * dims[lev, 2] + (pend_k >> lev)] += pend_delta  # fmt: skip
-                pend_delta = 0
             b = np.int64(table[key])
             if b < 0:
                 b = meta[_M_USED]
@@ -417,6 +419,8 @@ def _insert_kernel(
                 table[key] = b
                 owner[b] = key
                 stamp[b] = scan
+                touched[meta[_M_TOUCHED]] = b
+                meta[_M_TOUCHED] += 1
                 for c in range(b * _BRICK_CELLS, (b + 1) * _BRICK_CELLS):
                     leaves[c] = np.nan
                 for c in range(b * _BRICK_WORDS, (b + 1) * _BRICK_WORDS):
@@ -425,9 +429,10 @@ def _insert_kernel(
                     seen[c] = 0
             elif stamp[b] != scan:
                 stamp[b] = scan
+                touched[meta[_M_TOUCHED]] = b
+                meta[_M_TOUCHED] += 1
                 for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
                     seen[c] = 0
-            pend_i, pend_j, pend_k = i, j, k
             local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
             c0 = far if s0 == 0 else min(8 - (i & 7), nx - i) if s0 > 0 else (i & 7) + 1
             c1 = far if s1 == 0 else min(8 - (j & 7), ny - j) if s1 > 0 else (j & 7) + 1
@@ -450,18 +455,17 @@ def _insert_kernel(
                     n_free += 1
                     cell = np.uint64(cell0 | local)
                     old = leaves[cell]
-                    delta, d_brick = 0, 0
+                    d_brick = 0
                     if old > l_min:
                         value = max(old + l_miss, l_min)
                         leaves[cell] = value
                         if old >= l_occ and value < l_occ:
-                            delta, d_brick = -(1 << _OCC_SHIFT), -(1 << _B_OCC_SHIFT)
+                            d_brick = -(1 << _B_OCC_SHIFT)
                     elif math.isnan(old):
                         value = max(l_miss, l_min)
                         leaves[cell] = value
-                        occ = int(value >= l_occ)
-                        delta, d_brick = 1 + (occ << _OCC_SHIFT), 1 + (occ << _B_OCC_SHIFT)
-                    if delta != 0:
+                        d_brick = 1 + (int(value >= l_occ) << _B_OCC_SHIFT)
+                    if d_brick != 0:
                         # The brick's nodes of 2 and 4 cells a side, from the cell's place.
                         w = np.uint64(words0 + (((local >> 3) & 0o60) | ((local >> 2) & 0o14)
                                                 | ((local >> 1) & 0o3)))  # fmt: skip
@@ -469,7 +473,7 @@ def _insert_kernel(
                         w = np.uint64(words0 + _L2_WORDS + (((local >> 6) & 4)
                                       | ((local >> 4) & 2) | ((local >> 2) & 1)))  # fmt: skip
                         bcounts[w] += d_brick
-                        pend_delta += delta
+                        pend_delta += d_brick
                 budget -= 1
                 if budget <= 0:
                     break
@@ -506,6 +510,11 @@ def _insert_kernel(
                     break
                 if min(tm0, tm1, tm2) > length:
                     break
+            if pend_delta != 0:
+                # The brick's own count, and its change for the levels above.
+                bcounts[words0 + _L3_WORD] += pend_delta
+                bcounts[words0 + _UP_WORD] += pend_delta
+                pend_delta = 0
             if left < 0:
                 break
             # The cell the step left, from its place in the brick; then the step.
@@ -527,10 +536,6 @@ def _insert_kernel(
                 break
             if min(tm0, tm1, tm2) > length:
                 break
-        if pend_delta != 0:
-            for lev in range(_BRICK_SHIFT, n_lev):
-                counts[offsets[lev] + ((pend_i >> lev) * dims[lev, 1] + (pend_j >> lev))
-                       * dims[lev, 2] + (pend_k >> lev)] += pend_delta  # fmt: skip
         if stopped:
             # The ray is walked again from its start when the scan resumes: the cells it has
             # updated are marked, so none is updated twice.
@@ -538,6 +543,34 @@ def _insert_kernel(
             meta[_M_STOP_PASS], meta[_M_STOP_AT] = 2, p
             return
     stats[_ST_FREE] += n_free
+
+
+@kernel
+def _propagate_touched(
+    touched: np.ndarray, owner: np.ndarray, bcounts: np.ndarray, counts: np.ndarray,
+    offsets: np.ndarray, dims: np.ndarray, bdims: np.ndarray, meta: np.ndarray,
+) -> None:  # fmt: skip
+    """Add the label changes of the bricks a scan touched to the dense levels above them.
+
+    Once per brick and scan, so the levels above cost nothing per ray.
+    """
+    bny, bnz = bdims[1], bdims[2]
+    bnyz = bny * bnz
+    for t in range(meta[_M_TOUCHED]):
+        b = touched[t]
+        w = np.int64(bcounts[b * _BRICK_WORDS + _UP_WORD])
+        if w == 0:
+            continue
+        bcounts[b * _BRICK_WORDS + _UP_WORD] = 0
+        d_occ = w >> _B_OCC_SHIFT
+        delta = (w - (d_occ << _B_OCC_SHIFT)) + (d_occ << _OCC_SHIFT)
+        key = owner[b]
+        bi, bj, bk = key // bnyz, (key // bnz) % bny, key % bnz
+        for lev in range(_DENSE_LEVEL, dims.shape[0]):
+            sh = lev - _BRICK_SHIFT
+            counts[offsets[lev] + ((bi >> sh) * dims[lev, 1] + (bj >> sh)) * dims[lev, 2]
+                   + (bk >> sh)] += delta  # fmt: skip
+    meta[_M_TOUCHED] = 0
 
 
 @inline_kernel
@@ -697,7 +730,7 @@ def _box_kernel(
             size = (cx1 - cx0 + 1) * (cy1 - cy0 + 1) * (cz1 - cz0 + 1)
             # The node's counts: dense from the brick up, in its brick below.
             node_occ, node_known = 0, 0
-            if lev >= _BRICK_SHIFT:
+            if lev >= _DENSE_LEVEL:
                 word = counts[offsets[lev] + (i * dims[lev, 1] + j) * dims[lev, 2] + k]
                 node_occ, node_known = word >> _OCC_SHIFT, word & _KNOWN_MASK
             else:
@@ -706,7 +739,8 @@ def _box_kernel(
                 brick = table[((i >> s) * bny + (j >> s)) * bnz + (k >> s)]
                 if brick >= 0:
                     w = np.int64(
-                        bcounts[brick * _BRICK_WORDS + (0 if lev == 1 else _L2_WORDS)
+                        bcounts[brick * _BRICK_WORDS
+                                + (0 if lev == 1 else _L2_WORDS if lev == 2 else _L3_WORD)
                                 + (((i & m) << (2 * s)) | ((j & m) << s) | (k & m))]
                     )  # fmt: skip
                     node_occ, node_known = w >> _B_OCC_SHIFT, w & _B_KNOWN_MASK
@@ -781,7 +815,7 @@ def _window_kernel(
     k0, k1 = max(fk, 0), min(fk + wz, nz) - 1
     if i0 > i1 or j0 > j1 or k0 > k1:
         return
-    if level >= _BRICK_SHIFT:
+    if level >= _DENSE_LEVEL:
         for i in range(i0, i1 + 1):
             for j in range(j0, j1 + 1):
                 row = offsets[level] + (i * ny + j) * nz
@@ -797,7 +831,7 @@ def _window_kernel(
     # ((i & m) << 2 s) | ((j & m) << s) | (k & m), after the words of the levels below.
     s = _BRICK_SHIFT - level
     m = (1 << s) - 1
-    words = 0 if level == 1 else _L2_WORDS
+    words = 0 if level == 1 else _L2_WORDS if level == 2 else _L3_WORD
     for bi in range(i0 >> s, (i1 >> s) + 1):
         ia, ib = max(i0, bi << s), min(i1, (bi << s) + m)
         for bj in range(j0 >> s, (j1 >> s) + 1):
@@ -875,7 +909,7 @@ class OctreeMap(OccupancyMap):
         self._n_bricks = int(np.prod(self._bdims))
         # Dense count words for the levels from the brick up, level by level.
         sizes = [0] * len(dims)
-        for lev in range(_BRICK_SHIFT, len(dims)):
+        for lev in range(_DENSE_LEVEL, len(dims)):
             sizes[lev] = dims[lev][0] * dims[lev][1] * dims[lev][2]
         self._offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
         self._counts = np.zeros(max(sum(sizes), 1), dtype=np.int64)
@@ -885,12 +919,13 @@ class OctreeMap(OccupancyMap):
         )
         # The pool: leaves, the bricks' own counts, scan bits, the scan they belong to and
         # each brick's table key; sized by ``_alloc_pool``.
-        self._meta = np.zeros(5, dtype=np.int64)
+        self._meta = np.zeros(6, dtype=np.int64)
         self._leaves = np.empty(0, dtype=np.float32)
         self._bcounts = np.empty(0, dtype=np.int32)
         self._seen = np.empty(0, dtype=np.uint8)
         self._stamp = np.empty(0, dtype=np.int64)
         self._owner = np.empty(0, dtype=np.int64)
+        self._touched = np.empty(0, dtype=np.int64)
         fits = (self.max_memory_bytes - self._fixed_bytes) // _BYTES_PER_BRICK
         self._alloc_pool(min(initial, self._n_bricks, max(fits, 1)))
         m = self.model
@@ -911,20 +946,22 @@ class OctreeMap(OccupancyMap):
         seen = np.empty(capacity * _SEEN_BYTES, dtype=np.uint8)
         stamp = np.empty(capacity, dtype=np.int64)
         owner = np.empty(capacity, dtype=np.int64)
+        touched = np.empty(capacity, dtype=np.int64)
         if used:
             leaves[: used * _BRICK_CELLS] = self._leaves[: used * _BRICK_CELLS]
             bcounts[: used * _BRICK_WORDS] = self._bcounts[: used * _BRICK_WORDS]
             seen[: used * _SEEN_BYTES] = self._seen[: used * _SEEN_BYTES]
             stamp[:used] = self._stamp[:used]
             owner[:used] = self._owner[:used]
+            touched[: self._meta[_M_TOUCHED]] = self._touched[: self._meta[_M_TOUCHED]]
         self._leaves, self._bcounts, self._seen = leaves, bcounts, seen
-        self._stamp, self._owner = stamp, owner
+        self._stamp, self._owner, self._touched = stamp, owner, touched
         self._meta[_M_CAP] = capacity
 
     def _grow_pool(self) -> None:
         """Make room for more bricks, within ``max_memory_bytes``."""
         capacity = int(self._meta[_M_CAP])
-        want = min(max(capacity + capacity // 2, capacity + 64), self._n_bricks)
+        want = min(max(2 * capacity, capacity + 64), self._n_bricks)
         fits = (self.max_memory_bytes - self._fixed_bytes) // _BYTES_PER_BRICK
         new = min(want, fits)
         if new <= capacity:
@@ -973,11 +1010,9 @@ class OctreeMap(OccupancyMap):
         """Forget everything: the map becomes all unknown; its bricks are kept for reuse."""
         used = int(self._meta[_M_USED])
         self._table[self._owner[:used]] = -1
-        if self.levels > _BRICK_SHIFT:
-            self._counts[self._offsets[_BRICK_SHIFT] + self._owner[:used]] = 0
-            if self.levels > _BRICK_SHIFT + 1:
-                self._counts[self._offsets[_BRICK_SHIFT + 1] :] = 0
+        self._counts.fill(0)  # the dense levels: one word per 4096 cells of the arena
         self._meta[_M_USED] = 0
+        self._meta[_M_TOUCHED] = 0
         self.scans = 0
 
     def _insert(self, cloud: PointCloud) -> InsertStats:
@@ -991,15 +1026,20 @@ class OctreeMap(OccupancyMap):
             _insert_kernel(
                 cloud.origin, cloud.points, cloud.hit, cloud.max_range, self.resolution,
                 self.key_lo, ends, self._table, self._owner, self._stamp, self._leaves,
-                self._bcounts, self._seen, meta, l_hit, l_miss, l_min, l_max, l_occ,
-                self._counts, self._offsets, self._dims, self._bdims, stats,
+                self._bcounts, self._seen, self._touched, meta, l_hit, l_miss, l_min, l_max,
+                l_occ, self._dims, self._bdims, stats,
                 start_pass, start_at,
             )  # fmt: skip
             if meta[_M_STOP_PASS] == 0:
                 break
             # Out of bricks: grow the pool and resume the same scan where it stopped.
             start_pass, start_at = int(meta[_M_STOP_PASS]), int(meta[_M_STOP_AT])
-            self._grow_pool()
+            try:
+                self._grow_pool()
+            except MemoryError:
+                self._propagate()  # what the scan did so far, consistent in every level
+                raise
+        self._propagate()
         return InsertStats(
             rays=len(cloud),
             hits=int(stats[_ST_HITS]),
@@ -1008,6 +1048,12 @@ class OctreeMap(OccupancyMap):
             dropped_nonfinite=int(stats[_ST_NONFINITE]),
             out_of_arena=int(stats[_ST_OUTSIDE]),
         )
+
+    def _propagate(self) -> None:
+        _propagate_touched(
+            self._touched, self._owner, self._bcounts, self._counts, self._offsets, self._dims,
+            self._bdims, self._meta,
+        )  # fmt: skip
 
     def labels_at(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
         """(N,) int8 labels (see ``Label``) of the cells holding the points."""
