@@ -13,6 +13,8 @@ import pybullet as pb
 import pytest
 
 from uav_nav_env.flight import Multirotor
+from uav_nav_env.sensors import DepthCamera, DepthCameraConfig, SensorRig, raycast
+from uav_nav_env.sensors.rig import surround_rig_for_map
 from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint
 from uav_nav_env.vehicle import FIREFLY
@@ -209,3 +211,61 @@ def test_a_uav_standing_on_the_ground_takes_off_and_lands_as_before():
     assert new == old
     assert set(new[0][1]) == set(new[-1][1]) == {0}  # on the ground at both ends
     assert max(pose[0][2] for pose, _ in new) > 1.0
+
+
+def _random_scene(rng, world, n):
+    """Solids of every kind over 160 x 160 m, some larger than a grid cell, some tilted."""
+    for _ in range(n):
+        center = (*rng.uniform(-80.0, 80.0, 2), rng.uniform(0.2, 6.0))
+        kind, big = rng.integers(3), rng.random() < 0.03
+        size = rng.uniform(4.0, 12.0) if big else rng.uniform(0.2, 2.0)
+        if kind == 0:
+            world.add_box(center, rng.uniform(0.05, size, 3))
+        elif kind == 1:
+            world.add_cylinder(center, rng.uniform(0.05, size / 2), rng.uniform(0.1, 2 * size))
+        else:
+            world.add_sphere(center, rng.uniform(0.05, size / 2))
+    for _ in range(3):  # moving solids, read per capture: a fresh scene every time
+        world.add_multirotor(FIREFLY, (*rng.uniform(-20.0, 20.0, 2), 2.0))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_cast_through_the_cull_grid_is_the_cast_over_all_solids(seed, monkeypatch):
+    """Large scenes are culled through a grid: the same solids per camera, the same depths."""
+    rng = np.random.default_rng(200 + seed)
+    cameras = [
+        *SensorRig(surround_rig_for_map(0.2)).cameras,
+        DepthCamera(DepthCameraConfig(max_range=12.0)),
+        DepthCamera(DepthCameraConfig(width=16, height=12, max_range=60.0)),
+    ]
+    with SimWorld() as world:
+        _random_scene(rng, world, int(rng.integers(raycast.GRID_MIN_SOLIDS, 1600)))
+        statics = world.primitives(exclude=sorted(world._moving))  # the cached scene
+        scenes = [statics, world.primitives()]
+        assert len(statics) >= raycast.GRID_MIN_SOLIDS
+        culls = hits = 0
+        for _ in range(40):
+            position = (*rng.uniform(-85.0, 85.0, 2), rng.uniform(0.3, 8.0))
+            yaw, pitch, roll = rng.uniform(-math.pi, math.pi, 3) * (1.0, 0.3, 0.3)
+            orientation = pb.getQuaternionFromEuler((roll, pitch, yaw))
+            for scene in scenes:
+                for cam in cameras:
+                    eye, rot = cam.pose(position, orientation)
+                    reach, rays = cam.config.max_range, cam._rays
+                    near = cam.config.min_range
+                    culled = raycast.in_range(scene, eye, reach, rot, rays)
+                    depth, solid = raycast.cast_depth(scene, eye, rot, rays, near, reach)
+                    with monkeypatch.context() as m:
+                        m.setattr(raycast, "GRID_MIN_SOLIDS", 10**9)
+                        np.testing.assert_array_equal(
+                            culled, raycast.in_range(scene, eye, reach, rot, rays)
+                        )
+                        all_depth, all_solid = raycast.cast_depth(
+                            scene, eye, rot, rays, near, reach
+                        )
+                    np.testing.assert_array_equal(depth, all_depth)
+                    np.testing.assert_array_equal(solid, all_solid)
+                    culls += len(culled)
+                    hits += int((solid >= 0).sum())
+        assert raycast._GRIDS.get(statics) is not None
+        assert culls > 200 and hits > 2000  # solids were in view

@@ -18,12 +18,17 @@ ones.
 
 Only the solids that can reach a camera's range and its field of view are tested, per
 capture (the cull is a sphere about each solid, against the range and the frustum's four
-sides); the cost per ray grows with the solids in view, not with the world.
+sides); the cost per ray grows with the solids in view, not with the world. In a scene of
+``GRID_MIN_SOLIDS`` solids or more, the cull itself looks only at the solids filed near the
+camera on a uniform grid over x and y, built once per scene (the world's cached static scene
+keeps its grid from capture to capture): the same solids as a pass over all of them.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
+import weakref
 
 import numpy as np
 
@@ -39,6 +44,12 @@ NOTHING = -2
 
 _PARALLEL = 1e-12
 """A ray direction component below this (in a solid's frame) counts as parallel to a face."""
+
+GRID_MIN_SOLIDS = 400
+"""Scenes with at least this many solids are culled through a grid (``_SolidGrid``); below,
+one NumPy pass over all of them costs less."""
+GRID_CELL = 4.0
+"""Edge of the cull grid's cells, m."""
 
 
 @inline_kernel
@@ -152,6 +163,73 @@ def _cast_kernel(
         solid[n] = which
 
 
+class _SolidGrid:
+    """A scene's solids filed by the cell of their centre on a uniform grid over x and y.
+
+    Solids whose bounding radius exceeds a cell, or whose centre is not finite, are candidates
+    for every query instead.
+    """
+
+    _OFFSET = 2**30  # cell indices are clipped to +-this, so keys stay within int64
+
+    def __init__(self, scene: Primitives, cell: float = GRID_CELL) -> None:
+        self.cell = cell
+        centers = scene.centers
+        filed = (scene.radii <= cell) & np.all(np.isfinite(centers[:, :2]), axis=1)
+        self.always = np.flatnonzero(~filed)
+        rows = np.flatnonzero(filed)
+        # A filed solid's sphere that comes within reach of a point has its centre within
+        # reach plus this of it on each of x and y.
+        self.radius = float(scene.radii[rows].max()) if len(rows) else 0.0
+        ix, iy = (
+            np.clip(np.floor(centers[rows, a] / cell), -self._OFFSET, self._OFFSET).astype(np.int64)
+            for a in (0, 1)
+        )
+        keys = (ix + self._OFFSET) * (2 * self._OFFSET + 1) + (iy + self._OFFSET)
+        order = np.argsort(keys, kind="stable")
+        self.keys: list[int] = keys[order].tolist()
+        self.rows = rows[order]
+
+    def _cell(self, v: float) -> int:
+        return min(max(math.floor(v / self.cell), -self._OFFSET), self._OFFSET)
+
+    def _key(self, ix: int, iy: int) -> int:
+        return (ix + self._OFFSET) * (2 * self._OFFSET + 1) + (iy + self._OFFSET)
+
+    def near(self, eye: np.ndarray, reach: float) -> np.ndarray | None:
+        """Rows, ascending, of the solids whose bounding sphere may come within ``reach``.
+
+        ``reach`` is measured from ``eye``; ``None`` when the query spans too many cells to
+        beat a pass over all the solids.
+        """
+        pad = reach + self.radius + 1e-3
+        if not math.isfinite(pad) or pad > 32 * self.cell:
+            return None
+        ex, ey = float(eye[0]), float(eye[1])
+        y0, y1 = self._cell(ey - pad), self._cell(ey + pad)
+        keys, rows, parts = self.keys, self.rows, [self.always]
+        for x in range(self._cell(ex - pad), self._cell(ex + pad) + 1):
+            first = bisect.bisect_left(keys, self._key(x, y0))
+            last = bisect.bisect_right(keys, self._key(x, y1))
+            if last > first:
+                parts.append(rows[first:last])
+        return np.sort(np.concatenate(parts))
+
+
+_GRIDS: weakref.WeakKeyDictionary[Primitives, _SolidGrid] = weakref.WeakKeyDictionary()
+"""The cull grid of each large scene seen, for as long as the scene lives."""
+
+
+def _candidates(scene: Primitives, eye: np.ndarray, reach: float) -> np.ndarray | None:
+    """Rows of the solids the cull must look at; ``None`` for all of them."""
+    if len(scene) < GRID_MIN_SOLIDS:
+        return None
+    grid = _GRIDS.get(scene)
+    if grid is None:
+        grid = _GRIDS[scene] = _SolidGrid(scene)
+    return grid.near(eye, reach)
+
+
 def in_range(
     scene: Primitives, eye: np.ndarray, reach: float, rot_wc: np.ndarray | None = None,
     rays: np.ndarray | None = None,
@@ -163,17 +241,22 @@ def in_range(
     """
     if not len(scene):
         return np.zeros(0, dtype=np.int64)
-    rel = scene.centers - eye
-    keep = np.linalg.norm(rel, axis=1) - scene.radii <= reach
+    rows = _candidates(scene, eye, reach)
+    centers, radii = scene.centers, scene.radii
+    if rows is not None:
+        centers, radii = centers[rows], radii[rows]
+    rel = centers - eye
+    keep = np.linalg.norm(rel, axis=1) - radii <= reach
     if rot_wc is not None and rays is not None:
         local = rel @ rot_wc  # camera frame: x along the optical axis
-        x, r = local[:, 0], scene.radii
+        x, r = local[:, 0], radii
         keep &= x >= -r
         for axis in (1, 2):
             slope = float(np.max(np.abs(rays[:, axis])))
             norm = math.sqrt(1.0 + slope * slope)
             keep &= (np.abs(local[:, axis]) - slope * x) / norm <= r
-    return np.flatnonzero(keep).astype(np.int64)
+    found = np.flatnonzero(keep)
+    return (found if rows is None else rows[found]).astype(np.int64)
 
 
 def cast_depth(
