@@ -604,8 +604,9 @@ class SimWorld:
                 )
         moving = self._scene(sorted(b for b in self._moving if b not in skip))
         keep = np.ones(len(static), dtype=bool)
-        if skip and len(static):
-            keep = ~np.isin(static.bodies, np.fromiter(skip, dtype=np.int64))
+        skip_static = [b for b in skip if b not in self._moving]  # the carrier is not one
+        if skip_static and len(static):
+            keep = ~np.isin(static.bodies, np.asarray(skip_static, dtype=np.int64))
         if keep.all() and not len(moving):
             return static
         return Primitives(
