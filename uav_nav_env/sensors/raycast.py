@@ -189,6 +189,7 @@ class _SolidGrid:
         order = np.argsort(keys, kind="stable")
         self.keys: list[int] = keys[order].tolist()
         self.rows = rows[order]
+        self._last: tuple[tuple[float, float, float] | None, np.ndarray] = (None, rows)
 
     def _cell(self, v: float) -> int:
         return min(max(math.floor(v / self.cell), -self._OFFSET), self._OFFSET)
@@ -202,10 +203,12 @@ class _SolidGrid:
         ``reach`` is measured from ``eye``; ``None`` when the query spans too many cells to
         beat a pass over all the solids.
         """
+        ex, ey = float(eye[0]), float(eye[1])
+        if self._last[0] == (ex, ey, reach):  # a rig's cameras share their eye
+            return self._last[1]
         pad = reach + self.radius + 1e-3
         if not math.isfinite(pad) or pad > 32 * self.cell:
             return None
-        ex, ey = float(eye[0]), float(eye[1])
         y0, y1 = self._cell(ey - pad), self._cell(ey + pad)
         keys, rows, parts = self.keys, self.rows, [self.always]
         for x in range(self._cell(ex - pad), self._cell(ex + pad) + 1):
@@ -213,7 +216,9 @@ class _SolidGrid:
             last = bisect.bisect_right(keys, self._key(x, y1))
             if last > first:
                 parts.append(rows[first:last])
-        return np.sort(np.concatenate(parts))
+        found = np.sort(np.concatenate(parts))
+        self._last = ((ex, ey, reach), found)
+        return found
 
 
 _GRIDS: weakref.WeakKeyDictionary[Primitives, _SolidGrid] = weakref.WeakKeyDictionary()
