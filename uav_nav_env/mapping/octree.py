@@ -87,9 +87,17 @@ _UP_WORD = 73
 _B_OCC_SHIFT = 16
 _B_KNOWN_MASK = (1 << _B_OCC_SHIFT) - 1
 _SEEN_BYTES = _BRICK_CELLS // 8
-_BYTES_PER_BRICK = 4 * _BRICK_CELLS + 4 * _BRICK_WORDS + _SEEN_BYTES + 8 + 8 + 8
-"""Pool storage per brick: leaves, counts, scan bits, their scan, the brick's table key and
-its place in the list of bricks the current scan touched."""
+# A brick's record in the pool, contiguous (one or two pages per brick, not one per array):
+# its leaves (float32), its count words (int32), its scan bits, padding to a cache line.
+_REC = 608
+"""Words (4 bytes) per brick record; leaves at word 0, counts at ``_REC_COUNTS``."""
+_REC_COUNTS = _BRICK_CELLS
+_REC_BYTES = 4 * _REC
+_REC_SEEN = 4 * (_REC_COUNTS + _BRICK_WORDS)
+"""Byte offset of the scan bits in a brick record."""
+_BYTES_PER_BRICK = _REC_BYTES + 8 + 8 + 8
+"""Pool storage per brick: its record, the scan its bits belong to, its table key and its
+place in the list of bricks the current scan touched."""
 # The levels above the brick: dense over the grid of bricks.
 _DENSE_LEVEL = 4
 # The pool's state, shared with the insert kernel: bricks in use, capacity, the current scan,
@@ -260,25 +268,29 @@ def _insert_kernel(
                     stamp[b] = scan
                     touched[meta[_M_TOUCHED]] = b
                     meta[_M_TOUCHED] += 1
-                    for c in range(b * _BRICK_CELLS, (b + 1) * _BRICK_CELLS):
+                    for c in range(b * _REC, b * _REC + _BRICK_CELLS):
                         leaves[c] = np.nan
-                    for c in range(b * _BRICK_WORDS, (b + 1) * _BRICK_WORDS):
+                    for c in range(b * _REC + _REC_COUNTS, b * _REC + _REC_COUNTS + _BRICK_WORDS):
                         bcounts[c] = 0
-                    for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                    for c in range(
+                        b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
+                    ):
                         seen[c] = 0
                 elif stamp[b] != scan:
                     stamp[b] = scan
                     touched[meta[_M_TOUCHED]] = b
                     meta[_M_TOUCHED] += 1
-                    for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                    for c in range(
+                        b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
+                    ):
                         seen[c] = 0
                 stats[_ST_HITS] += 1
                 local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
-                sb = b * _SEEN_BYTES + (local >> 3)
+                sb = b * _REC_BYTES + _REC_SEEN + (local >> 3)
                 if not seen[sb] & (1 << (local & 7)):
                     seen[sb] |= 1 << (local & 7)
                     # OctoMap's ``updateNodeLogOdds`` on the leaf, then the ancestors' counts.
-                    cell = b * _BRICK_CELLS + local
+                    cell = b * _REC + local
                     old = leaves[cell]
                     was_known = not math.isnan(old)
                     was_occ = was_known and old >= l_occ
@@ -294,7 +306,7 @@ def _insert_kernel(
                         # The brick's nodes of 2, 4 and 8 cells a side; the dense levels
                         # above at the end of the scan.
                         d_brick = d_known + (d_occ << _B_OCC_SHIFT)
-                        words = b * _BRICK_WORDS
+                        words = b * _REC + _REC_COUNTS
                         w = words + (((i & 6) << 3) | ((j & 6) << 1) | ((k & 6) >> 1))
                         bcounts[w] += d_brick
                         w = words + _L2_WORDS + ((i & 4) | ((j & 4) >> 1) | ((k & 4) >> 2))
@@ -421,17 +433,21 @@ def _insert_kernel(
                 stamp[b] = scan
                 touched[meta[_M_TOUCHED]] = b
                 meta[_M_TOUCHED] += 1
-                for c in range(b * _BRICK_CELLS, (b + 1) * _BRICK_CELLS):
+                for c in range(b * _REC, b * _REC + _BRICK_CELLS):
                     leaves[c] = np.nan
-                for c in range(b * _BRICK_WORDS, (b + 1) * _BRICK_WORDS):
+                for c in range(b * _REC + _REC_COUNTS, b * _REC + _REC_COUNTS + _BRICK_WORDS):
                     bcounts[c] = 0
-                for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                for c in range(
+                    b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
+                ):
                     seen[c] = 0
             elif stamp[b] != scan:
                 stamp[b] = scan
                 touched[meta[_M_TOUCHED]] = b
                 meta[_M_TOUCHED] += 1
-                for c in range(b * _SEEN_BYTES, (b + 1) * _SEEN_BYTES):
+                for c in range(
+                    b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
+                ):
                     seen[c] = 0
             local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
             c0 = far if s0 == 0 else min(8 - (i & 7), nx - i) if s0 > 0 else (i & 7) + 1
@@ -442,18 +458,19 @@ def _insert_kernel(
             e_local = -1
             if (ei >> 3) == (i >> 3) and (ej >> 3) == (j >> 3) and (ek >> 3) == (k >> 3):
                 e_local = ((ei & 7) << 6) | ((ej & 7) << 3) | (ek & 7)
-            seen0, cell0, words0 = b << 6, b << 9, b * _BRICK_WORDS
+            seen0, cell0 = b * _REC_BYTES + _REC_SEEN, b * _REC
+            words0 = cell0 + _REC_COUNTS
             # The inner loop keeps no cell index: only the place in the brick, and which
             # axis's step left the brick when one does (-1: the ray is done).
             left = -1
             while True:
                 # Unsigned indices: no negative-index wraparound on the hot path.
-                sb = np.uint64(seen0 | (local >> 3))
+                sb = np.uint64(seen0 + (local >> 3))
                 bit = 1 << (local & 7)
                 if not seen[sb] & bit:
                     seen[sb] |= bit
                     n_free += 1
-                    cell = np.uint64(cell0 | local)
+                    cell = np.uint64(cell0 + local)
                     old = leaves[cell]
                     d_brick = 0
                     if old > l_min:
@@ -558,10 +575,10 @@ def _propagate_touched(
     bnyz = bny * bnz
     for t in range(meta[_M_TOUCHED]):
         b = touched[t]
-        w = np.int64(bcounts[b * _BRICK_WORDS + _UP_WORD])
+        w = np.int64(bcounts[b * _REC + _REC_COUNTS + _UP_WORD])
         if w == 0:
             continue
-        bcounts[b * _BRICK_WORDS + _UP_WORD] = 0
+        bcounts[b * _REC + _REC_COUNTS + _UP_WORD] = 0
         d_occ = w >> _B_OCC_SHIFT
         delta = (w - (d_occ << _B_OCC_SHIFT)) + (d_occ << _OCC_SHIFT)
         key = owner[b]
@@ -666,7 +683,7 @@ def _labels_kernel(
             k = math.floor(z * inv) - key_lo[2]
             b = table[((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)]
             if b >= 0:
-                v = leaves[b * _BRICK_CELLS + (((i & 7) << 6) | ((j & 7) << 3) | (k & 7))]
+                v = leaves[b * _REC + (((i & 7) << 6) | ((j & 7) << 3) | (k & 7))]
                 if not math.isnan(v):
                     out[p] = 1 if v >= l_occ else 0
 
@@ -739,7 +756,7 @@ def _box_kernel(
                 brick = table[((i >> s) * bny + (j >> s)) * bnz + (k >> s)]
                 if brick >= 0:
                     w = np.int64(
-                        bcounts[brick * _BRICK_WORDS
+                        bcounts[brick * _REC + _REC_COUNTS
                                 + (0 if lev == 1 else _L2_WORDS if lev == 2 else _L3_WORD)
                                 + (((i & m) << (2 * s)) | ((j & m) << s) | (k & m))]
                     )  # fmt: skip
@@ -781,7 +798,7 @@ def _box_kernel(
                         if brick < 0:
                             continue
                         k0, k1 = max(cz0, bk << 3) & 7, min(cz1, (bk << 3) + 7) & 7
-                        base = brick * _BRICK_CELLS
+                        base = brick * _REC
                         for ii in range(i0, i1 + 1):
                             for jj in range(j0, j1 + 1):
                                 first = base + ((ii & 7) << 6) + ((jj & 7) << 3)
@@ -845,13 +862,13 @@ def _window_kernel(
                 for i in range(ia, ib + 1):
                     for j in range(ja, jb + 1):
                         if level == 0:
-                            first = brick * _BRICK_CELLS + ((i & 7) << 6) + ((j & 7) << 3)
+                            first = brick * _REC + ((i & 7) << 6) + ((j & 7) << 3)
                             for k in range(ka, kb + 1):
                                 v = leaves[first + (k & 7)]
                                 # -1 unknown (NaN compares false both ways), 1 occupied, 0 free.
                                 out[i - fi, j - fj, k - fk] = (v >= l_occ) - (v != v)
                         else:
-                            first = (brick * _BRICK_WORDS + words + ((i & m) << (2 * s))
+                            first = (brick * _REC + _REC_COUNTS + words + ((i & m) << (2 * s))
                                      + ((j & m) << s))  # fmt: skip
                             for k in range(ka, kb + 1):
                                 w = np.int64(bcounts[first + (k & m)])
@@ -941,20 +958,19 @@ class OctreeMap(OccupancyMap):
     def _alloc_pool(self, capacity: int) -> None:
         """A pool of ``capacity`` bricks holding the bricks in use (none for a new map)."""
         used = int(self._meta[_M_USED])
-        leaves = np.empty(capacity * _BRICK_CELLS, dtype=np.float32)
-        bcounts = np.empty(capacity * _BRICK_WORDS, dtype=np.int32)
-        seen = np.empty(capacity * _SEEN_BYTES, dtype=np.uint8)
+        records = np.empty(capacity * _REC, dtype=np.int32)
         stamp = np.empty(capacity, dtype=np.int64)
         owner = np.empty(capacity, dtype=np.int64)
         touched = np.empty(capacity, dtype=np.int64)
         if used:
-            leaves[: used * _BRICK_CELLS] = self._leaves[: used * _BRICK_CELLS]
-            bcounts[: used * _BRICK_WORDS] = self._bcounts[: used * _BRICK_WORDS]
-            seen[: used * _SEEN_BYTES] = self._seen[: used * _SEEN_BYTES]
+            records[: used * _REC] = self._bcounts[: used * _REC]
             stamp[:used] = self._stamp[:used]
             owner[:used] = self._owner[:used]
             touched[: self._meta[_M_TOUCHED]] = self._touched[: self._meta[_M_TOUCHED]]
-        self._leaves, self._bcounts, self._seen = leaves, bcounts, seen
+        # The records seen as leaves, as count words and as scan bytes: one buffer.
+        self._bcounts = records
+        self._leaves = records.view(np.float32)
+        self._seen = records.view(np.uint8)
         self._stamp, self._owner, self._touched = stamp, owner, touched
         self._meta[_M_CAP] = capacity
 
@@ -1074,7 +1090,7 @@ class OctreeMap(OccupancyMap):
         bny, bnz = int(self._bdims[1]), int(self._bdims[2])
         b = self._table[((i[:, 0] >> 3) * bny + (i[:, 1] >> 3)) * bnz + (i[:, 2] >> 3)]
         local = ((i[:, 0] & 7) << 6) | ((i[:, 1] & 7) << 3) | (i[:, 2] & 7)
-        cell = b.astype(np.int64) * _BRICK_CELLS + local
+        cell = b.astype(np.int64) * _REC + local
         written = b >= 0
         values = np.full(len(i), np.nan, dtype=np.float32)
         values[written] = self._leaves[cell[written]]
@@ -1129,7 +1145,7 @@ class OctreeMap(OccupancyMap):
     def known_cells(self) -> tuple[np.ndarray, np.ndarray]:
         """Indices (K, 3) and float32 log-odds (K,) of every known leaf cell, in index order."""
         used = int(self._meta[_M_USED])
-        block = self._leaves[: used * _BRICK_CELLS].reshape(used, _BRICK_CELLS)
+        block = self._leaves[: used * _REC].reshape(used, _REC)[:, :_BRICK_CELLS]
         brick, local = np.nonzero(~np.isnan(block))
         values = block[brick, local]
         key = self._owner[:used][brick]
