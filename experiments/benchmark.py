@@ -37,6 +37,12 @@ Sections (``python -m experiments.benchmark SECTION``):
     Wall time of a 32-episode evaluation sweep (``experiments.sweep``) with one and two local
     workers, and the speed-up; see ``experiments.bench_env``.
 
+``world``
+    An env step against the world's size: ``UavStaticObstacles-v0`` with its default sensing,
+    the baseline flying the same lane through a 4 m grid of 25, 100, 400 and 1600 pillars, and
+    ``UavDynamicObstacle-v0`` with 1, 2, 4 and 8 moving obstacles, with each count's ratio to
+    the smallest; see ``experiments.bench_world``.
+
 ``soak``
     Thousands of env cycles (make, reset, random and extreme actions, close) over every env,
     counting non-finite observations, observations outside their space and exceptions, and
@@ -69,6 +75,7 @@ from experiments.bench_common import MIN_REPEATS, Metric, no_gc, time_call
 from experiments.bench_env import bench_env, bench_sweep, bench_vector
 from experiments.bench_perception import bench_mapping, bench_sensor
 from experiments.bench_soak import bench_soak
+from experiments.bench_world import bench_world
 from uav_nav_env.control.lee import LeeController
 from uav_nav_env.flight import FlightSim
 from uav_nav_env.state import Setpoint
@@ -204,6 +211,7 @@ SECTIONS: dict[str, Callable[[argparse.Namespace], list[Metric]]] = {
     "vector": lambda args: bench_vector(args.repeats),
     "sweep": lambda args: bench_sweep(args.repeats),
     "soak": lambda args: bench_soak(args.repeats),
+    "world": lambda args: bench_world(args.repeats),
 }
 """Benchmark sections by name; each takes the parsed arguments and returns its metrics."""
 

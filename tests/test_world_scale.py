@@ -6,6 +6,7 @@ still build them so). The tests fly into them both ways and compare, and hold th
 queries to the all-bodies scans.
 """
 
+import itertools
 import math
 
 import numpy as np
@@ -269,3 +270,28 @@ def test_the_cast_through_the_cull_grid_is_the_cast_over_all_solids(seed, monkey
                     hits += int((solid >= 0).sum())
         assert raycast._GRIDS.get(statics) is not None
         assert culls > 200 and hits > 2000  # solids were in view
+
+
+def test_the_world_benchmark_grids_and_flights():
+    """``uav-nav benchmark world``: each grid holds the smaller ones, and its flight runs."""
+    from experiments.bench_world import (
+        PILLAR_COUNTS,
+        PILLAR_FLIGHT,
+        PILLAR_HALF,
+        mover_paths,
+        pillar_centers,
+        time_flight,
+    )
+
+    grids = [set(pillar_centers(n)) for n in PILLAR_COUNTS]
+    assert [len(g) for g in grids] == list(PILLAR_COUNTS)
+    assert all(small < large for small, large in itertools.pairwise(grids))
+    start = PILLAR_FLIGHT[0]
+    lane = min(abs(c[1] - start[1]) for c in grids[0]) - PILLAR_HALF[1]
+    assert lane > 1.5  # the lane between two rows of pillars is clear
+    assert len(mover_paths(8)) == 8 and len({p[0] for p in mover_paths(8)}) == 8
+    with pytest.raises(ValueError, match="square count"):
+        pillar_centers(30)
+    for kind, count in (("pillars", 1600), ("movers", 8)):
+        wall, steps = time_flight(kind, count, decisions=3)
+        assert steps == 3 and wall > 0.0
