@@ -295,3 +295,49 @@ def test_the_world_benchmark_grids_and_flights():
     for kind, count in (("pillars", 1600), ("movers", 8)):
         wall, steps = time_flight(kind, count, decisions=3)
         assert steps == 3 and wall > 0.0
+
+
+def _pillar_world(world, n=100):
+    from experiments.bench_world import PILLAR_HALF, pillar_centers
+
+    for c in pillar_centers(n):
+        world.add_box(c, PILLAR_HALF)
+    return world.add_multirotor(FIREFLY, (-6.0, 2.0, 1.5))
+
+
+def test_render_captures_change_only_the_colours_that_differ(monkeypatch):
+    """The render path hides far bodies lazily: consecutive captures recolour only the bodies
+    whose side of the reach changed, and every cloud is a fresh world's, bit for bit."""
+    rig = SensorRig(surround_rig_for_map(0.2))
+    poses = [((x, 2.0, 1.5), (0.0, 0.0, 0.0, 1.0)) for x in (-6.0, -5.0, -1.0, 3.0, 3.0, 6.0)]
+    recoloured = []
+    change = pb.changeVisualShape
+
+    def counting(*args, **kwargs):
+        recoloured.append(args[0])
+        return change(*args, **kwargs)
+
+    clouds, counts = [], []
+    with SimWorld() as world:
+        uav = _pillar_world(world)
+        monkeypatch.setattr(pb, "changeVisualShape", counting)
+        for position, orientation in poses:
+            world.set_pose(uav, position)
+            recoloured.clear()
+            clouds.append(rig.capture(world, position, orientation, (uav,), method="render"))
+            counts.append(len(recoloured))
+        monkeypatch.undo()
+    assert counts[0] > 90  # the first capture hides nearly every pillar, and the carrier
+    assert counts[4] == 0 and max(counts[1:]) < 25
+    for (position, orientation), got in zip(poses, clouds, strict=True):
+        with SimWorld() as fresh:
+            carrier = _pillar_world(fresh)
+            fresh.set_pose(carrier, position)
+            want = [
+                cam.capture(fresh, position, orientation, (carrier,), method="render")
+                for cam in rig.cameras
+            ]
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a.points, b.points)
+            np.testing.assert_array_equal(a.hit, b.hit)
+        assert sum(int(c.hit.sum()) for c in got) > 500

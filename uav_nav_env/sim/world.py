@@ -239,6 +239,7 @@ class SimWorld:
         self._bodies: set[int] = set()
         self._rgba: dict[int, tuple[float, ...]] = {}
         self._hidden: set[int] = set()
+        self._transparent: set[int] = set()  # bodies PyBullet draws transparent (see hidden)
         # Primitive shape of every body but the ground: (kind, dims), see ``primitives``.
         self._shapes: dict[int, tuple[int, tuple[float, float, float]]] = {}
         self._moving: set[int] = set()  # bodies with mass: their poses are read per query
@@ -267,6 +268,7 @@ class SimWorld:
         self._bodies.clear()
         self._rgba.clear()
         self._hidden.clear()
+        self._transparent.clear()
         self._shapes.clear()
         self._moving.clear()
         self._static_scene = None
@@ -318,7 +320,7 @@ class SimWorld:
         """
         client, self._client = self._client, None
         # New containers rather than cleared ones: a clone must not empty the original's.
-        self._bodies, self._rgba, self._hidden = set(), {}, set()
+        self._bodies, self._rgba, self._hidden, self._transparent = set(), {}, set(), set()
         self._shapes, self._moving, self._static_scene = {}, set(), None
         self._boxes, self._grid, self._all_primitives = {}, None, None
         if client is not None and self._owner == (os.getpid(), id(self)):
@@ -647,26 +649,33 @@ class SimWorld:
 
         They are made fully transparent, which the tiny renderer skips, and get their colour
         back on leaving the block. Bodies already hidden by an enclosing block are left alone.
+        The colours change in PyBullet only when a render needs them (``render_depth``), and
+        only those that differ from the last render's: captures in turn that hide nearly the
+        same far bodies touch only the few whose place changed.
         """
-        c = self._cid
-        todo = []
-        for body in bodies:
+        self._check_open()
+        wanted = list(bodies)
+        for body in wanted:
             if body not in self._rgba:
                 raise ValueError(
                     f"cannot exclude body {body!r} from renders: no such body with a visual shape"
                 )
-            if body not in self._hidden:
-                todo.append(body)
-                self._hidden.add(body)
+        todo = [body for body in dict.fromkeys(wanted) if body not in self._hidden]
+        self._hidden.update(todo)
         try:
-            for body in todo:
-                clear = (*self._rgba[body][:3], 0.0)
-                pb.changeVisualShape(body, -1, rgbaColor=clear, physicsClientId=c)
             yield
         finally:
-            for body in todo:
-                self._hidden.discard(body)
-                pb.changeVisualShape(body, -1, rgbaColor=self._rgba[body], physicsClientId=c)
+            self._hidden.difference_update(todo)
+
+    def _sync_colours(self) -> None:
+        """Make PyBullet's colours what ``hidden`` asks: transparent exactly while hidden."""
+        c = self._cid
+        for body in self._transparent - self._hidden:
+            pb.changeVisualShape(body, -1, rgbaColor=self._rgba[body], physicsClientId=c)
+        for body in self._hidden - self._transparent:
+            clear = (*self._rgba[body][:3], 0.0)
+            pb.changeVisualShape(body, -1, rgbaColor=clear, physicsClientId=c)
+        self._transparent = set(self._hidden)
 
     def bodies_beyond(self, point: Sequence[float], distance: float) -> list[int]:
         """Bodies whose bounding box lies farther than ``distance`` from ``point``.
@@ -722,6 +731,7 @@ class SimWorld:
         if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
             raise ValueError(f"image size must be positive ints, got {width!r} x {height!r}")
         with self.hidden(exclude):
+            self._sync_colours()
             image = pb.getCameraImage(
                 width,
                 height,
