@@ -42,9 +42,11 @@ Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pos
       sweeping +-45 deg, into a new default-backend map: the median scan, the bricks' first
       allocation included. The clouds are cast with NumPy against the ground and a few
       hundred pillars (``big_arena_clouds``), before the timing. Each repeat runs in a fresh
-      process; ``big_arena_peak_rss_mb`` is that whole process's peak resident memory
-      (``getrusage``: the interpreter, NumPy, the compiled kernels, the clouds and the map),
-      and ``big_arena_memory_mb`` the map's own ``memory_bytes`` after the 150 scans.
+      process; ``big_arena_peak_rss_mb`` is that whole process's peak resident memory (the
+      interpreter, NumPy, the compiled kernels, the clouds and the map: Linux's ``VmHWM``,
+      not ``getrusage``'s ``ru_maxrss``, which also counts the image of the process the child
+      was started from), and ``big_arena_memory_mb`` the map's own ``memory_bytes`` after the
+      150 scans.
 """
 
 from __future__ import annotations
@@ -286,6 +288,18 @@ def big_arena_clouds(scans: int = BIG_ARENA_SCANS, seed: int = 0) -> list[PointC
     return clouds
 
 
+def _peak_rss_kib() -> int:
+    """This process image's peak resident memory, KiB."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:  # not Linux: getrusage (KiB on Linux, bytes on macOS)
+        pass
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+
+
 def _big_arena_run(scans: int) -> None:
     """The big-arena figures of one repeat, in this (fresh) process; printed as JSON."""
     clouds = big_arena_clouds(scans)
@@ -296,7 +310,7 @@ def _big_arena_run(scans: int) -> None:
         t0 = time.perf_counter()
         m.insert(cloud)
         times.append(time.perf_counter() - t0)
-    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    peak_kib = _peak_rss_kib()
     print(json.dumps({"ms": float(np.median(times)) * 1e3, "peak_mb": peak_kib * 1024 / 1e6,
                       "memory_mb": m.memory_bytes() / 1e6}))  # fmt: skip
 

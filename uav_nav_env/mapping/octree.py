@@ -9,33 +9,38 @@ Storage:
 
 * A dense int32 brick table over the arena's grid of bricks (-1 for a brick never written),
   4 bytes per 512 cells: a 200 x 200 x 30 m arena at 0.1 m has 2.4 M bricks, a 9.5 MB table.
-  A two-level table or a hash would save that memory at the cost of a second lookup on every
-  ray step; the dense table is the fastest and small next to the bricks it addresses.
-* A pool of bricks, contiguous, each 2 KiB of float32 log-odds as OctoMap stores them (NaN for
-  unknown; cells in a fixed order, z fastest), with per brick the counts of its 64 nodes of
-  2 cells a side and its 8 nodes of 4 cells a side, 64 bytes of "updated in this scan" bits
-  (OctoMap's once-per-scan rule) and the scan those bits belong to: a brick's bits are
-  cleared when a scan first touches it, so no scan pays for the bricks it does not touch.
-  The pool grows as scans need it; ``reset`` recycles its bricks.
-* Coarser levels, from the brick (8 cells a side) up, dense over the grid of bricks: two
-  counts per node, occupied leaves and known leaves, packed in one int64 (known in the low 32
-  bits, occupied above), about 9 bytes per brick of the arena.
+  A two-level table or a hash would save part of that at the cost of a second lookup each
+  time a ray enters a brick; the dense table is the fastest, and small next to the bricks.
+* A pool of bricks that grows as scans need it (doubling). A brick is one contiguous record
+  of 2432 bytes: its 512 float32 log-odds as OctoMap stores them (NaN for unknown; cell
+  ``(i, j, k)`` at ``((i & 7) * 8 + (j & 7)) * 8 + (k & 7)``), the counts of its 64 nodes of 2
+  cells a side, its 8 nodes of 4 cells a side and of itself (int32: known leaves in the low 16
+  bits, occupied above), and 512 "updated in this scan" bits for OctoMap's once-per-scan
+  rule. Beside the records, per brick: the scan its bits belong to (they are cleared when a
+  scan first touches the brick, so no scan pays for the bricks it does not touch), its table
+  key, and its place in the list of bricks the current scan touched. ``reset`` recycles the
+  bricks (the pool keeps its size).
+* Coarser levels, from nodes of 16 cells a side up, dense over the grid of bricks: two counts
+  per node, occupied leaves and known leaves, packed in one int64 (known in the low 32 bits,
+  occupied above), about 1.2 bytes per brick of the arena. A scan adds each touched brick's
+  changes to them once, when it ends.
 
-A brick never written, and every node over one, reads as unknown. Memory is capped
+A brick never written, and every node over one only, reads as unknown. Memory is capped
 (``max_memory_bytes``, 2 GiB by default): the fixed tables are checked when the map is made
 and the pool each time it grows, with an error saying what the map holds and how to raise the
-cap. ``memory_bytes`` reports what is allocated.
+cap. ``memory_bytes`` reports what is allocated: the fixed tables (about 13 bytes per 512
+cells of the arena) and 2456 bytes per brick the pool holds.
 
 A box query takes every node lying wholly inside the box, and every partial node that is all
 unknown, all free or all occupied, from its counts, and reads the rest leaf by leaf, brick by
 brick, so its cost grows with the box's surface, not its volume (the ``mapping`` benchmark
 section times small, medium and large boxes); the yes/no ``box_is_clear`` stops at the first
-occupied or unknown leaf.
+occupied or unknown leaf. Windows read brick by brick too.
 
 Scan insertion follows OctoMap's ``computeUpdate`` and ``computeRayKeys`` step by step,
-including their float32 arithmetic, so both backends visit the same cells. Label changes
-climb the tree as they happen, summed per parent along each ray. When the pool runs out of
-bricks mid-scan the compiled kernel stops and says where; the pool grows and the same scan
+including their float32 arithmetic, so both backends visit the same cells; the free-space walk
+goes brick by brick, looking up each brick once per ray that enters it. When the pool runs out
+of bricks mid-scan the compiled kernel stops and says where; the pool grows and the same scan
 resumes at the ray it stopped on, whose cells already updated are skipped by the scan's bits.
 """
 
@@ -882,8 +887,11 @@ class OctreeMap(OccupancyMap):
     """The compiled, sparse, bricked occupancy octree (backend ``"octree"``, the default).
 
     Leaves are stored in 8 x 8 x 8 bricks allocated when a scan first writes into them, so the
-    map's memory grows with the volume observed; the coarse levels from the brick up are dense
-    over the arena's grid of bricks (see the module docstring).
+    map's memory grows with the volume observed (about 2.4 KB per 512 cells a scan has
+    touched), plus fixed tables of about 13 bytes per 512 cells of the arena: the brick table
+    and the coarse levels above the brick, dense over the arena's grid of bricks (see the
+    module docstring). A scan that needs more bricks than ``max_memory_bytes`` allows raises
+    ``MemoryError`` and leaves the map with the rays it applied before.
 
     Args:
         bounds: The arena, an ``AABB`` or ``(lo, hi)``.
