@@ -203,6 +203,7 @@ def _insert_kernel(
     inv = 1.0 / res
     nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
     bny, bnz = bdims[1], bdims[2]
+    bnyz = bny * bnz
     kx0, ky0, kz0 = key_lo[0], key_lo[1], key_lo[2]
     k_lo = (kx0, ky0, kz0)
     n_region = (nx, ny, nz)
@@ -424,8 +425,19 @@ def _insert_kernel(
         # ray's run through the brick for the brick's own count.
         pend_delta = 0
         far = nx + ny + nz + 8  # a countdown that never runs out (an axis the ray keeps)
+        # The brick, the cell's place in it, and per axis the cell index where its countdown
+        # started (p), its length (n) and what is left of it (c): the walk's only state on
+        # the way through a brick. A countdown runs to the brick's or the region's edge.
+        bi, bj, bk = i >> 3, j >> 3, k >> 3
+        key = (bi * bny + bj) * bnz + bk
+        local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
+        p0, p1, p2 = i, j, k
+        n0 = far if s0 == 0 else min(8 - (i & 7), nx - i) if s0 > 0 else (i & 7) + 1
+        n1 = far if s1 == 0 else min(8 - (j & 7), ny - j) if s1 > 0 else (j & 7) + 1
+        n2 = far if s2 == 0 else min(8 - (k & 7), nz - k) if s2 > 0 else (k & 7) + 1
+        c0, c1, c2 = n0, n1, n2
+        l0, l1 = s0 << 6, s1 << 3
         while True:
-            key = ((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)
             b = np.int64(table[key])
             if b < 0:
                 b = meta[_M_USED]
@@ -454,14 +466,9 @@ def _insert_kernel(
                     b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
                 ):
                     seen[c] = 0
-            local = ((i & 7) << 6) | ((j & 7) << 3) | (k & 7)
-            c0 = far if s0 == 0 else min(8 - (i & 7), nx - i) if s0 > 0 else (i & 7) + 1
-            c1 = far if s1 == 0 else min(8 - (j & 7), ny - j) if s1 > 0 else (j & 7) + 1
-            c2 = far if s2 == 0 else min(8 - (k & 7), nz - k) if s2 > 0 else (k & 7) + 1
-            l0, l1 = s0 << 6, s1 << 3
             # The end cell's place, if it is in this brick (-1: it is not).
             e_local = -1
-            if (ei >> 3) == (i >> 3) and (ej >> 3) == (j >> 3) and (ek >> 3) == (k >> 3):
+            if end_budget >= 0 and (ei >> 3) == bi and (ej >> 3) == bj and (ek >> 3) == bk:
                 e_local = ((ei & 7) << 6) | ((ej & 7) << 3) | (ek & 7)
             seen0, cell0 = b * _REC_BYTES + _REC_SEEN, b * _REC
             words0 = cell0 + _REC_COUNTS
@@ -539,23 +546,40 @@ def _insert_kernel(
                 pend_delta = 0
             if left < 0:
                 break
-            # The cell the step left, from its place in the brick; then the step.
-            local -= l0 if left == 0 else l1 if left == 1 else s2
-            i = (i & -8) | (local >> 6)
-            j = (j & -8) | ((local >> 3) & 7)
-            k = (k & -8) | (local & 7)
+            # The step along axis ``left`` ran its countdown out: into the next brick along
+            # it, unless it left the region; the place in the brick wraps round on that axis.
             if left == 0:
-                i += s0
+                p0 += s0 * n0
+                if not 0 <= p0 < nx:
+                    break
+                bi += s0
+                key += s0 * bnyz
+                local -= s0 << 9
+                n0 = 8 if s0 < 0 else min(8, nx - p0)
+                c0 = n0
             elif left == 1:
-                j += s1
+                p1 += s1 * n1
+                if not 0 <= p1 < ny:
+                    break
+                bj += s1
+                key += s1 * bnz
+                local -= s1 << 6
+                n1 = 8 if s1 < 0 else min(8, ny - p1)
+                c1 = n1
             else:
-                k += s2
-            # Into the next brick, unless the step left the region, reached the end cell or
-            # passed the ray's end.
-            if not (0 <= i < nx and 0 <= j < ny and 0 <= k < nz):
-                break
-            if budget == end_budget and i == ei and j == ej and k == ek:
-                break
+                p2 += s2 * n2
+                if not 0 <= p2 < nz:
+                    break
+                bk += s2
+                key += s2
+                local -= s2 << 3
+                n2 = 8 if s2 < 0 else min(8, nz - p2)
+                c2 = n2
+            # Unless the step reached the end cell or passed the ray's end.
+            if budget == end_budget:
+                i, j, k = p0 + s0 * (n0 - c0), p1 + s1 * (n1 - c1), p2 + s2 * (n2 - c2)
+                if i == ei and j == ej and k == ek:
+                    break
             if min(tm0, tm1, tm2) > length:
                 break
         if stopped:
