@@ -691,25 +691,28 @@ def _axis_setup(
 
 @kernel
 def _labels_kernel(
-    points: np.ndarray, inv: float, key_lo: np.ndarray, dims: np.ndarray, bdims: np.ndarray,
-    table: np.ndarray, leaves: np.ndarray, l_occ: np.float32, out: np.ndarray,
+    points: np.ndarray, inv: float, geo: np.ndarray, table: np.ndarray, records: np.ndarray,
+    l_occ: np.float32, out: np.ndarray,
 ) -> None:  # fmt: skip
-    nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
-    bny, bnz = bdims[1], bdims[2]
+    """Labels of the cells holding the points.
+
+    ``geo`` is the region's low key, its shape and its grid of bricks; ``records`` holds the
+    brick records.
+    """
+    leaves = records.view(np.float32)
+    kx0, ky0, kz0 = geo[0], geo[1], geo[2]
+    nx, ny, nz = geo[3], geo[4], geo[5]
+    bny, bnz = geo[7], geo[8]
     for p in range(points.shape[0]):
         x, y, z = points[p, 0], points[p, 1], points[p, 2]
         out[p] = -1
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             continue
         # Compared before the floor, so that no far point overflows the integer key.
-        if (
-            key_lo[0] <= x * inv < key_lo[0] + nx
-            and key_lo[1] <= y * inv < key_lo[1] + ny
-            and key_lo[2] <= z * inv < key_lo[2] + nz
-        ):
-            i = math.floor(x * inv) - key_lo[0]
-            j = math.floor(y * inv) - key_lo[1]
-            k = math.floor(z * inv) - key_lo[2]
+        if kx0 <= x * inv < kx0 + nx and ky0 <= y * inv < ky0 + ny and kz0 <= z * inv < kz0 + nz:
+            i = math.floor(x * inv) - kx0
+            j = math.floor(y * inv) - ky0
+            k = math.floor(z * inv) - kz0
             b = table[((i >> 3) * bny + (j >> 3)) * bnz + (k >> 3)]
             if b >= 0:
                 v = leaves[b * _REC + (((i & 7) << 6) | ((j & 7) << 3) | (k & 7))]
@@ -720,8 +723,8 @@ def _labels_kernel(
 @kernel
 def _box_kernel(
     a0: int, a1: int, a2: int, b0: int, b1: int, b2: int, bdims: np.ndarray,
-    table: np.ndarray, leaves: np.ndarray, bcounts: np.ndarray, l_occ: np.float32,
-    counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray, stop_early: bool,
+    table: np.ndarray, bcounts: np.ndarray, l_occ: np.float32, counts: np.ndarray,
+    offsets: np.ndarray, dims: np.ndarray, stop_early: bool,
 ) -> tuple[int, int, int]:  # fmt: skip
     """(occupied, known, cells) of the leaves within the inclusive index box [a, b].
 
@@ -731,8 +734,9 @@ def _box_kernel(
     or all occupied, from its counts, and reads the other partial nodes of the lowest levels
     leaf by leaf (brick by brick: one table lookup per brick), which is cheaper than
     descending into them. With ``stop_early`` the walk ends at the first occupied or unknown
-    leaf.
+    leaf. ``bcounts`` holds the brick records (their leaves seen as float32).
     """
+    leaves = bcounts.view(np.float32)
     nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
     bny, bnz = bdims[1], bdims[2]
     ax, ay, az = max(a0, 0), max(a1, 0), max(a2, 0)
@@ -843,10 +847,12 @@ def _box_kernel(
 
 @kernel
 def _window_kernel(
-    center: np.ndarray, level: int, bdims: np.ndarray, table: np.ndarray, leaves: np.ndarray,
-    bcounts: np.ndarray, l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray,
-    dims: np.ndarray, out: np.ndarray,
+    center: np.ndarray, level: int, bdims: np.ndarray, table: np.ndarray, bcounts: np.ndarray,
+    l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
+    out: np.ndarray,
 ) -> None:  # fmt: skip
+    """A window's labels (see ``OctreeMap.window``); ``bcounts`` holds the brick records."""
+    leaves = bcounts.view(np.float32)
     wx, wy, wz = out.shape
     nx, ny, nz = dims[level, 0], dims[level, 1], dims[level, 2]
     bny, bnz = bdims[1], bdims[2]
@@ -955,6 +961,7 @@ class OctreeMap(OccupancyMap):
         dims = _level_dims(self.shape)
         self._dims = np.array(dims, dtype=np.int64)
         self._bdims = np.array(_brick_grid(self.shape), dtype=np.int64)
+        self._geo = np.concatenate([self.key_lo, self._dims[0], self._bdims])
         self._n_bricks = int(np.prod(self._bdims))
         # Dense count words for the levels from the brick up, level by level.
         sizes = [0] * len(dims)
@@ -1108,8 +1115,8 @@ class OctreeMap(OccupancyMap):
         pts = as_points(points)
         out = np.empty(pts.shape[0], dtype=np.int8)
         _labels_kernel(
-            pts, 1.0 / self.resolution, self.key_lo, self._dims, self._bdims, self._table,
-            self._leaves, self._consts[4], out,
+            pts, 1.0 / self.resolution, self._geo, self._table, self._bcounts, self._consts[4],
+            out,
         )  # fmt: skip
         return out
 
@@ -1133,8 +1140,8 @@ class OctreeMap(OccupancyMap):
         a, b = self._box_index_range(lo, hi)
         total = (b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1)
         n_occ, n_known, _ = _box_kernel(
-            a[0], a[1], a[2], b[0], b[1], b[2], self._bdims, self._table, self._leaves,
-            self._bcounts, self._consts[4], self._counts, self._offsets, self._dims, stop_early,
+            a[0], a[1], a[2], b[0], b[1], b[2], self._bdims, self._table, self._bcounts,
+            self._consts[4], self._counts, self._offsets, self._dims, stop_early,
         )  # fmt: skip
         # After an early stop the counts are partial, but they still say "not clear".
         return BoxCounts(
@@ -1169,8 +1176,8 @@ class OctreeMap(OccupancyMap):
         )
         out = np.empty(s, dtype=np.int8)
         _window_kernel(
-            leaf >> lev, lev, self._bdims, self._table, self._leaves, self._bcounts,
-            self._consts[4], self._counts, self._offsets, self._dims, out,
+            leaf >> lev, lev, self._bdims, self._table, self._bcounts, self._consts[4],
+            self._counts, self._offsets, self._dims, out,
         )  # fmt: skip
         return out
 
