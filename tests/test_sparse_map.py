@@ -232,7 +232,7 @@ def test_a_pool_that_grows_mid_scan_gives_the_same_map():
     assert small.bricks == large.bricks > 100
     np.testing.assert_array_equal(dense_log_odds(small), ref.lo)
     np.testing.assert_array_equal(dense_log_odds(small), dense_log_odds(large))
-    for level in range(4):
+    for level in range(5):
         np.testing.assert_array_equal(
             small.window((2, 1.7, 1), (41, 41, 31), level),
             large.window((2, 1.7, 1), (41, 41, 31), level),
@@ -288,7 +288,19 @@ def test_the_memory_cap_is_checked_when_made_and_when_the_pool_grows():
                        r"max_memory_bytes=\.\.\.\)\)"):  # fmt: skip
         m.insert_points((5.0, 5.0, 2.0), points)
     assert m.bricks == 20 and m.memory_bytes() <= m.max_memory_bytes
-    assert m.classify_box((0, 0, 0), (10, 10, 4)).occupied > 0  # what was applied stays
+    # What was applied stays readable, every level agreeing with the leaves.
+    labels = labels_of(dense_log_odds(m), float(np.float32(m.model.log_occupancy)))
+    got = m.classify_box((0, 0, 0), (10, 10, 4))
+    assert got.occupied == np.sum(labels == 1) > 0 and got.free == np.sum(labels == 0)
+    coarse = m.window((5.0, 5.0, 2.0), (7, 7, 3), 4)  # nodes of 16 cells a side: all inside
+    node = m.cell_index([(5.0, 5.0, 2.0)])[0] >> 4
+    for idx in np.ndindex(*coarse.shape):
+        first = (node + np.array(idx) - np.array(coarse.shape) // 2) * 16
+        block = labels[first[0] : first[0] + 16, first[1] : first[1] + 16, first[2] : first[2] + 16]
+        full = block.size == 16**3
+        want = 1 if np.any(block == 1) else 0 if full and np.all(block == 0) else -1
+        assert coarse[idx] == want, idx
+    assert np.sum(coarse == 1) > 0
 
 
 @pytest.mark.parametrize("cap", [0, -5, 2.5, True, "2G", None])
