@@ -148,3 +148,22 @@ def test_bad_references_raise():
             sim.run(lambda t: (0, 0, 2), 1.0)  # type: ignore[arg-type,return-value]
         with pytest.raises(ValueError, match="duration must be"):
             sim.run(Setpoint.hold_position(HOVER), -1.0)
+
+
+class _SameLee(LeeController):
+    """The library's controller under another type: ``Multirotor.act`` takes the call-by-call
+    path for it, as for any user's controller."""
+
+
+@pytest.mark.parametrize("control_every", [1, 3])
+def test_one_call_substep_flies_the_same_bits(vehicle, control_every):
+    """The fused substep (one compiled call for odometry, controller, motors and wrench) and
+    the call-by-call path give the same flight, bit for bit."""
+    logs = []
+    for cls in (LeeController, _SameLee):
+        with FlightSim.hovering(vehicle, control_every=control_every) as sim:
+            sim.uav.controller = cls(sim.uav.vehicle)
+            logs.append(sim.run(CircleReference(1.5, 1.0), duration=3.0))
+    np.testing.assert_array_equal(logs[0].position, logs[1].position)
+    np.testing.assert_array_equal(logs[0].rotor_speeds, logs[1].rotor_speeds)
+    assert np.ptp(logs[0].position[:, 0]) > 0.5  # it flew

@@ -14,19 +14,48 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uav_nav_env._jit import kernel
 from uav_nav_env.control.gains import ControllerLimits, LeeGains
-from uav_nav_env.control.lee import LeeController
-from uav_nav_env.geometry.rotations import quat_from_yaw, tilt_angle
+from uav_nav_env.control.lee import LeeController, lee_kernel
+from uav_nav_env.geometry.rotations import quat_from_yaw, rotate_to_body_kernel, tilt_angle
 from uav_nav_env.sensors.odometry import Odometry
 from uav_nav_env.sim.world import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint, VehicleState
 from uav_nav_env.vehicle.params import VehicleParams, get_vehicle
-from uav_nav_env.vehicle.rotor_model import RotorModel
+from uav_nav_env.vehicle.rotor_model import RotorModel, motor_lag_kernel, rotor_wrench_kernel
 
 __all__ = ["FlightLog", "FlightSim", "Multirotor"]
 
 Reference = Setpoint | Callable[[float], Setpoint]
 """A fixed setpoint, or a function of simulated time (s) returning the setpoint to track."""
+
+
+@kernel
+def _substep_kernel(
+    control: bool, mode: int, sp: np.ndarray, prm: np.ndarray, alloc: np.ndarray,
+    refs: np.ndarray, speeds: np.ndarray, positions: np.ndarray, directions: np.ndarray,
+    k_f: float, k_m: float, c_d: float, c_r: float, alpha_up: float, alpha_down: float,
+    max_speed: float, px: float, py: float, pz: float, qx: float, qy: float, qz: float,
+    qw: float, vx: float, vy: float, vz: float, wx: float, wy: float, wz: float,
+    command: np.ndarray,
+) -> tuple[float, float, float, float, float, float]:  # fmt: skip
+    """One physics step's control in one call.
+
+    Ideal odometry, the controller (when ``control``), the motors and the rotor wrench: each
+    the kernel ``Multirotor.act`` calls one by one otherwise (so the same bits), without the
+    calls' overhead in between.
+    """
+    if control:
+        rx, ry, rz = rotate_to_body_kernel(qx, qy, qz, qw, wx, wy, wz)
+        t, mx, my, mz = lee_kernel(
+            mode, sp, prm, alloc, refs, px, py, pz, vx, vy, vz, qx, qy, qz, qw, rx, ry, rz
+        )
+        command[0], command[1], command[2], command[3] = t, mx, my, mz
+    motor_lag_kernel(speeds, refs, alpha_up, alpha_down, max_speed)
+    return rotor_wrench_kernel(
+        speeds, positions, directions, k_f, k_m, c_d, c_r, qx, qy, qz, qw, vx, vy, vz, wx,
+        wy, wz,
+    )  # fmt: skip
 
 
 class Multirotor:
@@ -65,6 +94,7 @@ class Multirotor:
         self._tick = 0
         self.body = world.add_multirotor(self.vehicle, position, quat_from_yaw(yaw))
         self.last_command: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+        self._command = np.zeros(4)
 
     def reset(
         self,
@@ -95,6 +125,22 @@ class Multirotor:
         world, body = self.world, self.body
         pos, orn = world.pose(body)
         vel, ang = world.velocity(body)
+        # The one-call path, for the library's own controller under ideal odometry.
+        if type(self.controller) is LeeController and self.odometry.noise.is_zero:
+            control = self._tick % self.control_every == 0
+            self._tick += 1
+            c, r = self.controller, self.rotors
+            f = _substep_kernel(
+                control, int(setpoint.mode), setpoint.packed, c._params, c._alloc, c._out,
+                r._speeds, r._positions, r._directions, r._k_f, r._k_m, r._c_d, r._c_r,
+                r.alpha_up, r.alpha_down, r._max, pos[0], pos[1], pos[2], orn[0], orn[1],
+                orn[2], orn[3], vel[0], vel[1], vel[2], ang[0], ang[1], ang[2], self._command,
+            )  # fmt: skip
+            if control:
+                cmd = self._command
+                self.last_command = (float(cmd[0]), float(cmd[1]), float(cmd[2]), float(cmd[3]))
+            world.apply_body_wrench(body, (f[0], f[1], f[2]), (f[3], f[4], f[5]))
+            return
         if self._tick % self.control_every == 0:
             p, v, q, w = self.odometry.measure_raw(pos, orn, vel, ang)
             self.last_command = self.controller.update(setpoint, p, v, q, w)
