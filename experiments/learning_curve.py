@@ -1,7 +1,8 @@
 """The learning curve of a training run: success rate and return against env steps.
 
-``python -m experiments.learning_curve DIR [--plot PNG] [--window N]`` reads what
-``experiments.train`` wrote under ``DIR``:
+``python -m experiments.learning_curve DIR [DIR ...] [--plot PNG] [--window N]`` reads what
+``experiments.train`` wrote under each ``DIR`` (several runs, e.g. PPO and SAC on one env,
+share one figure, a colour each):
 
 * ``monitor/<worker>.monitor.csv``: every training episode (return, length, wall time,
   ``is_success``). The workers' episodes are merged in the order they ended, and a step count
@@ -88,17 +89,27 @@ def eval_curve(directory: Path) -> Curve | None:
     return Curve(data["timesteps"], success, data["results"].mean(axis=1))
 
 
-def plot(train: Curve, evals: Curve | None, path: Path, title: str, window: int) -> Path | None:
-    """Success rate and return against env steps, training and evaluation."""
+def plot(
+    runs: list[tuple[str, Curve, Curve | None]], path: Path, title: str, window: int
+) -> Path | None:
+    """Success rate and return against env steps, training and evaluation, of runs.
+
+    Each run is ``(label, training curve, evaluations)``, drawn in a colour of its own.
+    """
     plt = pyplot("learning_curve")
     if plt is None:
         return None
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4))
-    a.plot(train.steps, train.success, lw=1.2, label=f"training (mean of {window} episodes)")
-    b.plot(train.steps, train.returns, lw=1.2, label=f"training (mean of {window} episodes)")
-    if evals is not None:
-        a.plot(evals.steps, evals.success, "o-", ms=3, lw=1, label="evaluation (deterministic)")
-        b.plot(evals.steps, evals.returns, "o-", ms=3, lw=1, label="evaluation (deterministic)")
+    for n, (label, train, evals) in enumerate(runs):
+        colour = f"C{n}"
+        name = f"{label}: " if len(runs) > 1 else ""
+        for ax, values in ((a, train.success), (b, train.returns)):
+            ax.plot(train.steps, values, lw=1.2, color=colour,
+                    label=f"{name}training (mean of {window} episodes)")  # fmt: skip
+        if evals is not None:
+            for ax, values in ((a, evals.success), (b, evals.returns)):
+                ax.plot(evals.steps, values, "o--", ms=3, lw=0.8, color=colour,
+                        label=f"{name}evaluation (deterministic)")  # fmt: skip
     a.set(xlabel="env steps", ylabel="success rate", ylim=(-0.02, 1.02), title=title)
     b.set(xlabel="env steps", ylabel="episode return", title=title)
     for ax in (a, b):
@@ -107,45 +118,62 @@ def plot(train: Curve, evals: Curve | None, path: Path, title: str, window: int)
     return save(fig, path)
 
 
+def _label(directory: Path) -> tuple[str, str]:
+    """(algorithm, env) of a run from its ``train.json``, or the directory's name."""
+    record = directory / "train.json"
+    if record.exists():
+        meta = json.loads(record.read_text(encoding="utf-8"))
+        return str(meta.get("algo", directory.name)), str(meta.get("env", "?"))
+    return directory.name, "?"
+
+
 def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
-    """Print and plot a run's learning curve; returns the process exit status."""
+    """Print and plot runs' learning curves; returns the process exit status."""
     parser = argparse.ArgumentParser(
         prog=prog or "python -m experiments.learning_curve",
-        description="Success rate and return against env steps of a training run.",
+        description="Success rate and return against env steps of training runs (several "
+        "runs share one figure, e.g. PPO and SAC on the same env).",
     )
-    parser.add_argument("directory", type=Path, help="a training run's --out directory")
+    parser.add_argument(
+        "directories", type=Path, nargs="+", metavar="DIR", help="training runs' --out directories"
+    )
     parser.add_argument("--plot", type=Path, metavar="PNG", help="write the figure here")
     parser.add_argument("--window", type=int, default=100, help="episodes per training point")
     parser.add_argument("--points", type=int, default=15, help="rows of the printed table")
     args = parser.parse_args(argv)
     check_count(parser, "--window", args.window)
     check_count(parser, "--points", args.points)
-    if not args.directory.is_dir():
-        what = "is a file" if args.directory.exists() else "does not exist"
-        parser.error(f"directory {str(args.directory)!r} {what}; give a training run's --out")
+    for directory in args.directories:
+        if not directory.is_dir():
+            what = "is a file" if directory.exists() else "does not exist"
+            parser.error(f"directory {str(directory)!r} {what}; give a training run's --out")
     check_output_file(parser, "--plot", args.plot)
-    try:
-        train = training_curve(args.directory, args.window)
-    except ValueError as err:
-        parser.error(str(err))
-    evals = eval_curve(args.directory)
-    rows = np.unique(np.linspace(0, len(train.steps) - 1, args.points).astype(int))
-    print(f"training episodes, mean of {args.window}:")
-    print(f"{'env steps':>10}  {'success':>7}  {'return':>7}")
-    for i in rows:
-        print(f"{train.steps[i]:>10}  {train.success[i]:>7.0%}  {train.returns[i]:>7.1f}")
-    if evals is not None:
-        print("\ndeterministic evaluations:")
+    runs = []
+    for directory in args.directories:
+        try:
+            train = training_curve(directory, args.window)
+        except ValueError as err:
+            parser.error(str(err))
+        evals = eval_curve(directory)
+        algo, env = _label(directory)
+        runs.append((algo, env, train, evals))
+        rows = np.unique(np.linspace(0, len(train.steps) - 1, args.points).astype(int))
+        print(f"{algo} on {env} ({directory}): training episodes, mean of {args.window}:")
         print(f"{'env steps':>10}  {'success':>7}  {'return':>7}")
-        for s, ok, r in zip(evals.steps, evals.success, evals.returns, strict=True):
-            print(f"{s:>10}  {ok:>7.0%}  {r:>7.1f}")
+        for i in rows:
+            print(f"{train.steps[i]:>10}  {train.success[i]:>7.0%}  {train.returns[i]:>7.1f}")
+        if evals is not None:
+            print("\ndeterministic evaluations:")
+            print(f"{'env steps':>10}  {'success':>7}  {'return':>7}")
+            for s, ok, r in zip(evals.steps, evals.success, evals.returns, strict=True):
+                print(f"{s:>10}  {ok:>7.0%}  {r:>7.1f}")
+        print()
     if args.plot is not None:
-        title = args.directory.name
-        record = args.directory / "train.json"
-        if record.exists():  # "ppo on UavRestrictedArea-v0"
-            meta = json.loads(record.read_text(encoding="utf-8"))
-            title = f"{meta.get('algo', '?')} on {meta.get('env', '?')}"
-        written = plot(train, evals, args.plot, title, args.window)
+        envs = sorted({env for _, env, _, _ in runs})
+        algos = " and ".join(algo for algo, _, _, _ in runs)
+        title = f"{algos} on {', '.join(envs)}"
+        curves = [(algo, train, evals) for algo, _, train, evals in runs]
+        written = plot(curves, args.plot, title, args.window)
         if written is not None:
             print(f"wrote {written}")
     return 0

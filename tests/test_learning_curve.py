@@ -67,3 +67,31 @@ def test_a_directory_without_monitor_files_is_refused(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([str(tmp_path)])
     assert "no monitor files" in capsys.readouterr().err
+
+
+def test_two_runs_share_one_figure(tmp_path, capsys, monkeypatch):
+    """PPO and SAC on one env: each run's table is printed under its algorithm, and the one
+    figure holds both (one line per run and curve)."""
+    for algo, ok in (("ppo", True), ("sac", False)):
+        run = tmp_path / algo
+        _monitor(run / "monitor/0.monitor.csv", 0.0, [(1, 5, 1.0, ok)] * 4)
+        (run / "train.json").write_text(json.dumps({"algo": algo, "env": "E-v0"}))
+    pytest.importorskip("matplotlib")
+    import experiments.learning_curve as lc
+
+    panels = []
+
+    def keep(fig, path):
+        panels.extend([line.get_label() for line in ax.get_lines()] for ax in fig.axes)
+        return save(fig, path)
+
+    save = lc.save
+    monkeypatch.setattr(lc, "save", keep)
+    out = tmp_path / "both.png"
+    assert main([str(tmp_path / "ppo"), str(tmp_path / "sac"), "--window", "2",
+                 "--plot", str(out)]) == 0  # fmt: skip
+    text = capsys.readouterr().out
+    ppo, sac = text.split("sac on E-v0")
+    assert "ppo on E-v0" in ppo and "100%" in ppo and "100%" not in sac
+    assert out.stat().st_size > 0
+    assert panels[0] == ["ppo: training (mean of 2 episodes)", "sac: training (mean of 2 episodes)"]
