@@ -3,10 +3,14 @@
 # ppo_learning.yml's, term for term (features in the task frame, velocity actions in that
 # frame, log-potential shaping at the training gamma, distinct failure penalties, a proximity
 # cost near zones), and so is the network, so that the two algorithms compare on the same
-# task. One gradient step per two transitions (train_freq 1 on 2 envs): a step of the
-# [128, 128] networks costs about 7 ms on one CPU thread, the run's largest cost. The features
-# are 67 floats, so a transition is small: a million of them (each observation twice) take
-# about 0.55 GB.
+# task. Exploration is state-dependent (gSDE, its noise drawn afresh every 8 steps), so a
+# try holds a direction long enough to get somewhere: with independent noise per step and
+# the entropy coefficient from 1, a first run (train_freq 1, one gradient step per two
+# transitions) learned in 220 000 steps to hover safely until the time limit and never
+# reached a target. Four gradient steps per 16 transitions (train_freq 8 on 2 envs): a step
+# of the [128, 128] networks costs about 7 ms on one CPU thread, the run's largest cost.
+# The features are 67 floats, so a transition is small: a million of them (each observation
+# twice) take about 0.55 GB.
 UavRestrictedArea-v0:
   n_envs: 2
   n_timesteps: 1000000
@@ -17,9 +21,10 @@ UavRestrictedArea-v0:
   learning_rate: 0.0003
   gamma: 0.995
   tau: 0.005
-  train_freq: 1
-  gradient_steps: 1
-  ent_coef: auto
+  train_freq: 8
+  gradient_steps: 4
+  ent_coef: auto_0.1
+  use_sde: true
   policy_kwargs: "dict(net_arch=[128, 128])"
   env_kwargs:
     observation: learning
