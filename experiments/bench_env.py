@@ -1,27 +1,27 @@
 """Benchmark of a whole env step: ``env`` section of ``experiments.benchmark``.
 
-``UavRestrictedArea-v0`` case 1.1, driven by the baseline for 150 decisions (15 s) after a reset;
+``UavRestrictedArea-v1`` case 1.1, driven by the baseline for 150 decisions (15 s) after a reset;
 only ``env.step`` is timed, the policy is not.
 
 * ``step_ms``, ``realtime_factor``: the env's defaults (decisions at 10 Hz, 24 physics steps
-  each, the front depth camera and map update every second decision, 0.2 m map).
-* ``step_ms_sensor_10hz``, ``realtime_factor_sensor_10hz``: the same with the camera and map
-  at every decision (``sensor_every=1``).
+  each, the front depth camera, cast, and the map update at every decision, 0.2 m map).
+* ``step_ms_v0``, ``realtime_factor_v0``: ``UavRestrictedArea-v0``, the first version
+  (rendered depth, camera and map every second decision).
 * ``step_ms_no_sensor``: physics, control, observation and reward only (a 1-pixel camera), the
   floor under the two.
-* ``step_ms_static``, ``realtime_factor_static``: ``UavStaticObstacles-v0`` case ``wall`` with
-  its defaults (six cube-map cameras of 25 x 25 pixels and 5 m range, captured with the map
-  update every third decision, 0.2 m map).
+* ``step_ms_static``, ``realtime_factor_static``: ``UavStaticObstacles-v1`` case ``wall`` with
+  its defaults (six cube-map cameras of 25 x 25 pixels and 5 m range, cast, with the map
+  update at every decision, 0.2 m map).
 * ``step_ms_static_random``, ``realtime_factor_static_random``: the same env in random
   medium-density worlds (a different world per repeat): more obstacles in view than the wall.
 * ``vector`` section: ``steps_per_s_1`` and ``steps_per_s_2``, env steps per wall second of
-  ``gym.make_vec("UavRestrictedArea-v0", vectorization_mode="async")`` with one and two
+  ``gym.make_vec("UavRestrictedArea-v1", vectorization_mode="async")`` with one and two
   forkserver workers (random actions, 200 vector steps after 20 to warm up), and
   ``speedup_2``, their ratio; ``plain_speedup_2``: the same ratio for one and two plain env
   loops in separate processes with no vector env between them, the most the machine gives.
-* ``step_ms_dynamic``, ``realtime_factor_dynamic``: ``UavDynamicObstacle-v0`` case 4.1 with
+* ``step_ms_dynamic``, ``realtime_factor_dynamic``: ``UavDynamicObstacle-v1`` case 4.1 with
   its defaults (the obstacle multirotor under its own controller, the tracker at 100 Hz, the
-  5 m front camera and the map every third decision); ``..._dynamic_random_2``: random
+  5 m front camera and the map at every decision); ``..._dynamic_random_2``: random
   crossings with two obstacles (a different one per repeat).
 """
 
@@ -46,7 +46,7 @@ DECISIONS = 150
 
 def _time_episode(
     kwargs: dict[str, Any],
-    env_id: str = "UavRestrictedArea-v0",
+    env_id: str = "UavRestrictedArea-v1",
     case: str | None = "1.1",
     seed: int = 0,
 ) -> tuple[float, float]:
@@ -72,26 +72,28 @@ def _time_episode(
 
 def bench_env(repeats: int) -> list[Metric]:
     """Time env steps of every env (see the module docstring for the variants)."""
-    variants: dict[str, dict[str, Any]] = {
-        "": {},
-        "_sensor_10hz": {"sensor_every": 1},
-        "_no_sensor": {"rig": [DepthCameraConfig(width=1, height=1)]},
+    variants: dict[str, tuple[str, dict[str, Any]]] = {
+        "": ("UavRestrictedArea-v1", {}),
+        "_v0": ("UavRestrictedArea-v0", {}),
+        "_no_sensor": ("UavRestrictedArea-v1", {"rig": [DepthCameraConfig(width=1, height=1)]}),
     }
     metrics = []
     _time_episode({})  # compile or load every kernel first
-    for suffix, kwargs in variants.items():
-        step = Metric(f"step_ms{suffix}", "ms", f"env.step, case 1.1, {kwargs or 'defaults'}")
+    _time_episode({}, "UavRestrictedArea-v0")
+    for suffix, (env_id, kwargs) in variants.items():
+        what = f"env.step, {env_id} case 1.1, {kwargs or 'defaults'}"
+        step = Metric(f"step_ms{suffix}", "ms", what)
         rtf = Metric(f"realtime_factor{suffix}", "x", "simulated s per wall s in env.step")
         for _ in range(repeats):
-            wall, simulated = _time_episode(kwargs)
+            wall, simulated = _time_episode(kwargs, env_id)
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
         metrics += [step, rtf] if suffix != "_no_sensor" else [step]
     scenes: tuple[tuple[str, str, str | None, dict[str, Any], str], ...] = (
-        ("static", "UavStaticObstacles-v0", "wall", {}, "wall"),
-        ("static_random", "UavStaticObstacles-v0", None, {}, "random medium worlds"),
-        ("dynamic", "UavDynamicObstacle-v0", "4.1", {}, "case 4.1"),
-        ("dynamic_random_2", "UavDynamicObstacle-v0", None, {"num_obstacles": 2},
+        ("static", "UavStaticObstacles-v1", "wall", {}, "wall"),
+        ("static_random", "UavStaticObstacles-v1", None, {}, "random medium worlds"),
+        ("dynamic", "UavDynamicObstacle-v1", "4.1", {}, "case 4.1"),
+        ("dynamic_random_2", "UavDynamicObstacle-v1", None, {"num_obstacles": 2},
          "random crossings, two obstacles"),
     )  # fmt: skip
     for name, env_id, case, kwargs, title in scenes:
@@ -111,7 +113,7 @@ VECTOR_STEPS = 200
 def _vector_rate(num_envs: int, context: str) -> float:
     """Env steps per wall second of an async vector env of ``num_envs`` workers."""
     vec = gym.make_vec(
-        "UavRestrictedArea-v0", num_envs=num_envs, vectorization_mode="async",
+        "UavRestrictedArea-v1", num_envs=num_envs, vectorization_mode="async",
         vector_kwargs={"context": context},
     )  # fmt: skip
     try:
@@ -130,7 +132,7 @@ def _vector_rate(num_envs: int, context: str) -> float:
 
 def _plain_steps(seed: int) -> float:
     """In a worker: wall seconds for ``VECTOR_STEPS`` steps of a plain env (no vector env)."""
-    env = gym.make("uav_nav_env:UavRestrictedArea-v0")
+    env = gym.make("uav_nav_env:UavRestrictedArea-v1")
     try:
         env.reset(seed=seed)
         rng = np.random.default_rng(seed)
@@ -181,13 +183,13 @@ SWEEP_EPISODES = 32
 def bench_sweep(repeats: int, episodes: int = SWEEP_EPISODES) -> list[Metric]:
     """Wall time of a sweep of ``episodes`` baseline episodes with one and two local workers.
 
-    The episodes are ``UavRestrictedArea-v0`` seeds 0..episodes-1 through
+    The episodes are ``UavRestrictedArea-v1`` seeds 0..episodes-1 through
     ``experiments.sweep`` (one worker runs in this process; two are spawned processes, their
     start-up included, as a user's sweep pays it).
     """
     from experiments.sweep import Run, sweep
 
-    runs = [Run(env="UavRestrictedArea-v0", seed=s) for s in range(episodes)]
+    runs = [Run(env="UavRestrictedArea-v1", seed=s) for s in range(episodes)]
     sweep(runs[:1])  # this process loads its kernels once, as a worker does
     walls = {
         n: Metric(f"sweep_{episodes}_workers_{n}_s", "s", f"{episodes} episodes, {n} worker(s)")

@@ -29,7 +29,7 @@ import psutil
 
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments.bench_common import Metric
-from uav_nav_env.envs.registration import ENVS
+from uav_nav_env.envs.registration import LATEST
 
 __all__ = ["SoakCounts", "bench_soak", "soak"]
 
@@ -71,7 +71,7 @@ def _action(rng: np.random.Generator, step: int) -> np.ndarray:
 
 
 def soak(
-    cycles: int, steps: int, seed: int = 0, env_ids: tuple[str, ...] = tuple(ENVS)
+    cycles: int, steps: int, seed: int = 0, env_ids: tuple[str, ...] = tuple(LATEST.values())
 ) -> SoakCounts:
     """Make, reset, step and close each env ``cycles`` times; count what went wrong."""
     counts = SoakCounts()

@@ -36,7 +36,7 @@ from experiments._plotting import pyplot, save
 from experiments._table import text_table
 from experiments.episodes import EpisodeResult, check_policy_spec, model_env_kwargs, summary
 from experiments.sweep import Run, SweepError, sweep
-from uav_nav_env.envs.registration import CASES, ENVS
+from uav_nav_env.envs.registration import CASES, ENVS, LATEST
 
 __all__ = ["evaluate", "format_table", "main", "save_plots"]
 
@@ -191,12 +191,12 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         prog=prog or "python -m experiments.evaluate",
         description="Evaluate a policy on an env over the paper's cases or random seeds.",
     )
-    parser.add_argument("--env", default="UavRestrictedArea-v0", choices=sorted(ENVS))
+    parser.add_argument("--env", default=LATEST["UavRestrictedArea"], choices=sorted(ENVS))
     parser.add_argument("--policy", default="baseline", help="baseline, random or sb3:PATH")
     which = parser.add_mutually_exclusive_group()
     which.add_argument(
         "--cases", nargs="+", metavar="C",
-        help=f"paper cases, e.g. {' '.join(CASES['UavRestrictedArea-v0'])}",
+        help=f"paper cases, e.g. {' '.join(CASES[LATEST['UavRestrictedArea']])}",
     )  # fmt: skip
     which.add_argument("--seeds", type=int, metavar="N", help="N random layouts (seeds 0..N-1)")
     parser.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
@@ -255,7 +255,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     except ValueError as err:
         parser.error(str(err))
     if cases:
-        title = "table_I" if args.env == "UavRestrictedArea-v0" else "cases"
+        title = "table_I" if args.env.startswith("UavRestrictedArea-") else "cases"
     else:
         title = f"seeds_{args.seed_start}_{args.seed_start + len(results) - 1}"
     given = "".join(f", {head} {json.dumps(v)}" for head, v in settings.items())

@@ -7,7 +7,7 @@ representation of the complicated part of the working environment" at a computat
 Its own table for this case is missing from our copy, so this study is the reference.
 
 For every (step, resolution, density) the baseline flies the same ``--seeds`` random worlds of
-``UavStaticObstacles-v0`` (seeds 0..N-1 per density). The map resolution is the octree's; the
+``UavStaticObstacles-v1`` (seeds 0..N-1 per density). The map resolution is the octree's; the
 policy sees it through a 0.2 m window (``map_window_cell``), large enough for the step plus the
 check margin, so only what the map knows changes with the resolution. The env's default rig
 follows the resolution (cube-map faces with rays one cell apart at 2.5 m: 25, 50 and 100 pixels
@@ -49,12 +49,13 @@ from experiments._args import (
 from experiments._plotting import pyplot, save
 from experiments._table import text_table
 from experiments.sweep import BACKENDS, Run, SweepError, sweep
+from uav_nav_env.envs.registration import LATEST
 from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION, WINDOW_LEVELS
 from uav_nav_env.scenarios.static_obstacles import DENSITIES
 
 __all__ = ["StudyCell", "main", "run_cell"]
 
-ENV = "UavStaticObstacles-v0"
+ENV = LATEST["UavStaticObstacles"]
 STEPS = (0.5, 1.0, 2.0)
 RESOLUTIONS = (0.05, 0.1, 0.2)
 WINDOW_CELL = 0.2

@@ -53,7 +53,7 @@ from experiments._args import check_count, check_output_dir, read_yaml
 from experiments.curriculum import DifficultyCurriculum, FixedLayouts, curriculum_callback
 from experiments.episodes import model_card_path
 from uav_nav_env._validate import integer, is_real
-from uav_nav_env.envs.registration import ENVS
+from uav_nav_env.envs.registration import ENVS, LATEST
 
 __all__ = ["ALGOS", "check_hyperparams", "load_hyperparams", "main", "parse_policy_kwargs", "train"]
 
@@ -559,7 +559,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         prog=prog or "python -m experiments.train",
         description="Train a stable-baselines3 agent on a uav-nav-env env.",
     )
-    parser.add_argument("--env", default="UavRestrictedArea-v0", choices=sorted(ENVS))
+    parser.add_argument("--env", default=LATEST["UavRestrictedArea"], choices=sorted(ENVS))
     parser.add_argument("--algo", default="ppo", choices=ALGOS)
     parser.add_argument("--timesteps", type=int, help="total env steps (default: the file's)")
     parser.add_argument("--n-envs", type=int, help="parallel envs (default: the file's)")

@@ -138,7 +138,7 @@ class CognitionPolicy:
     ``episode_start`` is true (and at the first call).
 
     >>> import gymnasium as gym, uav_nav_env
-    >>> env = gym.make("UavRestrictedArea-v0", case="1.2")
+    >>> env = gym.make("UavRestrictedArea-v1", case="1.2")
     >>> policy = CognitionPolicy.for_env(env, seed=0)
     >>> obs, _ = env.reset(seed=0)
     >>> action, _ = policy.predict(obs)
@@ -258,7 +258,7 @@ class CognitionPolicy:
         if not all(hasattr(base, a) for a in ("observation_space", "action_space", "rig")):
             raise TypeError(
                 "CognitionPolicy.for_env needs a UAV navigation env, as gym.make returns it "
-                f"(for example gym.make('UavRestrictedArea-v0')), got {env!r}"
+                f"(for example gym.make('UavRestrictedArea-v1')), got {env!r}"
             )
         unknown = sorted(set(params) - _PARAMETERS)
         if unknown:

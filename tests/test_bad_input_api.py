@@ -227,7 +227,7 @@ def train_file(text: str | bytes, *argv: str) -> str:
         "    path = pathlib.Path(d, 'ppo.yml')\n"
         f"    path.write_bytes({text.encode() if isinstance(text, str) else text!r})\n"
         "    cli(main, ['--config', str(path), '--out', d + '/out', '--no-progress', "
-        f"'--timesteps', '64', *{list(argv)!r}])\n"
+        f"'--timesteps', '64', '--env', 'UavRestrictedArea-v0', *{list(argv)!r}])\n"
     )
 
 

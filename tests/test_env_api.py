@@ -18,12 +18,24 @@ from uav_nav_env.envs.registration import ENVS
 ENV_IDS = sorted(ENVS)
 
 
+OUT_OF_DATE = "is out of date. You should consider upgrading to version"
+"""Gymnasium's notice on making an id with a newer version (v0 here): expected, not a fault."""
+
+
 def _no_warnings(fn):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         fn()
-    messages = [str(w.message) for w in caught]
+    messages = [str(w.message) for w in caught if OUT_OF_DATE not in str(w.message)]
     assert not messages, messages
+
+
+def test_v0_is_out_of_date_and_v1_is_not():
+    for env_id, old in (("UavStaticObstacles-v0", True), ("UavStaticObstacles-v1", False)):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            gym.make(env_id).close()
+        assert any(OUT_OF_DATE in str(w.message) for w in caught) == old
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -151,11 +163,12 @@ def test_rgb_array_render_is_headless_uint8(env_id):
         assert (0, 0, 0) in colours  # the target's asterisk
         assert (30, 90, 200) in colours  # the UAV and its path
         scene = {
-            "UavRestrictedArea-v0": (200, 40, 40),
-            "UavStaticObstacles-v0": (170, 170, 170),
-            "UavDynamicObstacle-v0": (200, 60, 30),
+            "UavRestrictedArea": (200, 40, 40),
+            "UavStaticObstacles": (170, 170, 170),
+            "UavDynamicObstacle": (200, 60, 30),
         }
-        assert scene[env_id] in colours  # zones dashed, obstacles filled, or moving obstacles
+        # Zones dashed, obstacles filled, or moving obstacles.
+        assert scene[env_id.split("-")[0]] in colours
     finally:
         env.close()
 

@@ -43,7 +43,7 @@ def test_cli_writes_table_json_csv_and_plots(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--cases", "9.9"], "unknown case '9.9' for UavRestrictedArea-v0"),
+        (["--cases", "9.9"], "unknown case '9.9' for UavRestrictedArea-v1"),
         (["--seeds", "0"], "positive"),
         (["--policy", "magic", "--cases", "1.2"], "unknown policy 'magic'"),
         (["--policy", "sb3:/no/such/model.zip", "--cases", "1.2"], "no saved model"),

@@ -21,7 +21,7 @@ import pytest
 from uav_nav_env.geometry.primitives import BOX, CYLINDER, SPHERE
 from uav_nav_env.scenarios.static_obstacles import STATIC_CASES, random_static_obstacles
 from uav_nav_env.sensors import DepthCamera, DepthCameraConfig, SensorRig
-from uav_nav_env.sensors.depth_camera import depth_method
+from uav_nav_env.sensors.depth_camera import SURFACE_DEPTH, depth_method
 from uav_nav_env.sensors.raycast import cast_depth
 from uav_nav_env.sensors.rig import surround_rig_for_map
 from uav_nav_env.sim import SimWorld
@@ -200,7 +200,12 @@ def test_the_ground_is_a_plane_below_the_camera():
             world, (0.0, 0.0, 2.0), (0.0, 0.0, 0.0, 1.0), method="raycast"
         )
     assert cloud.hit.all()
-    np.testing.assert_allclose(cloud.points[:, 2], 0.0, atol=1e-12)
+    # Every hit lies SURFACE_DEPTH beyond the plane along its ray: just inside the ground.
+    ray = cloud.points - cloud.origin
+    length = np.linalg.norm(ray, axis=1)
+    down = -ray[:, 2] / length  # the ray's downward share
+    np.testing.assert_allclose(length, 2.0 / down + SURFACE_DEPTH, rtol=0, atol=1e-9)
+    assert np.all((cloud.points[:, 2] < 0.0) & (cloud.points[:, 2] >= -SURFACE_DEPTH - 1e-12))
 
 
 def test_world_primitives_follow_the_bodies():

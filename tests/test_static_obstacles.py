@@ -61,7 +61,7 @@ def test_the_map_starts_unknown_and_holds_only_the_first_capture():
         fresh = make_map(env.arena, env.map_resolution)
         assert np.all(np.isnan(fresh.log_odds))
         pos, orn = world.pose(body)
-        for cloud in env.rig.capture(world, pos, orn, exclude=(body,)):
+        for cloud in env.rig.capture(world, pos, orn, exclude=(body,), method=env.depth_method):
             fresh.insert(cloud)
         np.testing.assert_array_equal(env.map.log_odds, fresh.log_odds)
         # A second reset starts over: nothing carries from the previous episode.

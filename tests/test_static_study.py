@@ -24,9 +24,9 @@ def test_one_cell_of_the_study():
     assert cell.episodes == 1 and cell.success_rate == 1.0 and cell.collisions == 0
     assert math.isfinite(cell.time_s) and cell.rays == 6 * 25 * 25  # the default rig at 0.2 m
     r = record["result"]
-    # The env captures every third decision (the reset's capture goes untimed: the timer is
-    # put on the map the reset makes), and the mapper's time is per capture of six clouds.
-    assert r["captures"] == r["steps"] // 3 > 0
+    # The env captures at every decision (the reset's capture goes untimed: the timer is put
+    # on the map the reset makes), and the mapper's time is per capture of six clouds.
+    assert r["captures"] == r["steps"] > 0
     assert cell.mapper_ms == pytest.approx(r["mapper_ms"], rel=1e-12)
     assert cell.policy_ms == r["policy_ms"]
     # Both timings are spent inside the run: together they fit in its wall time.

@@ -1,6 +1,6 @@
 """uav-nav-env: Gymnasium environments for autonomous multirotor navigation on PyBullet.
 
-Importing the package registers the envs (``UavRestrictedArea-v0``, ...) with Gymnasium.
+Importing the package registers the envs (``UavRestrictedArea-v1``, ...) with Gymnasium.
 """
 
 from uav_nav_env.envs.registration import register_envs

@@ -5,7 +5,7 @@
 # get_class_by_name, nn and th in scope; experiments.train reads the same string without
 # eval). window_shape is the env's map window (env.unwrapped.window_shape) and must follow
 # env_kwargs if they change the window.
-UavRestrictedArea-v0:
+UavRestrictedArea-v0: &restricted
   n_envs: 2
   n_timesteps: 200000
   policy: MultiInputPolicy
@@ -23,7 +23,7 @@ UavRestrictedArea-v0:
     net_arch=[128, 128], log_std_init=-0.5)
   env_kwargs: {}
 
-UavStaticObstacles-v0:
+UavStaticObstacles-v0: &static
   n_envs: 2
   n_timesteps: 200000
   policy: MultiInputPolicy
@@ -39,7 +39,7 @@ UavStaticObstacles-v0:
     net_arch=[128, 128])
   env_kwargs: {}
 
-UavDynamicObstacle-v0:
+UavDynamicObstacle-v0: &dynamic
   n_envs: 2
   n_timesteps: 200000
   policy: MultiInputPolicy
@@ -54,3 +54,8 @@ UavDynamicObstacle-v0:
     features_extractor_kwargs=dict(window_shape=(21, 21, 11)),
     net_arch=[128, 128])
   env_kwargs: {}
+
+# v1 (sensing at every decision) trains with the same settings.
+UavRestrictedArea-v1: *restricted
+UavStaticObstacles-v1: *static
+UavDynamicObstacle-v1: *dynamic

@@ -5,7 +5,7 @@
 # potential (hovering earns less than the time penalty at any distance), distinct failure
 # penalties and a proximity cost near zones. The map is not observed here, so it is captured
 # once per episode (sensor_every beyond the episode's 1200 steps).
-UavRestrictedArea-v0:
+UavRestrictedArea-v0: &restricted
   n_envs: 2
   n_timesteps: 1000000
   policy: MultiInputPolicy
@@ -36,3 +36,6 @@ UavRestrictedArea-v0:
       proximity_margin: 2.0
       shaping_gamma: 0.995
       potential: log
+
+# v1 (sensing at every decision) trains with the same settings.
+UavRestrictedArea-v1: *restricted

@@ -11,7 +11,7 @@
 # of the [128, 128] networks costs about 7 ms on one CPU thread, the run's largest cost.
 # The features are 67 floats, so a transition is small: a million of them (each observation
 # twice) take about 0.55 GB.
-UavRestrictedArea-v0:
+UavRestrictedArea-v0: &restricted
   n_envs: 2
   n_timesteps: 1000000
   policy: MultiInputPolicy
@@ -44,3 +44,6 @@ UavRestrictedArea-v0:
       proximity_margin: 2.0
       shaping_gamma: 0.995
       potential: log
+
+# v1 (sensing at every decision) trains with the same settings.
+UavRestrictedArea-v1: *restricted

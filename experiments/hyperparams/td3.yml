@@ -21,7 +21,7 @@ UavRestrictedArea-v0: &default
     net_arch=[128, 128])
   env_kwargs: {}
 
-UavStaticObstacles-v0:
+UavStaticObstacles-v0: &static
   <<: *default
   policy_kwargs: >-
     dict(features_extractor_class=get_class_by_name("policies.sb3_features.UavFeatures"),
@@ -29,3 +29,8 @@ UavStaticObstacles-v0:
     net_arch=[128, 128])
 
 UavDynamicObstacle-v0: *default
+
+# v1 (sensing at every decision) trains with the same settings.
+UavRestrictedArea-v1: *default
+UavStaticObstacles-v1: *static
+UavDynamicObstacle-v1: *default

@@ -5,7 +5,7 @@
 #       --group-by density,step,map_resolution
 # Each step gets its own action bound and a map window with room for the step plus the
 # check margin, as the study sets them.
-env: UavStaticObstacles-v0
+env: UavStaticObstacles-v1
 policy: baseline
 seeds: 10
 env_kwargs:

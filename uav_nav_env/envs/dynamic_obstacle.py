@@ -1,4 +1,4 @@
-"""``UavDynamicObstacle-v0``: reach a target while other multirotors cross the UAV's way."""
+"""``UavDynamicObstacle-v1``: reach a target while other multirotors cross the UAV's way."""
 
 from __future__ import annotations
 
@@ -115,14 +115,14 @@ class UavDynamicObstacleEnv(UavNavEnv):
     starts all unknown) holds only the static world (the ground here).
 
     ## Action Space
-    As ``UavRestrictedArea-v0``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
+    As ``UavRestrictedArea-v1``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
     ``max_offset`` (1 m) or a velocity scaled by ``max_speed``; finite actions are clipped, NaN
     or infinite ones raise ``ValueError``. The heading stays fixed by default
     (``yaw_mode="fixed"``): the obstacles are tracked, not seen by the camera, and turning the
     heading through sharp dodges tipped the UAV past 50 deg into the ground (seed 62).
 
     ## Observation Space
-    The same ``Dict`` as every env (see ``UavRestrictedArea-v0``'s table). ``obstacles`` holds
+    The same ``Dict`` as every env (see ``UavRestrictedArea-v1``'s table). ``obstacles`` holds
     ``max_obstacles`` (2) x ``obstacle_history`` (51) x 4 values, flat: per obstacle, newest
     first, the tracked position minus the UAV's position (m) and the sample's age (s); 51
     samples at 100 Hz cover 0.5 s. Rows not yet filled, and obstacles beyond the scenario's,
@@ -162,21 +162,24 @@ class UavDynamicObstacleEnv(UavNavEnv):
     target must lie farther than ``goal_radius`` from the start and the arena's map must fit
     the map's size limit; a ``start`` given with a case must be the case's own. A bad value
     raises ``ValueError`` naming it and what is allowed. Sensing by default (``rig=None``):
-    the front camera with a 5 m range, with the map, every third decision
-    (``sensor_every=3``, 3.3 Hz). The map holds
-    only the static world here (the ground); with the 10 m camera every second decision the
-    env ran at 53x real time, short of 60x.
+    the front camera with a 5 m range, with the map, at every decision (``sensor_every=1``,
+    10 Hz). The map holds only the static world here (the ground): the obstacles are tracked,
+    not mapped.
     ``info["obstacle_distance"]`` is the true distance between the centres of the UAV and the
     nearest obstacle, and ``info["obstacle_positions"]`` the obstacles' true positions (metrics
     and plots only). ``reset(options={"scenario": info["scenario"]})`` replays
     an episode. The base arguments are documented in the Args of ``UavNavEnv.__init__``.
 
     ## Version History
-    * v0: first release.
+    * v1: the camera and the map at every decision (``sensor_every=1``, 10 Hz, was 3), and
+      depth cast exactly (``depth_method="auto"``, was the renderer). Spaces and rewards are
+      v0's; the paper's Table III is the same to the digit.
+    * v0: first release (``gym.make("UavDynamicObstacle-v0")`` still makes it: sensing every
+      third decision, through PyBullet's renderer).
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
-    >>> env = gym.make("UavDynamicObstacle-v0", case="4.1")
+    >>> env = gym.make("UavDynamicObstacle-v1", case="4.1")
     >>> obs, info = env.reset(seed=0)
     >>> round(info["obstacle_distance"], 2)  # obstacle at (-6, 0, 2), UAV at (0, -6, 2)
     8.49
@@ -200,7 +203,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         track_hz: float = 100.0,
         track_noise: float = 0.0,
         track_latency: float = 0.0,
-        sensor_every: int = 3,
+        sensor_every: int = 1,
         yaw_mode: str = "fixed",
         rig: Any = None,
         **kwargs: Any,

@@ -7,20 +7,45 @@ from collections.abc import Iterator, Mapping
 
 import gymnasium as gym
 
-__all__ = ["CASES", "ENVS", "register_envs"]
+__all__ = ["CASES", "ENVS", "ENV_KWARGS", "LATEST", "register_envs"]
+
+_RESTRICTED = "uav_nav_env.envs.restricted_area:UavRestrictedAreaEnv"
+_STATIC = "uav_nav_env.envs.static_obstacles:UavStaticObstaclesEnv"
+_DYNAMIC = "uav_nav_env.envs.dynamic_obstacle:UavDynamicObstacleEnv"
 
 ENVS: dict[str, tuple[str, int]] = {
-    "UavRestrictedArea-v0": ("uav_nav_env.envs.restricted_area:UavRestrictedAreaEnv", 1200),
-    "UavStaticObstacles-v0": ("uav_nav_env.envs.static_obstacles:UavStaticObstaclesEnv", 1200),
-    "UavDynamicObstacle-v0": ("uav_nav_env.envs.dynamic_obstacle:UavDynamicObstacleEnv", 600),
+    "UavRestrictedArea-v0": (_RESTRICTED, 1200),
+    "UavStaticObstacles-v0": (_STATIC, 1200),
+    "UavDynamicObstacle-v0": (_DYNAMIC, 600),
+    "UavRestrictedArea-v1": (_RESTRICTED, 1200),
+    "UavStaticObstacles-v1": (_STATIC, 1200),
+    "UavDynamicObstacle-v1": (_DYNAMIC, 600),
 }
 """Env id -> (entry point, max_episode_steps at 10 Hz decisions)."""
 
-CASE_TABLES: dict[str, str] = {
-    "UavRestrictedArea-v0": "uav_nav_env.scenarios.restricted_area:TABLE_I",
-    "UavStaticObstacles-v0": "uav_nav_env.scenarios.static_obstacles:STATIC_CASES",
-    "UavDynamicObstacle-v0": "uav_nav_env.scenarios.dynamic_obstacle:TABLE_III",
+ENV_KWARGS: dict[str, dict[str, object]] = {
+    "UavRestrictedArea-v0": {"sensor_every": 2, "depth_method": "render"},
+    "UavStaticObstacles-v0": {"sensor_every": 3, "depth_method": "render"},
+    "UavDynamicObstacle-v0": {"sensor_every": 3, "depth_method": "render"},
 }
+"""Env id -> the keyword arguments its registration pins (an id without an entry takes the
+classes' defaults, which are the latest version's). v0 sensed every second (restricted area)
+or third decision through PyBullet's renderer; v1 senses at every decision (10 Hz) with the
+exact ray cast (see each env's version history)."""
+
+LATEST: dict[str, str] = {
+    "UavRestrictedArea": "UavRestrictedArea-v1",
+    "UavStaticObstacles": "UavStaticObstacles-v1",
+    "UavDynamicObstacle": "UavDynamicObstacle-v1",
+}
+"""Env name -> its latest id: what the commands use by default."""
+
+_TABLES = {
+    "UavRestrictedArea": "uav_nav_env.scenarios.restricted_area:TABLE_I",
+    "UavStaticObstacles": "uav_nav_env.scenarios.static_obstacles:STATIC_CASES",
+    "UavDynamicObstacle": "uav_nav_env.scenarios.dynamic_obstacle:TABLE_III",
+}
+CASE_TABLES: dict[str, str] = {env_id: _TABLES[env_id.split("-")[0]] for env_id in ENVS}
 """Env id -> the table of its named cases (``module:NAME``, a mapping of name -> scenario)."""
 
 
@@ -54,4 +79,7 @@ def register_envs() -> None:
     """Register every env id that is not registered yet."""
     for env_id, (entry_point, max_steps) in ENVS.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
+            gym.register(
+                id=env_id, entry_point=entry_point, max_episode_steps=max_steps,
+                kwargs=dict(ENV_KWARGS.get(env_id, {})),
+            )  # fmt: skip

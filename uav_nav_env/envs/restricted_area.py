@@ -1,4 +1,4 @@
-"""``UavRestrictedArea-v0``: reach a target without entering known restricted areas."""
+"""``UavRestrictedArea-v1``: reach a target without entering known restricted areas."""
 
 from __future__ import annotations
 
@@ -143,22 +143,28 @@ class UavRestrictedAreaEnv(UavNavEnv):
     +-1000 m, or the arena has more map cells than a map may (64 M: an arena of about
     240 x 240 x 8.5 m at 0.2 m). Random layouts span up to about 80 x 80 x 10.5 m: at a
     ``map_resolution`` that no random layout fits ``gym.make`` refuses; below 0.11 m a large
-    drawn layout may not fit and ``reset()`` refuses it. ``sensor_every`` (default 2) is how
-    many decisions pass between captures. The base arguments (``vehicle``, ``action_mode``,
-    ``yaw_mode``, ``max_offset``, ``max_speed``, ``max_yaw_rate``, ``decision_hz``,
-    ``physics_hz``, ``rig``, ``map_resolution``, ``map_backend``, ``map_window``,
+    drawn layout may not fit and ``reset()`` refuses it. ``sensor_every`` (default 1: the map
+    is updated at every decision, 10 Hz) is how many decisions pass between captures. The
+    base arguments (``vehicle``, ``action_mode``, ``yaw_mode``, ``max_offset``,
+    ``max_speed``, ``max_yaw_rate``, ``decision_hz``, ``physics_hz``, ``rig``,
+    ``depth_method``, ``map_resolution``, ``map_backend``, ``map_window``,
     ``map_window_cell``, ``goal_radius``, ``max_zones``, ``max_obstacles``,
     ``obstacle_history``, ``odometry_noise``, ``reward_weights``, ``terminate_on_intrusion``,
     ``render_mode``) are documented in the Args of ``UavNavEnv.__init__``.
 
     ## Version History
-    * v0: first release. Later additions are keyword arguments whose defaults keep v0's
-      spaces, dynamics and rewards: ``observation``, ``action_frame``, ``anchor``,
-      ``difficulty``, and the reward's ``proximity``, ``shaping_gamma`` and ``potential``.
+    * v1: the camera and the map at every decision (``sensor_every=1``, 10 Hz, was 2), and
+      depth cast exactly against the world's solids (``depth_method="auto"``, was the
+      renderer). Spaces and rewards are v0's; the paper's Table I is the same to the digit.
+    * v0: first release (``gym.make("UavRestrictedArea-v0")`` still makes it: sensing every
+      second decision, through PyBullet's renderer). Later additions are keyword arguments
+      whose defaults keep v0's spaces, dynamics and rewards: ``observation``,
+      ``action_frame``, ``anchor``, ``difficulty``, and the reward's ``proximity``,
+      ``shaping_gamma`` and ``potential``.
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
-    >>> env = gym.make("UavRestrictedArea-v0", case="1.2")
+    >>> env = gym.make("UavRestrictedArea-v1", case="1.2")
     >>> obs, info = env.reset(seed=0)
     >>> obs["zones"][:5].tolist()  # (xmin - x, xmax - x, ymin - y, ymax - y, valid)
     [5.0, 15.0, -4.0, 0.0, 1.0]
@@ -175,7 +181,7 @@ class UavRestrictedAreaEnv(UavNavEnv):
         zones: Sequence[Sequence[float]] | None = None,
         start: Sequence[float] | None = None,
         difficulty: float | None = None,
-        sensor_every: int = 2,
+        sensor_every: int = 1,
         **kwargs: Any,
     ) -> None:
         super().__init__(sensor_every=sensor_every, **kwargs)

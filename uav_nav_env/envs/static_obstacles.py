@@ -1,4 +1,4 @@
-"""``UavStaticObstacles-v0``: reach a target through static obstacles the UAV has never seen."""
+"""``UavStaticObstacles-v1``: reach a target through static obstacles the UAV has never seen."""
 
 from __future__ import annotations
 
@@ -38,21 +38,19 @@ class UavStaticObstaclesEnv(UavNavEnv):
 
     Sensing by default: a cube map of six depth cameras (``surround_rig_for_map``), so free
     space is seen on every side, with faces sized to the map (neighbouring rays one cell apart
-    up to 2.5 m: 25 x 25 pixels at 0.2 m, 50 x 50 at 0.1 m) and a 5 m range, captured every third
-    decision (3.3 Hz). The policy's window reaches 2 m, so rays beyond 5 m would only cost
-    time; the rate and size keep the env above 60x real time (see the README's benchmarks).
-    Over 100 random medium-density worlds the baseline reached every target without a
-    collision capturing at 5 Hz and at 3.3 Hz alike.
+    up to 2.5 m: 25 x 25 pixels at 0.2 m, 50 x 50 at 0.1 m) and a 5 m range, captured at every
+    decision (10 Hz), each pixel's depth cast exactly against the obstacles. The policy's
+    window reaches 2 m, so rays beyond 5 m would only cost time.
 
     ## Action Space
-    As ``UavRestrictedArea-v0``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
+    As ``UavRestrictedArea-v1``: ``Box(-1, 1, (3,), float32)``, a waypoint offset scaled by
     ``max_offset`` (default 1 m) or a velocity scaled by ``max_speed``; finite actions are
     clipped, NaN or infinite ones raise ``ValueError``. The heading stays fixed by default
     (``yaw_mode="fixed"``): the surround rig sees all round, and sharp turns of heading while
     dodging unsettle the controller (measured: a crash at seed 5 with ``"travel"``).
 
     ## Observation Space
-    The same ``Dict`` as every env (see ``UavRestrictedArea-v0``'s table): ``state`` (13),
+    The same ``Dict`` as every env (see ``UavRestrictedArea-v1``'s table): ``state`` (13),
     ``target`` (3), ``local_map`` (the window around the UAV, flat, C order over x, y, z: -1
     unknown, 0 free, 1 occupied), ``zones`` (all zeros here) and ``obstacles`` (zeros here).
 
@@ -76,7 +74,7 @@ class UavStaticObstaclesEnv(UavNavEnv):
     layout, which have their own obstacles), start and target 10-30 m apart, proven feasible
     by a ground-truth planner at generation time.
     ``reset(options={"scenario": info["scenario"]})`` replays an episode. ``rig`` (default
-    ``None``: the sized cube map above), ``sensor_every`` (default 3), ``map_resolution``
+    ``None``: the sized cube map above), ``sensor_every`` (default 1), ``map_resolution``
     (0.2 m, in [0.01, 5] m), ``map_window`` (2 m half extents) and ``yaw_mode`` (``"fixed"``)
     have their own defaults here; the other base arguments are documented in the Args of
     ``UavNavEnv.__init__``.
@@ -91,11 +89,17 @@ class UavStaticObstaclesEnv(UavNavEnv):
     and a ``start`` given with it must be the case's own (it is not silently replaced).
 
     ## Version History
-    * v0: first release.
+    * v1: the cameras and the map at every decision (``sensor_every=1``, 10 Hz, was 3), and
+      depth cast exactly against the obstacles (``depth_method="auto"``, was the renderer).
+      Spaces and rewards are v0's; the four named cases fly as in v0 but for the overhang
+      (ratio 1.188 against 1.169: its faces lie on cell boundaries, where the exact depth
+      and the renderer's float32 one put a hit in neighbouring cells).
+    * v0: first release (``gym.make("UavStaticObstacles-v0")`` still makes it: sensing every
+      third decision, through PyBullet's renderer).
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
-    >>> env = gym.make("UavStaticObstacles-v0", case="wall")
+    >>> env = gym.make("UavStaticObstacles-v1", case="wall")
     >>> obs, info = env.reset(seed=0)
     >>> bool((obs["local_map"] == -1).all())  # nothing known yet beyond what the rig saw
     False
@@ -114,7 +118,7 @@ class UavStaticObstaclesEnv(UavNavEnv):
         start: Sequence[float] | None = None,
         density: str | float | None = None,
         rig: Any = None,
-        sensor_every: int = 3,
+        sensor_every: int = 1,
         map_resolution: float = 0.2,
         map_window: tuple[float, float, float] = (2.0, 2.0, 2.0),
         yaw_mode: str = "fixed",

@@ -48,6 +48,13 @@ DEPTH_METHODS = ("auto", "raycast", "render")
 
 FAR_TOLERANCE = 1e-4
 """Depths within this fraction of the far plane are no-returns (the cleared buffer's value)."""
+SURFACE_DEPTH = 1e-4
+"""How far beyond the surface an exact cast places its hit along the ray, m: just inside the
+solid, so that a face lying on a map cell boundary (a grid-aligned box, the ground) marks
+the solid's cell. On the boundary itself the hit would fall in the free cell beside a face
+seen from the cells' upper side, and the next ray that grazes that face would clear it (the
+renderer's float32 depth put such hits on either side at random). 0.1 mm survives the
+mappers' float32 coordinates up to about a kilometre from the origin."""
 HIT_RANGE_MARGIN = 1e-5
 """A noisy hit is kept at least this fraction of ``max_range`` inside it: mappers measure ray
 lengths in float32, and a hit placed exactly at ``max_range`` could read as beyond it."""
@@ -237,12 +244,20 @@ def _exact_depths(
     exact: np.ndarray, ray_norm: np.ndarray, near: float, far: float, max_range: float,
     depth: np.ndarray, is_hit: np.ndarray,
 ) -> None:  # fmt: skip
-    """The same for exact depths (inf: no surface), by the buffer's rules."""
+    """The same for exact depths (inf: no surface), by the buffer's rules.
+
+    A hit is then placed ``SURFACE_DEPTH`` beyond the surface along its ray (within the range).
+    """
     far_cut = far * (1.0 - FAR_TOLERANCE)
     for n in range(exact.shape[0]):
         z = exact[n]
+        hit = near <= z < far_cut and z * ray_norm[n] <= max_range
+        if hit:
+            z = min(
+                z + SURFACE_DEPTH / ray_norm[n], max_range * (1.0 - HIT_RANGE_MARGIN) / ray_norm[n]
+            )
         depth[n] = z
-        is_hit[n] = near <= z < far_cut and z * ray_norm[n] <= max_range
+        is_hit[n] = hit
 
 
 class DepthCamera:
