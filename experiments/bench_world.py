@@ -1,7 +1,10 @@
 """Benchmark of an env step against the world's size: ``world`` section of the benchmarks.
 
-Static obstacles: ``UavStaticObstacles-v0`` (its default sensing: six cube-map cameras of
-25 x 25 pixels to 5 m, captured with the map update every third decision, 0.2 m map) in a 4 m
+Both worlds sense as the figures in the README were measured: at v0's rate (every third
+decision, ``SENSING``) with the exact depth cast of v1.
+
+Static obstacles: ``UavStaticObstacles-v1`` (its rig: six cube-map cameras of 25 x 25 pixels
+to 5 m, captured with the map update every third decision here, 0.2 m map) in a 4 m
 grid of 0.4 x 0.4 x 5 m pillars of 25, 100, 400 and 1600 pillars (5 x 5 over 20 x 20 m up to
 40 x 40 over 160 x 160 m). The grid grows outward from the same pillars around the origin, and
 the baseline (``CognitionPolicy.for_env``) flies the same 12 m lane between two rows of them,
@@ -14,8 +17,8 @@ arenas of at most 8 M cells; the lane is clear by construction.
 * ``step_ms_pillars_N``: ms per ``env.step`` with N pillars (the policy is not timed).
 * ``ratio_pillars_N``: that over ``step_ms_pillars_25`` of the same repeat.
 
-Moving obstacles: ``UavDynamicObstacle-v0`` (its default sensing: the 5 m front camera and the
-map every third decision; the tracker at 100 Hz) with 1, 2, 4 and 8 obstacle multirotors, each
+Moving obstacles: ``UavDynamicObstacle-v1`` (its sensing: the 5 m front camera and the map,
+every third decision here; the tracker at 100 Hz) with 1, 2, 4 and 8 obstacle multirotors, each
 under its own controller. The UAV flies case 4.1 (from (0, -6, 2) to (0, 4, 2), obstacle 1
 crossing its path from (-6, 0, 2) to (6, 0, 2)); the others fly lanes parallel to the UAV's,
 4, 8, 12 and 16 m to either side. The observation tracks 8 obstacles in every run
@@ -83,8 +86,12 @@ def pillar_centers(count: int) -> list[tuple[float, float, float]]:
     return [(PILLAR_SPACING * i, PILLAR_SPACING * j, z) for i in ks for j in ks]
 
 
+SENSING: dict[str, Any] = {"sensor_every": 3, "depth_method": "raycast"}
+"""How both worlds sense: every third decision, depth cast (the README's figures)."""
+
+
 class PillarGridEnv(UavStaticObstaclesEnv):
-    """``UavStaticObstacles-v0`` flying ``PILLAR_FLIGHT`` through a grid of ``pillars`` pillars.
+    """``UavStaticObstacles-v1`` flying ``PILLAR_FLIGHT`` through a grid of ``pillars`` pillars.
 
     Everything but the scene is the static env's (its defaults, or the keyword arguments).
     """
@@ -124,10 +131,10 @@ def _make(kind: str, count: int) -> gym.Env:
         spec = gym.envs.registration.EnvSpec(
             "PillarGrid-bench", entry_point=PillarGridEnv, max_episode_steps=1200
         )
-        return gym.make(spec, pillars=count)
+        return gym.make(spec, pillars=count, **SENSING)
     return gym.make(
-        "UavDynamicObstacle-v0", start=(0.0, -6.0, 2.0), target=(0.0, 4.0, 2.0),
-        obstacle_paths=mover_paths(count), max_obstacles=max(MOVER_COUNTS),
+        "UavDynamicObstacle-v1", start=(0.0, -6.0, 2.0), target=(0.0, 4.0, 2.0),
+        obstacle_paths=mover_paths(count), max_obstacles=max(MOVER_COUNTS), **SENSING,
     )  # fmt: skip
 
 
@@ -156,8 +163,8 @@ def bench_world(repeats: int) -> list[Metric]:
     """Time env steps against the static obstacles' and the moving obstacles' counts."""
     metrics = []
     for kind, counts, what in (
-        ("pillars", PILLAR_COUNTS, "pillars in a 4 m grid, UavStaticObstacles-v0"),
-        ("movers", MOVER_COUNTS, "moving obstacles, UavDynamicObstacle-v0"),
+        ("pillars", PILLAR_COUNTS, "pillars in a 4 m grid, UavStaticObstacles-v1"),
+        ("movers", MOVER_COUNTS, "moving obstacles, UavDynamicObstacle-v1"),
     ):
         step = {n: Metric(f"step_ms_{kind}_{n}", "ms", f"env.step, {n} {what}") for n in counts}
         ratio = {
