@@ -14,7 +14,7 @@ from policies import CognitionPolicy
 from uav_nav_env.sensors.rig import SensorRig, surround_rig
 
 README = Path(__file__).resolve().parents[1] / "README.md"
-PRINTED_MAKE = 'gym.make("UavRestrictedArea-v0", case="1.2")'
+PRINTED_MAKE = 'gym.make("UavRestrictedArea-v1", case="1.2")'
 
 
 def using_the_envs_code() -> str:
@@ -31,12 +31,12 @@ def using_the_envs_code() -> str:
 @pytest.mark.parametrize(
     ("env_id", "case"),
     [
-        ("UavRestrictedArea-v0", "1.2"),
-        ("UavStaticObstacles-v0", "wall"),
-        ("UavStaticObstacles-v0", "pillars"),
-        ("UavStaticObstacles-v0", "overhang"),
-        ("UavStaticObstacles-v0", "corridor"),
-        ("UavDynamicObstacle-v0", "4.1"),
+        ("UavRestrictedArea-v1", "1.2"),
+        ("UavStaticObstacles-v1", "wall"),
+        ("UavStaticObstacles-v1", "pillars"),
+        ("UavStaticObstacles-v1", "overhang"),
+        ("UavStaticObstacles-v1", "corridor"),
+        ("UavDynamicObstacle-v1", "4.1"),
     ],
 )
 def test_the_readme_example_reaches_the_target_in_each_env(env_id, case, capsys):
@@ -56,7 +56,7 @@ def test_the_readme_example_reaches_the_target_in_each_env(env_id, case, capsys)
 
 
 @pytest.mark.parametrize(
-    "env_id", ["UavRestrictedArea-v0", "UavStaticObstacles-v0", "UavDynamicObstacle-v0"]
+    "env_id", ["UavRestrictedArea-v1", "UavStaticObstacles-v1", "UavDynamicObstacle-v1"]
 )
 def test_built_from_the_spaces_alone_the_baseline_names_for_env(env_id):
     env = gym.make(env_id)
@@ -69,14 +69,14 @@ def test_built_from_the_spaces_alone_the_baseline_names_for_env(env_id):
     base = env.unwrapped
     assert policy.max_offset == base.max_offset
     # Static avoidance is on exactly where the rig sees all round (the static env).
-    assert (policy.static_avoidance is not None) == (env_id == "UavStaticObstacles-v0")
+    assert (policy.static_avoidance is not None) == (env_id == "UavStaticObstacles-v1")
     if policy.static_avoidance is not None:
         assert policy.window_shape == base.window_shape
         assert policy.map_resolution == base.window_cell
 
 
 def test_the_constructor_names_what_it_lacks():
-    env = gym.make("UavStaticObstacles-v0")
+    env = gym.make("UavStaticObstacles-v1")
     try:
         space, actions = env.observation_space, env.action_space
         with pytest.raises(ValueError, match="cannot read max_offset, static_avoidance"):
