@@ -722,7 +722,7 @@ def _labels_kernel(
 
 @kernel
 def _box_kernel(
-    a0: int, a1: int, a2: int, b0: int, b1: int, b2: int, bdims: np.ndarray,
+    a0: int, a1: int, a2: int, b0: int, b1: int, b2: int, bny: int, bnz: int,
     table: np.ndarray, bcounts: np.ndarray, l_occ: np.float32, counts: np.ndarray,
     offsets: np.ndarray, dims: np.ndarray, stop_early: bool,
 ) -> tuple[int, int, int]:  # fmt: skip
@@ -738,7 +738,6 @@ def _box_kernel(
     """
     leaves = bcounts.view(np.float32)
     nx, ny, nz = dims[0, 0], dims[0, 1], dims[0, 2]
-    bny, bnz = bdims[1], bdims[2]
     ax, ay, az = max(a0, 0), max(a1, 0), max(a2, 0)
     bx, by, bz = min(b0, nx - 1), min(b1, ny - 1), min(b2, nz - 1)
     if ax > bx or ay > by or az > bz:
@@ -847,7 +846,7 @@ def _box_kernel(
 
 @kernel
 def _window_kernel(
-    center: np.ndarray, level: int, bdims: np.ndarray, table: np.ndarray, bcounts: np.ndarray,
+    center: np.ndarray, level: int, bny: int, bnz: int, table: np.ndarray, bcounts: np.ndarray,
     l_occ: np.float32, counts: np.ndarray, offsets: np.ndarray, dims: np.ndarray,
     out: np.ndarray,
 ) -> None:  # fmt: skip
@@ -855,7 +854,6 @@ def _window_kernel(
     leaves = bcounts.view(np.float32)
     wx, wy, wz = out.shape
     nx, ny, nz = dims[level, 0], dims[level, 1], dims[level, 2]
-    bny, bnz = bdims[1], bdims[2]
     full = 1 << (3 * level)
     fi, fj, fk = center[0] - wx // 2, center[1] - wy // 2, center[2] - wz // 2
     flat = out.reshape(-1)
@@ -962,6 +960,7 @@ class OctreeMap(OccupancyMap):
         self._dims = np.array(dims, dtype=np.int64)
         self._bdims = np.array(_brick_grid(self.shape), dtype=np.int64)
         self._geo = np.concatenate([self.key_lo, self._dims[0], self._bdims])
+        self._bny, self._bnz = int(self._bdims[1]), int(self._bdims[2])
         self._n_bricks = int(np.prod(self._bdims))
         # Dense count words for the levels from the brick up, level by level.
         sizes = [0] * len(dims)
@@ -1140,7 +1139,7 @@ class OctreeMap(OccupancyMap):
         a, b = self._box_index_range(lo, hi)
         total = (b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1)
         n_occ, n_known, _ = _box_kernel(
-            a[0], a[1], a[2], b[0], b[1], b[2], self._bdims, self._table, self._bcounts,
+            a[0], a[1], a[2], b[0], b[1], b[2], self._bny, self._bnz, self._table, self._bcounts,
             self._consts[4], self._counts, self._offsets, self._dims, stop_early,
         )  # fmt: skip
         # After an early stop the counts are partial, but they still say "not clear".
@@ -1176,7 +1175,7 @@ class OctreeMap(OccupancyMap):
         )
         out = np.empty(s, dtype=np.int8)
         _window_kernel(
-            leaf >> lev, lev, self._bdims, self._table, self._bcounts, self._consts[4],
+            leaf >> lev, lev, self._bny, self._bnz, self._table, self._bcounts, self._consts[4],
             self._counts, self._offsets, self._dims, out,
         )  # fmt: skip
         return out
