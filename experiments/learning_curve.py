@@ -138,6 +138,10 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         "directories", type=Path, nargs="+", metavar="DIR", help="training runs' --out directories"
     )
     parser.add_argument("--plot", type=Path, metavar="PNG", help="write the figure here")
+    parser.add_argument(
+        "--labels", nargs="+", metavar="NAME",
+        help="a name per run, in the order of the directories (default: each run's algorithm)",
+    )  # fmt: skip
     parser.add_argument("--window", type=int, default=100, help="episodes per training point")
     parser.add_argument("--points", type=int, default=15, help="rows of the printed table")
     args = parser.parse_args(argv)
@@ -148,14 +152,21 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             what = "is a file" if directory.exists() else "does not exist"
             parser.error(f"directory {str(directory)!r} {what}; give a training run's --out")
     check_output_file(parser, "--plot", args.plot)
+    if args.labels is not None and len(args.labels) != len(args.directories):
+        parser.error(
+            f"--labels names {len(args.labels)} runs for {len(args.directories)} directories; "
+            "give one name per directory"
+        )
     runs = []
-    for directory in args.directories:
+    for n, directory in enumerate(args.directories):
         try:
             train = training_curve(directory, args.window)
         except ValueError as err:
             parser.error(str(err))
         evals = eval_curve(directory)
         algo, env = _label(directory)
+        if args.labels is not None:
+            algo = args.labels[n]
         runs.append((algo, env, train, evals))
         rows = np.unique(np.linspace(0, len(train.steps) - 1, args.points).astype(int))
         print(f"{algo} on {env} ({directory}): training episodes, mean of {args.window}:")
@@ -169,7 +180,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
                 print(f"{s:>10}  {ok:>7.0%}  {r:>7.1f}")
         print()
     if args.plot is not None:
-        envs = sorted({env for _, env, _, _ in runs})
+        envs = sorted({env for _, env, _, _ in runs if env != "?"}) or ["?"]
         algos = " and ".join(algo for algo, _, _, _ in runs)
         title = f"{algos} on {', '.join(envs)}"
         curves = [(algo, train, evals) for algo, _, train, evals in runs]
