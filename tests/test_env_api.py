@@ -243,3 +243,25 @@ def test_render_fps_follows_the_decision_rate(decision_hz):
     assert other.metadata["render_fps"] == 40.0
     assert type(env.unwrapped).metadata["render_fps"] == 10  # the class keeps its default
     other.close()
+
+
+@pytest.mark.parametrize(
+    ("name", "v0_every"),
+    [("UavRestrictedArea", 2), ("UavStaticObstacles", 3), ("UavDynamicObstacle", 3)],
+)
+def test_each_version_senses_as_its_history_says(name, v0_every):
+    """v1 senses at every decision with the exact cast; v0 as it was (its rate, rendered)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=f".*{OUT_OF_DATE}.*")
+        old = gym.make(f"{name}-v0")
+    new = gym.make(f"{name}-v1")
+    try:
+        assert (old.unwrapped.sensor_every, old.unwrapped.depth_method) == (v0_every, "render")
+        assert (new.unwrapped.sensor_every, new.unwrapped.depth_method) == (1, "auto")
+        # A caller's keyword still wins over the version's pin.
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=f".*{OUT_OF_DATE}.*")
+            assert gym.make(f"{name}-v0", sensor_every=1).unwrapped.sensor_every == 1
+    finally:
+        old.close()
+        new.close()
