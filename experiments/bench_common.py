@@ -10,6 +10,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
+from policies import CognitionPolicy
+
 __all__ = ["MIN_REPEATS", "Metric", "no_gc", "time_call"]
 
 MIN_REPEATS = 5
@@ -61,6 +63,28 @@ def no_gc() -> Iterator[None]:
     finally:
         if enabled:
             gc.enable()
+
+
+def time_baseline_flight(env: Any, decisions: int, seed: int = 0) -> tuple[float, int, dict]:
+    """The baseline flying ``env`` from ``reset(seed=seed)`` for up to ``decisions`` steps.
+
+    Returns (wall seconds inside ``env.step`` only, steps flown, the last step's ``info``);
+    the policy's time is not counted, and the garbage collector is paused. The caller closes
+    the env.
+    """
+    policy = CognitionPolicy.for_env(env, seed=seed)
+    obs, info = env.reset(seed=seed)
+    wall, steps = 0.0, 0
+    with no_gc():
+        for _ in range(decisions):
+            action, _ = policy.predict(obs)
+            t0 = time.perf_counter()
+            obs, _, terminated, truncated, info = env.step(action)
+            wall += time.perf_counter() - t0
+            steps += 1
+            if terminated or truncated:
+                break
+    return wall, steps, info
 
 
 def time_call(fn: Callable[[], None]) -> float:

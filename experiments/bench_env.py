@@ -35,8 +35,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
-from experiments.bench_common import Metric, no_gc
-from policies import CognitionPolicy
+from experiments.bench_common import Metric, time_baseline_flight
 from uav_nav_env.sensors import DepthCameraConfig
 
 __all__ = ["bench_env", "bench_vector"]
@@ -54,17 +53,7 @@ def _time_episode(
     layout: dict[str, Any] = {} if case is None else {"case": case}
     env = gym.make(env_id, **layout, **kwargs)
     try:
-        policy = CognitionPolicy.for_env(env, seed=seed)
-        obs, _ = env.reset(seed=seed)
-        wall = 0.0
-        with no_gc():
-            for _ in range(DECISIONS):
-                action, _ = policy.predict(obs)
-                t0 = time.perf_counter()
-                obs, _, terminated, truncated, info = env.step(action)
-                wall += time.perf_counter() - t0
-                if terminated or truncated:
-                    break
+        wall, _, info = time_baseline_flight(env, DECISIONS, seed)
         return wall, float(info["sim_time"])
     finally:
         env.close()

@@ -32,14 +32,12 @@ Each repeat flies every world once, in turn, for up to ``DECISIONS`` decisions a
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import gymnasium as gym
 
 import uav_nav_env  # noqa: F401  (registers the envs)
-from experiments.bench_common import Metric, no_gc
-from policies import CognitionPolicy
+from experiments.bench_common import Metric, time_baseline_flight
 from uav_nav_env.envs.static_obstacles import UavStaticObstaclesEnv
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.sim import SimWorld
@@ -142,18 +140,7 @@ def time_flight(kind: str, count: int, decisions: int = DECISIONS) -> tuple[floa
     """(wall seconds in ``env.step``, decisions flown) of one baseline flight."""
     env = _make(kind, count)
     try:
-        policy = CognitionPolicy.for_env(env, seed=0)
-        obs, _ = env.reset(seed=0)
-        wall, steps = 0.0, 0
-        with no_gc():
-            for _ in range(decisions):
-                action, _ = policy.predict(obs)
-                t0 = time.perf_counter()
-                obs, _, terminated, truncated, _ = env.step(action)
-                wall += time.perf_counter() - t0
-                steps += 1
-                if terminated or truncated:
-                    break
+        wall, steps, _ = time_baseline_flight(env, decisions)
         return wall, steps
     finally:
         env.close()
