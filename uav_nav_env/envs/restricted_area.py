@@ -140,10 +140,11 @@ class UavRestrictedAreaEnv(UavNavEnv):
     when the start or the target lies within the airframe radius plus ``ZONE_CLEARANCE``
     (0.315 + 0.05 m for the firefly) of a zone, the target within ``goal_radius`` of the
     start, a coordinate or the arena (the layout plus 10 m) beyond the observation bound of
-    +-1000 m, or the arena has more map cells than a map may (64 M: an arena of about
-    240 x 240 x 8.5 m at 0.2 m). Random layouts span up to about 80 x 80 x 10.5 m: at a
-    ``map_resolution`` that no random layout fits ``gym.make`` refuses; below 0.11 m a large
-    drawn layout may not fit and ``reset()`` refuses it. ``sensor_every`` (default 1: the map
+    +-1000 m, or the arena's map would not fit (``map_size_error``: the default backend's
+    fixed tables within its memory cap, the ``octomap`` backend's 64 M cells). Random layouts
+    span up to about 80 x 80 x 10.5 m: at a ``map_resolution`` and ``map_backend`` that no
+    random layout fits ``gym.make`` refuses, and a drawn layout that does not fit is refused
+    by ``reset()``. ``sensor_every`` (default 1: the map
     is updated at every decision, 10 Hz) is how many decisions pass between captures. The
     base arguments (``vehicle``, ``action_mode``, ``yaw_mode``, ``max_offset``,
     ``max_speed``, ``max_yaw_rate``, ``decision_hz``, ``physics_hz``, ``rig``,
