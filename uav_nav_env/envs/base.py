@@ -41,6 +41,7 @@ from uav_nav_env.mapping.base import (
     MIN_RESOLUTION,
     WINDOW_LEVELS,
 )
+from uav_nav_env.mapping.sensing import sense_into
 from uav_nav_env.sensors import DepthCameraConfig, Odometry, OdometryNoise, SensorRig
 from uav_nav_env.sensors.depth_camera import DEPTH_METHODS
 from uav_nav_env.sensors.tracker import MAX_HISTORY
@@ -826,11 +827,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     def _sense(self, pos: Sequence[float], orn: Sequence[float]) -> None:
         assert self.world is not None and self.uav is not None and self.map is not None
-        clouds = self.rig.capture(
-            self.world, pos, orn, exclude=self._sensor_exclude(), method=self.depth_method
-        )
-        for cloud in clouds:
-            self.map.insert(cloud)
+        sense_into(
+            self.map, self.rig, self.world, pos, orn, exclude=self._sensor_exclude(),
+            method=self.depth_method,
+        )  # fmt: skip
 
     def _collided(self, body: int) -> bool:
         assert self.world is not None
