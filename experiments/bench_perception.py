@@ -17,6 +17,10 @@ Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pos
       rig (six 25 x 25 faces to 5 m, ``surround_rig_for_map(0.2)``), cast and rendered (bodies
       beyond its reach hidden from the renders); ``rig_static_insert_ms``: its six clouds into
       a new 0.2 m map, per capture.
+    * ``sense_front_ms``, ``sense_static_ms``: the front camera's capture into a new 0.1 m map
+      and the static rig's into a new 0.2 m map along the tour, per capture, through
+      ``sense_into`` (cast and insert fused, as the envs sense); ``sense_front_clouds_ms`` and
+      ``sense_static_clouds_ms``: the same through the clouds (capture, then each inserted).
 
 ``mapping``
     Clouds from a 64 x 48 (3072 rays) or 128 x 96 (12288 rays) camera with an 8 m range.
@@ -58,6 +62,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -65,6 +70,7 @@ from experiments.bench_common import Metric, time_call
 from experiments.mapping_scene import box_world, scan_tour, tour_poses
 from uav_nav_env.mapping import OccupancyMap, make_map
 from uav_nav_env.mapping.compare import compare_maps
+from uav_nav_env.mapping.sensing import sense_into
 from uav_nav_env.sensors import (
     DepthCamera,
     DepthCameraConfig,
@@ -102,6 +108,15 @@ def bench_sensor(repeats: int) -> list[Metric]:
     static_map_ms = Metric(
         "rig_static_insert_ms", "ms", "its six clouds into a 0.2 m map (octree backend)"
     )
+    sense = {
+        (rig, path): Metric(
+            f"sense_{rig}{'' if path == 'fused' else '_clouds'}_ms", "ms",
+            f"the {rig} rig's capture into a new map, "
+            + ("sense_into (fused)" if path == "fused" else "capture, then each cloud inserted"),
+        )
+        for rig in ("front", "static")
+        for path in ("fused", "clouds")
+    }  # fmt: skip
     scene = box_world()
     try:
         world = scene.world
@@ -145,7 +160,21 @@ def bench_sensor(repeats: int) -> list[Metric]:
                 for cloud in clouds:
                     occupancy.insert(cloud)
 
+        front_rig = SensorRig("front")
+        sense_setup = {"front": (front_rig, 0.1), "static": (static_rig, 0.2)}
+
+        def run_sense(rig_name: str, path: str) -> None:
+            chosen, res = sense_setup[rig_name]
+            occupancy = make_map(scene.arena, res)
+            for p, q in poses:
+                if path == "fused":
+                    sense_into(occupancy, chosen, world, p, q, exclude=(uav,))
+                else:
+                    for cloud in chosen.capture(world, p, q, exclude=(uav,)):
+                        occupancy.insert(cloud)
+
         run_capture()
+        run_sense("front", "fused")  # load the fused kernel
         n = len(poses)
         for _ in range(repeats):
             capture.samples.append(time_call(run_capture) / n * 1e3)
@@ -158,11 +187,13 @@ def bench_sensor(repeats: int) -> list[Metric]:
             static_ms.samples.append(time_call(run_static_rig) / n * 1e3)
             static_render.samples.append(time_call(lambda: run_static_rig("render")) / n * 1e3)
             static_map_ms.samples.append(time_call(run_static_insert) / n * 1e3)
+            for (rig_name, path), metric in sense.items():
+                metric.samples.append(time_call(partial(run_sense, rig_name, path)) / n * 1e3)
     finally:
         scene.world.close()
     return [
         capture, cast, capture_render, render, convert, rig_ms, rig_render, static_ms,
-        static_render, static_map_ms,
+        static_render, static_map_ms, *sense.values(),
     ]  # fmt: skip
 
 
