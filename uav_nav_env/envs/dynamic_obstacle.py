@@ -307,9 +307,15 @@ class UavDynamicObstacleEnv(UavNavEnv):
                 self.np_random, self.crossing, self.num_obstacles, self.obstacle_speed
             )
         self.scenario = scenario
+        self._start_movers(world, scenario.obstacles)
+        # In the air, the UAV starts hovering with its centre of gravity at the start.
+        return self._feet(scenario), scenario.target, scenario.arena(), scenario.to_dict()
+
+    def _start_movers(self, world: SimWorld, paths: Sequence[ObstaclePath]) -> None:
+        """Put the moving obstacles at their starts and take the tracker's first sample."""
         self.obstacles = [
             MovingObstacle(world, path, self.obstacle_vehicle, self.obstacle_speed)
-            for path in scenario.obstacles
+            for path in paths
         ]
         noise_rng = None
         if self.tracker_config.noise_std > 0:
@@ -317,8 +323,6 @@ class UavDynamicObstacleEnv(UavNavEnv):
         self.tracker = ObstacleTracker(len(self.obstacles), self.tracker_config, noise_rng)
         self._positions = [o.position() for o in self.obstacles]
         self.tracker.observe(world.time, self._positions)
-        # In the air, the UAV starts hovering with its centre of gravity at the start.
-        return self._feet(scenario), scenario.target, scenario.arena(), scenario.to_dict()
 
     def _advance_scene(self, dt: float) -> None:
         assert self.world is not None and self.tracker is not None

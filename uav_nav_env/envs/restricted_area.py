@@ -23,7 +23,14 @@ from uav_nav_env.scenarios.restricted_area import (
 )
 from uav_nav_env.sim import SimWorld
 
-__all__ = ["ZONE_CLEARANCE", "UavRestrictedAreaEnv"]
+__all__ = [
+    "ZONE_CLEARANCE",
+    "UavRestrictedAreaEnv",
+    "check_zones",
+    "draw_zones",
+    "zone_distance",
+    "zone_observation",
+]
 
 ZONE_CLEARANCE = 0.05
 """How much further than the airframe radius from every zone the start and target must lie, m.
@@ -226,30 +233,11 @@ class UavRestrictedAreaEnv(UavNavEnv):
 
     def _check_scenario(self, scenario: RestrictedAreaScenario, what: str) -> None:
         """Refuse a layout this env cannot fly (see the class docstring's Arguments)."""
-        if len(scenario.zones) > self.max_zones:
-            raise ValueError(
-                f"{what} has {len(scenario.zones)} zones but max_zones is {self.max_zones}; "
-                "raise max_zones"
-            )
-        for n, zone in enumerate(scenario.zones):
-            for edge, v in zip(("xmin", "xmax", "ymin", "ymax"), zone.as_tuple(), strict=True):
-                if not abs(v) <= POSITION_BOUND:
-                    raise ValueError(
-                        f"{what} zones[{n}] {edge} = {v:g} m lies beyond the observation bound "
-                        f"of +-{POSITION_BOUND:g} m (POSITION_BOUND)"
-                    )
+        check_zones(
+            scenario.zones, scenario.start, scenario.target, self.max_zones, self.vehicle.radius,
+            what,
+        )  # fmt: skip
         self._check_layout_limits(scenario.start, scenario.target, scenario.arena(), what)
-        radius = self.vehicle.radius
-        need = radius + ZONE_CLEARANCE
-        for n, zone in enumerate(scenario.zones):
-            for name, p in (("start", scenario.start), ("target", scenario.target)):
-                d = zone.signed_distance(p[0], p[1])
-                if d <= need:
-                    raise ValueError(
-                        f"{what} {name} {p} is {d:.3g} m from zones[{n}] {zone.as_tuple()}: the "
-                        f"airframe (radius {radius:g} m) would be in the zone there; keep {name} "
-                        f"more than {need:g} m (radius + ZONE_CLEARANCE) from every zone"
-                    )
 
     def _check_random_layouts_fit(self) -> None:
         """Refuse a map resolution at which no random layout fits the map."""
@@ -282,24 +270,70 @@ class UavRestrictedAreaEnv(UavNavEnv):
         return scenario.start, scenario.target, scenario.arena(), scenario.to_dict()
 
     def _zone_observation(self, position: np.ndarray) -> np.ndarray:
-        out = np.zeros((self.max_zones, 5))
         assert self.scenario is not None
-        x, y = float(position[0]), float(position[1])
-        for n, z in enumerate(self.scenario.zones):
-            out[n] = (z.xmin - x, z.xmax - x, z.ymin - y, z.ymax - y, 1.0)
-        return out
+        return zone_observation(self.scenario.zones, self.max_zones, position)
 
     def _zone_distance(self, position: np.ndarray) -> float:
         assert self.scenario is not None
-        if not self.scenario.zones:
-            return math.inf
-        x, y = float(position[0]), float(position[1])
-        nearest = min(z.signed_distance(x, y) for z in self.scenario.zones)
-        return nearest - self.vehicle.radius
+        return zone_distance(self.scenario.zones, position, self.vehicle.radius)
 
     def _draw(self, canvas: Any) -> None:
         assert self.scenario is not None
-        for z in self.scenario.zones:
-            canvas.rect(z.xmin, z.xmax, z.ymin, z.ymax, (200, 40, 40), width=2, dash=8)
-            m = z.inflate(SAFETY_MARGIN)
-            canvas.rect(m.xmin, m.xmax, m.ymin, m.ymax, (235, 170, 170), width=1, dash=4)
+        draw_zones(canvas, self.scenario.zones)
+
+
+def check_zones(
+    zones: Sequence[Rect], start: Sequence[float], target: Sequence[float], max_zones: int,
+    radius: float, what: str,
+) -> None:  # fmt: skip
+    """Refuse zones an env cannot observe, or that leave the airframe no room at the ends.
+
+    At most ``max_zones``, every edge within the observation bound, and start and target more
+    than ``radius + ZONE_CLEARANCE`` from every zone; ``what`` names the layout in messages.
+    """
+    if len(zones) > max_zones:
+        raise ValueError(
+            f"{what} has {len(zones)} zones but max_zones is {max_zones}; raise max_zones"
+        )
+    for n, zone in enumerate(zones):
+        for edge, v in zip(("xmin", "xmax", "ymin", "ymax"), zone.as_tuple(), strict=True):
+            if not abs(v) <= POSITION_BOUND:
+                raise ValueError(
+                    f"{what} zones[{n}] {edge} = {v:g} m lies beyond the observation bound "
+                    f"of +-{POSITION_BOUND:g} m (POSITION_BOUND)"
+                )
+    need = radius + ZONE_CLEARANCE
+    for n, zone in enumerate(zones):
+        for name, p in (("start", start), ("target", target)):
+            d = zone.signed_distance(p[0], p[1])
+            if d <= need:
+                raise ValueError(
+                    f"{what} {name} {p} is {d:.3g} m from zones[{n}] {zone.as_tuple()}: the "
+                    f"airframe (radius {radius:g} m) would be in the zone there; keep {name} "
+                    f"more than {need:g} m (radius + ZONE_CLEARANCE) from every zone"
+                )
+
+
+def zone_observation(zones: Sequence[Rect], max_zones: int, position: np.ndarray) -> np.ndarray:
+    """The ``zones`` block: per zone its edges relative to the UAV and a valid flag."""
+    out = np.zeros((max_zones, 5))
+    x, y = float(position[0]), float(position[1])
+    for n, z in enumerate(zones):
+        out[n] = (z.xmin - x, z.xmax - x, z.ymin - y, z.ymax - y, 1.0)
+    return out
+
+
+def zone_distance(zones: Sequence[Rect], position: np.ndarray, radius: float) -> float:
+    """Signed distance from the airframe (a disc of ``radius``) to the nearest zone, m."""
+    if not zones:
+        return math.inf
+    x, y = float(position[0]), float(position[1])
+    return min(z.signed_distance(x, y) for z in zones) - radius
+
+
+def draw_zones(canvas: Any, zones: Sequence[Rect]) -> None:
+    """The zones dashed in red, their safety margins in pink, on a top-down canvas."""
+    for z in zones:
+        canvas.rect(z.xmin, z.xmax, z.ymin, z.ymax, (200, 40, 40), width=2, dash=8)
+        m = z.inflate(SAFETY_MARGIN)
+        canvas.rect(m.xmin, m.xmax, m.ymin, m.ymax, (235, 170, 170), width=1, dash=4)

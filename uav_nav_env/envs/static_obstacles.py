@@ -11,10 +11,12 @@ import numpy as np
 from uav_nav_env._validate import finite_triple, number_in, scalar
 from uav_nav_env.envs.base import UavNavEnv, named_or_custom
 from uav_nav_env.geometry import AABB
-from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION
+from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION, OccupancyMap
 from uav_nav_env.scenarios.static_obstacles import (
     FEASIBILITY_MARGIN,
     STATIC_CASES,
+    BoxObstacle,
+    CylinderObstacle,
     StaticObstacleScenario,
     boxes_of,
     density_fraction,
@@ -23,7 +25,7 @@ from uav_nav_env.scenarios.static_obstacles import (
 from uav_nav_env.sensors import surround_rig_for_map
 from uav_nav_env.sim import SimWorld
 
-__all__ = ["UavStaticObstaclesEnv"]
+__all__ = ["UavStaticObstaclesEnv", "draw_map_slice", "draw_static"]
 
 
 class UavStaticObstaclesEnv(UavNavEnv):
@@ -189,25 +191,31 @@ class UavStaticObstaclesEnv(UavNavEnv):
 
     def _draw(self, canvas: Any) -> None:
         assert self.scenario is not None
-        for b in self.scenario.boxes:
-            lo, hi = b.aabb.lo, b.aabb.hi
-            canvas.rect(lo[0], hi[0], lo[1], hi[1], (90, 90, 90), width=1, fill=(170, 170, 170))
-        for c in self.scenario.cylinders:
-            canvas.circle(c.center[:2], c.radius, (120, 120, 120))
-        if self.map is not None and self.uav is not None:
-            self._draw_map_slice(canvas)
+        draw_static(canvas, self.scenario.boxes, self.scenario.cylinders)
+        if self.map is not None and self.uav is not None and self.world is not None:
+            draw_map_slice(canvas, self.map, float(self.world.pose(self.uav.body)[0][2]))
 
-    def _draw_map_slice(self, canvas: Any) -> None:
-        """Occupied cells of the map at the UAV's height, as small dark dots."""
-        assert self.map is not None and self.world is not None and self.uav is not None
-        z = float(self.world.pose(self.uav.body)[0][2])
-        idx, values = self.map.known_cells()
-        if len(idx) == 0:
-            return
-        centers = self.map.cell_centers(idx)
-        keep = (values >= self.map.model.log_occupancy) & (np.abs(centers[:, 2] - z) < 0.5)
-        for x, y in centers[keep][:, :2][:: max(1, math.ceil(keep.sum() / 4000))]:
-            canvas.marker((float(x), float(y)), (30, 30, 30), size_px=1, kind="dot")
+
+def draw_static(
+    canvas: Any, boxes: Sequence[BoxObstacle], cylinders: Sequence[CylinderObstacle]
+) -> None:
+    """Boxes as grey rectangles and cylinders as circles, on a top-down canvas."""
+    for b in boxes:
+        lo, hi = b.aabb.lo, b.aabb.hi
+        canvas.rect(lo[0], hi[0], lo[1], hi[1], (90, 90, 90), width=1, fill=(170, 170, 170))
+    for c in cylinders:
+        canvas.circle(c.center[:2], c.radius, (120, 120, 120))
+
+
+def draw_map_slice(canvas: Any, occupancy: OccupancyMap, z: float) -> None:
+    """Occupied cells of the map within 0.5 m of height ``z``, as small dark dots."""
+    idx, values = occupancy.known_cells()
+    if len(idx) == 0:
+        return
+    centers = occupancy.cell_centers(idx)
+    keep = (values >= occupancy.model.log_occupancy) & (np.abs(centers[:, 2] - z) < 0.5)
+    for x, y in centers[keep][:, :2][:: max(1, math.ceil(keep.sum() / 4000))]:
+        canvas.marker((float(x), float(y)), (30, 30, 30), size_px=1, kind="dot")
 
 
 def _check_case_start(

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,6 +40,7 @@ __all__ = [
     "CylinderObstacle",
     "StaticObstacleScenario",
     "density_fraction",
+    "draw_obstacles",
     "random_static_obstacles",
     "world_point",
 ]
@@ -324,6 +325,65 @@ def _cylinder(name: str, value: object) -> CylinderObstacle:
     return CylinderObstacle(*_cylinder_values(name, center, radius, height))
 
 
+def draw_obstacles(
+    rng: np.random.Generator, lo: Sequence[float] | np.ndarray, hi: Sequence[float] | np.ndarray,
+    fraction: float, keep_clear: Sequence[Sequence[float]],
+    refuse: Callable[[list[BoxObstacle], list[CylinderObstacle]], bool] | None = None,
+) -> tuple[list[BoxObstacle], list[CylinderObstacle]]:  # fmt: skip
+    """Obstacles drawn over the ground rectangle ``lo``-``hi`` until they cover ``fraction``.
+
+    Boxes, pillars, walls with a gap and overhangs, as random worlds hold them (at most 400
+    draws); a draw that comes within 1.5 m of a point of ``keep_clear`` (the start's feet and
+    the target, say), or that ``refuse`` turns down, is dropped.
+    """
+    boxes: list[BoxObstacle] = []
+    cylinders: list[CylinderObstacle] = []
+    area = float(np.prod(np.asarray(hi) - np.asarray(lo)))
+    covered = 0.0
+    for _ in range(400):
+        if covered >= fraction * area:
+            break
+        kind = rng.choice(["box", "pillar", "wall", "overhang"], p=[0.45, 0.3, 0.15, 0.1])
+        cx, cy = (float(v) for v in rng.uniform(lo, hi))
+        new_boxes: list[BoxObstacle] = []
+        new_cyl: list[CylinderObstacle] = []
+        if kind == "box":
+            hx, hy = (float(v) for v in rng.uniform(0.25, 1.5, size=2))
+            hz = float(rng.uniform(0.5, 2.5))
+            new_boxes.append(BoxObstacle((cx, cy, hz), (hx, hy, hz)))
+            foot = 4 * hx * hy
+        elif kind == "pillar":
+            r, h = float(rng.uniform(0.15, 0.5)), float(rng.uniform(2.0, 6.0))
+            new_cyl.append(CylinderObstacle((cx, cy, h / 2), r, h))
+            foot = math.pi * r * r
+        elif kind == "wall":
+            length, h = float(rng.uniform(5.0, 10.0)), float(rng.uniform(2.5, 5.0))
+            gap = float(rng.uniform(1.5, 3.0))
+            g0 = float(rng.uniform(-length / 2 + 0.5, length / 2 - gap - 0.5))
+            wall = _wall_with_gap(0.0, -length / 2, length / 2, g0, g0 + gap, h, 0.3)
+            along_y = bool(rng.integers(2))
+            for b in wall:
+                (bx, by, bz), (tx, ty, tz) = b.center, b.half_extents
+                if along_y:
+                    new_boxes.append(BoxObstacle((cx + bx, cy + by, bz), (tx, ty, tz)))
+                else:
+                    new_boxes.append(BoxObstacle((cx + by, cy + bx, bz), (ty, tx, tz)))
+            foot = 0.3 * (length - gap)
+        else:
+            hx, hy = (float(v) for v in rng.uniform(1.0, 3.0, size=2))
+            z0, thick = float(rng.uniform(1.2, 2.5)), float(rng.uniform(0.3, 1.0))
+            new_boxes.append(BoxObstacle((cx, cy, z0 + thick / 2), (hx, hy, thick / 2)))
+            foot = 4 * hx * hy * 0.5  # an overhang blocks only a band of heights
+        near = [b.distance(p) for b in new_boxes for p in keep_clear]
+        near += [c.distance(p) for c in new_cyl for p in keep_clear]
+        if min(near) < 1.5 or (refuse is not None and refuse(new_boxes, new_cyl)):
+            continue
+        boxes += new_boxes
+        cylinders += new_cyl
+        covered += foot
+    return boxes, cylinders
+
+
 @functools.lru_cache(maxsize=256)
 def _infeasibility(scenario: StaticObstacleScenario, clearance: float) -> str | None:
     """Why no path keeps ``clearance`` from the start to the target, or None if one does."""
@@ -469,52 +529,7 @@ def random_static_obstacles(
         )
         lo = np.minimum((0.0, 0.0), target[:2]) - 3.0
         hi = np.maximum((0.0, 0.0), target[:2]) + 3.0
-        area = float(np.prod(hi - lo))
-        boxes: list[BoxObstacle] = []
-        cylinders: list[CylinderObstacle] = []
-        covered = 0.0
-        for _ in range(400):
-            if covered >= fraction * area:
-                break
-            kind = rng.choice(["box", "pillar", "wall", "overhang"], p=[0.45, 0.3, 0.15, 0.1])
-            cx, cy = (float(v) for v in rng.uniform(lo, hi))
-            new_boxes: list[BoxObstacle] = []
-            new_cyl: list[CylinderObstacle] = []
-            if kind == "box":
-                hx, hy = (float(v) for v in rng.uniform(0.25, 1.5, size=2))
-                hz = float(rng.uniform(0.5, 2.5))
-                new_boxes.append(BoxObstacle((cx, cy, hz), (hx, hy, hz)))
-                foot = 4 * hx * hy
-            elif kind == "pillar":
-                r, h = float(rng.uniform(0.15, 0.5)), float(rng.uniform(2.0, 6.0))
-                new_cyl.append(CylinderObstacle((cx, cy, h / 2), r, h))
-                foot = math.pi * r * r
-            elif kind == "wall":
-                length, h = float(rng.uniform(5.0, 10.0)), float(rng.uniform(2.5, 5.0))
-                gap = float(rng.uniform(1.5, 3.0))
-                g0 = float(rng.uniform(-length / 2 + 0.5, length / 2 - gap - 0.5))
-                wall = _wall_with_gap(0.0, -length / 2, length / 2, g0, g0 + gap, h, 0.3)
-                along_y = bool(rng.integers(2))
-                for b in wall:
-                    (bx, by, bz), (tx, ty, tz) = b.center, b.half_extents
-                    if along_y:
-                        new_boxes.append(BoxObstacle((cx + bx, cy + by, bz), (tx, ty, tz)))
-                    else:
-                        new_boxes.append(BoxObstacle((cx + by, cy + bx, bz), (ty, tx, tz)))
-                foot = 0.3 * (length - gap)
-            else:
-                hx, hy = (float(v) for v in rng.uniform(1.0, 3.0, size=2))
-                z0, thick = float(rng.uniform(1.2, 2.5)), float(rng.uniform(0.3, 1.0))
-                new_boxes.append(BoxObstacle((cx, cy, z0 + thick / 2), (hx, hy, thick / 2)))
-                foot = 4 * hx * hy * 0.5  # an overhang blocks only a band of heights
-            start_feet, target_p = (0.0, 0.0, 0.3), target
-            near = [b.distance(p) for b in new_boxes for p in (start_feet, target_p)]
-            near += [c.distance(p) for c in new_cyl for p in (start_feet, target_p)]
-            if min(near) < 1.5:
-                continue
-            boxes += new_boxes
-            cylinders += new_cyl
-            covered += foot
+        boxes, cylinders = draw_obstacles(rng, lo, hi, fraction, ((0.0, 0.0, 0.3), target))
         scenario = StaticObstacleScenario(
             (0.0, 0.0, 0.0), target, tuple(boxes), tuple(cylinders), "random"
         )
