@@ -8,7 +8,7 @@ box, and static avoidance checks the step against the map window. It reads obser
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -26,7 +26,7 @@ from policies.observation import (
 from policies.space_awareness import SpaceAwareness, SpaceAwarenessMemory
 from policies.static_avoidance import MapWindow, StaticAvoidance, StaticAvoidanceMemory
 from policies.waypoints import axis_step, straight_step
-from uav_nav_env.geometry.planar import segment_rect_crossing
+from uav_nav_env.geometry.planar import Rect, segment_rect_crossing
 
 __all__ = ["CognitionPolicy"]
 
@@ -99,6 +99,35 @@ def _block_sizes(blocks: Mapping[str, spaces.Space[Any]]) -> dict[str, tuple[int
             what = f"{size} ({size // ZONE_FIELDS} zones x {ZONE_FIELDS})"
         sizes[key] = (size, what)
     return sizes
+
+
+ZONE_KEEP = 0.8
+"""The static avoidance's moves end at least this far (horizontally, m) from every zone, or no
+nearer than they start: the airframe's radius (0.315 m for the firefly) and the controller's
+overshoot of a 1 m step. Its alternatives know the map, not the zones; the composed policy
+keeps them out."""
+
+
+def _towards_a_zone(p: np.ndarray, zones: Sequence[Rect]) -> Callable[[np.ndarray], bool]:
+    """A test of waypoint offsets from ``p``: whether one moves too near a zone.
+
+    Too near: it ends nearer a zone than ``ZONE_KEEP`` and than ``p`` is, or its straight
+    segment cuts into one.
+    """
+    here = (float(p[0]), float(p[1]))
+    start = min(z.signed_distance(*here) for z in zones)
+
+    def refuse(offset: np.ndarray) -> bool:
+        end = (here[0] + float(offset[0]), here[1] + float(offset[1]))
+        d = min(z.signed_distance(*end) for z in zones)
+        return d < min(ZONE_KEEP, start) or any(segment_rect_crossing(here, end, z) for z in zones)
+
+    return refuse
+
+
+def _any_of(tests: Sequence[Callable[[np.ndarray], bool]]) -> Callable[[np.ndarray], bool]:
+    """A test that refuses an offset when any of ``tests`` does."""
+    return lambda offset: any(t(offset) for t in tests)
 
 
 class CognitionPolicy:
@@ -319,24 +348,37 @@ class CognitionPolicy:
             segment_rect_crossing(p, q, b.inflate(-self.space_awareness.tolerance)) for b in boxes
         ):
             offset = straight_step(seen.position, goal, self.step)
+        movers: Callable[[np.ndarray], bool] | None = None
         if self.dynamic_avoidance is not None and self.obstacle_shape != (0, 0):
             m, h = self.obstacle_shape
             tracks = np.asarray(obs["obstacles"], dtype=np.float64).reshape(m, h, 4)
             offset = self.dynamic_avoidance.choose(
                 tracks, offset, self.step, seen.target - seen.position
             )
+            movers = self.dynamic_avoidance.conflict_test(tracks)
         if self.static_avoidance is not None:
             window = MapWindow.from_observation(
                 obs["local_map"], seen.position, self.window_shape, self.map_resolution
             )
+            # The priorities: the moving obstacles first, then the map, then the zones' detour.
+            # Its alternatives head for the goal space awareness chose (the target, or a
+            # corner of a zone's box on the detour), so a way round a box stays on the detour;
+            # it takes no move towards a zone within ZONE_KEEP of it, nor into a moving
+            # obstacle's predicted box.
+            refusals = [
+                r for r in (
+                    _towards_a_zone(seen.position, seen.zones) if seen.zones else None, movers
+                ) if r is not None
+            ]  # fmt: skip
             offset = self.static_avoidance.choose(
                 window,
                 seen.position,
-                seen.target,
+                goal,
                 offset,
                 self.step,
                 self._static_memories[i],
                 seen.velocity,
+                _any_of(refusals) if refusals else None,
             )
         return np.clip(offset / self.max_offset, -1.0, 1.0).astype(np.float32)
 

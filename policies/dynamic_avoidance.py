@@ -19,6 +19,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -148,6 +149,23 @@ class DynamicAvoidance:
         lo, hi = boxes[k]
         options = self._corners(estimates[k], lo, hi, proposed, step, np.asarray(target)[:2])
         return next((leg for leg in options if not any(hits(leg))), options[0])
+
+    def conflict_test(self, tracks: np.ndarray) -> Callable[[np.ndarray], bool] | None:
+        """A test of waypoint legs against the obstacles' predicted boxes, as ``choose`` tests.
+
+        ``None`` when no obstacle is tracked. The composed policy hands it to the static
+        avoidance, so a way round a box never leads into a moving obstacle's path.
+        """
+        origin = np.zeros(3)
+        boxes = [self.box(e) for e in estimate_obstacles(tracks, self.window)]
+        if not boxes:
+            return None
+        inner = [(lo + BOUNDARY, hi - BOUNDARY) for lo, hi in boxes]
+
+        def conflicts(leg: np.ndarray) -> bool:
+            return any(segment_hits_box(origin, leg, lo, hi) for lo, hi in inner)
+
+        return conflicts
 
     def _corners(
         self, est: ObstacleEstimate, lo: np.ndarray, hi: np.ndarray, proposed: np.ndarray,

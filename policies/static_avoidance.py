@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -179,9 +180,18 @@ class StaticAvoidance:
         step: float,
         memory: StaticAvoidanceMemory,
         velocity: np.ndarray | None = None,
+        refuse: Callable[[np.ndarray], bool] | None = None,
     ) -> np.ndarray:
-        """The proposed offset if its box is clear, else the best clear alternative (or hold)."""
+        """The proposed offset if its box is clear, else the best clear alternative (or hold).
+
+        ``refuse``: offsets to treat as blocked beside the map's (the composed policy's zones,
+        say); none by default.
+        """
         v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=np.float64)
+
+        def blocked(offset: np.ndarray) -> bool:
+            return self.box_blocked(window, p, offset, v) or (refuse is not None and refuse(offset))
+
         floor = min(self.min_height, float(target[2]))
 
         if p[2] < 0.5 * floor:
@@ -193,16 +203,12 @@ class StaticAvoidance:
         memory.progress(float(np.linalg.norm(target - p)), 0.5)
         if memory.detour_left > 0 and memory.detour is not None:
             detour = _lifted(memory.detour, p, floor, step)
-            if not self.box_blocked(window, p, detour, v):
+            if not blocked(detour):
                 memory.detour_left -= 1
                 return detour
             memory.detour_left = 0
         stalled = memory.since_progress >= self.stall_decisions
-        if (
-            not stalled
-            and not self.box_blocked(window, p, proposed, v)
-            and memory.visits[_cell(p + proposed)] <= 3
-        ):
+        if not stalled and not blocked(proposed) and memory.visits[_cell(p + proposed)] <= 3:
             return proposed
         if stalled:
             memory.since_progress = 0
@@ -212,9 +218,9 @@ class StaticAvoidance:
             s = step / 2**k
             if k > 0:
                 short = _lifted(np.clip(proposed, -s, s), p, floor, s)
-                if not self.box_blocked(window, p, short, v):
+                if not blocked(short):
                     return short
-            chosen = self._alternative(window, p, target, s, memory, v, floor, stalled)
+            chosen = self._alternative(blocked, p, target, s, memory, floor, stalled)
             if chosen is not None:
                 return chosen
         # Boxed in: brake. A zero offset would only hold the moving position the UAV is at;
@@ -222,8 +228,8 @@ class StaticAvoidance:
         return np.clip(-v * self.braking_time, -step, step)
 
     def _alternative(
-        self, window: MapWindow, p: np.ndarray, target: np.ndarray, s: float,
-        memory: StaticAvoidanceMemory, v: np.ndarray, floor: float, stalled: bool,
+        self, blocked: Callable[[np.ndarray], bool], p: np.ndarray, target: np.ndarray,
+        s: float, memory: StaticAvoidanceMemory, floor: float, stalled: bool,
     ) -> np.ndarray | None:  # fmt: skip
         """The paper's alternative waypoints at step ``s``: the first clear one, or ``None``."""
         up = np.array([0.0, 0.0, s])
@@ -257,7 +263,7 @@ class StaticAvoidance:
                 (k for k in sides if k in options),
                 key=lambda k: (memory.visits[_cell(p + options[k])], score(options[k])),
             ):
-                if not self.box_blocked(window, p, options[name], v):
+                if not blocked(options[name]):
                     memory.detour = options[name]
                     memory.detour_left = self.detour_decisions - 1
                     return options[name]
@@ -266,7 +272,7 @@ class StaticAvoidance:
         ordered = ["up"] if memory.visits[_cell(p + up)] == 0 else []
         ordered += sorted((k for k in options if k not in ordered), key=lambda k: score(options[k]))
         for name in ordered:
-            if not self.box_blocked(window, p, options[name], v):
+            if not blocked(options[name]):
                 return options[name]
         return None
 
