@@ -55,6 +55,7 @@ __all__ = [
     "make_policy",
     "run_episode",
     "run_episodes",
+    "shortest_navigation_path",
     "shortest_obstacle_path",
     "shortest_safe_path",
     "summary",
@@ -163,6 +164,20 @@ def shortest_obstacle_path(
     if path is None:
         return math.nan
     return path_length(path) + (lift[2] - float(start[2]))
+
+
+def shortest_navigation_path(scenario: dict[str, Any], radius: float) -> float:
+    """Length of the shortest path around the obstacles that keeps the zones' safety margin.
+
+    The combined env's ground-truth planner (``NavigationScenario.safe_path``) for a body of
+    ``radius``, from the scenario's start; on its 0.25 m grid, so a little longer than the
+    true shortest path.
+    """
+    from uav_nav_env.scenarios.feasibility import path_length
+    from uav_nav_env.scenarios.navigation import NavigationScenario
+
+    path = NavigationScenario.from_dict(scenario).safe_path(radius)
+    return math.nan if path is None else path_length(path)
 
 
 def model_card_path(model: str | Path) -> Path:
@@ -331,7 +346,10 @@ def run_episode(
     p = np.asarray(path)
     occupied = _occupied_cells(env)
     length = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
-    if "zones" in scenario:
+    if "zones" in scenario and "boxes" in scenario:
+        radius = float(env.unwrapped.vehicle.radius)  # type: ignore[attr-defined]
+        shortest = shortest_navigation_path(scenario, radius)
+    elif "zones" in scenario:
         shortest = shortest_safe_path(scenario, p[0])
     elif "boxes" in scenario:
         radius = float(env.unwrapped.vehicle.radius)  # type: ignore[attr-defined]

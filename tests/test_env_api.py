@@ -162,13 +162,16 @@ def test_rgb_array_render_is_headless_uint8(env_id):
         colours = {tuple(c) for c in frame.reshape(-1, 3)}
         assert (0, 0, 0) in colours  # the target's asterisk
         assert (30, 90, 200) in colours  # the UAV and its path
+        zones, boxes, movers = (200, 40, 40), (170, 170, 170), (200, 60, 30)
         scene = {
-            "UavRestrictedArea": (200, 40, 40),
-            "UavStaticObstacles": (170, 170, 170),
-            "UavDynamicObstacle": (200, 60, 30),
+            "UavRestrictedArea": [zones],
+            "UavStaticObstacles": [boxes],
+            "UavDynamicObstacle": [movers],
+            "UavNavigation": [zones, boxes, movers],
         }
-        # Zones dashed, obstacles filled, or moving obstacles.
-        assert scene[env_id.split("-")[0]] in colours
+        # Zones dashed, obstacles filled, moving obstacles, or all three.
+        for colour in scene[env_id.split("-")[0]]:
+            assert colour in colours
     finally:
         env.close()
 

@@ -12,6 +12,7 @@ __all__ = ["CASES", "ENVS", "ENV_KWARGS", "LATEST", "register_envs"]
 _RESTRICTED = "uav_nav_env.envs.restricted_area:UavRestrictedAreaEnv"
 _STATIC = "uav_nav_env.envs.static_obstacles:UavStaticObstaclesEnv"
 _DYNAMIC = "uav_nav_env.envs.dynamic_obstacle:UavDynamicObstacleEnv"
+_NAVIGATION = "uav_nav_env.envs.navigation:UavNavigationEnv"
 
 ENVS: dict[str, tuple[str, int]] = {
     "UavRestrictedArea-v0": (_RESTRICTED, 1200),
@@ -20,6 +21,7 @@ ENVS: dict[str, tuple[str, int]] = {
     "UavRestrictedArea-v1": (_RESTRICTED, 1200),
     "UavStaticObstacles-v1": (_STATIC, 1200),
     "UavDynamicObstacle-v1": (_DYNAMIC, 600),
+    "UavNavigation-v1": (_NAVIGATION, 1200),
 }
 """Env id -> (entry point, max_episode_steps at 10 Hz decisions)."""
 
@@ -37,6 +39,7 @@ LATEST: dict[str, str] = {
     "UavRestrictedArea": "UavRestrictedArea-v1",
     "UavStaticObstacles": "UavStaticObstacles-v1",
     "UavDynamicObstacle": "UavDynamicObstacle-v1",
+    "UavNavigation": "UavNavigation-v1",
 }
 """Env name -> its latest id: what the commands use by default."""
 
@@ -44,6 +47,7 @@ _TABLES = {
     "UavRestrictedArea": "uav_nav_env.scenarios.restricted_area:TABLE_I",
     "UavStaticObstacles": "uav_nav_env.scenarios.static_obstacles:STATIC_CASES",
     "UavDynamicObstacle": "uav_nav_env.scenarios.dynamic_obstacle:TABLE_III",
+    "UavNavigation": "uav_nav_env.scenarios.navigation:NAVIGATION_CASES",
 }
 CASE_TABLES: dict[str, str] = {env_id: _TABLES[env_id.split("-")[0]] for env_id in ENVS}
 """Env id -> the table of its named cases (``module:NAME``, a mapping of name -> scenario)."""
