@@ -22,7 +22,13 @@ only ``env.step`` is timed, the policy is not.
 * ``step_ms_dynamic``, ``realtime_factor_dynamic``: ``UavDynamicObstacle-v1`` case 4.1 with
   its defaults (the obstacle multirotor under its own controller, the tracker at 100 Hz, the
   5 m front camera and the map at every decision); ``..._dynamic_random_2``: random
-  crossings with two obstacles (a different one per repeat).
+  crossings with two obstacles (a different one per repeat); ``step_ms_dynamic_no_sensor``:
+  case 4.1 with a 1-pixel camera (the moving obstacle and the tracker without the sensing).
+* ``step_ms_navigation``, ``realtime_factor_navigation``: ``UavNavigation-v1`` in random
+  layouts at its default (medium) difficulty, a different one per repeat;
+  ``navigation_over_parts``: its step over the sum of the base step and what its parts add to
+  it, ``static_random + dynamic_no_sensor - no_sensor`` per repeat (the combined env should
+  cost no more than its parts; its worlds are not the static env's, so this is a guide).
 """
 
 from __future__ import annotations
@@ -41,6 +47,8 @@ from uav_nav_env.sensors import DepthCameraConfig
 __all__ = ["bench_env", "bench_vector"]
 
 DECISIONS = 150
+_PIXEL = DepthCameraConfig(width=1, height=1)
+"""A camera that costs nothing: the floor under a scene's sensing."""
 
 
 def _time_episode(
@@ -64,7 +72,7 @@ def bench_env(repeats: int) -> list[Metric]:
     variants: dict[str, tuple[str, dict[str, Any]]] = {
         "": ("UavRestrictedArea-v1", {}),
         "_v0": ("UavRestrictedArea-v0", {}),
-        "_no_sensor": ("UavRestrictedArea-v1", {"rig": [DepthCameraConfig(width=1, height=1)]}),
+        "_no_sensor": ("UavRestrictedArea-v1", {"rig": [_PIXEL]}),
     }
     metrics = []
     _time_episode({})  # compile or load every kernel first
@@ -84,6 +92,9 @@ def bench_env(repeats: int) -> list[Metric]:
         ("dynamic", "UavDynamicObstacle-v1", "4.1", {}, "case 4.1"),
         ("dynamic_random_2", "UavDynamicObstacle-v1", None, {"num_obstacles": 2},
          "random crossings, two obstacles"),
+        ("dynamic_no_sensor", "UavDynamicObstacle-v1", "4.1", {"rig": [_PIXEL]},
+         "case 4.1, a 1-pixel camera"),
+        ("navigation", "UavNavigation-v1", None, {}, "random medium layouts"),
     )  # fmt: skip
     for name, env_id, case, kwargs, title in scenes:
         step = Metric(f"step_ms_{name}", "ms", f"env.step, {env_id} {title}")
@@ -92,8 +103,19 @@ def bench_env(repeats: int) -> list[Metric]:
             wall, simulated = _time_episode(kwargs, env_id, case, seed=n + 1)
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
-        metrics += [step, rtf]
-    return metrics
+        metrics += [step, rtf] if name != "dynamic_no_sensor" else [step]
+    by_name = {m.name: m.samples for m in metrics}
+    floor = float(np.median(by_name["step_ms_no_sensor"]))
+    parts = Metric(
+        "navigation_over_parts", "x",
+        "UavNavigation step over the base step plus what the static and dynamic parts add",
+    )  # fmt: skip
+    for nav, static, dynamic in zip(
+        by_name["step_ms_navigation"], by_name["step_ms_static_random"],
+        by_name["step_ms_dynamic_no_sensor"], strict=True,
+    ):  # fmt: skip
+        parts.samples.append(nav / (static + dynamic - floor))
+    return [*metrics, parts]
 
 
 VECTOR_STEPS = 200
