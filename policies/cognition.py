@@ -289,6 +289,11 @@ class CognitionPolicy:
                 "CognitionPolicy.for_env needs a UAV navigation env, as gym.make returns it "
                 f"(for example gym.make('UavRestrictedArea-v1')), got {env!r}"
             )
+        if getattr(base, "map_frame", "world") != "world":
+            raise ValueError(
+                f"the baseline reads world-aligned map windows; this env's map_frame is "
+                f"{base.map_frame!r} (make it with map_frame='world')"
+            )
         unknown = sorted(set(params) - _PARAMETERS)
         if unknown:
             raise TypeError(
@@ -373,12 +378,13 @@ class CognitionPolicy:
             offset = self.static_avoidance.choose(
                 window,
                 seen.position,
-                goal,
+                seen.target,
                 offset,
                 self.step,
                 self._static_memories[i],
                 seen.velocity,
                 _any_of(refusals) if refusals else None,
+                goal,
             )
         return np.clip(offset / self.max_offset, -1.0, 1.0).astype(np.float32)
 

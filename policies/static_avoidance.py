@@ -181,12 +181,15 @@ class StaticAvoidance:
         memory: StaticAvoidanceMemory,
         velocity: np.ndarray | None = None,
         refuse: Callable[[np.ndarray], bool] | None = None,
+        goal: np.ndarray | None = None,
     ) -> np.ndarray:
         """The proposed offset if its box is clear, else the best clear alternative (or hold).
 
         ``refuse``: offsets to treat as blocked beside the map's (the composed policy's zones,
-        say); none by default.
+        say); none by default. ``goal``: where the alternatives head (the composed policy's
+        intermediate goal, say); the target by default. Progress is measured to the target.
         """
+        heading_to = target if goal is None else goal
         v = np.zeros(3) if velocity is None else np.asarray(velocity, dtype=np.float64)
 
         def blocked(offset: np.ndarray) -> bool:
@@ -220,7 +223,7 @@ class StaticAvoidance:
                 short = _lifted(np.clip(proposed, -s, s), p, floor, s)
                 if not blocked(short):
                     return short
-            chosen = self._alternative(blocked, p, target, s, memory, floor, stalled)
+            chosen = self._alternative(blocked, p, heading_to, s, memory, floor, stalled)
             if chosen is not None:
                 return chosen
         # Boxed in: brake. A zero offset would only hold the moving position the UAV is at;
