@@ -13,12 +13,16 @@
   mapping. rl-zoo3's own keys that this trainer does not implement (``normalize``,
   ``frame_stack``, wrappers, callbacks, schedule strings) are refused by name. The command
   line's ``--timesteps`` and ``--n-envs`` win over the file. ``--max-minutes`` ends the
-  training early at a wall-time budget (the model is saved as at the end).
+  training early at a wall-time budget (the model is saved as at the end), and so does a
+  SIGINT to the trainer (Ctrl-C; recorded as ``interrupted`` in the card).
 * The envs are vectorised: ``SubprocVecEnv`` with the forkserver start method for K > 1,
   ``DummyVecEnv`` for K = 1, each wrapped in ``Monitor`` so episode returns and
   ``is_success`` reach the logs.
 * The policy is ``MultiInputPolicy`` with ``policies.sb3_features.UavFeatures`` (a 3-D CNN
-  over ``local_map``, an MLP over the vectors) unless the file names another extractor.
+  over ``local_map``, an MLP over the vectors) for the baseline's observation,
+  ``LearningFeatures`` (the same CNN, an MLP over the unit-scale features) for the learning
+  observation with a map window, SB3's own extractor for one without, unless the file names
+  another extractor.
 * ``EvalCallback`` on a separate env (deterministic actions) records the success rate and
   keeps the best model; ``CheckpointCallback`` saves checkpoints; TensorBoard logs go to
   ``DIR/tb``; a progress bar shows the run (``--no-progress`` hides it).
@@ -415,7 +419,7 @@ def train(
     )
     from stable_baselines3.common.noise import NormalActionNoise
 
-    from policies.sb3_features import VECTOR_KEYS, UavFeatures
+    from policies.sb3_features import VECTOR_KEYS, LearningFeatures, UavFeatures
 
     if env_id not in ENVS:
         raise ValueError(f"unknown env {env_id!r}; choose from {sorted(ENVS)}")
@@ -473,10 +477,13 @@ def train(
     if curriculum is not None and not graded:
         raise ValueError(f"{env_id} has no difficulty to raise: train it without a curriculum")
     # UavFeatures reads the baseline's raw blocks; the learning observation's features are
-    # already at unit scale, and SB3's own extractor (each key flattened) takes them as is.
+    # already at unit scale, and SB3's own extractor (each key flattened) takes them as is,
+    # unless the map window is among them (LearningFeatures: a 3-D CNN for it).
     if {"local_map", *VECTOR_KEYS} <= keys:
         policy_kwargs.setdefault("features_extractor_class", UavFeatures)
-    if policy_kwargs.get("features_extractor_class") is UavFeatures:
+    elif "local_map" in keys:
+        policy_kwargs.setdefault("features_extractor_class", LearningFeatures)
+    if policy_kwargs.get("features_extractor_class") in (UavFeatures, LearningFeatures):
         policy_kwargs.setdefault("features_extractor_kwargs", {"window_shape": window_shape})
     if zoo.get("noise_type") is not None:
         hyper["action_noise"] = _action_noise(zoo["noise_type"], zoo.get("noise_std"), n_actions)
@@ -521,10 +528,15 @@ def train(
                                name_prefix=algo),
         ])  # fmt: skip
         t0 = time.perf_counter()
+        interrupted = False
         with warnings.catch_warnings():
             # One eval env in-process beside subprocess workers is intended.
             warnings.filterwarnings("ignore", "Training and eval env are not of the same type")
-            model.learn(total_timesteps=steps, callback=callbacks, progress_bar=progress)
+            try:
+                model.learn(total_timesteps=steps, callback=callbacks, progress_bar=progress)
+            except KeyboardInterrupt:
+                # Stopped by hand (Ctrl-C, SIGINT): saved and recorded as at the end.
+                interrupted = True
         wall = time.perf_counter() - t0
         done = int(model.num_timesteps)
         path = out / f"{algo}_{env_id}.zip"
@@ -535,7 +547,8 @@ def train(
     record = {
         "env": env_id, "algo": algo, "timesteps": done, "requested_timesteps": steps,
         "n_envs": n, "seed": seed, "wall_s": wall, "steps_per_s": done / wall,
-        "max_minutes": max_minutes, "stopped_on_budget": budget.spent, "hyperparameters": {
+        "max_minutes": max_minutes, "stopped_on_budget": budget.spent,
+        "interrupted": interrupted, "hyperparameters": {
             k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
         }, "env_kwargs": env_kwargs, "model": path.name, "validation_seeds": validation,
         "curriculum": None if curriculum is None else {

@@ -24,7 +24,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-__all__ = ["UavFeatures"]
+__all__ = ["LearningFeatures", "UavFeatures"]
 
 VECTOR_KEYS = ("state", "target", "zones", "obstacles")
 
@@ -58,16 +58,7 @@ class UavFeatures(BaseFeaturesExtractor):
             raise ValueError(f"observation space lacks {missing}")
         super().__init__(observation_space, features_dim=map_features + vector_features)
         self.window_shape = shape
-        self.map_net = nn.Sequential(
-            nn.Conv3d(1, 8, kernel_size=3, stride=2, padding=1),
-            nn.ReLU(),
-            nn.Conv3d(8, 16, kernel_size=3, stride=2, padding=1),
-            nn.ReLU(),
-            nn.AdaptiveAvgPool3d(2),
-            nn.Flatten(),
-            nn.Linear(16 * 8, map_features),
-            nn.ReLU(),
-        )
+        self.map_net = _map_net(map_features)
         scale = _vector_scale(observation_space)
         self.register_buffer("inv_scale", torch.as_tensor(1.0 / scale, dtype=torch.float32))
         n_vec = scale.size + 4  # + the target's unit direction and log-distance
@@ -85,6 +76,66 @@ class UavFeatures(BaseFeaturesExtractor):
         direction = target / distance.clamp_min(1e-3)
         inputs = torch.cat([vectors * inv_scale, direction, torch.log1p(distance)], dim=1)
         return torch.cat([self.map_net(grid), self.vector_net(inputs)], dim=1)
+
+
+class LearningFeatures(BaseFeaturesExtractor):
+    """3-D CNN over ``local_map`` plus an MLP over the learning observation's features.
+
+    For ``observation="learning"`` (features already at about unit scale, see
+    ``uav_nav_env.envs.learning_obs``), best with ``map_frame="task"`` so the window turns with
+    the features' frame. Every key but ``local_map`` goes to the MLP, in sorted order.
+
+    Args:
+        observation_space: The env's ``Dict`` observation space (it must hold ``local_map``).
+        window_shape: The map window's (nx, ny, nz) (the env's ``window_shape``).
+        map_features: Width of the map branch's output.
+        vector_features: Width of the vector branch's output.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        window_shape: tuple[int, int, int] = (21, 21, 21),
+        map_features: int = 64,
+        vector_features: int = 64,
+    ) -> None:
+        shape = tuple(int(v) for v in window_shape)
+        if "local_map" not in observation_space.spaces:
+            raise ValueError("LearningFeatures needs an observation space with local_map")
+        size = _size(observation_space["local_map"])
+        if len(shape) != 3 or size != int(np.prod(shape)):
+            raise ValueError(
+                f"local_map of shape {size} does not hold a {window_shape} window; pass the "
+                "env's window_shape"
+            )
+        super().__init__(observation_space, features_dim=map_features + vector_features)
+        self.window_shape = shape
+        self.keys = sorted(k for k in observation_space.spaces if k != "local_map")
+        n_vec = sum(_size(observation_space[k]) for k in self.keys)
+        self.map_net = _map_net(map_features)
+        self.vector_net = nn.Sequential(
+            nn.Linear(n_vec, 128), nn.ReLU(), nn.Linear(128, vector_features), nn.ReLU()
+        )
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> Any:
+        """Features of a batch of observations."""
+        grid = observations["local_map"].reshape(-1, 1, *self.window_shape)
+        vectors = torch.cat([observations[k].flatten(start_dim=1) for k in self.keys], dim=1)
+        return torch.cat([self.map_net(grid), self.vector_net(vectors)], dim=1)
+
+
+def _map_net(features: int) -> nn.Module:
+    """The map branch: two strided 3-D convolutions, pooled to 2 x 2 x 2, then a layer."""
+    return nn.Sequential(
+        nn.Conv3d(1, 8, kernel_size=3, stride=2, padding=1),
+        nn.ReLU(),
+        nn.Conv3d(8, 16, kernel_size=3, stride=2, padding=1),
+        nn.ReLU(),
+        nn.AdaptiveAvgPool3d(2),
+        nn.Flatten(),
+        nn.Linear(16 * 8, features),
+        nn.ReLU(),
+    )
 
 
 def _vector_scale(observation_space: spaces.Dict) -> np.ndarray:

@@ -299,3 +299,29 @@ def test_set_difficulty_reaches_the_next_reset_and_is_checked():
         env.close()
     with pytest.raises(ValueError, match=r"difficulty \(0.5\) sets random layouts only"):
         gym.make("UavRestrictedArea-v0", case="1.1", difficulty=0.5)
+
+
+def test_static_difficulty_sets_the_density_of_random_worlds():
+    from uav_nav_env.envs.static_obstacles import EASIEST_DENSITY
+    from uav_nav_env.scenarios.static_obstacles import DENSITIES
+
+    env = gym.make("UavStaticObstacles-v1", difficulty=0.0)
+    try:
+        u = env.unwrapped
+        assert u.density == EASIEST_DENSITY
+        _, easy = env.reset(seed=3)
+        u.set_difficulty(1.0)
+        assert u.density == DENSITIES["medium"]
+        _, hard = env.reset(seed=3)
+
+        def footprint(s):
+            boxes = sum(4 * b[1][0] * b[1][1] for b in s["boxes"])
+            return boxes + sum(np.pi * c[1] ** 2 for c in s["cylinders"])
+
+        assert footprint(hard["scenario"]) > 3 * footprint(easy["scenario"])
+        with pytest.raises(ValueError, match=r"difficulty must be"):
+            u.set_difficulty(2.0)
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match=r"difficulty \(0.5\) sets the density of random worlds"):
+        gym.make("UavStaticObstacles-v1", difficulty=0.5, density="dense")

@@ -39,3 +39,46 @@ UavRestrictedArea-v0: &restricted
 
 # v1 (sensing at every decision) trains with the same settings.
 UavRestrictedArea-v1: *restricted
+
+# The dynamic-obstacle env on the same recipe: the tracks are the agent's only view of the
+# movers (the learning observation's ``movers`` block), so the map is not observed and is
+# captured once per episode. Random crossings of one obstacle at the default speed.
+UavDynamicObstacle-v1: &dynamic
+  <<: *restricted
+  env_kwargs:
+    observation: learning
+    action_mode: velocity
+    action_frame: task
+    yaw_mode: fixed
+    sensor_every: 1200
+    reward_weights:
+      progress: 2.0
+      goal: 50.0
+      collision: 20.0
+      out_of_arena: 20.0
+      time: 0.05
+      smoothness: 0.01
+      shaping_gamma: 0.995
+      potential: log
+
+# The static-obstacle env: the map window is the agent's only view of the obstacles (the map
+# starts unknown and only the rig writes it), turned into the task frame (map_frame: task) so
+# it shares the features' and the actions' axes; a 3-D CNN reads it (LearningFeatures, chosen
+# by the trainer for a learning observation with a map). The curriculum raises the density.
+UavStaticObstacles-v1: &static
+  <<: *restricted
+  env_kwargs:
+    observation: learning
+    action_mode: velocity
+    action_frame: task
+    yaw_mode: fixed
+    map_frame: task
+    reward_weights:
+      progress: 2.0
+      goal: 50.0
+      collision: 20.0
+      out_of_arena: 20.0
+      time: 0.05
+      smoothness: 0.01
+      shaping_gamma: 0.995
+      potential: log

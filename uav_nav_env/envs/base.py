@@ -55,6 +55,7 @@ __all__ = [
     "ANCHORS",
     "BASELINE_KEYS",
     "LEARNING_KEYS",
+    "MAP_FRAMES",
     "MAX_OBSTACLES",
     "MAX_OBSTACLE_HISTORY",
     "MAX_OFFSET",
@@ -81,6 +82,8 @@ OBSERVATIONS = ("baseline", "learning", "both")
 ACTION_FRAMES = ("world", "task")
 """The frame of an action's x and y: the world's, or the episode's task frame (x towards the
 target as seen from the start)."""
+MAP_FRAMES = ("world", "task")
+"""The ``local_map`` window's axes: the world's, or the task frame's (see ``map_frame``)."""
 ANCHORS = ("position", "setpoint")
 """Where a waypoint offset starts: the measured position, or the last waypoint (a zero action
 then holds it)."""
@@ -216,6 +219,13 @@ class StepEvents:
     tilt: float
 
 
+def _window_offsets(shape: Sequence[int], cell: float) -> np.ndarray:
+    """(N, 3) offsets of a window's cell centres from its middle cell's, C order over x, y, z."""
+    axes = [(np.arange(n) - n // 2) * cell for n in shape]
+    grid = np.meshgrid(*axes, indexing="ij")
+    return np.ascontiguousarray(np.stack([g.reshape(-1) for g in grid], axis=1))
+
+
 def named_or_custom(
     case: str | None,
     cases: Mapping[str, T],
@@ -302,6 +312,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         map_backend: str = "octree",
         map_window: tuple[float, float, float] | None = None,
         map_window_cell: float | None = None,
+        map_frame: str = "world",
         goal_radius: float = 0.3,
         max_zones: int = 4,
         max_obstacles: int = 2,
@@ -340,6 +351,11 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 (1 M) window cells.
             map_window_cell: Window cell size, m: the map resolution times 1, 2, 4, 8 or 16
                 (``None``: the map resolution).
+            map_frame: ``"world"`` (the window's axes are the world's, its cells the map's)
+                or ``"task"`` (its x and y axes those of the task frame, as the learning
+                features and task-frame actions are: each window cell holds the label of the
+                map cell under its centre; needs ``map_window_cell`` at the map resolution).
+                The baseline reads world windows.
             goal_radius: Distance to the target that counts as reached, m (positive).
             max_zones: Zones the observation holds, an int in [1, 64] (``MAX_ZONES``).
             max_obstacles: Obstacles the observation tracks, an int in [1, 16]
@@ -417,6 +433,13 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.map_backend = map_backend
         make_map(((0, 0, 0), (1, 1, 1)), self.map_resolution, map_backend)  # validate early
         self._init_window(map_window, map_window_cell)
+        self.map_frame = choice("map_frame", map_frame, MAP_FRAMES)
+        if self.map_frame == "task" and self.window_level != 0:
+            raise ValueError(
+                f"map_frame 'task' samples the map's own cells: map_window_cell must be the map "
+                f"resolution ({self.map_resolution:g} m), got {self.window_cell:g} m"
+            )
+        self._window_offsets = _window_offsets(self.window_shape, self.window_cell)
         if odometry_noise is not None and not isinstance(odometry_noise, OdometryNoise):
             raise ValueError(
                 f"odometry_noise must be an OdometryNoise or None, got {odometry_noise!r}"
@@ -907,8 +930,21 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             for key, v in obs.items()
         }
         if "local_map" in keys:
-            window = self.map.window(p, self.window_shape, self.window_level)
-            out["local_map"] = window.reshape(-1).astype(np.float32)
+            if self.map_frame == "task":
+                # The window's cell centres turned with the task frame about the centre of
+                # the cell holding the UAV (so at a task yaw of 0 it is the world window).
+                res = self.map.resolution
+                mid = (np.floor(p / res) + 0.5) * res
+                c, s = math.cos(self._task_yaw), math.sin(self._task_yaw)
+                d = self._window_offsets
+                points = np.empty_like(d)
+                points[:, 0] = mid[0] + c * d[:, 0] - s * d[:, 1]
+                points[:, 1] = mid[1] + s * d[:, 0] + c * d[:, 1]
+                points[:, 2] = mid[2] + d[:, 2]
+                out["local_map"] = self.map.labels_at(points).astype(np.float32)
+            else:
+                window = self.map.window(p, self.window_shape, self.window_level)
+                out["local_map"] = window.reshape(-1).astype(np.float32)
         return {k: out[k] for k in keys}
 
     def _learning_features(

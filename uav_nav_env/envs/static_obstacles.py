@@ -13,6 +13,7 @@ from uav_nav_env.envs.base import UavNavEnv, named_or_custom
 from uav_nav_env.geometry import AABB
 from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION, OccupancyMap
 from uav_nav_env.scenarios.static_obstacles import (
+    DENSITIES,
     FEASIBILITY_MARGIN,
     STATIC_CASES,
     BoxObstacle,
@@ -25,7 +26,10 @@ from uav_nav_env.scenarios.static_obstacles import (
 from uav_nav_env.sensors import surround_rig_for_map
 from uav_nav_env.sim import SimWorld
 
-__all__ = ["UavStaticObstaclesEnv", "draw_map_slice", "draw_static"]
+__all__ = ["EASIEST_DENSITY", "UavStaticObstaclesEnv", "draw_map_slice", "draw_static"]
+
+EASIEST_DENSITY = 0.01
+"""Footprint fraction of random worlds at difficulty 0 (``set_difficulty``)."""
 
 
 class UavStaticObstaclesEnv(UavNavEnv):
@@ -74,7 +78,9 @@ class UavStaticObstaclesEnv(UavNavEnv):
     or neither: a random world per reset at ``density`` (``"sparse"``, ``"medium"``
     (default), ``"dense"`` or a footprint fraction in (0, 0.5]; refused with a case or a custom
     layout, which have their own obstacles), start and target 10-30 m apart, proven feasible
-    by a ground-truth planner at generation time.
+    by a ground-truth planner at generation time. ``difficulty`` in [0, 1] instead of
+    ``density`` (a curriculum's lever, ``set_difficulty``): a footprint fraction from 0.01 at
+    0 to the medium density at 1.
     ``reset(options={"scenario": info["scenario"]})`` replays an episode. ``rig`` (default
     ``None``: the sized cube map above), ``sensor_every`` (default 1), ``map_resolution``
     (0.2 m, in [0.01, 5] m), ``map_window`` (2 m half extents) and ``yaw_mode`` (``"fixed"``)
@@ -119,6 +125,7 @@ class UavStaticObstaclesEnv(UavNavEnv):
         target: Sequence[float] | None = None,
         start: Sequence[float] | None = None,
         density: str | float | None = None,
+        difficulty: float | None = None,
         rig: Any = None,
         sensor_every: int = 1,
         map_resolution: float = 0.2,
@@ -144,6 +151,14 @@ class UavStaticObstaclesEnv(UavNavEnv):
             )
         self.density = "medium" if density is None else density
         density_fraction(self.density)  # validate early
+        self.difficulty: float | None = None
+        if difficulty is not None:
+            if density is not None or fixed_layout:
+                raise ValueError(
+                    f"difficulty ({difficulty!r}) sets the density of random worlds; give it "
+                    "without density, case, obstacles and target"
+                )
+            self.set_difficulty(difficulty)
         # What a feasible world's path keeps from every obstacle and the ground, m.
         self.clearance = self.vehicle.radius + FEASIBILITY_MARGIN
         given = {"obstacles": obstacles, "target": target}
@@ -161,6 +176,17 @@ class UavStaticObstaclesEnv(UavNavEnv):
             self._check_layout(self.fixed, "layout")
         self.scenario: StaticObstacleScenario | None = None
         self._obstacle_ids: tuple[int, ...] = ()
+
+    def set_difficulty(self, difficulty: float) -> None:
+        """Draw the next random worlds at ``difficulty`` in [0, 1] (a curriculum's lever).
+
+        The obstacles' footprint fraction grows linearly from ``EASIEST_DENSITY`` (0.01) at 0
+        to the medium density (0.07) at 1. Vector envs reach it with
+        ``env_method("set_difficulty", d)`` (SB3) or ``call("set_difficulty", d)``.
+        """
+        d = number_in("difficulty", scalar(difficulty), 0.0, 1.0)
+        self.difficulty = d
+        self.density = EASIEST_DENSITY + d * (DENSITIES["medium"] - EASIEST_DENSITY)
 
     def _check_layout(self, scenario: StaticObstacleScenario, what: str) -> None:
         """Refuse a custom or replayed layout that no episode could be flown in.
