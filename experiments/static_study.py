@@ -13,10 +13,11 @@ check margin, so only what the map knows changes with the resolution. The env's 
 follows the resolution (cube-map faces with rays one cell apart at 2.5 m: 25, 50 and 100 pixels
 at 0.2, 0.1 and 0.05 m), so a finer map pays in rays as well as cells. Figures per cell:
 success rate, time to target and path length (successful episodes), collisions, policy
-milliseconds per decision, rays per capture and mapper milliseconds per capture (all six
-clouds). The episodes run through ``experiments.sweep``: ``--workers`` local processes (or
-``--backend ray``), and ``--out FILE.jsonl`` streams them to a file so a study started again
-flies only what is missing. Timings from parallel runs share the machine.
+milliseconds per decision, rays per capture and sensing milliseconds per capture (the six
+cameras' cast and the map's insert, fused). The episodes run through ``experiments.sweep``:
+``--workers`` local processes (or ``--backend ray``), and ``--out FILE.jsonl`` streams them to
+a file so a study started again flies only what is missing. Timings from parallel runs share
+the machine.
 
 Run ``python -m experiments.static_study --help`` (or ``uav-nav static-study --help``).
 """
@@ -77,7 +78,7 @@ class StudyCell:
     collisions: int
     policy_ms: float
     rays: int
-    mapper_ms: float
+    sensing_ms: float
     failures: list[int]
 
 
@@ -102,7 +103,7 @@ def cell_from_records(
     res = [r["result"] for r in records]
     ok = [r for r in res if r["success"]]
     captures = sum(r["captures"] for r in res)
-    mapper_s = sum(r["mapper_ms"] * r["captures"] for r in res if r["captures"]) / 1e3
+    sensing_s = sum(r["sensing_ms"] * r["captures"] for r in res if r["captures"]) / 1e3
     return StudyCell(
         step=step, resolution=resolution, density=density, episodes=len(res),
         success_rate=len(ok) / len(res),
@@ -110,7 +111,7 @@ def cell_from_records(
         path_m=float(np.mean([r["path_m"] for r in ok])) if ok else math.nan,
         collisions=sum(bool(r["collision"]) for r in res),
         policy_ms=float(np.mean([r["policy_ms"] for r in res])), rays=int(res[-1]["rays"]),
-        mapper_ms=mapper_s / max(captures, 1) * 1e3,
+        sensing_ms=sensing_s / max(captures, 1) * 1e3,
         failures=[int(r["seed"]) for r in res if not r["success"]],
     )  # fmt: skip
 
@@ -124,11 +125,11 @@ def run_cell(step: float, resolution: float, density: str, seeds: Sequence[int])
 def format_table(cells: list[StudyCell]) -> str:
     """One row per setting."""
     header = ("density", "step [m]", "res [m]", "success", "time [s]", "path [m]", "collisions",
-              "policy [ms]", "rays", "mapper [ms]")  # fmt: skip
+              "policy [ms]", "rays", "sensing [ms]")  # fmt: skip
     rows = [
         (c.density, f"{c.step:g}", f"{c.resolution:g}", f"{c.success_rate:.0%}", f"{c.time_s:.1f}",
          f"{c.path_m:.1f}", str(c.collisions), f"{c.policy_ms:.2f}", str(c.rays),
-         f"{c.mapper_ms:.2f}")
+         f"{c.sensing_ms:.2f}")
         for c in cells
     ]  # fmt: skip
     return text_table(header, rows)

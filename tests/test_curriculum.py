@@ -107,5 +107,5 @@ def test_training_records_its_curriculum_and_validation_layouts(tmp_path):
     model = PPO.load(path, device="cpu")
     assert type(model.policy.features_extractor).__name__ == "CombinedExtractor"
     with pytest.raises(ValueError, match="has no difficulty to raise"):
-        train("UavStaticObstacles-v0", "ppo", 64, 1, 0, tmp_path / "s", curriculum=curriculum,
+        train("UavDynamicObstacle-v0", "ppo", 64, 1, 0, tmp_path / "s", curriculum=curriculum,
               progress=False)  # fmt: skip

@@ -25,12 +25,12 @@ def test_one_cell_of_the_study():
     assert math.isfinite(cell.time_s) and cell.rays == 6 * 25 * 25  # the default rig at 0.2 m
     r = record["result"]
     # The env captures at every decision (the reset's capture goes untimed: the timer is put
-    # on the map the reset makes), and the mapper's time is per capture of six clouds.
+    # on the map the reset makes), and the sensing time is per capture of the six cameras.
     assert r["captures"] == r["steps"] > 0
-    assert cell.mapper_ms == pytest.approx(r["mapper_ms"], rel=1e-12)
+    assert cell.sensing_ms == pytest.approx(r["sensing_ms"], rel=1e-12)
     assert cell.policy_ms == r["policy_ms"]
     # Both timings are spent inside the run: together they fit in its wall time.
-    inside_s = (r["mapper_ms"] * r["captures"] + r["policy_ms"] * r["steps"]) / 1e3
+    inside_s = (r["sensing_ms"] * r["captures"] + r["policy_ms"] * r["steps"]) / 1e3
     assert 0 < inside_s <= record["wall_s"]
     assert "sparse" in format_table([cell])
 

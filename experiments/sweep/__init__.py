@@ -52,7 +52,7 @@ is made of the run's fields only: a model file changed in place at the same ``sb
 code change, is not noticed, so use a new results file for those. At the end a summary table
 groups the runs by any parameters (``--group-by density,step``).
 
-Wall-clock fields (``policy_ms``, ``mapper_ms``, ``wall_s``) are measurements of the machine
+Wall-clock fields (``policy_ms``, ``sensing_ms``, ``wall_s``) are measurements of the machine
 that ran the run; every other field is identical whichever backend ran it.
 
 The package, one concept a module: ``spec`` (runs and the sweep mappings that expand into

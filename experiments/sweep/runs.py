@@ -30,7 +30,7 @@ from experiments.sweep.spec import Run, SweepError
 
 __all__ = ["EVAL_SEED", "TIMING_FIELDS", "Outcome", "execute_run"]
 
-TIMING_FIELDS = frozenset({"policy_ms", "mapper_ms", "wall_s", "steps_per_s"})
+TIMING_FIELDS = frozenset({"policy_ms", "sensing_ms", "wall_s", "steps_per_s"})
 """Result fields that measure the machine; every other field is the same on any backend."""
 EVAL_SEED = 10_000
 """First layout a training run's model is evaluated on (seeds EVAL_SEED, EVAL_SEED + 1, ...)."""
@@ -67,17 +67,17 @@ def _episode_run(run: Run) -> tuple[dict[str, Any], Any]:
     kwargs = {**model_env_kwargs(run.policy), **run.env_kwargs}
     if run.case is not None:
         kwargs["case"] = run.case
-    env = _InsertTimer(gym.make(run.env, **kwargs))
+    env = _SensingTimer(gym.make(run.env, **kwargs))
     try:
         policy = make_policy(run.policy, env, run.seed, **run.policy_kwargs)
         episode = run_episode(env, policy, run.seed, run.label)
         rig = env.unwrapped.rig  # type: ignore[attr-defined]
-        captures = env.scans / max(len(rig.cameras), 1)
+        captures = env.captures
         row = episode.row()
         row.pop("scenario")
         row["rays"] = int(rig.num_rays)
-        row["captures"] = round(captures)
-        row["mapper_ms"] = env.seconds / captures * 1e3 if captures else math.nan
+        row["captures"] = captures
+        row["sensing_ms"] = env.seconds / captures * 1e3 if captures else math.nan
     finally:
         env.close()
     return row, episode
@@ -111,29 +111,33 @@ def _train_run(run: Run, out: Path) -> dict[str, Any]:
     }  # fmt: skip
 
 
-class _InsertTimer(gym.Wrapper[Any, Any, Any, Any]):
-    """Times every map insert of the wrapped env (its map is new at every reset)."""
+class _SensingTimer(gym.Wrapper[Any, Any, Any, Any]):
+    """Times the captures into the map of the wrapped env's steps.
+
+    A capture is the cameras' cast and the map's insert, one fused call (the envs sense
+    through ``sense_into``).
+    """
 
     def __init__(self, env: gym.Env[Any, Any]) -> None:
         super().__init__(env)
         self.seconds = 0.0
-        self.scans = 0
+        self.captures = 0
+        base = env.unwrapped
+        sense = base._sense  # type: ignore[attr-defined]
+
+        def timed(*args: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return sense(*args)
+            finally:
+                self.seconds += time.perf_counter() - t0
+                self.captures += 1
+
+        base._sense = timed  # type: ignore[attr-defined]
 
     def reset(self, **kwargs: Any) -> Any:
         out = self.env.reset(**kwargs)
-        self.seconds, self.scans = 0.0, 0
-        occupancy = self.env.unwrapped.map  # type: ignore[attr-defined]
-        insert = occupancy.insert
-
-        def timed(cloud: Any) -> Any:
-            t0 = time.perf_counter()
-            try:
-                return insert(cloud)
-            finally:
-                self.seconds += time.perf_counter() - t0
-                self.scans += 1
-
-        occupancy.insert = timed
+        self.seconds, self.captures = 0.0, 0  # the episode's steps' captures, as before
         return out
 
 
