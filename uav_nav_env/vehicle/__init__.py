@@ -1,6 +1,8 @@
-"""Vehicle parameters (RotorS presets) and the rotor model."""
+"""Vehicle parameters (RotorS presets), the rotor model and the airframe's drag."""
 
+from uav_nav_env.vehicle.airframe import airframe_drag
 from uav_nav_env.vehicle.params import (
+    AIRFRAME_DRAG,
     FIREFLY,
     GRAVITY,
     HUMMINGBIRD,
@@ -11,6 +13,7 @@ from uav_nav_env.vehicle.params import (
 from uav_nav_env.vehicle.rotor_model import RotorModel, Wrench
 
 __all__ = [
+    "AIRFRAME_DRAG",
     "FIREFLY",
     "GRAVITY",
     "HUMMINGBIRD",
@@ -18,5 +21,6 @@ __all__ = [
     "RotorModel",
     "VehicleParams",
     "Wrench",
+    "airframe_drag",
     "get_vehicle",
 ]

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 __all__ = [
+    "AIRFRAME_DRAG",
     "FIREFLY",
     "HUMMINGBIRD",
     "PRESETS",
@@ -47,6 +48,11 @@ class VehicleParams:
         rotor_drag_coefficient: Rotor drag per rotor speed and in-plane airspeed c_d, N s/(m rad).
         rolling_moment_coefficient: Rolling moment per rotor speed and in-plane airspeed c_r,
             N m s/(m rad).
+        airframe_drag: Parasitic drag of the airframe per body axis (x, y, z), N/(m/s)^2: the
+            force is ``-|v_a| (c_x v_ax, c_y v_ay, c_z v_az)`` in the body frame for the
+            air-relative velocity ``v_a`` (body frame), at the centre of gravity. Zero (the
+            default, and RotorS's: its airframe has no drag) leaves the rotor drag as the only
+            aerodynamic force; ``AIRFRAME_DRAG`` has estimates for the presets.
     """
 
     name: str
@@ -65,6 +71,7 @@ class VehicleParams:
     max_rotor_speed: float = 838.0
     rotor_drag_coefficient: float = 8.06428e-5
     rolling_moment_coefficient: float = 1e-6
+    airframe_drag: tuple[float, float, float] = (0.0, 0.0, 0.0)
     _positions: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -88,6 +95,16 @@ class VehicleParams:
                 f"rotor_directions {self.rotor_directions} do not cancel: the vehicle could not "
                 "hold its yaw"
             )
+        drag = tuple(self.airframe_drag) if isinstance(self.airframe_drag, tuple | list) else ()
+        if len(drag) != 3 or not all(
+            isinstance(c, int | float) and not isinstance(c, bool) and math.isfinite(c) and c >= 0
+            for c in drag
+        ):
+            raise ValueError(
+                "airframe_drag must be three finite numbers >= 0 (body x, y, z), N/(m/s)^2, "
+                f"got {self.airframe_drag!r}"
+            )
+        object.__setattr__(self, "airframe_drag", tuple(float(c) for c in drag))
         if not math.isfinite(self.rotor_height):
             raise ValueError(f"rotor_height must be finite, got {self.rotor_height}")
         angles = np.asarray(self.rotor_angles, dtype=float)
@@ -180,6 +197,21 @@ HUMMINGBIRD = VehicleParams(
 """AscTec Hummingbird quadrotor in "+" layout as RotorS models it."""
 
 PRESETS: dict[str, VehicleParams] = {"firefly": FIREFLY, "hummingbird": HUMMINGBIRD}
+
+AIRFRAME_DRAG: dict[str, tuple[float, float, float]] = {
+    "hummingbird": (0.005, 0.005, 0.01),
+    "firefly": (0.0085, 0.0085, 0.017),
+}
+"""Estimates of the presets' parasitic airframe drag (``VehicleParams.airframe_drag``),
+N/(m/s)^2, body x, y, z; the presets themselves keep RotorS's zero.
+
+The hummingbird's are RotorPy's for the same airframe (``hummingbird_params.py``: c_Dx = c_Dy =
+0.5e-2, c_Dz = 1e-2, the quadratic form used here). RotorS and the AscTec documentation give
+none for the firefly; its are the hummingbird's scaled by the frontal area, taken to grow as
+the mass to the power 2/3 (1.568 kg against 0.716 kg: 1.69 times), an estimate only. At 5 m/s
+they add 0.21 N (firefly) and 0.125 N (hummingbird) to the rotor drag's 1.32 N and 0.73 N
+at hover.
+"""
 
 
 def get_vehicle(name: str | VehicleParams) -> VehicleParams:

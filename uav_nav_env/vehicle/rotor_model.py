@@ -8,7 +8,9 @@ Per rotor i with speed w_i >= 0 (RotorS ``gazebo_motor_model``):
 * thrust ``k_f w^2`` along body z at the rotor hub;
 * drag torque ``-dir k_m thrust`` about body z;
 * rotor drag ``-|w| c_d v_perp`` at the hub and rolling moment ``-|w| c_r v_perp``, where
-  ``v_perp`` is the hub's velocity with its component along the rotor axis removed.
+  ``v_perp`` is the hub's velocity relative to the air with its component along the rotor axis
+  removed (the body's velocity less the wind, plus the hub's motion about the centre of
+  gravity; in calm air, the ground velocity).
 
 The speeds are updated first and the forces come from the updated speeds. The result is one
 force and one torque about the centre of gravity, both in the body frame.
@@ -67,7 +69,10 @@ def rotor_wrench_kernel(
     wy: float,
     wz: float,
 ) -> tuple[float, float, float, float, float, float]:
-    """Body-frame wrench of all rotors for world velocity v and world angular velocity w."""
+    """Body-frame wrench of all rotors for world velocity v and world angular velocity w.
+
+    ``v`` is the velocity relative to the air: the ground velocity less the wind.
+    """
     vbx, vby, _ = rotate_to_body_kernel(qx, qy, qz, qw, vx, vy, vz)
     pbx, pby, pbz = rotate_to_body_kernel(qx, qy, qz, qw, wx, wy, wz)
     fx = 0.0
@@ -151,7 +156,11 @@ class RotorModel:
         velocity: Sequence[float],
         angular_velocity: Sequence[float],
     ) -> Wrench:
-        """Body-frame wrench at the current speeds, for the body's world-frame velocities."""
+        """Body-frame wrench at the current speeds, for the body's world-frame velocities.
+
+        ``velocity`` is relative to the air: the ground velocity less the wind (in calm air,
+        the ground velocity).
+        """
         q, v, w = orientation, velocity, angular_velocity
         return rotor_wrench_kernel(
             self._speeds, self._positions, self._directions,
