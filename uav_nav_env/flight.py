@@ -9,7 +9,7 @@ demos, tests and benchmarks.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,12 +19,14 @@ from uav_nav_env.control.gains import ControllerLimits, LeeGains
 from uav_nav_env.control.lee import LeeController, lee_kernel
 from uav_nav_env.geometry.rotations import quat_from_yaw, rotate_to_body_kernel, tilt_angle
 from uav_nav_env.sensors.odometry import Odometry
+from uav_nav_env.sim.wind import Wind, WindConfig
 from uav_nav_env.sim.world import SimConfig, SimWorld
 from uav_nav_env.state import Setpoint, VehicleState
-from uav_nav_env.vehicle.params import VehicleParams, get_vehicle
+from uav_nav_env.vehicle.airframe import airframe_drag_kernel
+from uav_nav_env.vehicle.params import AIRFRAME_DRAG, VehicleParams, get_vehicle
 from uav_nav_env.vehicle.rotor_model import RotorModel, motor_lag_kernel, rotor_wrench_kernel
 
-__all__ = ["FlightLog", "FlightSim", "Multirotor"]
+__all__ = ["FlightLog", "FlightSim", "Multirotor", "wind_vehicle"]
 
 Reference = Setpoint | Callable[[float], Setpoint]
 """A fixed setpoint, or a function of simulated time (s) returning the setpoint to track."""
@@ -33,29 +35,59 @@ Reference = Setpoint | Callable[[float], Setpoint]
 @kernel
 def _substep_kernel(
     control: bool, mode: int, sp: np.ndarray, prm: np.ndarray, alloc: np.ndarray,
-    refs: np.ndarray, speeds: np.ndarray, positions: np.ndarray, directions: np.ndarray,
-    k_f: float, k_m: float, c_d: float, c_r: float, alpha_up: float, alpha_down: float,
-    max_speed: float, px: float, py: float, pz: float, qx: float, qy: float, qz: float,
-    qw: float, vx: float, vy: float, vz: float, wx: float, wy: float, wz: float,
-    command: np.ndarray,
+    refs: np.ndarray, integral: np.ndarray, speeds: np.ndarray, positions: np.ndarray,
+    directions: np.ndarray, k_f: float, k_m: float, c_d: float, c_r: float, alpha_up: float,
+    alpha_down: float, max_speed: float, px: float, py: float, pz: float, qx: float,
+    qy: float, qz: float, qw: float, vx: float, vy: float, vz: float, wx: float, wy: float,
+    wz: float, command: np.ndarray, ux: float, uy: float, uz: float, cx: float, cy: float,
+    cz: float,
 ) -> tuple[float, float, float, float, float, float]:  # fmt: skip
     """One physics step's control in one call.
 
-    Ideal odometry, the controller (when ``control``), the motors and the rotor wrench: each
-    the kernel ``Multirotor.act`` calls one by one otherwise (so the same bits), without the
-    calls' overhead in between.
+    Ideal odometry, the controller (when ``control``), the motors, the rotor wrench and the
+    airframe's drag: each the kernel ``Multirotor.act`` calls one by one otherwise (so the same
+    bits), without the calls' overhead in between. ``u`` is the wind (world frame, m/s; zeros
+    in calm air): the rotors and the airframe meet the air-relative velocity ``v - u``, the
+    controller only ever sees ``v``. ``c`` is the airframe's drag (zeros: none).
     """
     if control:
         rx, ry, rz = rotate_to_body_kernel(qx, qy, qz, qw, wx, wy, wz)
         t, mx, my, mz = lee_kernel(
-            mode, sp, prm, alloc, refs, px, py, pz, vx, vy, vz, qx, qy, qz, qw, rx, ry, rz
-        )
+            mode, sp, prm, alloc, refs, integral, px, py, pz, vx, vy, vz, qx, qy, qz, qw, rx,
+            ry, rz,
+        )  # fmt: skip
         command[0], command[1], command[2], command[3] = t, mx, my, mz
     motor_lag_kernel(speeds, refs, alpha_up, alpha_down, max_speed)
-    return rotor_wrench_kernel(
-        speeds, positions, directions, k_f, k_m, c_d, c_r, qx, qy, qz, qw, vx, vy, vz, wx,
+    ax = vx - ux
+    ay = vy - uy
+    az = vz - uz
+    fx, fy, fz, tx, ty, tz = rotor_wrench_kernel(
+        speeds, positions, directions, k_f, k_m, c_d, c_r, qx, qy, qz, qw, ax, ay, az, wx,
         wy, wz,
     )  # fmt: skip
+    if cx != 0.0 or cy != 0.0 or cz != 0.0:
+        dx, dy, dz = airframe_drag_kernel(cx, cy, cz, qx, qy, qz, qw, ax, ay, az)
+        fx += dx
+        fy += dy
+        fz += dz
+    return fx, fy, fz, tx, ty, tz
+
+
+def wind_vehicle(vehicle: VehicleParams, wind: WindConfig) -> VehicleParams:
+    """The vehicle as it flies in ``wind``: with the airframe drag the wind config resolves to.
+
+    ``wind.airframe_drag`` if given; else the vehicle's own if it has any; else the preset's
+    estimate by name (``uav_nav_env.vehicle.AIRFRAME_DRAG``); else none.
+
+    >>> from uav_nav_env.vehicle import FIREFLY
+    >>> wind_vehicle(FIREFLY, WindConfig(steady=(5.0, 0.0, 0.0))).airframe_drag
+    (0.0085, 0.0085, 0.017)
+    """
+    drag = wind.airframe_drag
+    if drag is None:
+        own = vehicle.airframe_drag
+        drag = own if any(own) else AIRFRAME_DRAG.get(vehicle.name, (0.0, 0.0, 0.0))
+    return vehicle if drag == vehicle.airframe_drag else vehicle.with_changes(airframe_drag=drag)
 
 
 class Multirotor:
@@ -69,6 +101,9 @@ class Multirotor:
         controller: Controller; defaults to ``LeeController`` with RotorS gains.
         odometry: What the controller sees; defaults to ideal odometry.
         control_every: Run the controller every this many physics steps (1 = every step).
+        wind: The wind it flies in, sampled once per ``act()`` (``None``: calm air). The rotors'
+            drag and rolling moment and the airframe's drag (``vehicle.airframe_drag``) act
+            on the velocity relative to the air; the controller and odometry never see it.
     """
 
     def __init__(
@@ -80,14 +115,27 @@ class Multirotor:
         controller: LeeController | None = None,
         odometry: Odometry | None = None,
         control_every: int = 1,
+        wind: Wind | None = None,
     ) -> None:
         self.vehicle = get_vehicle(vehicle)
         if not (isinstance(control_every, int) and control_every >= 1):
             raise ValueError(f"control_every must be a positive int, got {control_every!r}")
+        if wind is not None and not isinstance(wind, Wind):
+            raise ValueError(f"wind must be a Wind or None, got {wind!r}")
         self.world = world
         self.controller = controller if controller is not None else LeeController(self.vehicle)
         if self.controller.vehicle is not self.vehicle:
             raise ValueError("the controller was built for a different vehicle")
+        period = getattr(self.controller, "period", None)
+        if period is not None and abs(period - world.dt * control_every) > 1e-12:
+            raise ValueError(
+                f"the controller's period ({period:g} s) is not the control period here "
+                f"({world.dt * control_every:g} s: {control_every} physics steps of {world.dt:g} s)"
+            )
+        self.wind = wind
+        self.last_wind: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        """The wind the last ``act()`` flew in, m/s (zeros in calm air)."""
+        self._drag = self.vehicle.airframe_drag
         self.odometry = odometry if odometry is not None else Odometry()
         self.rotors = RotorModel(self.vehicle, world.dt)
         self.control_every = control_every
@@ -111,6 +159,9 @@ class Multirotor:
             rotor_speed: Initial speed of every rotor, rad/s; ``None`` starts at the speed
                 that carries the weight under the world's gravity.
             velocity: Initial world velocity, m/s.
+
+        The controller's state (its integral) is cleared; the wind is not restarted (its own
+        ``reset()`` does that).
         """
         self.world.set_pose(self.body, position, quat_from_yaw(yaw), velocity=velocity)
         if rotor_speed is None:
@@ -118,6 +169,7 @@ class Multirotor:
             k_f = self.vehicle.motor_constant
             rotor_speed = math.sqrt(self.vehicle.mass * g / (self.vehicle.num_rotors * k_f))
         self.rotors.reset(rotor_speed)
+        self.controller.reset()
         self._tick = 0
 
     def act(self, setpoint: Setpoint) -> None:
@@ -125,6 +177,11 @@ class Multirotor:
         world, body = self.world, self.body
         pos, orn = world.pose(body)
         vel, ang = world.velocity(body)
+        if self.wind is None:
+            ux = uy = uz = 0.0
+        else:
+            ux, uy, uz = self.last_wind = self.wind.sample()
+        cx, cy, cz = self._drag
         # The one-call path, for the library's own controller under ideal odometry.
         if type(self.controller) is LeeController and self.odometry.noise.is_zero:
             control = self._tick % self.control_every == 0
@@ -132,9 +189,10 @@ class Multirotor:
             c, r = self.controller, self.rotors
             f = _substep_kernel(
                 control, int(setpoint.mode), setpoint.packed, c._params, c._alloc, c._out,
-                r._speeds, r._positions, r._directions, r._k_f, r._k_m, r._c_d, r._c_r,
-                r.alpha_up, r.alpha_down, r._max, pos[0], pos[1], pos[2], orn[0], orn[1],
-                orn[2], orn[3], vel[0], vel[1], vel[2], ang[0], ang[1], ang[2], self._command,
+                c._integral, r._speeds, r._positions, r._directions, r._k_f, r._k_m, r._c_d,
+                r._c_r, r.alpha_up, r.alpha_down, r._max, pos[0], pos[1], pos[2], orn[0],
+                orn[1], orn[2], orn[3], vel[0], vel[1], vel[2], ang[0], ang[1], ang[2],
+                self._command, ux, uy, uz, cx, cy, cz,
             )  # fmt: skip
             if control:
                 cmd = self._command
@@ -145,8 +203,13 @@ class Multirotor:
             p, v, q, w = self.odometry.measure_raw(pos, orn, vel, ang)
             self.last_command = self.controller.update(setpoint, p, v, q, w)
         self._tick += 1
-        f = self.rotors.step(self.controller.rotor_speed_refs, orn, vel, ang)
-        world.apply_body_wrench(body, (f[0], f[1], f[2]), (f[3], f[4], f[5]))
+        air = (vel[0] - ux, vel[1] - uy, vel[2] - uz)
+        f = self.rotors.step(self.controller.rotor_speed_refs, orn, air, ang)
+        fx, fy, fz = f[0], f[1], f[2]
+        if cx != 0.0 or cy != 0.0 or cz != 0.0:
+            d = airframe_drag_kernel(cx, cy, cz, orn[0], orn[1], orn[2], orn[3], *air)
+            fx, fy, fz = fx + d[0], fy + d[1], fz + d[2]
+        world.apply_body_wrench(body, (fx, fy, fz), (f[3], f[4], f[5]))
 
     def state(self) -> VehicleState:
         """What odometry reports now."""
@@ -225,6 +288,9 @@ class FlightSim:
         config: Physics settings.
         odometry: Odometry model (ideal by default).
         control_every: Controller period in physics steps.
+        wind: A ``WindConfig`` (or its mapping; see ``uav_nav_env.sim.wind``) or ``None``
+            (calm air); its ``seed`` seeds it (0 if it has none), and the vehicle flies with
+            the airframe drag it resolves to (``wind_vehicle``).
 
     >>> sim = FlightSim("hummingbird")
     >>> log = sim.run(Setpoint.hold_position((0.0, 0.0, 1.0)), duration=4.0)
@@ -243,19 +309,31 @@ class FlightSim:
         config: SimConfig | None = None,
         odometry: Odometry | None = None,
         control_every: int = 1,
+        wind: WindConfig | Mapping[str, object] | None = None,
     ) -> None:
         params = get_vehicle(vehicle)
+        wind_config = WindConfig.of(wind)
+        if wind_config is not None:
+            params = wind_vehicle(params, wind_config)
         self.world = SimWorld(config)
         start = (0.0, 0.0, params.rest_height) if start is None else start
         try:
+            air = None
+            if wind_config is not None:
+                air = Wind(wind_config, wind_config.seed or 0, self.world.dt)
+            period = self.world.dt * control_every if isinstance(control_every, int) else None
+            controller = LeeController(
+                params, gains, limits, self.world.config.gravity, period=period
+            )
             self.uav = Multirotor(
                 self.world,
                 params,
                 start,
                 yaw,
-                controller=LeeController(params, gains, limits, self.world.config.gravity),
+                controller=controller,
                 odometry=odometry,
                 control_every=control_every,
+                wind=air,
             )
         except Exception:
             self.world.close()

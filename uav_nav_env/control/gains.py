@@ -19,6 +19,16 @@ def _positive_triple(name: str, value: Vec3) -> Vec3:
     return out[0], out[1], out[2]
 
 
+def _non_negative_triple(name: str, value: Vec3) -> Vec3:
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        out = ()
+    if len(out) != 3 or not all(math.isfinite(v) and v >= 0 for v in out):
+        raise ValueError(f"{name} gains must be three numbers >= 0, got {value!r}")
+    return out[0], out[1], out[2]
+
+
 @dataclass(frozen=True)
 class LeeGains:
     """Gains of the geometric controller, per body or world axis, in RotorS's units.
@@ -31,16 +41,28 @@ class LeeGains:
         velocity: Force per m/s of velocity error, N s/m.
         attitude: Moment per unit attitude error e_R, N m.
         angular_rate: Moment per rad/s of body-rate error, N m s/rad.
+        integral: Force per metre-second of integrated position error, N/(m s), each >= 0
+            (zero, the default and RotorS's, is no integral action; see ``LeeController``).
+            With the position and velocity gains the loop is stable for ``integral <
+            position * velocity / mass`` per axis (Routh-Hurwitz on the translational
+            dynamics; 18 N/(m s) for the firefly, 12 for the hummingbird).
     """
 
     position: Vec3
     velocity: Vec3
     attitude: Vec3
     angular_rate: Vec3
+    integral: Vec3 = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         for name in ("position", "velocity", "attitude", "angular_rate"):
             object.__setattr__(self, name, _positive_triple(name, getattr(self, name)))
+        object.__setattr__(self, "integral", _non_negative_triple("integral", self.integral))
+
+    @property
+    def has_integral(self) -> bool:
+        """Whether any axis has integral action."""
+        return any(k > 0.0 for k in self.integral)
 
 
 ROTORS_GAINS: dict[str, LeeGains] = {
@@ -89,12 +111,18 @@ class ControllerLimits:
     So a far or impossible setpoint tilts the vehicle to at most ``max_tilt`` and never trades
     altitude for horizontal acceleration.
 
+    The integral action (``LeeGains.integral``) has its own anti-windup: its force is clamped
+    to ``max_integral_accel`` times the mass per axis, and it does not integrate while any of
+    the three saturations above is active.
+
     Attributes:
         max_tilt: Largest commanded tilt, rad.
         max_speed_xy: Horizontal cruise speed toward a far position setpoint, m/s.
         max_speed_z: Vertical cruise speed toward a far position setpoint, m/s.
         min_vertical_accel: Least upward specific force commanded, m/s^2 (limits descent).
         thrust_margin: Fraction of the maximum total thrust the position loop may use.
+        max_integral_accel: Largest specific force the integral action may add per axis,
+            m/s^2 (3 m/s^2 holds a vehicle against about 17 deg of steady lean).
     """
 
     max_tilt: float = math.radians(35.0)
@@ -102,11 +130,12 @@ class ControllerLimits:
     max_speed_z: float = 3.0
     min_vertical_accel: float = 2.0
     thrust_margin: float = 0.9
+    max_integral_accel: float = 3.0
 
     def __post_init__(self) -> None:
         if not (0.0 < self.max_tilt < math.radians(80.0)):
             raise ValueError(f"max_tilt must lie in (0, 80 deg) as radians, got {self.max_tilt!r}")
-        for name in ("max_speed_xy", "max_speed_z", "min_vertical_accel"):
+        for name in ("max_speed_xy", "max_speed_z", "min_vertical_accel", "max_integral_accel"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")

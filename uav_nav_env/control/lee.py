@@ -9,7 +9,9 @@ follows the commanded yaw, and the collective thrust is ``m f . R e_3``. Attitud
 rates ``W_d = (0, 0, yaw rate)`` and their derivative from the yaw feed-forward. Rotor speeds
 follow from the pseudo-inverse of the allocation matrix. RotorS drops the gyroscopic term (its
 ``W x W`` is zero) and the feed-forward term; we keep both, as Lee et al.'s law has them. Both
-vanish in hover, so hover and step responses are RotorS's.
+vanish in hover, so hover and step responses are RotorS's. Beyond RotorS, an optional integral
+action on the position error, ``- k_i int(e_p) / m`` in ``f``, with anti-windup (off by
+default; see ``LeeController``).
 """
 
 from __future__ import annotations
@@ -57,7 +59,11 @@ _P_EZ_MAX = 21
 _P_MAX_SPEED = 22
 _P_DRAG_LIN = 23
 _P_DRAG_YAW = 24
-_P_SIZE = 25
+_P_KI = 25
+_P_I_MAX = 28
+_P_DT = 31
+_P_I_ON = 32
+_P_SIZE = 33
 
 _POSITION = int(ControlMode.POSITION)
 _VELOCITY = int(ControlMode.VELOCITY)
@@ -72,6 +78,7 @@ def lee_kernel(
     prm: np.ndarray,
     alloc: np.ndarray,
     out: np.ndarray,
+    integral: np.ndarray,
     px: float,
     py: float,
     pz: float,
@@ -88,6 +95,9 @@ def lee_kernel(
 ) -> tuple[float, float, float, float]:
     """One controller update; writes rotor speed references to ``out``.
 
+    ``integral`` holds the integrated position error (m s), read and, in position mode with
+    integral action on, advanced by the control period unless the command saturated.
+
     Returns (thrust N, Mx, My, Mz N m), the wrench the references were allocated for.
     """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_matrix_kernel(qx, qy, qz, qw)
@@ -101,6 +111,7 @@ def lee_kernel(
         ex = 0.0
         ey = 0.0
         ez = 0.0
+        clipped = False
         if mode == 0:
             ex = px - sp[SP_POSITION]
             ey = py - sp[SP_POSITION + 1]
@@ -110,6 +121,8 @@ def lee_kernel(
                 s = prm[_P_EXY_MAX] / exy
                 ex *= s
                 ey *= s
+                clipped = True
+            clipped = clipped or abs(ez) > prm[_P_EZ_MAX]
             ez = min(max(ez, -prm[_P_EZ_MAX]), prm[_P_EZ_MAX])
         evx = vx - sp[SP_VELOCITY]
         evy = vy - sp[SP_VELOCITY + 1]
@@ -130,8 +143,18 @@ def lee_kernel(
             + prm[_P_GRAVITY]
             - (prm[_P_KP + 2] * ez + prm[_P_KV + 2] * evz) / m
         )
+        integrate = mode == 0 and prm[_P_I_ON] != 0.0
+        if integrate:
+            # Integral action; position mode only (the integral holds in the other modes).
+            fx -= prm[_P_KI] * integral[0] / m
+            fy -= prm[_P_KI + 1] * integral[1] / m
+            fz -= prm[_P_KI + 2] * integral[2] / m
+            # Anti-windup, conditional integration: not while the position error is clipped.
+            integrate = not clipped
         # Saturation: altitude first, then tilt and the remaining thrust budget.
         f_max = prm[_P_F_MAX]
+        if integrate and not (prm[_P_FZ_MIN] <= fz <= f_max):
+            integrate = False
         fz = min(max(fz, prm[_P_FZ_MIN]), f_max)
         fh_max = min(fz * prm[_P_TAN_TILT], math.sqrt(max(f_max * f_max - fz * fz, 0.0)))
         fh = math.sqrt(fx * fx + fy * fy)
@@ -139,6 +162,16 @@ def lee_kernel(
             s = fh_max / fh
             fx *= s
             fy *= s
+            integrate = False
+        if integrate:
+            # ... nor while the thrust saturates; the integral's force is clamped per axis.
+            dt = prm[_P_DT]
+            lim = prm[_P_I_MAX]
+            integral[0] = min(max(integral[0] + ex * dt, -lim), lim)
+            lim = prm[_P_I_MAX + 1]
+            integral[1] = min(max(integral[1] + ey * dt, -lim), lim)
+            lim = prm[_P_I_MAX + 2]
+            integral[2] = min(max(integral[2] + ez * dt, -lim), lim)
         fn = math.sqrt(fx * fx + fy * fy + fz * fz)
         b3x = fx / fn
         b3y = fy / fn
@@ -236,6 +269,18 @@ class LeeController:
             rotor speed) to the feed-forward: the in-plane drag force at the reference velocity
             and the yaw drag torque at the reference yaw rate. Beyond RotorS (which has no such
             term); it only acts while the reference moves, so hover and steps are unchanged.
+        period: Control period, s: how far apart the updates are (the physics step times the
+            control rate's divisor). Needed, and only read, with integral action.
+
+    Integral action (``gains.integral`` above zero, off by default): the desired specific
+    force gains ``-k_i integral / m`` with ``integral`` the position error summed over the
+    updates times ``period``, in position mode only (the other modes neither add nor
+    advance it). Anti-windup: the integral is clamped so that its force stays within
+    ``limits.max_integral_accel`` times the mass per axis, and it is not advanced while the
+    position error is clipped (a far setpoint) or the commanded force saturates (altitude,
+    tilt or thrust budget). ``reset()`` clears it. With it a steady disturbance, such as a
+    steady wind's drag, leaves no steady-state position error; without it the vehicle sits
+    off the setpoint by the disturbance force over the position gain.
 
     >>> from uav_nav_env.vehicle import FIREFLY
     >>> ctrl = LeeController(FIREFLY)
@@ -252,6 +297,7 @@ class LeeController:
         limits: ControllerLimits | None = None,
         gravity: float = GRAVITY,
         rotor_drag_feedforward: bool = True,
+        period: float | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.gains = gains if gains is not None else gains_for(vehicle)
@@ -289,10 +335,36 @@ class LeeController:
             hub_r2 = float(np.sum(vehicle.rotor_positions[:, :2] ** 2))
             prm[_P_DRAG_LIN] = vehicle.num_rotors * w_hover * c_d
             prm[_P_DRAG_YAW] = w_hover * c_d * hub_r2
+        self.period: float | None = None
+        if g.has_integral:
+            if period is None or not (math.isfinite(period) and period > 0):
+                raise ValueError(
+                    f"integral action needs the control period: period must be a positive "
+                    f"number of seconds, got {period!r}"
+                )
+            self.period = float(period)
+            prm[_P_KI : _P_KI + 3] = g.integral
+            # The integral's force k_i * integral is at most mass * max_integral_accel.
+            prm[_P_I_MAX : _P_I_MAX + 3] = [
+                vehicle.mass * lim.max_integral_accel / k if k > 0 else 0.0 for k in g.integral
+            ]
+            prm[_P_DT] = self.period
+            prm[_P_I_ON] = 1.0
         prm.setflags(write=False)
         self._params = prm
+        self._integral = np.zeros(3)
         self._alloc = allocation_pseudo_inverse(vehicle)
         self._out = np.zeros(vehicle.num_rotors)
+
+    @property
+    def integral(self) -> tuple[float, float, float]:
+        """The integrated position error, m s (zeros without integral action)."""
+        i = self._integral
+        return float(i[0]), float(i[1]), float(i[2])
+
+    def reset(self) -> None:
+        """Clear the controller's state (the integral action's integral)."""
+        self._integral[:] = 0.0
 
     @property
     def rotor_speed_refs(self) -> np.ndarray:
@@ -314,7 +386,8 @@ class LeeController:
         p, v, q, w = position, velocity, orientation, body_rates
         return lee_kernel(
             int(setpoint.mode), setpoint.packed, self._params, self._alloc, self._out,
-            p[0], p[1], p[2], v[0], v[1], v[2], q[0], q[1], q[2], q[3], w[0], w[1], w[2],
+            self._integral, p[0], p[1], p[2], v[0], v[1], v[2], q[0], q[1], q[2], q[3], w[0],
+            w[1], w[2],
         )  # fmt: skip
 
     def compute(self, state: VehicleState, setpoint: Setpoint) -> RotorCommand:
