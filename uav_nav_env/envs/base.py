@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar, TypeVar
 
 import gymnasium as gym
@@ -24,14 +24,16 @@ from uav_nav_env._validate import (
     finite_triple,
     integer,
     is_real,
+    is_sequence,
     non_negative_number,
     number_in,
     positive_number,
     scalar,
 )
 from uav_nav_env.control import LeeController
+from uav_nav_env.control.gains import LeeGains, gains_for
 from uav_nav_env.envs import learning_obs
-from uav_nav_env.flight import Multirotor
+from uav_nav_env.flight import Multirotor, wind_vehicle
 from uav_nav_env.geometry import AABB, wrap_angle
 from uav_nav_env.geometry.planar import Rect
 from uav_nav_env.geometry.rotations import tilt_angle
@@ -46,8 +48,9 @@ from uav_nav_env.sensors import DepthCameraConfig, Odometry, OdometryNoise, Sens
 from uav_nav_env.sensors.depth_camera import DEPTH_METHODS
 from uav_nav_env.sensors.tracker import MAX_HISTORY
 from uav_nav_env.sim import SimConfig, SimWorld
+from uav_nav_env.sim.wind import Wind, WindConfig
 from uav_nav_env.state import Setpoint, VehicleState
-from uav_nav_env.vehicle import get_vehicle
+from uav_nav_env.vehicle import VehicleParams, get_vehicle
 
 __all__ = [
     "ACTION_FRAMES",
@@ -312,6 +315,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         observation: str = "baseline",
         action_frame: str = "world",
         anchor: str = "position",
+        wind: WindConfig | Mapping[str, Any] | None = None,
+        integral_gain: float | Sequence[float] | None = None,
         render_mode: str | None = None,
     ) -> None:
         """Check every argument and build the spaces; the world is made at ``reset()``.
@@ -359,6 +364,26 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             anchor: Where a waypoint offset starts, ``"position"`` (the measured position)
                 or ``"setpoint"`` (the last waypoint, so a zero action holds it; the waypoint
                 is kept within ``max_offset`` of the measured position per axis).
+            wind: ``None`` (calm air, the default) or the wind the UAV flies in: a
+                ``WindConfig`` or a mapping with any of the keys ``steady`` ([vx, vy, vz]
+                m/s, world frame, at most 30 m/s), ``gusts`` ({``amplitude`` m/s, ``duration``
+                s, ``interval`` s}: 1-cosine gusts at random times), ``turbulence``
+                ({``w20`` m/s, optional ``height`` m and ``airspeed`` m/s}: Dryden
+                turbulence), ``airframe_drag`` ([cx, cy, cz] N/(m/s)^2; default: the
+                vehicle's, else the preset's estimate in ``AIRFRAME_DRAG``) and ``seed`` (an
+                int >= 0; default: drawn from the env's generator at each reset, after
+                everything else it draws, so a layout is the same with and without wind). See
+                ``uav_nav_env.sim.wind``. The rotors and the airframe meet the air-relative
+                velocity; the controller is never told the wind. The config, with the seed
+                and the drag it used, is ``info["scenario"]["wind"]``, and a replayed
+                scenario's ``wind`` is flown instead of this one (a scenario without one
+                flies this). Moving obstacles are not blown about.
+            integral_gain: ``None`` or 0 (the default: RotorS's controller, no integral
+                action), or the position controller's integral gain, N/(m s), one number
+                for every axis or 3 (x, y, z), each >= 0 and below the stability limit
+                ``position gain * velocity gain / mass`` (18 for the firefly, 12 for the
+                hummingbird): see ``LeeController``. 2 removes a 5 m/s wind's offset within
+                about 4 s (firefly).
             render_mode: ``None`` or ``"rgb_array"``.
 
         Raises:
@@ -427,6 +452,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.observation_mode = choice("observation", observation, OBSERVATIONS)
         self.action_frame = choice("action_frame", action_frame, ACTION_FRAMES)
         self.anchor = choice("anchor", anchor, ANCHORS)
+        self.wind_config = WindConfig.of(wind, "wind")
+        self.gains = self._check_integral_gain(integral_gain)
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         n_window = int(np.prod(self.window_shape))
@@ -460,6 +487,35 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._trail: list[tuple[float, float, float]] = []
         self._state: VehicleState | None = None
         self._steps = 0
+
+    def _check_integral_gain(self, value: object) -> LeeGains | None:
+        """The controller's gains with ``integral_gain``, or ``None`` for RotorS's (no integral)."""
+        value = scalar(value)
+        if value is None or (is_real(value) and value == 0):
+            return None
+        allowed = "None, a number >= 0 or 3 numbers >= 0 (x, y, z), N/(m s)"
+        if is_real(value):
+            triple = (float(value),) * 3  # type: ignore[arg-type]
+        elif is_sequence(value):
+            triple = finite_triple("integral_gain", value)
+        else:
+            raise ValueError(f"integral_gain must be {allowed}, got {value!r}")
+        if not all(math.isfinite(k) and k >= 0 for k in triple):
+            raise ValueError(f"integral_gain must be {allowed}, got {value!r}")
+        try:
+            base = gains_for(self.vehicle)
+        except ValueError as error:
+            raise ValueError(f"integral_gain: {error}") from None
+        m = self.vehicle.mass
+        for axis, k, kp, kv in zip("xyz", triple, base.position, base.velocity, strict=True):
+            limit = kp * kv / m
+            if k >= limit:
+                raise ValueError(
+                    f"integral_gain {axis} = {k:g} N/(m s) would make the position loop "
+                    f"unstable: it must be below position gain * velocity gain / mass = "
+                    f"{kp:g} * {kv:g} / {m:g} = {limit:.3g} for the {self.vehicle.name}"
+                )
+        return replace(base, integral=triple)
 
     def _init_window(self, map_window: object, map_window_cell: object) -> None:
         """Check and set the ``local_map`` window: its half extents, cell and shape."""
@@ -629,6 +685,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         options = self._check_options(options)
         if seed is not None:
             seed = integer("seed", seed, 0)
+        options, replay_has_wind, replayed_wind = self._split_replayed_wind(options)
         # A reset that fails below leaves no half-built episode for step() to run.
         self.uav, self._state = None, None
         super().reset(seed=seed)
@@ -648,8 +705,18 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if self.odometry_noise is not None:
             noise_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
         odometry = Odometry(self.odometry_noise, noise_rng)
-        controller = LeeController(self.vehicle, gravity=self.sim_config.gravity)
-        self.uav = Multirotor(self.world, self.vehicle, cog, yaw, controller, odometry)
+        wind_config = replayed_wind if replay_has_wind else self.wind_config
+        vehicle, wind = self.vehicle, None
+        if wind_config is not None:
+            # Drawn last, so the layout and the noise are the ones without wind.
+            wind_config, vehicle = self._resolve_wind(wind_config)
+            assert wind_config.seed is not None
+            wind = Wind(wind_config, wind_config.seed, self.sim_config.dt)
+            scenario = {**scenario, "wind": wind_config.to_dict()}
+        controller = LeeController(
+            vehicle, self.gains, gravity=self.sim_config.gravity, period=self.sim_config.dt
+        )
+        self.uav = Multirotor(self.world, vehicle, cog, yaw, controller, odometry, wind=wind)
         self.uav.reset(cog, yaw, rotor_speed=None)
         self.map = make_map(arena, self.map_resolution, self.map_backend)
         self._setpoint_yaw = yaw
@@ -746,6 +813,26 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         return self.__dict__.copy()
 
     # -- the loop's parts ----------------------------------------------------------------------
+
+    @staticmethod
+    def _split_replayed_wind(
+        options: dict[str, Any] | None,
+    ) -> tuple[dict[str, Any] | None, bool, WindConfig | None]:
+        """A replayed scenario's ``wind`` taken out (the scene never sees it), and checked."""
+        scenario = options.get("scenario") if options else None
+        if not (isinstance(scenario, Mapping) and "wind" in scenario):
+            return options, False, None
+        rest = {k: v for k, v in scenario.items() if k != "wind"}
+        wind = WindConfig.of(scenario["wind"], "replayed scenario wind")
+        return {**(options or {}), "scenario": rest}, True, wind
+
+    def _resolve_wind(self, config: WindConfig) -> tuple[WindConfig, VehicleParams]:
+        """The episode's wind with its seed and airframe drag filled in, and the vehicle."""
+        seed = config.seed
+        if seed is None:
+            seed = int(self.np_random.integers(2**63))
+        vehicle = wind_vehicle(self.vehicle, config)
+        return replace(config, seed=seed, airframe_drag=vehicle.airframe_drag), vehicle
 
     def _check_options(self, options: object) -> dict[str, Any] | None:
         """``options`` as a dict, refused unless a mapping of keys from ``reset_options``."""
