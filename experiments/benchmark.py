@@ -20,6 +20,9 @@ Sections (``python -m experiments.benchmark SECTION``):
       the PyBullet share of a substep.
     * ``substep_us``: one physics substep of the closed loop, ``Multirotor.act`` (odometry,
       controller, rotor model, applying the wrench) plus ``SimWorld.step``.
+    * ``substep_wind_us``: the same substep in ``BENCH_WIND`` (a 5 m/s steady wind, gusts
+      and Dryden turbulence, with the preset's airframe drag), timed in the same repeats.
+    * ``wind_sample_us``: one ``Wind.sample`` call of ``BENCH_WIND``, the wind's share.
     * ``realtime_factor``: simulated seconds per wall second over a 10 s hover of
       ``FlightSim.step`` calls (no logging, unlike ``FlightSim.run``).
 
@@ -78,6 +81,7 @@ from experiments.bench_soak import bench_soak
 from experiments.bench_world import bench_world
 from uav_nav_env.control.lee import LeeController
 from uav_nav_env.flight import FlightSim
+from uav_nav_env.sim.wind import Wind, WindConfig
 from uav_nav_env.state import Setpoint
 from uav_nav_env.vehicle.params import PRESETS, get_vehicle
 from uav_nav_env.vehicle.rotor_model import RotorModel
@@ -95,6 +99,14 @@ SUBSTEPS = 2_400
 
 FREE_FALL_CHUNK = 60
 """Uncontrolled steps between re-placing the body in ``pybullet_step_us`` (0.25 s, ~0.3 m)."""
+
+BENCH_WIND = {
+    "steady": [5.0, 0.0, 0.0],
+    "gusts": {"amplitude": 2.0, "duration": 2.0, "interval": 5.0},
+    "turbulence": {"w20": 5.0},
+    "seed": 0,
+}
+"""The wind of ``substep_wind_us``: every part on."""
 
 
 # -- flight ----------------------------------------------------------------------------------
@@ -129,6 +141,10 @@ def bench_flight(vehicle: str, repeats: int) -> list[Metric]:
     rotor_us = Metric("rotor_model_us", "us", "RotorModel.step, one call")
     pybullet_us = Metric("pybullet_step_us", "us", "SimWorld.step + pose + velocity reads")
     substep_us = Metric("substep_us", "us", "Multirotor.act + SimWorld.step, one substep")
+    substep_wind_us = Metric(
+        "substep_wind_us", "us", "the same substep in steady wind, gusts and turbulence"
+    )
+    wind_us = Metric("wind_sample_us", "us", "Wind.sample, one call (all parts on)")
     rtf = Metric("realtime_factor", "x", "simulated s per wall s, 10 s hover via FlightSim.step")
 
     # Controller and rotor model on their own, outside any world.
@@ -157,9 +173,25 @@ def bench_flight(vehicle: str, repeats: int) -> list[Metric]:
         controller_us.samples.append(time_call(run_controller) / KERNEL_CALLS * 1e6)
         rotor_us.samples.append(time_call(run_rotors) / KERNEL_CALLS * 1e6)
 
+    wind_config = WindConfig.of(BENCH_WIND)
+    assert wind_config is not None
+    wind = Wind(wind_config, 0, 1.0 / 240.0)
+
+    def run_wind() -> None:
+        sample = wind.sample
+        for _ in range(KERNEL_CALLS):
+            sample()
+
+    run_wind()
+    for _ in range(repeats):
+        wind.reset()
+        wind_us.samples.append(time_call(run_wind) / KERNEL_CALLS * 1e6)
+
     sim = FlightSim.hovering(vehicle, HOVER)
+    windy = FlightSim.hovering(vehicle, HOVER, wind=BENCH_WIND)
     try:
         world, uav, body = sim.world, sim.uav, sim.uav.body
+        windy_uav, windy_world = windy.uav, windy.world
 
         def run_pybullet() -> float:
             # Uncontrolled, the body falls: re-place it every chunk (untimed) so every timed
@@ -182,6 +214,12 @@ def bench_flight(vehicle: str, repeats: int) -> list[Metric]:
                 act(setpoint)
                 step()
 
+        def run_windy_substeps() -> None:
+            act, step = windy_uav.act, windy_world.step
+            for _ in range(SUBSTEPS):
+                act(setpoint)
+                step()
+
         def run_sim() -> None:
             step = sim.step
             for _ in range(SUBSTEPS):
@@ -190,17 +228,23 @@ def bench_flight(vehicle: str, repeats: int) -> list[Metric]:
         run_pybullet()
         uav.reset(HOVER, rotor_speed=None)
         run_substeps()  # warm up every kernel on the loop's path
+        run_windy_substeps()
         n_pybullet = (SUBSTEPS // FREE_FALL_CHUNK) * FREE_FALL_CHUNK
         simulated = SUBSTEPS * world.dt
         for _ in range(repeats):
             pybullet_us.samples.append(run_pybullet() / n_pybullet * 1e6)
             uav.reset(HOVER, rotor_speed=None)
             substep_us.samples.append(time_call(run_substeps) / SUBSTEPS * 1e6)
+            windy_uav.reset(HOVER, rotor_speed=None)
+            assert windy_uav.wind is not None
+            windy_uav.wind.reset()
+            substep_wind_us.samples.append(time_call(run_windy_substeps) / SUBSTEPS * 1e6)
             uav.reset(HOVER, rotor_speed=None)
             rtf.samples.append(simulated / time_call(run_sim))
     finally:
         sim.close()
-    return [controller_us, rotor_us, pybullet_us, substep_us, rtf]
+        windy.close()
+    return [controller_us, rotor_us, wind_us, pybullet_us, substep_us, substep_wind_us, rtf]
 
 
 SECTIONS: dict[str, Callable[[argparse.Namespace], list[Metric]]] = {
