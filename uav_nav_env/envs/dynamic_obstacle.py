@@ -176,6 +176,11 @@ class UavDynamicObstacleEnv(UavNavEnv):
       v0's; the paper's Table III is the same to the digit.
     * v0: first release (``gym.make("UavDynamicObstacle-v0")`` still makes it: sensing every
       third decision, through PyBullet's renderer).
+    * Both versions, later additions: ``wind`` (a steady wind, gusts and Dryden turbulence on
+      the UAV through drag on its air-relative velocity, recorded in and replayed from
+      ``info["scenario"]["wind"]``) and ``integral_gain`` (the controller's integral action),
+      both documented in the Args of ``UavNavEnv.__init__`` and off by default (the same
+      episodes bit for bit). The obstacles fly in calm air: only the UAV meets the wind.
 
     >>> import gymnasium as gym
     >>> import uav_nav_env

@@ -151,7 +151,13 @@ class UavRestrictedAreaEnv(UavNavEnv):
     ``depth_method``, ``map_resolution``, ``map_backend``, ``map_window``,
     ``map_window_cell``, ``goal_radius``, ``max_zones``, ``max_obstacles``,
     ``obstacle_history``, ``odometry_noise``, ``reward_weights``, ``terminate_on_intrusion``,
-    ``render_mode``) are documented in the Args of ``UavNavEnv.__init__``.
+    ``observation``, ``action_frame``, ``anchor``, ``wind``, ``integral_gain``,
+    ``render_mode``) are documented in the Args of ``UavNavEnv.__init__``. ``wind`` (default
+    ``None``, calm air) blows a steady wind, gusts and Dryden turbulence on the UAV, through
+    drag on its air-relative velocity, e.g. ``wind={"steady": [5, 0, 0], "turbulence":
+    {"w20": 5}}``; the controller is never told it, and ``info["scenario"]["wind"]`` (the
+    config, its seed and the airframe drag flown) replays it. ``integral_gain`` (default
+    ``None``: none) turns on the controller's integral action on the position error.
 
     ## Version History
     * v1: the camera and the map at every decision (``sensor_every=1``, 10 Hz, was 2), and
@@ -160,8 +166,9 @@ class UavRestrictedAreaEnv(UavNavEnv):
     * v0: first release (``gym.make("UavRestrictedArea-v0")`` still makes it: sensing every
       second decision, through PyBullet's renderer). Later additions are keyword arguments
       whose defaults keep v0's spaces, dynamics and rewards: ``observation``,
-      ``action_frame``, ``anchor``, ``difficulty``, and the reward's ``proximity``,
-      ``shaping_gamma`` and ``potential``.
+      ``action_frame``, ``anchor``, ``difficulty``, the reward's ``proximity``,
+      ``shaping_gamma`` and ``potential``, and ``wind`` and ``integral_gain`` (both off by
+      default, in either version: the same episodes bit for bit).
 
     >>> import gymnasium as gym
     >>> import uav_nav_env

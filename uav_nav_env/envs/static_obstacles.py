@@ -96,6 +96,11 @@ class UavStaticObstaclesEnv(UavNavEnv):
       and the renderer's float32 one put a hit in neighbouring cells).
     * v0: first release (``gym.make("UavStaticObstacles-v0")`` still makes it: sensing every
       third decision, through PyBullet's renderer).
+    * Both versions, later additions: ``wind`` (a steady wind, gusts and Dryden turbulence on
+      the UAV through drag on its air-relative velocity, recorded in and replayed from
+      ``info["scenario"]["wind"]``) and ``integral_gain`` (the controller's integral action),
+      both documented in the Args of ``UavNavEnv.__init__`` and off by default (the same
+      episodes bit for bit).
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
