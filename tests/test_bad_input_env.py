@@ -387,8 +387,11 @@ RESET = [
         r"unknown reset option\(s\) \['scenaro'\]; UavRestrictedAreaEnv takes \['scenario'\]"),
     row("replay-not-a-mapping", "gym.make(R).reset(options={'scenario': 5})",
         r"options\['scenario'\]: a scenario is a mapping, got int"),
-    row("replay-unknown-key", "replay({'wind': 3})",
-        r"options\['scenario'\]: unknown scenario keys \['wind'\]; allowed"),
+    row("replay-unknown-key", "replay({'gale': 3})",
+        r"options\['scenario'\]: unknown scenario keys \['gale'\]; allowed"),
+    row("replay-wind-not-a-mapping", "replay({'wind': 3})",
+        r"options\['scenario'\]: replayed scenario wind must be None, a WindConfig or a "
+        r"mapping with keys \['steady', 'gusts'"),
     row("replay-missing-key", "gym.make(R).reset(options={'scenario': {'start': [0, 0, 0]}})",
         r"options\['scenario'\]: scenario is missing \['target', 'zones'\]"),
     row("replay-zones-int", "replay({'zones': 5})", rf"options\['scenario'\]: {ZONES}, got 5"),

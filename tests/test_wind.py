@@ -369,7 +369,7 @@ ROWS = [
         "scenario = {'start': [0, 0, 0], 'target': [12, 0, 2], 'zones': [[4, 8, -3, 3]],\n"
         "            'wind': {'steady': [1, 0, 0], 'gust': {}}}\n"
         "env.reset(seed=0, options={'scenario': scenario})",
-        r"unknown replayed scenario wind keys \['gust'\]"),
+        r"options\['scenario'\]: unknown replayed scenario wind keys \['gust'\]"),
     Bad("wind-calm-mapping-works",
         f"env = gym.make({R!r}, case='1.2', wind={{}})\n"
         "obs, info = env.reset(seed=0)\n"

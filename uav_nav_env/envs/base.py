@@ -823,7 +823,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if not (isinstance(scenario, Mapping) and "wind" in scenario):
             return options, False, None
         rest = {k: v for k, v in scenario.items() if k != "wind"}
-        wind = WindConfig.of(scenario["wind"], "replayed scenario wind")
+        try:
+            wind = WindConfig.of(scenario["wind"], "replayed scenario wind")
+        except ValueError as err:
+            raise ValueError(f"options['scenario']: {err}") from None
         return {**(options or {}), "scenario": rest}, True, wind
 
     def _resolve_wind(self, config: WindConfig) -> tuple[WindConfig, VehicleParams]:
