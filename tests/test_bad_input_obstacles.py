@@ -197,8 +197,8 @@ STATIC_ROWS = [
         r"scenario cylinders\[0\] must be \(center, radius, height\)"),
     Bad("s-replay-name-int", replay(S, static_scene(name="5")), r"name must be a string, got 5"),
     Bad("s-replay-not-a-mapping", replay(S, "5"), r"a scenario is a mapping, got int"),
-    Bad("s-replay-unknown-key", replay(S, static_scene(wind="3")),
-        r"unknown scenario keys \['wind'\]; allowed"),
+    Bad("s-replay-unknown-key", replay(S, static_scene(gale="3")),
+        r"unknown scenario keys \['gale'\]; allowed"),
     Bad("s-from-dict-too-many-boxes",
         "from uav_nav_env.scenarios import StaticObstacleScenario\n"
         "StaticObstacleScenario.from_dict(" + static_scene(boxes="[[[20, 20, 1], [0.1, 0.1, 0.1]]]"
