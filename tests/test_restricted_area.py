@@ -143,7 +143,7 @@ def test_bad_replayed_scenario_raises():
         with pytest.raises(ValueError, match="unknown scenario keys"):
             env.reset(
                 options={
-                    "scenario": {"start": [0, 0, 0], "target": [5, 0, 2], "zones": [], "wind": 3}
+                    "scenario": {"start": [0, 0, 0], "target": [5, 0, 2], "zones": [], "gale": 3}
                 }
             )
     finally:
