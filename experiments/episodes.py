@@ -274,6 +274,12 @@ def _load_sb3(path: str) -> Predictor:
     except ImportError as err:
         raise ValueError("sb3:PATH needs stable-baselines3 (the 'learn' extra)") from err
     check_policy_spec(f"sb3:{path}")
+    import torch
+
+    # One observation at a time through a small network: more threads only wait on each
+    # other (measured here: 0.23 ms a prediction on one thread, 29-31 ms on two with the
+    # machine busy). The evaluator's process, or sweep worker, is the model's alone.
+    torch.set_num_threads(1)
     errors = []
     for algo in ("PPO", "SAC", "TD3", "A2C", "DDPG"):
         try:
