@@ -124,8 +124,18 @@ class Multirotor:
             raise ValueError(f"wind must be a Wind or None, got {wind!r}")
         self.world = world
         self.controller = controller if controller is not None else LeeController(self.vehicle)
-        if self.controller.vehicle is not self.vehicle:
-            raise ValueError("the controller was built for a different vehicle")
+        model = self.controller.vehicle
+        if model is not self.vehicle and (
+            model.rotor_angles != self.vehicle.rotor_angles
+            or model.rotor_directions != self.vehicle.rotor_directions
+        ):
+            # Its model may differ from the flown vehicle (domain randomisation), but its
+            # mixer must drive these rotors.
+            raise ValueError(
+                "the controller was built for a vehicle with another rotor layout "
+                f"({len(model.rotor_angles)} rotors at {model.rotor_angles}) than the flown one "
+                f"({len(self.vehicle.rotor_angles)} at {self.vehicle.rotor_angles})"
+            )
         period = getattr(self.controller, "period", None)
         if period is not None and abs(period - world.dt * control_every) > 1e-12:
             raise ValueError(

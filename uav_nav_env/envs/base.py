@@ -51,6 +51,7 @@ from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.sim.wind import Wind, WindConfig
 from uav_nav_env.state import Setpoint, VehicleState
 from uav_nav_env.vehicle import VehicleParams, get_vehicle
+from uav_nav_env.vehicle.randomize import VehicleRandomization, apply_factors, check_factors
 
 __all__ = [
     "ACTION_FRAMES",
@@ -328,6 +329,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         anchor: str = "position",
         wind: WindConfig | Mapping[str, Any] | None = None,
         integral_gain: float | Sequence[float] | None = None,
+        randomize: Mapping[str, float] | None = None,
         render_mode: str | None = None,
     ) -> None:
         """Check every argument and build the spaces; the world is made at ``reset()``.
@@ -400,6 +402,14 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 ``position gain * velocity gain / mass`` (18 for the firefly, 12 for the
                 hummingbird): see ``LeeController``. 2 removes a 5 m/s wind's offset within
                 about 4 s (firefly).
+            randomize: ``None`` (the default: the nominal vehicle) or domain randomisation of
+                the flown vehicle: a mapping of ``uav_nav_env.vehicle.randomize.RANDOMIZABLE``
+                names (``mass``, ``inertia``, ``motor_constant``, ``moment_constant``,
+                ``motor_time_constant``) to relative half-widths in [0, 0.5]; each episode
+                draws factors uniform in ``[1 - w, 1 + w]`` (drawn last, so a layout and its
+                wind are the same without it) and flies the scaled vehicle while the
+                controller keeps the nominal model. The factors are
+                ``info["scenario"]["vehicle"]``; a replayed scenario's are flown instead.
             render_mode: ``None`` or ``"rgb_array"``.
 
         Raises:
@@ -477,6 +487,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.anchor = choice("anchor", anchor, ANCHORS)
         self.wind_config = WindConfig.of(wind, "wind")
         self.gains = self._check_integral_gain(integral_gain)
+        self.randomization = VehicleRandomization.of(randomize, "randomize")
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         n_window = int(np.prod(self.window_shape))
@@ -709,6 +720,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if seed is not None:
             seed = integer("seed", seed, 0)
         options, replay_has_wind, replayed_wind = self._split_replayed_wind(options)
+        options, replayed_factors = self._split_replayed_vehicle(options)
         # A reset that fails below leaves no half-built episode for step() to run.
         self.uav, self._state = None, None
         super().reset(seed=seed)
@@ -736,10 +748,18 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             assert wind_config.seed is not None
             wind = Wind(wind_config, wind_config.seed, self.sim_config.dt)
             scenario = {**scenario, "wind": wind_config.to_dict()}
+        factors = replayed_factors
+        if factors is None and self.randomization is not None:
+            factors = self.randomization.draw(self.np_random)  # drawn last of all
+        flown = vehicle
+        if factors is not None:
+            flown = apply_factors(vehicle, factors)
+            scenario = {**scenario, "vehicle": factors}
+        # The controller keeps the nominal model; the body and rotors are the flown vehicle's.
         controller = LeeController(
             vehicle, self.gains, gravity=self.sim_config.gravity, period=self.sim_config.dt
         )
-        self.uav = Multirotor(self.world, vehicle, cog, yaw, controller, odometry, wind=wind)
+        self.uav = Multirotor(self.world, flown, cog, yaw, controller, odometry, wind=wind)
         self.uav.reset(cog, yaw, rotor_speed=None)
         self.map = make_map(arena, self.map_resolution, self.map_backend)
         self._setpoint_yaw = yaw
@@ -851,6 +871,21 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         except ValueError as err:
             raise ValueError(f"options['scenario']: {err}") from None
         return {**(options or {}), "scenario": rest}, True, wind
+
+    @staticmethod
+    def _split_replayed_vehicle(
+        options: dict[str, Any] | None,
+    ) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+        """A replayed scenario's ``vehicle`` factors taken out (the scene never sees them)."""
+        scenario = options.get("scenario") if options else None
+        if not (isinstance(scenario, Mapping) and "vehicle" in scenario):
+            return options, None
+        rest = {k: v for k, v in scenario.items() if k != "vehicle"}
+        try:
+            factors = check_factors(scenario["vehicle"], "replayed scenario vehicle")
+        except ValueError as err:
+            raise ValueError(f"options['scenario']: {err}") from None
+        return {**(options or {}), "scenario": rest}, factors
 
     def _resolve_wind(self, config: WindConfig) -> tuple[WindConfig, VehicleParams]:
         """The episode's wind with its seed and airframe drag filled in, and the vehicle."""
