@@ -28,13 +28,19 @@ from policies.static_avoidance import MapWindow, StaticAvoidance, StaticAvoidanc
 from policies.waypoints import axis_step, straight_step
 from uav_nav_env.geometry.planar import segment_rect_crossing
 
-__all__ = ["CognitionPolicy"]
+__all__ = ["ACTION_FRAMES", "ACTION_MODES", "CognitionPolicy"]
+
+ACTION_MODES = ("waypoint", "velocity")
+"""What the policy's action is: a waypoint offset over ``max_offset``, or a velocity over
+``max_speed`` (the env's ``action_mode``)."""
+ACTION_FRAMES = ("world", "task")
+"""The frame of the action's x and y (the env's ``action_frame``)."""
 
 _PARAMETERS = frozenset(
     (
         "step", "max_offset", "margin", "check_distance", "static_avoidance", "map_resolution",
         "window_shape", "obstacle_margin", "dynamic_avoidance", "max_obstacles",
-        "obstacle_history",
+        "obstacle_history", "action_mode", "action_frame", "max_speed", "speed_gain",
     )
 )  # fmt: skip
 """The constructor's parameters that ``for_env`` passes through."""
@@ -132,6 +138,17 @@ class CognitionPolicy:
         max_obstacles: The env's ``max_obstacles`` (to read the ``obstacles`` block). Required
             with dynamic avoidance where the space has ``obstacles``.
         obstacle_history: The env's ``obstacle_history``. Required likewise.
+        action_mode: The env's ``action_mode``: ``"waypoint"`` (the paper's; the action is
+            the next waypoint's offset over ``max_offset``) or ``"velocity"`` (the same
+            offset, as a velocity: ``speed_gain`` times the offset, its length clipped to
+            ``max_speed``, over ``max_speed``).
+        action_frame: The env's ``action_frame``: ``"world"``, or ``"task"`` (the action's x
+            and y in the episode's task frame, x along the bearing from the start to the
+            target, read from the episode's first observation).
+        max_speed: The env's ``max_speed``, m/s. Required in velocity mode.
+        speed_gain: Velocity per metre of waypoint offset, 1/s, in velocity mode (a P-law;
+            the default is about the firefly controller's position over velocity gain, the
+            speed a waypoint 1 m ahead settles at).
 
     ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``
     takes one observation or a batch from a vector env; per-env memory is reset where
@@ -163,6 +180,10 @@ class CognitionPolicy:
         dynamic_avoidance: bool = True,
         max_obstacles: int | None = None,
         obstacle_history: int | None = None,
+        action_mode: str = "waypoint",
+        action_frame: str = "world",
+        max_speed: float | None = None,
+        speed_gain: float = 1.25,
     ) -> None:
         if not isinstance(observation_space, spaces.Dict) or not {
             "state",
@@ -190,6 +211,22 @@ class CognitionPolicy:
             ),
         )
         assert max_offset is not None
+        for name, mode, allowed in (("action_mode", action_mode, ACTION_MODES),
+                                    ("action_frame", action_frame, ACTION_FRAMES)):  # fmt: skip
+            if not (isinstance(mode, str) and mode in allowed):
+                raise ValueError(f"{name} must be one of {list(allowed)}, got {mode!r}")
+        self.action_mode = action_mode
+        self.action_frame = action_frame
+        self.max_speed = 0.0
+        self.speed_gain = 0.0
+        if action_mode == "velocity":
+            _require_configuration(max_speed=max_speed)
+            if not (_is_number(max_speed) and math.isfinite(max_speed) and max_speed > 0):  # type: ignore[arg-type,operator]
+                raise ValueError(f"max_speed must be a positive number of m/s, got {max_speed!r}")
+            if not (_is_number(speed_gain) and math.isfinite(speed_gain) and speed_gain > 0):
+                raise ValueError(f"speed_gain must be a positive number of 1/s, got {speed_gain!r}")
+            self.max_speed = float(max_speed)  # type: ignore[arg-type]
+            self.speed_gain = float(speed_gain)
         for name, v in (("step", step), ("max_offset", max_offset)):
             if not (_is_number(v) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number of metres, got {v!r}")
@@ -243,6 +280,8 @@ class CognitionPolicy:
         self._rngs: list[np.random.Generator] = []
         self._memories: list[SpaceAwarenessMemory] = []
         self._static_memories: list[StaticAvoidanceMemory] = []
+        self._task_yaws: list[float | None] = []
+        """Each env's task-frame heading, read from its episode's first observation."""
 
     @classmethod
     def for_env(cls, env: Any, seed: int | None = None, **params: Any) -> CognitionPolicy:
@@ -272,6 +311,9 @@ class CognitionPolicy:
             "static_avoidance": base.rig.sees_all_round,
             "max_obstacles": base.max_obstacles,
             "obstacle_history": base.obstacle_history,
+            "action_mode": base.action_mode,
+            "action_frame": base.action_frame,
+            "max_speed": base.max_speed,
         }
         defaults.update(params)
         return cls(env.observation_space, env.action_space, seed=seed, **defaults)
@@ -286,11 +328,15 @@ class CognitionPolicy:
             seq = np.random.SeedSequence(self._seed, spawn_key=(len(self._rngs),))
             self._rngs.append(np.random.default_rng(seq))
         self._memories[i] = SpaceAwarenessMemory()
+        while len(self._task_yaws) <= i:
+            self._task_yaws.append(None)
+        self._task_yaws[i] = None
 
     def reset(self) -> None:
         """Forget every env's memory (the random streams continue)."""
         for i in range(len(self._memories)):
             self._memories[i] = SpaceAwarenessMemory()
+            self._task_yaws[i] = None
 
     def act(self, obs: Mapping[str, np.ndarray], i: int = 0) -> np.ndarray:
         """The action for one env's observation (``i``: the env's index, for its memory)."""
@@ -338,7 +384,28 @@ class CognitionPolicy:
                 self._static_memories[i],
                 seen.velocity,
             )
+        if self.action_frame == "task":
+            offset = self._to_task_frame(offset, seen.target - seen.position, i)
+        if self.action_mode == "velocity":
+            velocity = self.speed_gain * offset
+            speed = float(np.linalg.norm(velocity))
+            if speed > self.max_speed:
+                velocity = velocity * (self.max_speed / speed)
+            return np.clip(velocity / self.max_speed, -1.0, 1.0).astype(np.float32)
         return np.clip(offset / self.max_offset, -1.0, 1.0).astype(np.float32)
+
+    def _to_task_frame(self, offset: np.ndarray, to_target: np.ndarray, i: int) -> np.ndarray:
+        """A world-frame offset in the episode's task frame (x along the start's bearing).
+
+        The env fixes the frame at reset, from the bearing of the target seen from the start;
+        the episode's first observation shows the same bearing.
+        """
+        yaw = self._task_yaws[i]
+        if yaw is None:
+            yaw = self._task_yaws[i] = math.atan2(float(to_target[1]), float(to_target[0]))
+        c, s = math.cos(yaw), math.sin(yaw)
+        x, y = float(offset[0]), float(offset[1])
+        return np.array([c * x + s * y, -s * x + c * y, float(offset[2])])
 
     def predict(
         self,
