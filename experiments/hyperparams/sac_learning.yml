@@ -26,7 +26,7 @@ UavRestrictedArea-v0: &restricted
   ent_coef: auto_0.1
   use_sde: true
   policy_kwargs: "dict(net_arch=[128, 128])"
-  env_kwargs:
+  env_kwargs: &learning_env
     observation: learning
     action_mode: velocity
     action_frame: task
@@ -47,3 +47,18 @@ UavRestrictedArea-v0: &restricted
 
 # v1 (sensing at every decision) trains with the same settings.
 UavRestrictedArea-v1: *restricted
+
+# Among obstacles, the same env and network (so demonstrations recorded in it pretrain this
+# policy, experiments.demos and experiments.bc). The static env's learning observation keeps
+# local_map (the map is its only view of the obstacles), so it senses at every decision; the
+# moving obstacles are tracked, not mapped, so the dynamic env captures its map once.
+UavStaticObstacles-v1:
+  <<: *restricted
+  env_kwargs:
+    <<: *learning_env
+    sensor_every: 1
+UavDynamicObstacle-v1:
+  <<: *restricted
+  env_kwargs:
+    <<: *learning_env
+    sensor_every: 600
