@@ -13,7 +13,10 @@
   mapping. rl-zoo3's own keys that this trainer does not implement (``normalize``,
   ``frame_stack``, wrappers, callbacks, schedule strings) are refused by name. The command
   line's ``--timesteps`` and ``--n-envs`` win over the file. ``--max-minutes`` ends the
-  training early at a wall-time budget (the model is saved as at the end).
+  training early at a wall-time budget (the model is saved as at the end). ``--init-from
+  MODEL.zip`` starts from a saved model's policy instead of a random one (e.g. behaviour
+  cloning's, ``experiments.bc``, built from the same file): every policy parameter is copied,
+  for PPO the value net and the log-std too.
 * The envs are vectorised: ``SubprocVecEnv`` with the forkserver start method for K > 1,
   ``DummyVecEnv`` for K = 1, each wrapped in ``Monitor`` so episode returns and
   ``is_success`` reach the logs.
@@ -35,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import dataclasses
 import difflib
 import importlib
 import inspect
@@ -55,7 +59,17 @@ from experiments.episodes import model_card_path
 from uav_nav_env._validate import integer, is_real
 from uav_nav_env.envs.registration import ENVS, LATEST
 
-__all__ = ["ALGOS", "check_hyperparams", "load_hyperparams", "main", "parse_policy_kwargs", "train"]
+__all__ = [
+    "ALGOS",
+    "Recipe",
+    "check_hyperparams",
+    "init_from_model",
+    "load_hyperparams",
+    "load_recipe",
+    "main",
+    "parse_policy_kwargs",
+    "train",
+]
 
 ALGOS = ("ppo", "sac", "td3")
 VALIDATION_SEED = 50_000
@@ -386,42 +400,94 @@ def _make_vec(
     )  # fmt: skip
 
 
-def train(
-    env_id: str, algo: str, timesteps: int | None, n_envs: int | None, seed: int, out: Path,
-    config: Path | None = None, eval_freq: int = 10_000, eval_episodes: int = 5,
-    progress: bool = True, max_minutes: float | None = None,
-    clock: Callable[[], float] = time.perf_counter,
-    curriculum: DifficultyCurriculum | None = None,
-) -> Path:  # fmt: skip
-    """Train and save; returns the final model's path (see the module docstring).
+@dataclasses.dataclass
+class Recipe:
+    """An env's entry of a hyperparameter file, checked: what builds the algorithm's model.
 
-    ``max_minutes`` stops the training at the first step after that much wall time (then
-    saves as usual); ``train.json`` records the steps done and ``stopped_on_budget``. A run
-    stopped so is not reproducible in length, only in what it did up to its stop. ``clock``
-    (seconds) is what the budget is measured on. ``curriculum`` raises and lowers the
-    training envs' difficulty by their success (envs with ``set_difficulty``); evaluations
-    fly the env as configured, on the same ``eval_episodes`` validation layouts each time
-    (seeds from ``VALIDATION_SEED``), so the best model is chosen on a stable figure.
+    Made by :func:`load_recipe`; :meth:`complete` fills in what only the env can say (the
+    features extractor's window, the action noise's size), and :meth:`make` builds the model
+    on a vector env, as ``train`` does.
     """
-    import gymnasium as gym
-    import numpy as np
-    import torch
-    from stable_baselines3 import PPO, SAC, TD3
-    from stable_baselines3.common.callbacks import (
-        BaseCallback,
-        CallbackList,
-        CheckpointCallback,
-        EvalCallback,
-    )
-    from stable_baselines3.common.noise import NormalActionNoise
 
-    from policies.sb3_features import VECTOR_KEYS, UavFeatures
+    env_id: str
+    algo: str
+    cls: Any
+    """The SB3 algorithm class."""
+    where: str
+    """The file and entry, for messages."""
+    zoo: dict[str, Any]
+    """rl-zoo3's keys (``ZOO_KEYS``) of the entry."""
+    hyper: dict[str, Any]
+    """The algorithm's keyword arguments."""
+    policy_kwargs: dict[str, Any]
+    env_kwargs: dict[str, Any]
+    file_steps: int
+    file_envs: int
+    graded: bool = False
+    """The env has a difficulty (``set_difficulty``), so a curriculum can grade it."""
+
+    def complete(self) -> None:
+        """Probe the env once: the extractor's window shape and the action noise's size.
+
+        Raises:
+            ValueError: The env kwargs do not fit the env.
+        """
+        import gymnasium as gym
+        import numpy as np
+
+        from policies.sb3_features import VECTOR_KEYS, UavFeatures
+
+        try:
+            probe = gym.make(self.env_id, **self.env_kwargs)
+        except TypeError as err:  # an unknown keyword
+            raise ValueError(
+                f"{self.where}: env_kwargs {self.env_kwargs} do not fit {self.env_id}: {err}"
+            ) from None
+        window_shape = tuple(probe.unwrapped.window_shape)  # type: ignore[attr-defined]
+        n_actions = int(np.prod(probe.action_space.shape or (1,)))
+        keys = set(probe.observation_space.spaces)  # type: ignore[attr-defined]
+        self.graded = hasattr(probe.unwrapped, "set_difficulty")
+        probe.close()
+        # UavFeatures reads the baseline's raw blocks; the learning observation's features are
+        # already at unit scale, and SB3's own extractor (each key flattened) takes them as is.
+        kwargs = self.policy_kwargs
+        if {"local_map", *VECTOR_KEYS} <= keys:
+            kwargs.setdefault("features_extractor_class", UavFeatures)
+        if kwargs.get("features_extractor_class") is UavFeatures:
+            kwargs.setdefault("features_extractor_kwargs", {"window_shape": window_shape})
+        if self.zoo.get("noise_type") is not None:
+            self.hyper["action_noise"] = _action_noise(
+                self.zoo["noise_type"], self.zoo.get("noise_std"), n_actions
+            )
+        if self.algo == "td3" and "action_noise" not in self.hyper:
+            from stable_baselines3.common.noise import NormalActionNoise
+
+            self.hyper["action_noise"] = NormalActionNoise(
+                mean=np.zeros(n_actions), sigma=np.full(n_actions, 0.1)
+            )
+
+    def make(self, env: Any, seed: int, **overrides: Any) -> Any:
+        """The model on ``env`` (a vector env); ``overrides`` win over the file's keys."""
+        return self.cls(
+            self.zoo.get("policy", "MultiInputPolicy"), env, seed=seed,
+            policy_kwargs=dict(self.policy_kwargs), **{"verbose": 0, **self.hyper, **overrides},
+        )  # fmt: skip
+
+
+def load_recipe(env_id: str, algo: str, config: Path | None = None) -> Recipe:
+    """The env's entry of the algorithm's file, every key checked (see the module docstring).
+
+    Raises:
+        ValueError: An unknown env or algorithm, or anything wrong in the file, by name.
+    """
+    from stable_baselines3 import PPO, SAC, TD3
+
+    from policies.sb3_features import UavFeatures
 
     if env_id not in ENVS:
         raise ValueError(f"unknown env {env_id!r}; choose from {sorted(ENVS)}")
     if algo not in ALGOS:
         raise ValueError(f"unknown algo {algo!r}; choose from {list(ALGOS)}")
-    # Everything the file and the arguments say is checked before any env is built.
     hyper = load_hyperparams(algo, env_id, config)
     where = f"hyperparameter file {str(_config_path(algo, config))!r}, entry {env_id!r}"
     cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
@@ -441,17 +507,94 @@ def train(
     # The file's counts are checked even where the arguments override them.
     file_steps = _count(where, "n_timesteps", zoo.get("n_timesteps", 100_000))
     file_envs = _count(where, "n_envs", zoo.get("n_envs", 1))
-    steps = integer("timesteps", timesteps, 1) if timesteps is not None else file_steps
-    n = integer("n_envs", n_envs, 1) if n_envs is not None else file_envs
+    env_kwargs = zoo.get("env_kwargs") or {}
+    if not isinstance(env_kwargs, Mapping):
+        raise ValueError(f"{where}: env_kwargs must be a mapping, got {env_kwargs!r}")
+    return Recipe(
+        env_id=env_id, algo=algo, cls=cls, where=where, zoo=zoo, hyper=hyper,
+        policy_kwargs=policy_kwargs, env_kwargs=dict(env_kwargs), file_steps=file_steps,
+        file_envs=file_envs,
+    )  # fmt: skip
+
+
+def init_from_model(model: Any, path: Path | str) -> None:
+    """Start ``model`` from the policy of the saved model at ``path`` (behaviour cloning's).
+
+    Every policy parameter is copied: the actor and, for PPO, the value net (which behaviour
+    cloning may have warmed up on the demonstrations' returns) and the action's log-std.
+
+    Raises:
+        ValueError: ``path`` is no saved model of the same algorithm, or its policy does not
+            fit (other observations, actions or network), naming what differs.
+    """
+    from experiments.episodes import _check_observations, check_policy_spec
+
+    check_policy_spec(f"sb3:{path}")
+    try:
+        source = type(model).load(str(path), device="cpu")
+    except Exception as err:  # any failure to load as this algorithm
+        raise ValueError(
+            f"--init-from {str(path)!r} is not a saved {type(model).__name__} model: {err}"
+        ) from None
+    _check_observations(source.observation_space, model.observation_space, str(path))
+    have, want = source.policy.state_dict(), model.policy.state_dict()
+    differ = sorted(
+        k for k in set(have) | set(want)
+        if k not in have or k not in want or have[k].shape != want[k].shape
+    )  # fmt: skip
+    if differ:
+        raise ValueError(
+            f"--init-from {str(path)!r}: its policy's parameters do not fit this recipe's "
+            f"network ({', '.join(differ[:6])}{', ...' if len(differ) > 6 else ''}); clone "
+            "with the same hyperparameter file"
+        )
+    model.policy.load_state_dict(have)
+
+
+def train(
+    env_id: str, algo: str, timesteps: int | None, n_envs: int | None, seed: int, out: Path,
+    config: Path | None = None, eval_freq: int = 10_000, eval_episodes: int = 5,
+    progress: bool = True, max_minutes: float | None = None,
+    clock: Callable[[], float] = time.perf_counter,
+    curriculum: DifficultyCurriculum | None = None, init_from: Path | None = None,
+) -> Path:  # fmt: skip
+    """Train and save; returns the final model's path (see the module docstring).
+
+    ``max_minutes`` stops the training at the first step after that much wall time (then
+    saves as usual); ``train.json`` records the steps done and ``stopped_on_budget``. A run
+    stopped so is not reproducible in length, only in what it did up to its stop. ``clock``
+    (seconds) is what the budget is measured on. ``curriculum`` raises and lowers the
+    training envs' difficulty by their success (envs with ``set_difficulty``); evaluations
+    fly the env as configured, on the same ``eval_episodes`` validation layouts each time
+    (seeds from ``VALIDATION_SEED``), so the best model is chosen on a stable figure.
+    ``init_from`` starts from a saved model's policy (see :func:`init_from_model`), e.g.
+    ``experiments.bc``'s, instead of a random one.
+    """
+    import torch
+    from stable_baselines3.common.callbacks import (
+        BaseCallback,
+        CallbackList,
+        CheckpointCallback,
+        EvalCallback,
+    )
+
+    # Everything the file and the arguments say is checked before any env is built.
+    recipe = load_recipe(env_id, algo, config)
+    steps = integer("timesteps", timesteps, 1) if timesteps is not None else recipe.file_steps
+    n = integer("n_envs", n_envs, 1) if n_envs is not None else recipe.file_envs
     integer("seed", seed, 0, 2**32 - 1 - 10_000)  # the eval env's is seed + 10000
     integer("eval_freq", eval_freq, 1)
     integer("eval_episodes", eval_episodes, 1)
     if max_minutes is not None and not (is_real(max_minutes) and max_minutes > 0):
         raise ValueError(f"max_minutes must be positive, got {max_minutes!r}")
-    env_kwargs = zoo.get("env_kwargs") or {}
-    if not isinstance(env_kwargs, Mapping):
-        raise ValueError(f"{where}: env_kwargs must be a mapping, got {env_kwargs!r}")
-    env_kwargs = dict(env_kwargs)
+    if init_from is not None:
+        from experiments.episodes import check_policy_spec
+
+        try:
+            check_policy_spec(f"sb3:{init_from}")
+        except ValueError as err:
+            raise ValueError(f"--init-from: {err}") from None
+    env_kwargs = recipe.env_kwargs
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out must be a directory, and {str(out)!r} is a file")
@@ -461,38 +604,18 @@ def train(
     except OSError as err:
         raise ValueError(f"cannot make the output directory {str(out)!r}: {err}") from None
 
-    try:
-        probe = gym.make(env_id, **env_kwargs)
-    except TypeError as err:  # an unknown keyword
-        raise ValueError(f"{where}: env_kwargs {env_kwargs} do not fit {env_id}: {err}") from None
-    window_shape = tuple(probe.unwrapped.window_shape)  # type: ignore[attr-defined]
-    n_actions = int(np.prod(probe.action_space.shape or (1,)))
-    keys = set(probe.observation_space.spaces)  # type: ignore[attr-defined]
-    graded = hasattr(probe.unwrapped, "set_difficulty")
-    probe.close()
-    if curriculum is not None and not graded:
+    recipe.complete()
+    if curriculum is not None and not recipe.graded:
         raise ValueError(f"{env_id} has no difficulty to raise: train it without a curriculum")
-    # UavFeatures reads the baseline's raw blocks; the learning observation's features are
-    # already at unit scale, and SB3's own extractor (each key flattened) takes them as is.
-    if {"local_map", *VECTOR_KEYS} <= keys:
-        policy_kwargs.setdefault("features_extractor_class", UavFeatures)
-    if policy_kwargs.get("features_extractor_class") is UavFeatures:
-        policy_kwargs.setdefault("features_extractor_kwargs", {"window_shape": window_shape})
-    if zoo.get("noise_type") is not None:
-        hyper["action_noise"] = _action_noise(zoo["noise_type"], zoo.get("noise_std"), n_actions)
+    hyper = recipe.hyper
 
     env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor")
     validation = list(range(VALIDATION_SEED, VALIDATION_SEED + eval_episodes))
     eval_env = _make_vec(env_id, 1, None, env_kwargs, None, validation)
     try:
-        if algo == "td3" and "action_noise" not in hyper:
-            hyper["action_noise"] = NormalActionNoise(
-                mean=np.zeros(n_actions), sigma=np.full(n_actions, 0.1)
-            )
-        model = cls(
-            zoo.get("policy", "MultiInputPolicy"), env, seed=seed, verbose=0,
-            tensorboard_log=str(out / "tb"), policy_kwargs=policy_kwargs, **hyper,
-        )  # fmt: skip
+        model = recipe.make(env, seed, tensorboard_log=str(out / "tb"))
+        if init_from is not None:
+            init_from_model(model, init_from)
         every = max(eval_freq // n, 1)
 
         class WallClockBudget(BaseCallback):
@@ -538,6 +661,7 @@ def train(
         "max_minutes": max_minutes, "stopped_on_budget": budget.spent, "hyperparameters": {
             k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
         }, "env_kwargs": env_kwargs, "model": path.name, "validation_seeds": validation,
+        "init_from": None if init_from is None else str(init_from),
         "curriculum": None if curriculum is None else {
             "start": curriculum.start, "step": curriculum.step, "raise_at": curriculum.raise_at,
             "lower_at": curriculum.lower_at, "window": curriculum.window,
@@ -574,6 +698,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
                         help="raise the training envs' difficulty from START by STEP "
                         "(default 0.1) above 70%% success over 100 episodes, lower it "
                         "below 60%%")  # fmt: skip
+    parser.add_argument("--init-from", type=Path, metavar="MODEL.zip",
+                        help="start from this saved model's policy (e.g. uav-nav bc's), "
+                        "built with the same hyperparameter file")  # fmt: skip
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -614,7 +741,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         path = train(
             args.env, args.algo, args.timesteps, args.n_envs, args.seed, args.out,
             args.config, args.eval_freq, args.eval_episodes, progress=not args.no_progress,
-            max_minutes=args.max_minutes, curriculum=args.curriculum,
+            max_minutes=args.max_minutes, curriculum=args.curriculum, init_from=args.init_from,
         )  # fmt: skip
     except ValueError as err:
         parser.error(str(err))
