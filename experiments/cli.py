@@ -4,6 +4,10 @@ Subcommands hand everything after their name to the experiment's own parser, so
 ``uav-nav demo --help`` and ``uav-nav benchmark --help`` show each experiment's options:
 
 * ``uav-nav train [...]``: train a stable-baselines3 agent (``experiments.train``).
+* ``uav-nav demos [...]``: record the baseline's episodes in a learner's env as a Minari
+  dataset (``experiments.demos``).
+* ``uav-nav bc [...]``: behaviour cloning of a stable-baselines3 policy on such a dataset
+  (``experiments.bc``).
 * ``uav-nav learning-curve DIR [...]``: a training run's success rate and return against env
   steps (``experiments.learning_curve``).
 * ``uav-nav demo [...]``: fly the standard manoeuvres (``experiments.flight_demo``).
@@ -28,6 +32,11 @@ __all__ = ["COMMANDS", "main"]
 COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("experiments.evaluate", "evaluate a policy on the paper's cases or random seeds"),
     "train": ("experiments.train", "train a stable-baselines3 agent (the 'learn' extra)"),
+    "demos": (
+        "experiments.demos",
+        "record the baseline's episodes in a learner's env as a Minari dataset",
+    ),
+    "bc": ("experiments.bc", "behaviour cloning of an SB3 policy on a demonstrations dataset"),
     "learning-curve": (
         "experiments.learning_curve",
         "a training run's success rate and return against env steps",
