@@ -67,6 +67,8 @@ class BCResult:
     """Per epoch (0: before the fit): the mean train and validation loss."""
     value_history: list[dict[str, float]] = field(default_factory=list)
     """Per value epoch (PPO): the value net's mean squared error, train and validation."""
+    action_mae_start: float = math.nan
+    """Mean absolute error of the deterministic action on the training pairs, before the fit."""
     action_mae_train: float = math.nan
     """Mean absolute error of the deterministic action on the training pairs."""
     action_mae_val: float = math.nan
@@ -247,6 +249,13 @@ def behaviour_clone(
             )
         return total / len(idx)
 
+    def mae(idx: np.ndarray) -> float:
+        def err(o: dict[str, torch.Tensor], a: torch.Tensor) -> torch.Tensor:
+            return torch.mean(torch.abs(torch.clamp(act(o), -1.0, 1.0) - a))
+
+        return mean_loss(idx, err)
+
+    mae_start = mae(train_idx)
     history = [{"epoch": 0, "train": mean_loss(train_idx, loss_of),
                 "val": mean_loss(val_idx, loss_of)}]  # fmt: skip
     for epoch in range(1, epochs + 1):
@@ -258,7 +267,7 @@ def behaviour_clone(
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
-            total += float(loss) * len(idx)
+            total += float(loss.detach()) * len(idx)
         history.append({"epoch": epoch, "train": total / len(order),
                         "val": mean_loss(val_idx, loss_of)})  # fmt: skip
         if progress:
@@ -273,16 +282,10 @@ def behaviour_clone(
             policy, obs, returns, train_idx, val_idx, value_epochs, batch_size, lr, generator
         )
 
-    def mae(idx: np.ndarray) -> float:
-        def err(o: dict[str, torch.Tensor], a: torch.Tensor) -> torch.Tensor:
-            return torch.mean(torch.abs(torch.clamp(act(o), -1.0, 1.0) - a))
-
-        return mean_loss(idx, err)
-
     policy.set_training_mode(False)
     result = BCResult(path=Path(out), loss=loss_name, history=history,
-                      value_history=value_history, action_mae_train=mae(train_idx),
-                      action_mae_val=mae(val_idx))  # fmt: skip
+                      value_history=value_history, action_mae_start=mae_start,
+                      action_mae_train=mae(train_idx), action_mae_val=mae(val_idx))  # fmt: skip
     out = Path(out)
     model.save(out)
     recording = data.storage.metadata.get("recording") or {}
@@ -300,7 +303,8 @@ def behaviour_clone(
             "epochs": epochs, "batch_size": batch_size, "lr": lr, "val_fraction": val_fraction,
             "value_epochs": value_epochs if algo == "ppo" else 0, "gamma": gamma,
             "history": history, "value_history": value_history,
-            "action_mae_train": result.action_mae_train, "action_mae_val": result.action_mae_val,
+            "action_mae_start": mae_start, "action_mae_train": result.action_mae_train,
+            "action_mae_val": result.action_mae_val,
             "wall_s": time.perf_counter() - t0,
         },
     }  # fmt: skip
