@@ -210,3 +210,19 @@ def test_the_recording_is_described_in_json(recorded):
     meta = json.loads((recorded / default_dataset_id(ENV) / "data" / "metadata.json").read_text())
     assert meta["dataset_id"] == default_dataset_id(ENV)
     assert meta["recording"]["successes_only"] is False
+
+
+def test_among_static_obstacles_the_map_window_is_recorded_too(tmp_path):
+    """The static env's learning observation keeps local_map (its only view of the
+    obstacles): its recipe senses at every decision, and the dataset holds the window."""
+    env_id = "UavStaticObstacles-v1"
+    record = record_demos(env_id, 1, tmp_path, env_kwargs={"max_episode_steps": 10})
+    assert record.dataset_id == "uav-nav/UavStaticObstacles-v1/baseline-v0"
+    dataset = load_demos(tmp_path)
+    ep = next(dataset.iterate_episodes())
+    assert ep.observations["local_map"].shape == (11, 21 * 21 * 21)
+    assert "state" not in ep.observations  # the baseline's blocks stay out
+    assert dataset.storage.metadata["recording"]["env_kwargs"]["sensor_every"] == 1
+    # The map fills in as the rig senses: more cells known at the end than at the start.
+    known = (ep.observations["local_map"] != -1).sum(axis=1)
+    assert known[-1] > known[0]
