@@ -13,7 +13,8 @@
   against the file's.
 * The fit is supervised, on the dataset's (observation, action) pairs, with Adam on
   minibatches; whole episodes are held out for validation (``--val-fraction``), so the
-  validation loss measures states of layouts the fit never saw.
+  validation loss measures states of layouts the fit never saw. The policy of the epoch with
+  the lowest validation loss is kept (``--keep best``, the default; ``last`` keeps the last).
 * PPO's policy is a diagonal Gaussian whose log-std is a free parameter: the loss is the
   actions' negative log-likelihood under the policy's distribution (maximum likelihood). Its
   mean is then the least-squares fit of the actions (the loss is the squared error over the
@@ -34,6 +35,7 @@
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import time
@@ -51,6 +53,8 @@ from uav_nav_env.envs.registration import ENVS
 
 __all__ = ["BCResult", "behaviour_clone", "demo_arrays", "main"]
 
+KEEP = ("best", "last")
+"""Which epoch's policy the fit keeps: the lowest validation loss's, or the last."""
 IGNORED_KWARGS = ("max_episode_steps",)
 """Env kwargs that may differ between the recording and the file (not the spaces or the
 policy's task)."""
@@ -65,6 +69,8 @@ class BCResult:
     """``"nll"`` (PPO: the actions' negative log-likelihood) or ``"mse"`` (SAC, TD3)."""
     history: list[dict[str, float]] = field(default_factory=list)
     """Per epoch (0: before the fit): the mean train and validation loss."""
+    kept_epoch: int = 0
+    """The epoch whose policy was kept (``keep``)."""
     value_history: list[dict[str, float]] = field(default_factory=list)
     """Per value epoch (PPO): the value net's mean squared error, train and validation."""
     action_mae_start: float = math.nan
@@ -152,7 +158,7 @@ def behaviour_clone(
     dataset: str | Path, env_id: str, out: Path, *, algo: str = "ppo",
     config: Path | None = None, epochs: int = 50, batch_size: int = 256, lr: float = 1e-3,
     val_fraction: float = 0.1, value_epochs: int | None = None, seed: int = 0,
-    progress: bool = False,
+    keep: str = "best", progress: bool = False,
 ) -> BCResult:  # fmt: skip
     """Fit the recipe's policy to the dataset and save it (see the module docstring).
 
@@ -176,6 +182,8 @@ def behaviour_clone(
     val_fraction = number_in("val_fraction", val_fraction, 0.0, 0.9)
     value_epochs = epochs if value_epochs is None else integer("value_epochs", value_epochs, 0)
     seed = integer("seed", seed, 0, 2**32 - 1)
+    if keep not in KEEP:
+        raise ValueError(f"keep must be one of {list(KEEP)}, got {keep!r}")
     config = config if config is not None else HYPERPARAMS / f"{algo}_learning.yml"
     recipe = load_recipe(env_id, algo, config)
     recipe.complete()
@@ -258,6 +266,7 @@ def behaviour_clone(
     mae_start = mae(train_idx)
     history = [{"epoch": 0, "train": mean_loss(train_idx, loss_of),
                 "val": mean_loss(val_idx, loss_of)}]  # fmt: skip
+    best = (history[0]["val"], 0, copy.deepcopy(policy.state_dict()))
     for epoch in range(1, epochs + 1):
         order = train_idx[torch.randperm(len(train_idx), generator=generator).numpy()]
         total = 0.0
@@ -270,9 +279,15 @@ def behaviour_clone(
             total += float(loss.detach()) * len(idx)
         history.append({"epoch": epoch, "train": total / len(order),
                         "val": mean_loss(val_idx, loss_of)})  # fmt: skip
+        if keep == "best" and history[-1]["val"] < best[0]:
+            best = (history[-1]["val"], epoch, copy.deepcopy(policy.state_dict()))
         if progress:
             print(f"epoch {epoch}: train {history[-1]['train']:.4f}, "
                   f"val {history[-1]['val']:.4f}", flush=True)  # fmt: skip
+    kept = epochs
+    if keep == "best" and len(val_idx) > 0:
+        kept = best[1]
+        policy.load_state_dict(best[2])
     if algo == "td3":
         policy.actor_target.load_state_dict(policy.actor.state_dict())
 
@@ -284,7 +299,7 @@ def behaviour_clone(
 
     policy.set_training_mode(False)
     result = BCResult(path=Path(out), loss=loss_name, history=history,
-                      value_history=value_history, action_mae_start=mae_start,
+                      kept_epoch=kept, value_history=value_history, action_mae_start=mae_start,
                       action_mae_train=mae(train_idx), action_mae_val=mae(val_idx))  # fmt: skip
     out = Path(out)
     model.save(out)
@@ -300,7 +315,8 @@ def behaviour_clone(
             "val_episodes": n_val, "train_pairs": len(train_idx), "val_pairs": len(val_idx),
             "recorded_seeds": recording.get("seeds"),
             "successes_only": recording.get("successes_only"), "loss": loss_name,
-            "epochs": epochs, "batch_size": batch_size, "lr": lr, "val_fraction": val_fraction,
+            "epochs": epochs, "keep": keep, "kept_epoch": kept, "batch_size": batch_size,
+            "lr": lr, "val_fraction": val_fraction,
             "value_epochs": value_epochs if algo == "ppo" else 0, "gamma": gamma,
             "history": history, "value_history": value_history,
             "action_mae_start": mae_start, "action_mae_train": result.action_mae_train,
@@ -369,6 +385,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
                         help="share of the episodes held out (default 0.1)")  # fmt: skip
     parser.add_argument("--value-epochs", type=int, metavar="V",
                         help="PPO: epochs of the value fit (default: --epochs)")  # fmt: skip
+    parser.add_argument("--keep", choices=KEEP, default="best",
+                        help="keep the epoch of the lowest validation loss (default) or the "
+                        "last")  # fmt: skip
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, required=True, metavar="MODEL.zip")
     parser.add_argument("--progress", action="store_true", help="print each epoch's losses")
@@ -401,14 +420,15 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             args.dataset, args.env, args.out, algo=args.algo, config=args.config,
             epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
             val_fraction=args.val_fraction, value_epochs=args.value_epochs, seed=args.seed,
-            progress=args.progress,
+            keep=args.keep, progress=args.progress,
         )  # fmt: skip
     except ValueError as err:
         parser.error(str(err))
-    first, last = result.history[0], result.history[-1]
+    first, last = result.history[0], result.history[result.kept_epoch]
     print(
-        f"saved {result.path} ({result.loss} loss: train {first['train']:.4f} -> "
-        f"{last['train']:.4f}, validation {first['val']:.4f} -> {last['val']:.4f}; action "
+        f"saved {result.path}, epoch {result.kept_epoch} ({result.loss} loss: train "
+        f"{first['train']:.4f} -> {last['train']:.4f}, validation {first['val']:.4f} -> "
+        f"{last['val']:.4f}; action "
         f"error {result.action_mae_train:.4f} train, {result.action_mae_val:.4f} validation)"
     )
     return 0

@@ -75,6 +75,8 @@ def test_ppo_cloning_lowers_its_loss_and_reproduces_the_baselines_actions(cloned
     assert cloned.action_mae_train < 0.08 < 0.3 < cloned.action_mae_start
     assert cloned.action_mae_train < cloned.action_mae_start / 5
     assert cloned.action_mae_val < 0.3  # an episode never seen
+    # The policy kept is the epoch of the lowest validation loss.
+    assert cloned.kept_epoch == min(range(31), key=lambda e: cloned.history[e]["val"])
     # The value net alone, on the demonstrations' returns.
     values = cloned.value_history
     assert len(values) == 11 and values[-1]["train"] < values[0]["train"] / 10
@@ -105,7 +107,8 @@ def test_the_clone_is_an_sb3_zip_with_a_card_the_evaluator_flies_in_its_env(clon
 
 def test_sac_clones_its_actors_deterministic_action_by_squared_error(demos, tmp_path):
     result = behaviour_clone(demos, ENV, tmp_path / "sac.zip", algo="sac", epochs=30,
-                             batch_size=32)  # fmt: skip
+                             batch_size=32, keep="last")  # fmt: skip
+    assert result.kept_epoch == 30
     first, last = result.history[0], result.history[-1]
     assert result.loss == "mse" and result.value_history == []
     assert last["train"] < first["train"] / 10  # 0.22 -> 0.006 here
@@ -184,6 +187,7 @@ def _cli_error(main, argv, capsys):
         (["--env", ENV, "--val-fraction", "1.5"], "--val-fraction must be in [0, 0.9], got 1.5"),
         (["--env", ENV, "--lr", "-1"], "--lr must be a positive number, got -1.0"),
         (["--env", ENV, "--value-epochs", "-2"], "--value-epochs must be an int >= 0, got -2"),
+        (["--env", ENV, "--keep", "worst"], "argument --keep: invalid choice: 'worst'"),
     ],
 )  # fmt: skip
 def test_bad_arguments_are_named(argv, message, demos, tmp_path, capsys):
