@@ -59,3 +59,6 @@ UavDynamicObstacle-v0: &dynamic
 UavRestrictedArea-v1: *restricted
 UavStaticObstacles-v1: *static
 UavDynamicObstacle-v1: *dynamic
+
+# The combined env observes like the static env (the same map window).
+UavNavigation-v1: *static

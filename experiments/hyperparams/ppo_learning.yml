@@ -18,7 +18,7 @@ UavRestrictedArea-v0: &restricted
   ent_coef: 0.0
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-0.5)"
-  env_kwargs:
+  env_kwargs: &learning_env
     observation: learning
     action_mode: velocity
     action_frame: task
@@ -62,9 +62,11 @@ UavDynamicObstacle-v1: &dynamic
       potential: log
 
 # The static-obstacle env: the map window is the agent's only view of the obstacles (the map
-# starts unknown and only the rig writes it), turned into the task frame (map_frame: task) so
-# it shares the features' and the actions' axes; a 3-D CNN reads it (LearningFeatures, chosen
-# by the trainer for a learning observation with a map). The curriculum raises the density.
+# starts unknown and only the rig writes it), sensed at every decision; a 3-D CNN reads it
+# (LearningFeatures, chosen by the trainer for a learning observation with a map). The window
+# stays world-aligned, as the baseline reads it, so demonstrations can be recorded in this
+# env (map_frame: task turns it with the features' frame, for agents trained from scratch).
+# A curriculum raises the density (--curriculum: the env's difficulty).
 UavStaticObstacles-v1: &static
   <<: *restricted
   env_kwargs:
@@ -72,7 +74,7 @@ UavStaticObstacles-v1: &static
     action_mode: velocity
     action_frame: task
     yaw_mode: fixed
-    map_frame: task
+    sensor_every: 1
     reward_weights:
       progress: 2.0
       goal: 50.0

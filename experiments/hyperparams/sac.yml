@@ -31,3 +31,6 @@ UavDynamicObstacle-v0: *default
 UavRestrictedArea-v1: *default
 UavStaticObstacles-v1: *static
 UavDynamicObstacle-v1: *default
+
+# The combined env observes like the static env (the same map window).
+UavNavigation-v1: *static
