@@ -46,13 +46,7 @@ class UavFeatures(BaseFeaturesExtractor):
         map_features: int = 64,
         vector_features: int = 64,
     ) -> None:
-        shape = tuple(int(v) for v in window_shape)
-        size = _size(observation_space["local_map"])
-        if len(shape) != 3 or size != int(np.prod(shape)):
-            raise ValueError(
-                f"local_map of shape {size} does not hold a {window_shape} window; pass the "
-                "env's window_shape"
-            )
+        shape = _window_shape(observation_space, window_shape)
         missing = [k for k in VECTOR_KEYS if k not in observation_space.spaces]
         if missing:
             raise ValueError(f"observation space lacks {missing}")
@@ -99,15 +93,9 @@ class LearningFeatures(BaseFeaturesExtractor):
         map_features: int = 64,
         vector_features: int = 64,
     ) -> None:
-        shape = tuple(int(v) for v in window_shape)
         if "local_map" not in observation_space.spaces:
             raise ValueError("LearningFeatures needs an observation space with local_map")
-        size = _size(observation_space["local_map"])
-        if len(shape) != 3 or size != int(np.prod(shape)):
-            raise ValueError(
-                f"local_map of shape {size} does not hold a {window_shape} window; pass the "
-                "env's window_shape"
-            )
+        shape = _window_shape(observation_space, window_shape)
         super().__init__(observation_space, features_dim=map_features + vector_features)
         self.window_shape = shape
         self.keys = sorted(k for k in observation_space.spaces if k != "local_map")
@@ -122,6 +110,20 @@ class LearningFeatures(BaseFeaturesExtractor):
         grid = observations["local_map"].reshape(-1, 1, *self.window_shape)
         vectors = torch.cat([observations[k].flatten(start_dim=1) for k in self.keys], dim=1)
         return torch.cat([self.map_net(grid), self.vector_net(vectors)], dim=1)
+
+
+def _window_shape(
+    observation_space: spaces.Dict, window_shape: tuple[int, int, int]
+) -> tuple[int, ...]:
+    """The window's shape, refused unless ``local_map`` holds exactly that many cells."""
+    shape = tuple(int(v) for v in window_shape)
+    size = _size(observation_space["local_map"])
+    if len(shape) != 3 or size != int(np.prod(shape)):
+        raise ValueError(
+            f"local_map of shape {size} does not hold a {window_shape} window; pass the "
+            "env's window_shape"
+        )
+    return shape
 
 
 def _map_net(features: int) -> nn.Module:

@@ -156,3 +156,11 @@ def check(row: Bad) -> None:
         run_isolated(row)
     else:
         run_in_process(row)
+
+
+def usage_error(main: object, argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """What a command line's ``main(argv)`` prints when its parser refuses (exit 2)."""
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)  # type: ignore[operator]
+    assert exit_.value.code == 2
+    return capsys.readouterr().err

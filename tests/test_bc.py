@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from bad_input import usage_error
 
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("minari")
@@ -172,13 +173,6 @@ def test_a_random_start_differs_from_the_clone(cloned, quick_recipe):
         np.testing.assert_array_equal(after[k], clone[k])
 
 
-def _cli_error(main, argv, capsys):
-    with pytest.raises(SystemExit) as exit_:
-        main(argv)
-    assert exit_.value.code == 2
-    return capsys.readouterr().err
-
-
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -191,38 +185,38 @@ def _cli_error(main, argv, capsys):
     ],
 )  # fmt: skip
 def test_bad_arguments_are_named(argv, message, demos, tmp_path, capsys):
-    err = _cli_error(bc_main, [*argv, "--dataset", str(demos), "--out", str(tmp_path / "m.zip")],
+    err = usage_error(bc_main, [*argv, "--dataset", str(demos), "--out", str(tmp_path / "m.zip")],
                      capsys)  # fmt: skip
     assert message in err
 
 
 def test_a_dataset_that_does_not_exist_is_named(tmp_path, capsys):
     missing = tmp_path / "no" / "such"
-    err = _cli_error(bc_main, ["--dataset", str(missing), "--env", ENV, "--out",
+    err = usage_error(bc_main, ["--dataset", str(missing), "--env", ENV, "--out",
                                str(tmp_path / "m.zip")], capsys)  # fmt: skip
     assert f"no dataset {str(missing)!r}: not a directory" in err
 
 
 def test_an_out_that_is_a_directory_or_not_a_zip_is_refused(demos, tmp_path, capsys):
     base = ["--dataset", str(demos), "--env", ENV]
-    assert f"--out {str(tmp_path)!r} must name a .zip file" in _cli_error(
+    assert f"--out {str(tmp_path)!r} must name a .zip file" in usage_error(
         bc_main, [*base, "--out", str(tmp_path)], capsys
     )
     (tmp_path / "d.zip").mkdir()
-    assert f"--out {str(tmp_path / 'd.zip')!r} is a directory" in _cli_error(
+    assert f"--out {str(tmp_path / 'd.zip')!r} is a directory" in usage_error(
         bc_main, [*base, "--out", str(tmp_path / "d.zip")], capsys
     )
 
 
 def test_a_dataset_of_another_env_or_recipe_is_refused(demos, tmp_path, capsys):
-    err = _cli_error(bc_main, ["--dataset", str(demos), "--env", "UavRestrictedArea-v0",
+    err = usage_error(bc_main, ["--dataset", str(demos), "--env", "UavRestrictedArea-v0",
                                "--out", str(tmp_path / "m.zip")], capsys)  # fmt: skip
     assert "was recorded in 'UavRestrictedArea-v1', not 'UavRestrictedArea-v0'" in err
     other = tmp_path / "ppo.yml"
     entry = yaml.safe_load((HYPERPARAMS / "ppo_learning.yml").read_text())[ENV]
     entry["env_kwargs"]["max_zones"] = 6
     other.write_text(yaml.safe_dump({ENV: entry}))
-    err = _cli_error(bc_main, ["--dataset", str(demos), "--env", ENV, "--config", str(other),
+    err = usage_error(bc_main, ["--dataset", str(demos), "--env", ENV, "--config", str(other),
                                "--out", str(tmp_path / "m.zip")], capsys)  # fmt: skip
     assert "holds other observations than UavRestrictedArea-v1 gives" in err
     assert "nearest_zones is (16,) there, (24,) in the env" in err
@@ -231,10 +225,10 @@ def test_a_dataset_of_another_env_or_recipe_is_refused(demos, tmp_path, capsys):
 def test_init_from_a_missing_or_mismatched_model_is_named(cloned, tmp_path, capsys):
     base = ["--env", ENV, "--timesteps", "64", "--n-envs", "1", "--out", str(tmp_path / "r"),
             "--no-progress"]  # fmt: skip
-    err = _cli_error(train_main, [*base, "--init-from", str(tmp_path / "none.zip")], capsys)
+    err = usage_error(train_main, [*base, "--init-from", str(tmp_path / "none.zip")], capsys)
     assert f"--init-from: no saved model at {str(tmp_path / 'none.zip')!r}" in err
     # The default ppo.yml's network reads the baseline's observation: the clone does not fit.
-    err = _cli_error(train_main, [*base, "--init-from", str(cloned.path)], capsys)
+    err = usage_error(train_main, [*base, "--init-from", str(cloned.path)], capsys)
     assert "was trained on other observations than this env gives" in err
     with pytest.raises(ValueError, match="max_minutes must be positive"):
         train(ENV, "ppo", 64, 1, 0, tmp_path / "s", init_from=cloned.path, max_minutes=0.0)

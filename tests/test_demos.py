@@ -7,6 +7,7 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+from bad_input import usage_error
 
 pytest.importorskip("minari")
 pytest.importorskip("h5py")  # Minari's HDF5 format (the learn extra's minari[hdf5])
@@ -145,13 +146,6 @@ def test_nothing_is_written_to_the_home_directory(tmp_path, monkeypatch):
     assert "MINARI_DATASETS_PATH" not in __import__("os").environ
 
 
-def _cli_error(argv, capsys):
-    with pytest.raises(SystemExit) as exit_:
-        main(argv)
-    assert exit_.value.code == 2
-    return capsys.readouterr().err
-
-
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -171,18 +165,18 @@ def _cli_error(argv, capsys):
     ],
 )  # fmt: skip
 def test_bad_arguments_are_named(argv, message, capsys, tmp_path):
-    assert message in _cli_error([*argv, "--out", str(tmp_path)], capsys)
+    assert message in usage_error(main, [*argv, "--out", str(tmp_path)], capsys)
 
 
 def test_an_out_that_is_a_file_is_refused(tmp_path, capsys):
     target = tmp_path / "file.txt"
     target.write_text("x")
-    err = _cli_error(["--env", ENV, "--episodes", "1", "--out", str(target)], capsys)
+    err = usage_error(main, ["--env", ENV, "--episodes", "1", "--out", str(target)], capsys)
     assert f"--out {str(target)!r} is a file; give a directory" in err
 
 
 def test_a_dataset_that_exists_is_not_overwritten(recorded, capsys):
-    err = _cli_error(["--env", ENV, "--episodes", "1", "--out", str(recorded)], capsys)
+    err = usage_error(main, ["--env", ENV, "--episodes", "1", "--out", str(recorded)], capsys)
     assert f"a dataset 'uav-nav/{ENV}/baseline-v0' exists under {str(recorded)!r}" in err
 
 

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from test_raycast import quat_from_euler
 
 from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.mapping import make_map
@@ -28,24 +29,12 @@ from uav_nav_env.vehicle import FIREFLY
 ARENA = AABB((-12.0, -12.0, 0.0), (12.0, 12.0, 6.0))
 
 
-def _quat(roll, pitch, yaw):
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-        cr * cp * cy + sr * sp * sy,
-    )
-
-
 def _poses(seed, n):
     rng = np.random.default_rng(seed)
     for _ in range(n):
         p = (rng.uniform(-8, 8), rng.uniform(-8, 8), rng.uniform(0.5, 3.5))
         roll, pitch = rng.uniform(-0.3, 0.3, 2)
-        yield p, _quat(roll, pitch, rng.uniform(-math.pi, math.pi))
+        yield p, quat_from_euler(roll, pitch, rng.uniform(-math.pi, math.pi))
 
 
 def _world(seed):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -43,6 +43,21 @@ WAYPOINT_SPACING = 1.0
 """Distance between an obstacle's intermediate waypoints, m."""
 WAYPOINT_REACHED = 0.5
 """An obstacle moves on to its next waypoint within this distance of the current one, m."""
+
+
+class MoverLayout(Protocol):
+    """What the layout checks read: a UAV start and target, the movers' paths, an arena.
+
+    ``DynamicObstacleScenario`` has them, and so has the combined env's ``NavigationScenario``.
+    """
+
+    @property
+    def start(self) -> tuple[float, float, float]: ...
+    @property
+    def target(self) -> tuple[float, float, float]: ...
+    @property
+    def obstacles(self) -> tuple[ObstaclePath, ...]: ...
+    def arena(self) -> AABB: ...
 
 
 class MovingObstacle:
@@ -274,7 +289,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         self.tracker: ObstacleTracker | None = None
         self._positions: list[tuple[float, float, float]] = []
 
-    def _check_layout(self, scenario: DynamicObstacleScenario, what: str) -> None:
+    def _check_layout(self, scenario: MoverLayout, what: str) -> None:
         """Refuse a layout this env cannot fly: too many obstacles, a start in the ground.
 
         Then the base's limits (observation bounds, map size, target beyond ``goal_radius``).
@@ -294,7 +309,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
             )
         self._check_layout_limits(self._feet(scenario), scenario.target, scenario.arena(), what)
 
-    def _feet(self, scenario: DynamicObstacleScenario) -> tuple[float, float, float]:
+    def _feet(self, scenario: MoverLayout) -> tuple[float, float, float]:
         """Where the UAV's feet start: on the ground, or below a hovering centre of gravity."""
         x, y, z = scenario.start
         return (x, y, z - self.vehicle.rest_height if z > 0 else z)

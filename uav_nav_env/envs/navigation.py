@@ -16,10 +16,9 @@ from uav_nav_env.envs.restricted_area import (
     zone_distance,
     zone_observation,
 )
-from uav_nav_env.envs.static_obstacles import draw_map_slice, draw_static
+from uav_nav_env.envs.static_obstacles import draw_map_slice, draw_static, map_sized_rig
 from uav_nav_env.geometry import AABB
 from uav_nav_env.geometry.planar import Rect
-from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION
 from uav_nav_env.scenarios.dynamic_obstacle import CROSSING_KINDS, MAX_RANDOM_OBSTACLES
 from uav_nav_env.scenarios.navigation import (
     NAVIGATION_CASES,
@@ -27,7 +26,6 @@ from uav_nav_env.scenarios.navigation import (
     random_navigation,
 )
 from uav_nav_env.scenarios.static_obstacles import FEASIBILITY_MARGIN, density_fraction
-from uav_nav_env.sensors import surround_rig_for_map
 from uav_nav_env.sim import SimWorld
 
 __all__ = ["UavNavigationEnv"]
@@ -126,14 +124,10 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
         **kwargs: Any,
     ) -> None:
         map_resolution = scalar(map_resolution)
-        if rig is None:
-            resolution = number_in(
-                "map_resolution", map_resolution, MIN_RESOLUTION, MAX_RESOLUTION, "m"
-            )
-            rig = surround_rig_for_map(resolution)
         super().__init__(
-            obstacle_speed=obstacle_speed, rig=rig, sensor_every=sensor_every,
-            map_resolution=map_resolution, map_window=map_window, yaw_mode=yaw_mode, **kwargs,
+            obstacle_speed=obstacle_speed, rig=map_sized_rig(rig, map_resolution),
+            sensor_every=sensor_every, map_resolution=map_resolution, map_window=map_window,
+            yaw_mode=yaw_mode, **kwargs,
         )  # fmt: skip
         randoms = {
             "difficulty": difficulty, "density": density, "num_obstacles": num_obstacles,
@@ -200,25 +194,8 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
             scenario.zones, scenario.start, scenario.target, self.max_zones, self.vehicle.radius,
             what,
         )  # fmt: skip
-        if len(scenario.obstacles) > self.max_obstacles:
-            raise ValueError(
-                f"the {what} has {len(scenario.obstacles)} moving UAVs but the observation "
-                f"holds max_obstacles={self.max_obstacles}; make the env with "
-                f"max_obstacles={len(scenario.obstacles)}"
-            )
-        z, rest = scenario.start[2], self.vehicle.rest_height
-        if 0.0 < z < rest:
-            raise ValueError(
-                f"{what} start z = {z:g} m would put the {self.vehicle.name}'s feet below the "
-                f"ground: a hovering start (its centre of gravity) must be at least its rest "
-                f"height {rest:g} m up, or z = 0 to stand on the ground"
-            )
-        self._check_layout_limits(self._nav_feet(scenario), scenario.target, scenario.arena(), what)
+        self._check_layout(scenario, what)  # the movers', the start's and the base's limits
         scenario.check_feasible(self.clearance)
-
-    def _nav_feet(self, scenario: NavigationScenario) -> tuple[float, float, float]:
-        x, y, z = scenario.start
-        return (x, y, z - self.vehicle.rest_height if z > 0 else z)
 
     def _build_scene(
         self, world: SimWorld, options: dict[str, Any] | None
@@ -242,7 +219,7 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
         ids += [world.add_cylinder(c.center, c.radius, c.height) for c in layout.cylinders]
         self._obstacle_ids = tuple(ids)
         self._start_movers(world, layout.obstacles)
-        return self._nav_feet(layout), layout.target, layout.arena(), layout.to_dict()
+        return self._feet(layout), layout.target, layout.arena(), layout.to_dict()
 
     def _zone_rects(self) -> tuple[Rect, ...]:
         assert self.layout is not None

@@ -26,7 +26,13 @@ from uav_nav_env.scenarios.static_obstacles import (
 from uav_nav_env.sensors import surround_rig_for_map
 from uav_nav_env.sim import SimWorld
 
-__all__ = ["EASIEST_DENSITY", "UavStaticObstaclesEnv", "draw_map_slice", "draw_static"]
+__all__ = [
+    "EASIEST_DENSITY",
+    "UavStaticObstaclesEnv",
+    "draw_map_slice",
+    "draw_static",
+    "map_sized_rig",
+]
 
 EASIEST_DENSITY = 0.01
 """Footprint fraction of random worlds at difficulty 0 (``set_difficulty``)."""
@@ -139,14 +145,9 @@ class UavStaticObstaclesEnv(UavNavEnv):
         **kwargs: Any,
     ) -> None:
         density, map_resolution = scalar(density), scalar(map_resolution)
-        if rig is None:
-            resolution = number_in(
-                "map_resolution", map_resolution, MIN_RESOLUTION, MAX_RESOLUTION, "m"
-            )
-            rig = surround_rig_for_map(resolution)
         super().__init__(
-            rig=rig, sensor_every=sensor_every, map_resolution=map_resolution,
-            map_window=map_window, yaw_mode=yaw_mode, **kwargs,
+            rig=map_sized_rig(rig, map_resolution), sensor_every=sensor_every,
+            map_resolution=map_resolution, map_window=map_window, yaw_mode=yaw_mode, **kwargs,
         )  # fmt: skip
         fixed_layout = case is not None or obstacles is not None or target is not None
         if density is not None and fixed_layout:
@@ -225,6 +226,14 @@ class UavStaticObstaclesEnv(UavNavEnv):
         draw_static(canvas, self.scenario.boxes, self.scenario.cylinders)
         if self.map is not None and self.uav is not None and self.world is not None:
             draw_map_slice(canvas, self.map, float(self.world.pose(self.uav.body)[0][2]))
+
+
+def map_sized_rig(rig: Any, map_resolution: object) -> Any:
+    """``rig``, or for ``None`` the cube map sized to the map (``surround_rig_for_map``)."""
+    if rig is not None:
+        return rig
+    resolution = number_in("map_resolution", map_resolution, MIN_RESOLUTION, MAX_RESOLUTION, "m")
+    return surround_rig_for_map(resolution)
 
 
 def draw_static(

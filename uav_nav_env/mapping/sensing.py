@@ -85,6 +85,7 @@ class _RigArrays:
         # largest lateral and vertical ray component, forward component 1) for the cull.
         self.params = np.array([_camera_params(c) for c in cams])
         self.noisy = [c.config.noise_std > 0 or c.config.noise_quadratic > 0 for c in cams]
+        self.any_noisy = any(self.noisy)
         # What the cull must look at around the carrier: every camera's range from its eye.
         self.reach = max(
             float(np.linalg.norm(c.config.mount_position)) + c.config.max_range for c in cams
@@ -134,7 +135,7 @@ def _fused(
         rots[i] = rot_wb @ camera._rot_bc
     # The noise draws in the cameras' order, as their captures draw them one after another.
     noise = np.zeros(0)
-    if any(a.noisy):
+    if a.any_noisy:
         noise = np.zeros(int(a.offsets[-1]))
         for i, camera in enumerate(cams):
             if a.noisy[i]:
@@ -149,7 +150,7 @@ def _fused(
     l_hit, l_miss, l_min, l_max, l_occ = m._consts
     while True:
         stop = _fused_kernel(
-            eyes, rots, a.rays, a.ray_norm, a.offsets, a.params, noise, any(a.noisy),
+            eyes, rots, a.rays, a.ray_norm, a.offsets, a.params, noise, a.any_noisy,
             scene.kinds, scene.centers, scene.rotations, scene.dims, scene.radii, rows,
             scene.ground, chosen, a.depth, a.solid, a.is_hit, a.points, a.hit, a.ends,
             m.resolution, m.key_lo, m._table, m._owner, m._stamp, m._leaves, m._bcounts,

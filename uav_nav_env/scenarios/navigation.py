@@ -152,18 +152,9 @@ class NavigationScenario:
         ``headroom`` above the highest of the target, the obstacles and the movers' points,
         from half a metre below the ground.
         """
-        xs = [self.start[0], self.target[0]] + [v for z in self.zones for v in (z.xmin, z.xmax)]
-        ys = [self.start[1], self.target[1]] + [v for z in self.zones for v in (z.ymin, z.ymax)]
-        tops = [self.start[2], self.target[2]]
-        for b in self.boxes:
-            lo, hi = b.aabb.lo, b.aabb.hi
-            xs += [lo[0], hi[0]]
-            ys += [lo[1], hi[1]]
-            tops.append(hi[2])
-        for c in self.cylinders:
-            xs += [c.center[0] - c.radius, c.center[0] + c.radius]
-            ys += [c.center[1] - c.radius, c.center[1] + c.radius]
-            tops.append(c.top)
+        xs, ys, tops = self.static.extents()
+        xs += [v for z in self.zones for v in (z.xmin, z.xmax)]
+        ys += [v for z in self.zones for v in (z.ymin, z.ymax)]
         for o in self.obstacles:
             for p in (o.start, o.target):
                 xs.append(p[0])

@@ -226,6 +226,11 @@ class StaticObstacleScenario:
         Everything plus ``margin`` around and ``headroom`` above the highest of the target and
         the obstacles, from half a metre below the ground.
         """
+        xs, ys, tops = self.extents()
+        return AABB.arena(xs, ys, max(tops) + headroom, margin)
+
+    def extents(self) -> tuple[list[float], list[float], list[float]]:
+        """The x and y values and the heights the layout reaches: start, target, obstacles."""
         xs = [self.start[0], self.target[0]]
         ys = [self.start[1], self.target[1]]
         tops = [self.target[2], self.start[2]]
@@ -238,8 +243,7 @@ class StaticObstacleScenario:
             xs += [c.center[0] - c.radius, c.center[0] + c.radius]
             ys += [c.center[1] - c.radius, c.center[1] + c.radius]
             tops.append(c.top)
-        top = max(tops) + headroom
-        return AABB.arena(xs, ys, top, margin)
+        return xs, ys, tops
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form; ``from_dict`` reads it back."""
