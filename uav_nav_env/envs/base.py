@@ -474,7 +474,11 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f"map_frame 'task' samples the map's own cells: map_window_cell must be the map "
                 f"resolution ({self.map_resolution:g} m), got {self.window_cell:g} m"
             )
-        self._window_offsets = _window_offsets(self.window_shape, self.window_cell)
+        self._window_offsets = (
+            _window_offsets(self.window_shape, self.window_cell)
+            if self.map_frame == "task"
+            else np.zeros((0, 3))
+        )
         if odometry_noise is not None and not isinstance(odometry_noise, OdometryNoise):
             raise ValueError(
                 f"odometry_noise must be an OdometryNoise or None, got {odometry_noise!r}"
@@ -719,8 +723,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         options = self._check_options(options)
         if seed is not None:
             seed = integer("seed", seed, 0)
-        options, replay_has_wind, replayed_wind = self._split_replayed_wind(options)
-        options, replayed_factors = self._split_replayed_vehicle(options)
+        options, replay_has_wind, replayed_wind = self._take_replayed(
+            options, "wind", WindConfig.of
+        )
+        options, _, replayed_factors = self._take_replayed(options, "vehicle", check_factors)
         # A reset that fails below leaves no half-built episode for step() to run.
         self.uav, self._state = None, None
         super().reset(seed=seed)
@@ -858,34 +864,23 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     # -- the loop's parts ----------------------------------------------------------------------
 
     @staticmethod
-    def _split_replayed_wind(
-        options: dict[str, Any] | None,
-    ) -> tuple[dict[str, Any] | None, bool, WindConfig | None]:
-        """A replayed scenario's ``wind`` taken out (the scene never sees it), and checked."""
-        scenario = options.get("scenario") if options else None
-        if not (isinstance(scenario, Mapping) and "wind" in scenario):
-            return options, False, None
-        rest = {k: v for k, v in scenario.items() if k != "wind"}
-        try:
-            wind = WindConfig.of(scenario["wind"], "replayed scenario wind")
-        except ValueError as err:
-            raise ValueError(f"options['scenario']: {err}") from None
-        return {**(options or {}), "scenario": rest}, True, wind
+    def _take_replayed(
+        options: dict[str, Any] | None, key: str, read: Callable[[object, str], Any]
+    ) -> tuple[dict[str, Any] | None, bool, Any]:
+        """A replayed scenario's ``key`` taken out (the scene never sees it) and read.
 
-    @staticmethod
-    def _split_replayed_vehicle(
-        options: dict[str, Any] | None,
-    ) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
-        """A replayed scenario's ``vehicle`` factors taken out (the scene never sees them)."""
+        Returns the options without it, whether the scenario had it, and ``read(value,
+        name)``'s reading of it; a value ``read`` refuses raises with the options' prefix.
+        """
         scenario = options.get("scenario") if options else None
-        if not (isinstance(scenario, Mapping) and "vehicle" in scenario):
-            return options, None
-        rest = {k: v for k, v in scenario.items() if k != "vehicle"}
+        if not (isinstance(scenario, Mapping) and key in scenario):
+            return options, False, None
+        rest = {k: v for k, v in scenario.items() if k != key}
         try:
-            factors = check_factors(scenario["vehicle"], "replayed scenario vehicle")
+            value = read(scenario[key], f"replayed scenario {key}")
         except ValueError as err:
             raise ValueError(f"options['scenario']: {err}") from None
-        return {**(options or {}), "scenario": rest}, factors
+        return {**(options or {}), "scenario": rest}, True, value
 
     def _resolve_wind(self, config: WindConfig) -> tuple[WindConfig, VehicleParams]:
         """The episode's wind with its seed and airframe drag filled in, and the vehicle."""
