@@ -24,6 +24,7 @@ from experiments.demos import (
     record_demos,
 )
 from policies import CognitionPolicy
+from uav_nav_env.envs.learning_obs import MAP_RAYS
 
 ENV = "UavRestrictedArea-v1"
 SHORT = {"max_episode_steps": 40}
@@ -206,17 +207,22 @@ def test_the_recording_is_described_in_json(recorded):
     assert meta["recording"]["successes_only"] is False
 
 
-def test_among_static_obstacles_the_map_window_is_recorded_too(tmp_path):
-    """The static env's learning observation keeps local_map (its only view of the
-    obstacles): its recipe senses at every decision, and the dataset holds the window."""
+def test_among_static_obstacles_the_map_is_recorded_too(tmp_path):
+    """The static env's learning observation keeps its only view of the obstacles, the map:
+    its recipe senses at every decision, and the dataset holds the map's range readings (the
+    recipe's) and, asked for, the window."""
     env_id = "UavStaticObstacles-v1"
-    record = record_demos(env_id, 1, tmp_path, env_kwargs={"max_episode_steps": 10})
+    record = record_demos(
+        env_id, 1, tmp_path, env_kwargs={"max_episode_steps": 10, "learning_map": "both"}
+    )
     assert record.dataset_id == "uav-nav/UavStaticObstacles-v1/baseline-v0"
     dataset = load_demos(tmp_path)
     ep = next(dataset.iterate_episodes())
     assert ep.observations["local_map"].shape == (11, 21 * 21 * 21)
+    assert ep.observations["map_ranges"].shape == (11, MAP_RAYS)
     assert "state" not in ep.observations  # the baseline's blocks stay out
-    assert dataset.storage.metadata["recording"]["env_kwargs"]["sensor_every"] == 1
+    recorded = dataset.storage.metadata["recording"]["env_kwargs"]
+    assert recorded["sensor_every"] == 1 and recorded["learning_map"] == "both"
     # The map fills in as the rig senses: more cells known at the end than at the start.
     known = (ep.observations["local_map"] != -1).sum(axis=1)
     assert known[-1] > known[0]

@@ -89,6 +89,47 @@ def test_movers_give_relative_position_and_estimated_velocity():
     np.testing.assert_allclose(turned[0, 3:5], (0.0, -0.75), atol=1e-9)
 
 
+def test_map_ranges_stop_at_the_first_cell_not_known_free():
+    offsets, distances = lo.map_ray_offsets(yaw=0.0, resolution=0.2)
+    n = distances.size
+    assert offsets.shape == (lo.MAP_RAYS * n, 3) and distances[-1] == pytest.approx(lo.MAP_REACH)
+    np.testing.assert_allclose(np.diff(distances), 0.1)  # half a 0.2 m cell
+    dirs = lo.map_ray_directions(math.pi / 2)
+    np.testing.assert_allclose(np.linalg.norm(dirs, axis=1), 1.0)
+    np.testing.assert_allclose(dirs[0], (0.0, 1.0, 0.0), atol=1e-12)  # the frame's x axis
+    np.testing.assert_allclose(dirs[lo.MAP_RING, 2], math.sin(lo.MAP_TILT))  # tilted up
+    np.testing.assert_allclose(dirs[-2:], [(0, 0, 1), (0, 0, -1)])
+    labels = np.zeros((lo.MAP_RAYS, n), dtype=np.int8)  # all free
+    labels[0, 14:] = 1  # occupied from 1.5 m
+    labels[1, 4:] = -1  # unknown from 0.5 m: blocked too
+    labels[2, 0] = 1  # the first sample
+    r = lo.map_ranges(labels.reshape(-1), distances)
+    assert r[0] == pytest.approx(1.5 / lo.MAP_REACH) and r[1] == pytest.approx(0.5 / lo.MAP_REACH)
+    assert r[2] == pytest.approx(0.1 / lo.MAP_REACH) and (r[3:] == 1.0).all()
+
+
+def test_map_ranges_read_a_sensed_wall_and_the_ground_in_flight():
+    # A wall whose near face is 3 m ahead (x = 3), 4 m wide: the ranges see it once sensed.
+    env = gym.make(
+        "UavStaticObstacles-v1", obstacles=[((3.5, 0.0, 1.5), (0.5, 2.0, 1.5))],
+        target=(8.0, 0.0, 1.5), observation="learning", learning_map="ranges",
+        action_mode="velocity", action_frame="task",
+    )  # fmt: skip
+    try:
+        obs, _ = env.reset(seed=0)
+        assert set(obs) == set(LEARNING_KEYS) | {"map_ranges"}
+        for _ in range(20):  # climb to about 1.5 m
+            obs, _, terminated, _, info = env.step(np.array([0.0, 0.0, 0.5], dtype=np.float32))
+            assert not terminated
+        x, _, z = info["position"]
+        r = obs["map_ranges"] * lo.MAP_REACH
+        assert r[0] == pytest.approx(3.0 - x, abs=0.25)  # ahead: the wall's face
+        assert r[lo.MAP_RING // 4] == lo.MAP_REACH  # left: seen free (the rig sees all round)
+        assert r[-1] == pytest.approx(z, abs=0.25)  # down: the ground
+    finally:
+        env.close()
+
+
 # -- the observation modes -----------------------------------------------------------------
 
 
@@ -105,7 +146,7 @@ def test_observation_modes_hold_their_keys_inside_their_spaces(env_id, mode):
         env.close()
     keys = set(obs)
     mapped = env_id == "UavStaticObstacles-v0"
-    learning = set(LEARNING_KEYS) | ({"local_map"} if mapped else set())
+    learning = set(LEARNING_KEYS) | ({"local_map", "map_ranges"} if mapped else set())
     expected = {"baseline": set(BASELINE_KEYS), "learning": learning}.get(
         mode, set(BASELINE_KEYS) | learning
     )

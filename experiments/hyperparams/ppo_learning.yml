@@ -61,16 +61,18 @@ UavDynamicObstacle-v1: &dynamic
       shaping_gamma: 0.995
       potential: log
 
-# The static-obstacle env: the map window is the agent's only view of the obstacles (the map
-# starts unknown and only the rig writes it), sensed at every decision; a 3-D CNN reads it
-# (LearningFeatures, chosen by the trainer for a learning observation with a map). The window
-# stays world-aligned, as the baseline reads it, so demonstrations can be recorded in this
-# env (map_frame: task turns it with the features' frame, for agents trained from scratch).
+# The static-obstacle env: the map is the agent's only view of the obstacles (it starts
+# unknown and only the rig writes it), sensed at every decision. The agent reads it through
+# the map's range readings in the task frame (learning_map: ranges; 34 rays out to 4 m,
+# unknown counting as blocked, as for the baseline), which an MLP reads; learning_map:
+# window or both give the local_map window instead or as well, read by a 3-D CNN
+# (LearningFeatures, chosen by the trainer).
 # A curriculum raises the density (--curriculum: the env's difficulty).
 UavStaticObstacles-v1: &static
   <<: *restricted
   env_kwargs:
     observation: learning
+    learning_map: ranges
     action_mode: velocity
     action_frame: task
     yaw_mode: fixed

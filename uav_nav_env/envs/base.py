@@ -86,6 +86,9 @@ OBSERVATIONS = ("baseline", "learning", "both")
 ACTION_FRAMES = ("world", "task")
 """The frame of an action's x and y: the world's, or the episode's task frame (x towards the
 target as seen from the start)."""
+LEARNING_MAPS = ("window", "ranges", "both")
+"""How a learning observation shows the map where the obstacles are known only through it:
+the ``local_map`` window, the ``map_ranges`` readings, or both."""
 MAP_FRAMES = ("world", "task")
 """The ``local_map`` window's axes: the world's, or the task frame's (see ``map_frame``)."""
 ANCHORS = ("position", "setpoint")
@@ -317,6 +320,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         map_window: tuple[float, float, float] | None = None,
         map_window_cell: float | None = None,
         map_frame: str = "world",
+        learning_map: str = "both",
         goal_radius: float = 0.3,
         max_zones: int = 4,
         max_obstacles: int = 2,
@@ -363,6 +367,11 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 features and task-frame actions are: each window cell holds the label of the
                 map cell under its centre; needs ``map_window_cell`` at the map resolution).
                 The baseline reads world windows.
+            learning_map: What a learning observation holds of the map, in the envs whose
+                obstacles are known only through it (``UavStaticObstacles``,
+                ``UavNavigation``): ``"window"`` (``local_map``), ``"ranges"``
+                (``map_ranges``: how far 34 rays in the task frame run through cells the map
+                knows free, out to 4 m; see ``learning_obs.map_ranges``) or ``"both"``.
             goal_radius: Distance to the target that counts as reached, m (positive).
             max_zones: Zones the observation holds, an int in [1, 64] (``MAX_ZONES``).
             max_obstacles: Obstacles the observation tracks, an int in [1, 16]
@@ -474,6 +483,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f"map_frame 'task' samples the map's own cells: map_window_cell must be the map "
                 f"resolution ({self.map_resolution:g} m), got {self.window_cell:g} m"
             )
+        self.learning_map = choice("learning_map", learning_map, LEARNING_MAPS)
+        self._map_ray_offsets, self._map_ray_distances = learning_obs.map_ray_offsets(
+            0.0, self.map_resolution
+        )
         self._window_offsets = (
             _window_offsets(self.window_shape, self.window_cell)
             if self.map_frame == "task"
@@ -681,7 +694,12 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
 
     def _observation_keys(self) -> tuple[str, ...]:
         """The keys of this env's observation, in order."""
-        learning = (*LEARNING_KEYS, *(("local_map",) if self.maps_obstacles else ()))
+        maps: tuple[str, ...] = ()
+        if self.maps_obstacles:
+            maps = {"window": ("local_map",), "ranges": ("map_ranges",)}.get(
+                self.learning_map, ("local_map", "map_ranges")
+            )
+        learning = (*LEARNING_KEYS, *maps)
         if self.observation_mode == "baseline":
             return BASELINE_KEYS
         if self.observation_mode == "learning":
@@ -770,6 +788,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.map = make_map(arena, self.map_resolution, self.map_backend)
         self._setpoint_yaw = yaw
         self._task_yaw = yaw
+        if "map_ranges" in self.observation_space.spaces:  # type: ignore[attr-defined]
+            self._map_ray_offsets, _ = learning_obs.map_ray_offsets(yaw, self.map_resolution)
         self._anchor = cog.copy()
         self._airborne = False
         self._prev_action = np.zeros(3, dtype=np.float32)
@@ -1049,6 +1069,11 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             )
             for key, v in obs.items()
         }
+        if "map_ranges" in keys:
+            labels = self.map.labels_at(p + self._map_ray_offsets)
+            out["map_ranges"] = learning_obs.map_ranges(labels, self._map_ray_distances).astype(
+                np.float32
+            )
         if "local_map" in keys:
             if self.map_frame == "task":
                 # The window's cell centres turned with the task frame about the centre of
@@ -1122,4 +1147,5 @@ def _learning_boxes(max_zones: int, max_obstacles: int) -> dict[str, spaces.Box]
         "nearest_zones": box(-3.0, 3.0, max_zones * lo.NEAREST_ZONE_FIELDS),
         "movers": box(-3.0, 3.0, max_obstacles * lo.OBSTACLE_FIELDS),
         "prev_action": box(-1.0, 1.0, 3),
+        "map_ranges": box(0.0, 1.0, lo.MAP_RAYS),
     }

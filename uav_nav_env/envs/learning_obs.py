@@ -28,6 +28,8 @@ from uav_nav_env.geometry.planar import Rect
 
 __all__ = [
     "DISTANCE_SCALE",
+    "MAP_RAYS",
+    "MAP_REACH",
     "NEAREST_ZONE_FIELDS",
     "OBSTACLE_FIELDS",
     "RANGE_REACH",
@@ -35,6 +37,9 @@ __all__ = [
     "ZONE_RAYS",
     "arena_ranges",
     "goal_features",
+    "map_ranges",
+    "map_ray_directions",
+    "map_ray_offsets",
     "nearest_zones",
     "obstacle_features",
     "ray_directions",
@@ -54,6 +59,16 @@ NEAREST_ZONE_FIELDS = 4
 """Per nearest zone: closest point (x, y) in the frame, signed distance, valid."""
 OBSTACLE_FIELDS = 7
 """Per tracked obstacle: relative position (3) and velocity (3) in the frame, valid."""
+MAP_RING = 16
+"""Map range readings in the horizontal ring, evenly spaced from the frame's x axis."""
+MAP_TILTED = 8
+"""Map range readings in each of the rings tilted up and down by ``MAP_TILT``."""
+MAP_TILT = math.radians(30.0)
+"""Elevation of the tilted rings, rad."""
+MAP_RAYS = MAP_RING + 2 * MAP_TILTED + 2
+"""Map range readings: the horizontal ring, the rings tilted up and down, straight up, down."""
+MAP_REACH = 4.0
+"""Map range readings saturate at this distance, m (inside the cube rig's 5 m range)."""
 
 
 def to_frame(vectors: np.ndarray, yaw: float) -> np.ndarray:
@@ -198,3 +213,48 @@ def obstacle_features(
         out[i, 3:6] = np.clip(to_frame(velocity, yaw) / max_speed, -3.0, 3.0)
         out[i, 6] = 1.0
     return out
+
+
+def map_ray_directions(yaw: float) -> np.ndarray:
+    """(MAP_RAYS, 3) world unit vectors of the map's range readings, in ``MAP_RAYS``'s order.
+
+    The horizontal ring starts along the frame's x axis; the tilted rings start there too,
+    up first, then down; then straight up and straight down.
+    """
+    rows = [np.column_stack([ray_directions(MAP_RING, yaw), np.zeros(MAP_RING)])]
+    c, s = math.cos(MAP_TILT), math.sin(MAP_TILT)
+    for sign in (1.0, -1.0):
+        ring = ray_directions(MAP_TILTED, yaw) * c
+        rows.append(np.column_stack([ring, np.full(MAP_TILTED, sign * s)]))
+    rows.append(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]))
+    return np.vstack(rows)
+
+
+def map_ray_offsets(yaw: float, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """The sample points of the map's range readings relative to the body, and their distances.
+
+    Each ray is sampled every half map cell (at most every 0.1 m) out to ``MAP_REACH``, so
+    no cell a ray crosses by more than a sliver is skipped. Returns ``(offsets, distances)``:
+    ``(MAP_RAYS * n, 3)`` world offsets, ray by ray, and the ``(n,)`` distances along a ray.
+    """
+    step = min(0.5 * float(resolution), 0.1)
+    n = max(1, math.ceil(MAP_REACH / step - 1e-9))
+    distances = step * np.arange(1, n + 1)
+    offsets = map_ray_directions(yaw)[:, None, :] * distances[None, :, None]
+    return offsets.reshape(-1, 3), distances
+
+
+def map_ranges(labels: np.ndarray, distances: np.ndarray) -> np.ndarray:
+    """(MAP_RAYS,): how far each ray runs through cells the map knows to be free.
+
+    ``labels`` are the map's labels at the points of ``map_ray_offsets`` (-1 unknown, 0 free,
+    1 occupied), ray by ray. A reading is the distance to a ray's first sample in a cell that
+    is not known free (unknown counts as blocked, as for the baseline), over ``MAP_REACH``:
+    1 where the whole ray is free, a small value where the blocked cell is close. The body's
+    own cell is not sampled.
+    """
+    blocked = np.asarray(labels).reshape(MAP_RAYS, distances.size) != 0
+    first = np.argmax(blocked, axis=1)
+    hit = blocked[np.arange(MAP_RAYS), first]
+    reach = np.where(hit, distances[first], MAP_REACH)
+    return np.clip(reach / MAP_REACH, 0.0, 1.0)

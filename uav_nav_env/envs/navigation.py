@@ -100,7 +100,7 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
     >>> env.close()
     """
 
-    maps_obstacles = True  # the learning observation keeps local_map: the map is the only view
+    maps_obstacles = True  # the learning observation keeps the map: it is the only view
 
     def __init__(
         self,

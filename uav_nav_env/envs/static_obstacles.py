@@ -66,6 +66,15 @@ class UavStaticObstaclesEnv(UavNavEnv):
     ``target`` (3), ``local_map`` (the window around the UAV, flat, C order over x, y, z: -1
     unknown, 0 free, 1 occupied), ``zones`` (all zeros here) and ``obstacles`` (zeros here).
 
+    The learning observation (``observation="learning"``) holds the features of
+    ``UavRestrictedArea-v1``'s table and its view of the map, chosen by ``learning_map``
+    (default ``"both"``): ``local_map`` as above, and ``map_ranges`` (34,): how far each of
+    34 rays in the task frame runs through cells the map knows free (unknown and occupied
+    both block it), over 4 m and clipped to [0, 1]: 16 horizontal rays from the frame's x
+    axis, 8 tilted up by 30 deg, 8 tilted down, straight up, straight down
+    (``learning_obs.map_ranges``). ``learning_map="ranges"`` gives the readings alone, which
+    an MLP learns from (the PPO recipe's choice); ``"window"`` the window alone.
+
     ## Rewards
     The base's named terms (progress, goal, intrusion (never here), collision, time,
     smoothness), each in ``info``; weights via ``reward_weights``.
@@ -127,7 +136,7 @@ class UavStaticObstaclesEnv(UavNavEnv):
     >>> env.close()
     """
 
-    maps_obstacles = True  # the learning observation keeps local_map: the map is the only view
+    maps_obstacles = True  # the learning observation keeps the map: it is the only view
 
     def __init__(
         self,
