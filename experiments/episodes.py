@@ -88,6 +88,8 @@ class EpisodeResult:
     end: str
     scenario: dict[str, Any]
     path: np.ndarray = field(repr=False)
+    min_clearance_m: float = math.inf
+    """The closest the UAV's body came to any other body (obstacles, movers; not the ground), m."""
     occupied: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
     obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
     """Moving obstacles' true paths, (steps + 1, M, 3); empty without moving obstacles."""
@@ -332,6 +334,7 @@ def run_episode(
     path = [info["position"]]
     min_zone, in_zone, max_tilt, policy_s, steps = info["zone_distance"], 0.0, info["tilt"], 0.0, 0
     min_sep = info.get("obstacle_distance", math.inf)
+    min_clear = info.get("min_clearance", math.inf)
     movers = [info["obstacle_positions"]] if "obstacle_positions" in info else []
     start = True
     terminated = truncated = False
@@ -345,6 +348,7 @@ def run_episode(
         path.append(info["position"])
         min_zone = min(min_zone, info["zone_distance"])
         min_sep = min(min_sep, info.get("obstacle_distance", math.inf))
+        min_clear = min(min_clear, info.get("min_clearance", math.inf))
         if movers:
             movers.append(info["obstacle_positions"])
         in_zone += dt if info["intrusion"] else 0.0
@@ -374,7 +378,7 @@ def run_episode(
         collision=bool(info["collision"]),
         max_tilt_deg=math.degrees(max_tilt), policy_ms=policy_s / max(steps, 1) * 1e3,
         steps=steps, end="success" if end == "is_success" else end, scenario=scenario, path=p,
-        occupied=occupied,
+        occupied=occupied, min_clearance_m=float(min_clear),
         obstacles=(
             np.asarray(movers, dtype=np.float64) if movers else np.zeros((0, 0, 3))
         ),
@@ -430,6 +434,12 @@ def summary(results: Sequence[EpisodeResult]) -> dict[str, Any]:
         "min_zone_m": float(min(r.min_zone_m for r in results)) if results else math.nan,
         "min_separation_m": (
             float(min(r.min_separation_m for r in results)) if results else math.nan
+        ),
+        "min_clearance_m": (
+            float(min(r.min_clearance_m for r in results)) if results else math.nan
+        ),
+        "median_min_clearance_m": (
+            float(np.median([r.min_clearance_m for r in results])) if results else math.nan
         ),
         "failures": [
             {"label": r.label, "seed": r.seed, "end": e.end}

@@ -87,6 +87,7 @@ COLUMNS = (
     ("ratio", "ratio", "{:.3f}"),
     ("min_zone_m", "min zone [m]", "{:.2f}"),
     ("min_separation_m", "min sep [m]", "{:.2f}"),
+    ("min_clearance_m", "min clear [m]", "{:.2f}"),
     ("in_zone_s", "in zone [s]", "{:.1f}"),
     ("collision", "collision", "{}"),
     ("max_tilt_deg", "max tilt [deg]", "{:.1f}"),
@@ -96,9 +97,11 @@ COLUMNS = (
 
 def format_table(results: list[EpisodeResult]) -> str:
     """The per-episode table (one row per case or seed)."""
+    # The distances to obstacles only where the env has some (never within reach: inf).
+    optional = ("min_separation_m", "min_clearance_m")
     columns = [
         c for c in COLUMNS
-        if c[0] != "min_separation_m" or any(math.isfinite(r.min_separation_m) for r in results)
+        if c[0] not in optional or any(math.isfinite(getattr(r, c[0])) for r in results)
     ]  # fmt: skip
     rows = [[fmt.format(getattr(r, key)) for key, _, fmt in columns] for r in results]
     header = [title for _, title, _ in columns]
@@ -268,11 +271,14 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     print(
         f"\nsuccess {s['success_rate']:.0%} of {s['episodes']}, intrusions {s['intrusions']}, "
         f"collisions {s['collisions']}, ratio mean {s['mean_ratio']:.3f} max {s['max_ratio']:.3f}, "
-        f"min zone distance {s['min_zone_m']:.2f} m"
-        + (
-            f", min separation {s['min_separation_m']:.2f} m"
-            if math.isfinite(s["min_separation_m"])
-            else ""
+        f"mean time {s['mean_time_s']:.1f} s, min zone distance {s['min_zone_m']:.2f} m"
+        + "".join(
+            f", {name} {s[key]:.2f} m"
+            for key, name in (
+                ("min_separation_m", "min separation"),
+                ("min_clearance_m", "min clearance"),
+            )
+            if math.isfinite(s[key])
         )
     )
     for f in s["failures"]:

@@ -28,6 +28,7 @@ def test_cli_writes_table_json_csv_and_plots(tmp_path, capsys):
                  "--plots", str(plots)]) == 0  # fmt: skip
     printed = capsys.readouterr().out
     assert "1.2" in printed and "success 100% of 2" in printed
+    assert "min clear" not in printed  # no obstacles in the restricted area
     doc = json.loads(out_json.read_text())
     assert doc["summary"]["success_rate"] == 1.0 and doc["summary"]["intrusions"] == 0
     assert [e["label"] for e in doc["episodes"]] == ["1.2", "1.3"]
@@ -96,6 +97,7 @@ def test_moving_obstacles_are_recorded_and_plotted(tmp_path, capsys):
     assert main(["--env", "UavDynamicObstacle-v0", "--cases", "4.1", "--plots", str(plots)]) == 0
     printed = capsys.readouterr().out
     assert "min sep [m]" in printed and "min separation" in printed
+    assert "min clear [m]" in printed and "min clearance" in printed
     assert sorted(p.name for p in plots.iterdir()) == ["cases_4_1_3d.png", "cases_4_1_xy.png"]
     import gymnasium as gym
 
@@ -110,6 +112,8 @@ def test_moving_obstacles_are_recorded_and_plotted(tmp_path, capsys):
     np.testing.assert_allclose(r.obstacles[0, 0], (-6.0, 0.0, 2.0), atol=1e-6)
     gaps = np.linalg.norm(r.obstacles[:, 0] - r.path, axis=1)
     assert gaps.min() == pytest.approx(r.min_separation_m, abs=1e-9)
+    # Clearance is between the bodies' shapes, separation between their centres.
+    assert 0.0 < r.min_clearance_m < r.min_separation_m - 0.3
     assert "obstacles" not in r.row()
 
 
