@@ -130,6 +130,25 @@ def test_map_ranges_read_a_sensed_wall_and_the_ground_in_flight():
         env.close()
 
 
+def test_learning_map_chooses_the_map_view_and_is_checked():
+    keys = {}
+    for choice in ("window", "ranges", "both"):
+        env = gym.make("UavStaticObstacles-v1", observation="learning", learning_map=choice)
+        keys[choice] = set(env.observation_space.spaces) - set(LEARNING_KEYS)
+        if choice != "window":
+            assert env.observation_space["map_ranges"].shape == (lo.MAP_RAYS,)
+        env.close()
+    assert keys == {"window": {"local_map"}, "ranges": {"map_ranges"},
+                    "both": {"local_map", "map_ranges"}}  # fmt: skip
+    # Where the map is not the view of the obstacles, no map key whatever the choice.
+    env = gym.make("UavRestrictedArea-v1", observation="learning", learning_map="ranges")
+    assert set(env.observation_space.spaces) == set(LEARNING_KEYS)
+    env.close()
+    with pytest.raises(ValueError, match=r"learning_map must be one of \['both', 'ranges', "
+                                         r"'window'\], got 'cnn'"):  # fmt: skip
+        gym.make("UavStaticObstacles-v1", learning_map="cnn")
+
+
 # -- the observation modes -----------------------------------------------------------------
 
 
