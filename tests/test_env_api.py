@@ -150,8 +150,8 @@ def test_fresh_process_make_with_module_prefix(env_id):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_rgb_array_render_is_headless_uint8(env_id):
-    env = gym.make(env_id, render_mode="rgb_array")
+def test_top_view_draws_the_scenario(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", render_view="top")
     try:
         env.reset(seed=0)
         for _ in range(5):

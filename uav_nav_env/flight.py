@@ -104,6 +104,7 @@ class Multirotor:
         wind: The wind it flies in, sampled once per ``act()`` (``None``: calm air). The rotors'
             drag and rolling moment and the airframe's drag (``vehicle.airframe_drag``) act
             on the velocity relative to the air; the controller and odometry never see it.
+        rgba: Its colour in views, 4 numbers in [0, 1] (default blue); it changes nothing else.
     """
 
     def __init__(
@@ -116,6 +117,7 @@ class Multirotor:
         odometry: Odometry | None = None,
         control_every: int = 1,
         wind: Wind | None = None,
+        rgba: Sequence[float] = (0.2, 0.3, 0.9, 1.0),
     ) -> None:
         self.vehicle = get_vehicle(vehicle)
         if not (isinstance(control_every, int) and control_every >= 1):
@@ -150,7 +152,7 @@ class Multirotor:
         self.rotors = RotorModel(self.vehicle, world.dt)
         self.control_every = control_every
         self._tick = 0
-        self.body = world.add_multirotor(self.vehicle, position, quat_from_yaw(yaw))
+        self.body = world.add_multirotor(self.vehicle, position, quat_from_yaw(yaw), rgba)
         self.last_command: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
         self._command = np.zeros(4)
 

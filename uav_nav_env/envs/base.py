@@ -33,10 +33,20 @@ from uav_nav_env._validate import (
 from uav_nav_env.control import LeeController
 from uav_nav_env.control.gains import LeeGains, gains_for
 from uav_nav_env.envs import learning_obs
+from uav_nav_env.envs.views import (
+    MAX_RENDER_SIZE,
+    MIN_RENDER_SIZE,
+    TRAIL_RGB,
+    VIEWS,
+    Camera,
+    chase_camera,
+    compose,
+    overview_camera,
+)
 from uav_nav_env.flight import Multirotor, wind_vehicle
 from uav_nav_env.geometry import AABB, wrap_angle
 from uav_nav_env.geometry.planar import Rect
-from uav_nav_env.geometry.rotations import tilt_angle
+from uav_nav_env.geometry.rotations import quat_to_rotation_matrix, tilt_angle
 from uav_nav_env.mapping import OccupancyMap, make_map, map_size_error
 from uav_nav_env.mapping.base import (
     MAX_RESOLUTION,
@@ -49,6 +59,7 @@ from uav_nav_env.sensors.depth_camera import DEPTH_METHODS
 from uav_nav_env.sensors.tracker import MAX_HISTORY
 from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.sim.wind import Wind, WindConfig
+from uav_nav_env.sim.world import display_problem
 from uav_nav_env.state import Setpoint, VehicleState
 from uav_nav_env.vehicle import VehicleParams, get_vehicle
 from uav_nav_env.vehicle.randomize import VehicleRandomization, apply_factors, check_factors
@@ -68,6 +79,7 @@ __all__ = [
     "OBSERVATIONS",
     "POSITION_BOUND",
     "POTENTIALS",
+    "RENDER_VIEWS",
     "YAW_MODES",
     "RewardWeights",
     "StepEvents",
@@ -120,6 +132,15 @@ MAX_OFFSET = 100.0
 """Largest waypoint offset per decision, m (larger than any arena's scale)."""
 MIN_DECISION_HZ = 0.1
 """Slowest decision rate, Hz (one step of 10 s; slower ones are thousands of substeps)."""
+RENDER_VIEWS = VIEWS
+"""What ``render()`` shows (``render_view``): ``"chase"`` (a 3-D view from behind the UAV),
+``"overview"`` (the whole layout in 3-D) or ``"top"`` (the top-down map)."""
+TARGET_RGBA = (1.0, 0.75, 0.05, 1.0)
+"""The target marker's colour in the 3-D views (gold)."""
+ZONE_RGBA = (0.86, 0.12, 0.12, 0.25)
+"""The zones' volumes in the GUI window (translucent red)."""
+VIEW_MARGIN = 3.0
+"""How far the overview's region reaches beyond the start, target, zones and obstacles, m."""
 
 
 @dataclass(frozen=True)
@@ -294,7 +315,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     ``reset(options={"scenario": info["scenario"]})``.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 (Gymnasium's)
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}  # noqa: RUF012 (Gymnasium's)
     reset_options: ClassVar[tuple[str, ...]] = ("scenario",)
     """The keys ``reset(options=...)`` accepts."""
 
@@ -331,6 +352,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         integral_gain: float | Sequence[float] | None = None,
         randomize: Mapping[str, float] | None = None,
         render_mode: str | None = None,
+        render_view: str = "chase",
+        render_size: int | tuple[int, int] = (480, 480),
     ) -> None:
         """Check every argument and build the spaces; the world is made at ``reset()``.
 
@@ -410,7 +433,19 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 wind are the same without it) and flies the scaled vehicle while the
                 controller keeps the nominal model. The factors are
                 ``info["scenario"]["vehicle"]``; a replayed scenario's are flown instead.
-            render_mode: ``None`` or ``"rgb_array"``.
+            render_mode: ``None``, ``"rgb_array"`` (``render()`` returns a frame, headless) or
+                ``"human"`` (PyBullet's GUI window shows the world, with the target, the zones
+                as translucent volumes and the trail, following ``render_view``; it needs a
+                display: without one the constructor raises ``RuntimeError``; one such env per
+                process). Rendering changes nothing the sensors see, nor the episode.
+            render_view: What a frame shows, one of ``RENDER_VIEWS``: ``"chase"`` (3-D,
+                from behind and above the UAV, the default), ``"overview"`` (3-D, the whole
+                layout from above its south side) or ``"top"`` (the top-down map: zones, the
+                obstacles, the map's occupied cells near the UAV's height, the path). 3-D frames
+                come from PyBullet's tiny renderer (CPU, no display); ``camera()`` gives the
+                view's camera, ``project()`` the pixel of a world point.
+            render_size: A frame's size, pixels: ``(width, height)``, or one int for a
+                square, each in [16, 4096] (and the GUI window's size).
 
         Raises:
             ValueError: Any argument of the wrong kind (numbers are never strings, ``None``
@@ -460,6 +495,12 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f"got {render_mode!r}"
             )
         self.render_mode = render_mode
+        self.render_view = choice("render_view", render_view, RENDER_VIEWS)
+        self.render_size = _render_size(render_size)
+        if render_mode == "human":
+            problem = display_problem()
+            if problem is not None:
+                raise RuntimeError(f"render_mode='human' opens PyBullet's window: {problem}")
         self.rig = SensorRig(rig)
         self.depth_method = choice("depth_method", depth_method, DEPTH_METHODS)
         self.map_resolution = number_in(
@@ -525,6 +566,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._trail: list[tuple[float, float, float]] = []
         self._state: VehicleState | None = None
         self._steps = 0
+        self._decor: dict[str, list[int]] | None = None  # the views' decorations, made on demand
+        self._gui_trail = 0  # trail points drawn in the GUI window so far
+        self._gui_clock = 0.0
 
     def _check_integral_gain(self, value: object) -> LeeGains | None:
         """The controller's gains with ``integral_gain``, or ``None`` for RotorS's (no integral)."""
@@ -731,9 +775,12 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.uav, self._state = None, None
         super().reset(seed=seed)
         if self.world is None:
-            self.world = SimWorld(self.sim_config)
+            self.world = SimWorld(
+                self.sim_config, gui=self.render_mode == "human", window_size=self.render_size
+            )
         else:
             self.world.reset()
+        self._decor, self._gui_trail = None, 0  # the reset removed them
         start, target, arena, scenario = self._build_scene(self.world, options)
         self._check_layout_limits(
             finite_triple("start", start), finite_triple("target", target), arena, "scenario"
@@ -782,6 +829,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._trail = [events.position]
         info = self._info(events, {})
         info["scenario"] = scenario
+        if self.render_mode == "human":
+            self.render()
         return self._observation(self._state), info
 
     def step(
@@ -820,26 +869,199 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         )  # fmt: skip
         self._prev_action = act
         self._prev_distance = events.distance
+        if self.render_mode == "human":
+            self.render()
         return self._observation(state), reward, terminated, False, self._info(events, terms)
 
     def render(self) -> np.ndarray | None:
-        """A top-down ``rgb_array`` image: the arena, the scenario, the target and the path."""
-        if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
-            return None
-        from uav_nav_env.envs.raster import Canvas
+        """The current frame of ``render_view``, or ``None`` in ``"human"`` mode.
 
-        if self.arena is None:
+        ``"rgb_array"``: a ``(height, width, 3)`` uint8 frame of ``render_size``. ``"human"``:
+        the GUI window is brought up to date (its camera follows ``render_view``) at most
+        ``render_fps`` times a second of wall time; ``step()`` and ``reset()`` call it.
+
+        Raises:
+            RuntimeError: Before ``reset()``.
+        """
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' or 'human'"
+            )
+            return None
+        if self.arena is None or self.world is None or self.uav is None:
             raise RuntimeError("call reset() before render()")
+        if self.render_mode == "human":
+            self._render_window()
+            return None
+        if self.render_view == "top":
+            return self._top_canvas().image
+        camera = self.camera()
+        self._decorations()
+        w, h = self.render_size
+        rgb, depth = self.world.render_image(camera.view_matrix(), camera.projection_matrix(), w, h)
+        return compose(
+            rgb, depth, camera, self.arena, self._zone_rects(), self._zone_top(),
+            trail=np.asarray(self._trail), lines=[*self._view_lines(), self._target_pole()],
+        )  # fmt: skip
+
+    def _target_pole(self) -> tuple[np.ndarray, tuple[int, int, int]]:
+        """A gold line from the ground up to the target, so the views show where it stands."""
+        t = self.target
+        return np.array([[t[0], t[1], 0.0], [t[0], t[1], t[2]]]), (230, 170, 10)
+
+    def camera(self, view: str | None = None) -> Camera:
+        """The camera of a 3-D view now, at ``render_size``.
+
+        Args:
+            view: ``"chase"`` or ``"overview"``; ``None``: ``render_view``.
+
+        Raises:
+            ValueError: ``view`` is not a 3-D view (``"top"`` is a map: see ``project``).
+            RuntimeError: Before ``reset()``.
+        """
+        view = self.render_view if view is None else choice("view", view, RENDER_VIEWS)
+        if view == "top":
+            raise ValueError(
+                "the 'top' view is a 2-D map, not a camera; project() gives its pixels, and "
+                "camera() takes 'chase' or 'overview'"
+            )
+        if self.arena is None or self.world is None or self.uav is None:
+            raise RuntimeError("call reset() before camera()")
+        w, h = self.render_size
+        far = 2.0 * float(np.linalg.norm(self.arena.size)) + 50.0
+        if view == "chase":
+            pos, orn = self.world.pose(self.uav.body)
+            heading = quat_to_rotation_matrix(orn)[:, 0]
+            yaw = math.atan2(heading[1], heading[0])
+            return chase_camera(pos, yaw, w, h, far=far)
+        return overview_camera(self._view_region(), w, h)
+
+    def project(self, points: Sequence[Sequence[float]] | np.ndarray,
+                view: str | None = None) -> np.ndarray:  # fmt: skip
+        """(N, 2) pixel ``(column, row)`` of each world point (m) in a frame rendered now.
+
+        Pixel ``(c, r)`` of the frame shows what lies at ``(c, r)``; in a 3-D view a point
+        behind the camera gets NaN.
+
+        Args:
+            points: (N, 3) world points, m.
+            view: Any of ``RENDER_VIEWS``; ``None``: ``render_view``.
+        """
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        view = self.render_view if view is None else choice("view", view, RENDER_VIEWS)
+        if view == "top":
+            canvas = self._top_canvas(draw=False)
+            return np.array([canvas.to_pixel(x, y) for x, y in p[:, :2].tolist()]).reshape(-1, 2)
+        uvz = self.camera(view).project(p)
+        uv = uvz[:, :2].copy()
+        uv[uvz[:, 2] <= 0.0] = np.nan
+        return uv
+
+    def _top_canvas(self, draw: bool = True) -> Any:
+        """The top-down map (``topdown.Canvas``), drawn unless ``draw`` is false."""
+        from uav_nav_env.envs.topdown import Canvas
+
+        assert self.arena is not None
         lo, hi = self.arena.lo, self.arena.hi
-        canvas = Canvas(480, 480, (lo[0], hi[0], lo[1], hi[1]))
+        canvas = Canvas(*self.render_size, (lo[0], hi[0], lo[1], hi[1]))
+        if not draw:
+            return canvas
         self._draw(canvas)
         if len(self._trail) > 1:
-            canvas.polyline([p[:2] for p in self._trail], (30, 90, 200), width=2)
+            canvas.polyline([p[:2] for p in self._trail], TRAIL_RGB, width=2)
         canvas.marker(tuple(self.target[:2]), (0, 0, 0), size_px=11, kind="asterisk")
         x, y, _ = self._trail[-1]
-        canvas.circle((x, y), self.vehicle.radius, (30, 90, 200))
-        return canvas.image
+        canvas.circle((x, y), self.vehicle.radius, TRAIL_RGB)
+        return canvas
+
+    def _zone_top(self) -> float:
+        """Height of the zones' volumes in the views, m: the arena's ceiling."""
+        assert self.arena is not None
+        return float(self.arena.hi[2])
+
+    def _view_points(self) -> list[Sequence[float]]:
+        """Points the overview must show besides the zones and static obstacles, m."""
+        target = self.target.tolist()
+        return [self._trail[0] if self._trail else target, target]
+
+    def _view_lines(self) -> list[tuple[np.ndarray, tuple[int, int, int]]]:
+        """Extra depth-tested polylines for the 3-D views (a scenario's paths, say)."""
+        return []
+
+    def _view_region(self) -> AABB:
+        """What the overview frames.
+
+        The start, target, zones, static obstacles and the scenario's points, grown by
+        ``VIEW_MARGIN``, within the arena.
+        """
+        assert self.arena is not None and self.world is not None
+        pts = [np.asarray(p, dtype=np.float64) for p in self._view_points()]
+        for z in self._zone_rects():
+            pts += [np.array([z.xmin, z.ymin, 0.0]), np.array([z.xmax, z.ymax, 0.0])]
+        solids = self.world.solid_bounds()
+        if solids is not None:
+            pts += [np.asarray(solids[0]), np.asarray(solids[1])]
+        p = np.stack(pts)
+        lo = np.maximum(p.min(axis=0) - VIEW_MARGIN, self.arena.lo)
+        hi = np.minimum(p.max(axis=0) + VIEW_MARGIN, self.arena.hi)
+        lo[2] = 0.0
+        hi[2] = max(float(hi[2]), 2.0)
+        return AABB(tuple(lo.tolist()), tuple(hi.tolist()))
+
+    def _decorations(self) -> dict[str, list[int]]:
+        """The target marker (and, in the GUI window, the zones' volumes), made once an episode.
+
+        They are visual-only bodies that no sensor sees (``SimWorld.add_decoration``).
+        """
+        assert self.world is not None
+        if self._decor is None:
+            world = self.world
+            radius = max(0.5 * self.goal_radius, 0.1)
+            target = tuple(self.target.tolist())
+            decor = {"target": [world.add_decoration("sphere", target, TARGET_RGBA,
+                                                     radius=radius)]}  # fmt: skip
+            if world.gui:  # the tiny renderer draws them opaque: compose() tints them instead
+                top = self._zone_top()
+                decor["zones"] = [
+                    world.add_decoration(
+                        "box", ((z.xmin + z.xmax) / 2, (z.ymin + z.ymax) / 2, top / 2),
+                        ZONE_RGBA, half_extents=((z.xmax - z.xmin) / 2, (z.ymax - z.ymin) / 2,
+                                                 top / 2),
+                    )
+                    for z in self._zone_rects()
+                ]  # fmt: skip
+            self._decor = decor
+        return self._decor
+
+    def _render_window(self) -> None:
+        """Bring the GUI window up to date: decorations, the trail's new part, the camera."""
+        import time
+
+        assert self.world is not None and self.uav is not None and self.arena is not None
+        world = self.world
+        self._decorations()
+        trail = self._trail
+        colour = tuple(c / 255 for c in TRAIL_RGB)
+        for a, b in zip(trail[max(self._gui_trail - 1, 0) : -1],
+                        trail[max(self._gui_trail, 1) :], strict=True):  # fmt: skip
+            world.gui_line(a, b, colour)
+        self._gui_trail = len(trail)
+        if self.render_view == "top":
+            lo, hi = np.asarray(self.arena.lo), np.asarray(self.arena.hi)
+            centre = ((lo + hi) / 2.0) * np.array([1.0, 1.0, 0.0])
+            span = float(max(hi[0] - lo[0], hi[1] - lo[1]))
+            world.set_gui_camera(centre, 1.2 * span, 0.0, -89.9)
+        else:
+            cam = self.camera()
+            d = np.subtract(cam.target, cam.eye)
+            yaw = math.degrees(math.atan2(d[1], d[0])) - 90.0
+            pitch = math.degrees(math.atan2(d[2], math.hypot(d[0], d[1])))
+            world.set_gui_camera(cam.target, float(np.linalg.norm(d)), yaw, pitch)
+        # At most render_fps frames a second, so the window plays at the decision rate.
+        wait = self._gui_clock + 1.0 / float(self.metadata["render_fps"]) - time.perf_counter()
+        if wait > 0:
+            time.sleep(wait)
+        self._gui_clock = time.perf_counter()
 
     def close(self) -> None:
         """Release the PyBullet client; closing twice is fine."""
@@ -1105,6 +1327,24 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         info.update(self._extra_info())
         info.update(terms)
         return info
+
+
+def _render_size(value: object) -> tuple[int, int]:
+    """``render_size`` as (width, height): one int for a square, or two ints."""
+    allowed = (
+        f"an int or (width, height), pixels, each an int in [{MIN_RENDER_SIZE}, {MAX_RENDER_SIZE}]"
+    )
+    value = scalar(value)
+    pair = (value, value) if not is_sequence(value) else tuple(value)
+    if len(pair) != 2:
+        raise ValueError(f"render_size must be {allowed}, got {value!r}")
+    try:
+        return (
+            integer("render_size width", pair[0], MIN_RENDER_SIZE, MAX_RENDER_SIZE),
+            integer("render_size height", pair[1], MIN_RENDER_SIZE, MAX_RENDER_SIZE),
+        )
+    except ValueError:
+        raise ValueError(f"render_size must be {allowed}, got {value!r}") from None
 
 
 def _learning_boxes(max_zones: int, max_obstacles: int) -> dict[str, spaces.Box]:

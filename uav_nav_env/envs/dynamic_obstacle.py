@@ -39,6 +39,8 @@ from uav_nav_env.vehicle import get_vehicle
 
 __all__ = ["MovingObstacle", "UavDynamicObstacleEnv"]
 
+MOVER_RGBA = (0.9, 0.45, 0.1, 1.0)
+"""The moving obstacles' colour in the 3-D views (orange; the UAV is blue)."""
 WAYPOINT_SPACING = 1.0
 """Distance between an obstacle's intermediate waypoints, m."""
 WAYPOINT_REACHED = 0.5
@@ -86,7 +88,7 @@ class MovingObstacle:
         self.waypoints = [tuple(start + d * (k / n)) for k in range(1, n + 1)]
         limits = ControllerLimits(max_speed_xy=speed, max_speed_z=min(speed, 3.0))
         controller = LeeController(params, limits=limits, gravity=world.config.gravity)
-        self.vehicle = Multirotor(world, params, path.start, self.yaw, controller)
+        self.vehicle = Multirotor(world, params, path.start, self.yaw, controller, rgba=MOVER_RGBA)
         self.vehicle.reset(path.start, self.yaw, rotor_speed=None)
         self.index = 0
         self._setpoint = Setpoint.hold_position(self.waypoints[0], yaw=self.yaw)
@@ -387,6 +389,16 @@ class UavDynamicObstacleEnv(UavNavEnv):
         where = [o.position() for o in self.obstacles]
         near = min((math.dist(p, q) for q in where), default=math.inf)
         return {"obstacle_distance": near, "obstacle_positions": where}
+
+    def _view_points(self) -> list[Sequence[float]]:
+        points = super()._view_points()
+        for o in self.obstacles:
+            points += [o.path.start, o.path.target]
+        return points
+
+    def _view_lines(self) -> list[tuple[np.ndarray, tuple[int, int, int]]]:
+        paths = [np.array([o.path.start, o.path.target], dtype=np.float64) for o in self.obstacles]
+        return [*super()._view_lines(), *((p, (200, 120, 40)) for p in paths)]
 
     def _draw(self, canvas: Any) -> None:
         for o in self.obstacles:

@@ -1,4 +1,7 @@
-"""The PyBullet world: one ``DIRECT`` client per instance, and the only module that calls PyBullet.
+"""The PyBullet world: one client per instance, and the only module that calls PyBullet.
+
+A world is headless (a ``DIRECT`` client) unless it is made with ``gui=True``, which opens
+PyBullet's window on the display (``render_mode="human"``).
 
 It holds a ground plane, multirotor bodies built from ``VehicleParams`` (the UAV and the moving
 obstacles, each flown by its own controller), and static boxes, cylinders and spheres. It knows
@@ -23,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import sys
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import NoReturn
@@ -35,7 +39,9 @@ from uav_nav_env.geometry.primitives import BOX, CYLINDER, SPHERE, Primitives
 from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
 from uav_nav_env.vehicle.params import GRAVITY, VehicleParams
 
-__all__ = ["BodyKinematics", "Contact", "SimConfig", "SimWorld"]
+__all__ = [
+    "DECORATION_KINDS", "BodyKinematics", "Contact", "SimConfig", "SimWorld", "display_problem",
+]  # fmt: skip
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
@@ -50,6 +56,8 @@ STATIC_CELL = 4.0
 """Edge of the cells of the static solids' grid over x and y, m (see ``_StaticGrid``)."""
 NEAR_REACH = 2.0
 """``clearance`` first looks this far around the body, m, and farther only if nothing is nearer."""
+DECORATION_KINDS = ("box", "sphere", "cylinder")
+"""Shapes of the visual-only bodies ``add_decoration`` makes."""
 _GAP_SLACK = 0.05
 """Allowance under a bounding-box gap, m: ``clearance`` asks Bullet about every body whose box
 lies within ``max_distance`` plus this, far more than the error of Bullet's closest points."""
@@ -145,6 +153,46 @@ def _positive(name: str, value: float) -> float:
     return v
 
 
+def display_problem() -> str | None:
+    """Why PyBullet's window cannot open here, or ``None`` where a display seems reachable.
+
+    PyBullet exits the whole process when it cannot reach an X server, so ``SimWorld(gui=True)``
+    asks this first. On Linux it needs ``DISPLAY``, and for a local display (``:N``) its
+    socket ``/tmp/.X11-unix/XN``; macOS and Windows always have a display.
+    """
+    if not sys.platform.startswith("linux"):
+        return None
+    display = os.environ.get("DISPLAY", "")
+    if not display:
+        return (
+            "no display: DISPLAY is not set. Run under a desktop session or a virtual display "
+            "(xvfb-run -a python ...), or use render_mode='rgb_array', which needs none"
+        )
+    host, _, rest = display.partition(":")
+    number = rest.partition(".")[0]
+    if host in ("", "unix") and number.isdigit():
+        socket = f"/tmp/.X11-unix/X{number}"
+        if not os.path.exists(socket):
+            return (
+                f"no X server on DISPLAY={display!r} (no socket {socket}). Start one (Xvfb "
+                f"{display} &) or run under xvfb-run -a, or use render_mode='rgb_array'"
+            )
+    return None
+
+
+def _colour(value: Sequence[float]) -> tuple[float, float, float, float]:
+    """A colour as 4 numbers in [0, 1] (red, green, blue, opacity)."""
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        out = ()
+    if len(out) != 4 or not all(0.0 <= v <= 1.0 for v in out):
+        raise ValueError(
+            f"rgba must be 4 numbers in [0, 1] (red, green, blue, opacity), got {value!r}"
+        )
+    return (out[0], out[1], out[2], out[3])
+
+
 class _StaticGrid:
     """The static solids' bounding boxes, filed on a uniform grid over x and y.
 
@@ -216,8 +264,20 @@ class SimWorld:
     copy would hold the same client id, and closing either would disconnect both): make a new
     ``SimWorld`` with the same config and rebuild its scene instead.
 
+    Decorations (``add_decoration``) are visual-only bodies for views of the world: a target
+    marker, a zone's volume. They have no collision shape and no mass, so physics, contacts,
+    ray tests and ``clearance`` never meet them, and every depth capture leaves them out
+    (``render_depth`` hides them; ``primitives`` never lists them).
+
     Args:
         config: Physics settings.
+        gui: Open PyBullet's GUI window for this world (one per process, PyBullet's limit)
+            instead of a headless client. Needs a display: see ``display_problem``.
+        window_size: The GUI window's (width, height), pixels.
+
+    Raises:
+        RuntimeError: ``gui=True`` without a reachable display, or with another GUI world
+            open in this process.
 
     >>> from uav_nav_env.vehicle import FIREFLY
     >>> with SimWorld() as world:
@@ -227,9 +287,33 @@ class SimWorld:
     -0.0409
     """
 
-    def __init__(self, config: SimConfig | None = None) -> None:
+    def __init__(
+        self,
+        config: SimConfig | None = None,
+        *,
+        gui: bool = False,
+        window_size: tuple[int, int] = (640, 480),
+    ) -> None:
         self.config = config if config is not None else SimConfig()
-        self._client: int | None = pb.connect(pb.DIRECT)
+        self.gui = boolean("gui", gui)
+        self._client: int | None = None
+        if self.gui:
+            problem = display_problem()
+            if problem is not None:
+                raise RuntimeError(f"cannot open PyBullet's window: {problem}")
+            w, h = (integer(f"window_size {n}", v, 16, 8192)
+                    for n, v in zip(("width", "height"), window_size, strict=True))  # fmt: skip
+            client = pb.connect(pb.GUI, options=f"--width={w} --height={h}")
+            if client < 0:
+                raise RuntimeError(
+                    "cannot open PyBullet's window: PyBullet allows one GUI connection per "
+                    "process, and one is open (close the other render_mode='human' env first)"
+                )
+            for flag in (pb.COV_ENABLE_GUI, pb.COV_ENABLE_SHADOWS):
+                pb.configureDebugVisualizer(flag, 0, physicsClientId=client)
+            self._client = client
+        else:
+            self._client = pb.connect(pb.DIRECT)
         # Who may disconnect the client: this object, in this process (see ``close``).
         self._owner = (os.getpid(), id(self))
         # How static solids are built: asleep in maximal coordinates (see the module
@@ -247,6 +331,7 @@ class SimWorld:
         self._boxes: dict[int, tuple[Vec3, Vec3]] = {}  # massless bodies' bounding boxes
         self._grid: _StaticGrid | None = None  # the boxes on a grid, built on first use
         self._all_primitives: bool | None = None  # cached ``all_primitives``
+        self._decorations: set[int] = set()  # visual-only bodies, never sensed
         self.ground_id = -1
         self._time = 0.0
         self._steps = 0
@@ -275,6 +360,7 @@ class SimWorld:
         self._boxes.clear()
         self._grid = None
         self._all_primitives = None
+        self._decorations.clear()
         self.ground_id = -1
         if self.config.ground:
             plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
@@ -323,6 +409,7 @@ class SimWorld:
         self._bodies, self._rgba, self._hidden, self._transparent = set(), {}, set(), set()
         self._shapes, self._moving, self._static_scene = {}, set(), None
         self._boxes, self._grid, self._all_primitives = {}, None, None
+        self._decorations = set()
         if client is not None and self._owner == (os.getpid(), id(self)):
             # Already gone (PyBullet torn down, or disconnected elsewhere): nothing to release.
             with contextlib.suppress(Exception):
@@ -372,20 +459,22 @@ class SimWorld:
         vehicle: VehicleParams,
         position: Sequence[float],
         orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+        rgba: Sequence[float] = (0.2, 0.3, 0.9, 1.0),
     ) -> int:
         """Add a free multirotor body with the vehicle's mass and inertia.
 
         Its collision shape is a flat cylinder of the frame's size (arm plus propeller radius,
         airframe height) centred on the centre of gravity. Bullet's default damping is turned
-        off: all aerodynamic effects come from the rotor model.
+        off: all aerodynamic effects come from the rotor model. ``rgba`` is its colour in
+        views (4 numbers in [0, 1]); it changes nothing else.
         """
         c = self._cid
         pos = _vec("position", position)
         orn = _vec("orientation", orientation, 4)
+        color = _colour(rgba)
         shape = pb.createCollisionShape(
             pb.GEOM_CYLINDER, radius=vehicle.radius, height=vehicle.body_height, physicsClientId=c
         )
-        color = (0.2, 0.3, 0.9, 1.0)
         visual = pb.createVisualShape(
             pb.GEOM_CYLINDER,
             radius=vehicle.radius,
@@ -494,8 +583,77 @@ class SimWorld:
 
     @property
     def bodies(self) -> tuple[int, ...]:
-        """Ids of every body in the world, the ground included."""
+        """Ids of every body in the world, the ground included (decorations are not bodies)."""
         return tuple(sorted(self._bodies))
+
+    # -- decorations -------------------------------------------------------------------------
+
+    def add_decoration(
+        self,
+        kind: str,
+        center: Sequence[float],
+        rgba: Sequence[float],
+        *,
+        half_extents: Sequence[float] = (0.5, 0.5, 0.5),
+        radius: float = 0.5,
+        length: float = 1.0,
+    ) -> int:
+        """Add a visual-only body for views: no collision shape, no mass, never sensed.
+
+        Args:
+            kind: One of ``DECORATION_KINDS``: ``"box"`` (``half_extents``), ``"sphere"``
+                (``radius``) or ``"cylinder"`` (upright, ``radius`` and ``length``), m.
+            center: Its centre, m.
+            rgba: Its colour, 4 numbers in [0, 1]; an opacity below 1 is see-through in the
+                GUI window (the tiny renderer draws every surface opaque).
+            half_extents: A box's half extents, m.
+            radius: A sphere's or cylinder's radius, m.
+            length: A cylinder's height, m.
+
+        Returns:
+            Its id, for ``move_decoration`` and for leaving it out of a render.
+        """
+        c = self._cid
+        if kind not in DECORATION_KINDS:
+            raise ValueError(f"kind must be one of {list(DECORATION_KINDS)}, got {kind!r}")
+        ctr = _vec("center", center)
+        color = _colour(rgba)
+        if kind == "box":
+            half = _vec("half_extents", half_extents)
+            if min(half) <= 0:
+                raise ValueError(f"half_extents must be positive, got {half}")
+            dims: dict[str, object] = {"halfExtents": half}
+        elif kind == "sphere":
+            dims = {"radius": _positive("radius", radius)}
+        else:
+            dims = {"radius": _positive("radius", radius), "length": _positive("length", length)}
+        geom = {"box": pb.GEOM_BOX, "sphere": pb.GEOM_SPHERE, "cylinder": pb.GEOM_CYLINDER}[kind]
+        visual = pb.createVisualShape(geom, **dims, rgbaColor=color, physicsClientId=c)
+        body = pb.createMultiBody(
+            0.0, -1, visual, basePosition=ctr, physicsClientId=c
+        )  # no collision shape: physics and rays never meet it
+        self._decorations.add(body)
+        self._rgba[body] = color
+        return body
+
+    @property
+    def decorations(self) -> tuple[int, ...]:
+        """Ids of the decorations (``add_decoration``)."""
+        return tuple(sorted(self._decorations))
+
+    def move_decoration(
+        self,
+        body: int,
+        position: Sequence[float],
+        orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+    ) -> None:
+        """Put a decoration at ``position`` (m) and ``orientation`` (x, y, z, w)."""
+        if body not in self._decorations:
+            raise ValueError(f"no decoration with id {body!r} in this world")
+        pb.resetBasePositionAndOrientation(
+            body, _vec("position", position), _vec("orientation", orientation, 4),
+            physicsClientId=self._cid,
+        )  # fmt: skip
 
     def _check_body(self, body: int) -> None:
         if body not in self._bodies:
@@ -583,7 +741,9 @@ class SimWorld:
         other means (a mesh, a URDF) can only be rendered.
         """
         if self._all_primitives is None:
-            self._all_primitives = all(body in self._shapes for body in self._rgba)
+            self._all_primitives = all(
+                body in self._shapes for body in self._rgba if body not in self._decorations
+            )
         return self._all_primitives
 
     def primitives(self, exclude: Iterable[int] = ()) -> Primitives:
@@ -721,11 +881,52 @@ class SimWorld:
             width: Image width, pixels.
             height: Image height, pixels.
             exclude: Bodies to leave out of the image (for example the camera's own carrier),
-                for this render only (see ``hidden``).
+                for this render only (see ``hidden``). Decorations are always left out.
 
         Returns:
             ``(height, width)`` float32 depth buffer in [0, 1], row 0 at the top of the image;
             1 where no surface lies in front of the far plane.
+        """
+        c = self._cid
+        if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
+            raise ValueError(f"image size must be positive ints, got {width!r} x {height!r}")
+        with self.hidden([*exclude, *self._decorations]):
+            self._sync_colours()
+            image = pb.getCameraImage(
+                width,
+                height,
+                viewMatrix=view_matrix,
+                projectionMatrix=projection_matrix,
+                renderer=pb.ER_TINY_RENDERER,
+                flags=pb.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=c,
+            )
+        return np.asarray(image[3], dtype=np.float32).reshape(height, width)
+
+    def render_image(
+        self,
+        view_matrix: Sequence[float],
+        projection_matrix: Sequence[float],
+        width: int,
+        height: int,
+        exclude: Sequence[int] = (),
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """A colour picture and its depth buffer from PyBullet's tiny renderer, for views.
+
+        Decorations are drawn (a sensor's ``render_depth`` never draws them); bodies and
+        decorations in ``exclude`` are left out of this render only. Rendering changes no
+        physical state: the same episode follows with and without pictures.
+
+        Args:
+            view_matrix: 16 floats, column-major OpenGL view matrix (world to camera).
+            projection_matrix: 16 floats, column-major OpenGL projection matrix.
+            width: Image width, pixels.
+            height: Image height, pixels.
+            exclude: Bodies or decorations to leave out.
+
+        Returns:
+            ``(height, width, 3)`` uint8 RGB (row 0 at the top; white where nothing was
+            drawn) and the ``(height, width)`` float32 depth buffer in [0, 1] (1: nothing).
         """
         c = self._cid
         if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
@@ -741,7 +942,55 @@ class SimWorld:
                 flags=pb.ER_NO_SEGMENTATION_MASK,
                 physicsClientId=c,
             )
-        return np.asarray(image[3], dtype=np.float32).reshape(height, width)
+        rgb = np.asarray(image[2], dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        depth = np.asarray(image[3], dtype=np.float32).reshape(height, width)
+        return np.ascontiguousarray(rgb), depth
+
+    # -- the GUI window ----------------------------------------------------------------------
+
+    def set_gui_camera(
+        self, target: Sequence[float], distance: float, yaw_deg: float, pitch_deg: float
+    ) -> None:
+        """Point the GUI window's camera; nothing in a headless world.
+
+        It looks at ``target`` (m) from ``distance`` (m), at a yaw and pitch in degrees
+        (PyBullet's convention).
+        """
+        if self.gui:
+            pb.resetDebugVisualizerCamera(
+                distance, yaw_deg, pitch_deg, _vec("target", target), physicsClientId=self._cid
+            )
+
+    def gui_line(
+        self, start: Sequence[float], end: Sequence[float], rgb: Sequence[float], width: float = 2.0
+    ) -> None:
+        """Draw a line segment in the GUI window; nothing in a headless world.
+
+        The segment (m; ``rgb`` 3 numbers in [0, 1]) stays until the world is reset; no camera
+        ever sees it.
+        """
+        if self.gui:
+            pb.addUserDebugLine(
+                _vec("start", start), _vec("end", end), _vec("rgb", rgb), lineWidth=width,
+                physicsClientId=self._cid,
+            )  # fmt: skip
+
+    def gui_image(self, width: int, height: int) -> np.ndarray:
+        """The GUI window's view as ``(height, width, 3)`` uint8, through OpenGL.
+
+        What the window shows, translucent decorations blended (GUI worlds only).
+        """
+        if not self.gui:
+            raise RuntimeError("gui_image needs a world made with gui=True")
+        c = self._cid
+        cam = pb.getDebugVisualizerCamera(physicsClientId=c)
+        image = pb.getCameraImage(
+            width, height, viewMatrix=cam[2], projectionMatrix=cam[3],
+            renderer=pb.ER_BULLET_HARDWARE_OPENGL, flags=pb.ER_NO_SEGMENTATION_MASK,
+            physicsClientId=c,
+        )  # fmt: skip
+        rgb = np.asarray(image[2], dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        return np.ascontiguousarray(rgb)
 
     def ray_test(
         self,
@@ -820,6 +1069,16 @@ class SimWorld:
                 break
             done = reach + _GAP_SLACK
         return best
+
+    def solid_bounds(self) -> tuple[Vec3, Vec3] | None:
+        """The bounding box of every static solid (low and high corner, m), ``None``: none."""
+        if not self._boxes:
+            return None
+        lo = np.min([b[0] for b in self._boxes.values()], axis=0)
+        hi = np.max([b[1] for b in self._boxes.values()], axis=0)
+        x0, y0, z0 = (float(v) for v in lo)
+        x1, y1, z1 = (float(v) for v in hi)
+        return ((x0, y0, z0), (x1, y1, z1))
 
     def _static_grid(self) -> _StaticGrid:
         """The static solids' boxes on their grid (rebuilt after a body is added or moved)."""

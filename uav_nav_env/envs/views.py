@@ -1,0 +1,311 @@
+"""The envs' 3-D views: pinhole cameras, and a frame built from PyBullet's tiny renderer.
+
+A frame is one tiny-renderer picture of the world (the obstacles, the UAV and the moving UAVs,
+the target marker) with its depth buffer, finished in NumPy: a chequered ground (lighter inside
+the arena), a sky, the restricted zones as translucent red volumes (each pixel tinted by how
+much of its ray runs through a zone in front of the surface it shows), and the zones' edges and
+the UAV's trail drawn as lines that hide behind nearer surfaces. The tiny renderer draws every
+surface opaque, so the zones' translucency is computed here rather than drawn as bodies.
+
+:class:`Camera` holds a view: its OpenGL matrices for PyBullet, and :meth:`Camera.project`,
+which puts a world point at its pixel.
+
+>>> cam = Camera(eye=(0.0, -10.0, 0.0), target=(0.0, 0.0, 0.0), width=101, height=101)
+>>> cam.project([(0.0, 0.0, 0.0)]).round(6).tolist()
+[[50.5, 49.5, 10.0]]
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from uav_nav_env.geometry import AABB
+from uav_nav_env.geometry.planar import Rect
+
+__all__ = [
+    "MAX_RENDER_SIZE",
+    "MIN_RENDER_SIZE",
+    "SKY",
+    "TRAIL_RGB",
+    "VIEWS",
+    "ZONE_RGB",
+    "Camera",
+    "chase_camera",
+    "compose",
+    "overview_camera",
+]
+
+VIEWS = ("chase", "overview", "top")
+"""What ``render()`` shows: behind the UAV, the whole layout from above one side, or the
+top-down map."""
+MIN_RENDER_SIZE = 16
+"""Smallest frame width or height, pixels."""
+MAX_RENDER_SIZE = 4096
+"""Largest frame width or height, pixels."""
+ZONE_RGB = (220, 30, 30)
+"""The tint of the restricted zones' volumes."""
+TRAIL_RGB = (30, 90, 200)
+"""The UAV's trail (and its body in the top view)."""
+SKY = ((120, 165, 225), (205, 222, 240))
+"""The sky's colour overhead and at the horizon."""
+CHASE_BACK, CHASE_UP, CHASE_AHEAD = 4.0, 1.6, 2.0
+"""The chase camera: this far behind the UAV and above it, m, looking at a point this far
+ahead of it."""
+OVERVIEW_DIRECTION = (-0.35, -1.0, 0.85)
+"""Where the overview camera stands, seen from the middle of the layout (south, a little west,
+about 40 degrees up)."""
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A pinhole camera looking from ``eye`` at ``target``, z up.
+
+    Attributes:
+        eye: Its centre, m.
+        target: The point it looks at, m (not ``eye``; not straight above or below it).
+        width: Image width, pixels.
+        height: Image height, pixels.
+        fov_deg: Vertical field of view, degrees.
+        near: Near clipping plane, m.
+        far: Far clipping plane, m.
+    """
+
+    eye: tuple[float, float, float]
+    target: tuple[float, float, float]
+    width: int
+    height: int
+    fov_deg: float = 60.0
+    near: float = 0.05
+    far: float = 200.0
+
+    def axes(self) -> np.ndarray:
+        """(3, 3) rotation whose columns are the camera's right, up and forward, world frame."""
+        forward = np.subtract(self.target, self.eye).astype(np.float64)
+        forward /= np.linalg.norm(forward)
+        right = np.cross(forward, (0.0, 0.0, 1.0))
+        if np.linalg.norm(right) < 1e-9:  # looking straight down or up: +y is up the picture
+            right = np.cross(forward, (0.0, 1.0, 0.0))
+        right /= np.linalg.norm(right)
+        up = np.cross(right, forward)
+        return np.stack([right, up, forward], axis=1)
+
+    @property
+    def focal(self) -> float:
+        """Focal length, pixels."""
+        return 0.5 * self.height / math.tan(math.radians(self.fov_deg) / 2.0)
+
+    def view_matrix(self) -> tuple[float, ...]:
+        """16 floats, column-major OpenGL view matrix (world to camera)."""
+        r = self.axes()
+        m = np.eye(4)
+        m[0, :3], m[1, :3], m[2, :3] = r[:, 0], r[:, 1], -r[:, 2]
+        m[:3, 3] = -m[:3, :3] @ np.asarray(self.eye, dtype=np.float64)
+        return tuple(m.T.reshape(-1).tolist())
+
+    def projection_matrix(self) -> tuple[float, ...]:
+        """16 floats, column-major OpenGL perspective projection."""
+        f = 1.0 / math.tan(math.radians(self.fov_deg) / 2.0)
+        n, fa = self.near, self.far
+        m = np.zeros((4, 4))
+        m[0, 0] = f * self.height / self.width
+        m[1, 1] = f
+        m[2, 2] = -(fa + n) / (fa - n)
+        m[2, 3] = -2.0 * fa * n / (fa - n)
+        m[3, 2] = -1.0
+        return tuple(m.T.reshape(-1).tolist())
+
+    def project(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        """(N, 3): each world point's pixel ``(column, row)`` and its depth along the view, m.
+
+        Pixel ``(c, r)`` of a render shows what lies at ``(c, r)`` here (the tiny renderer
+        samples each pixel at this point); a depth <= 0 is behind the camera (its column and
+        row are then meaningless).
+        """
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3) - np.asarray(self.eye)
+        local = p @ self.axes()
+        z = local[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            col = self.width / 2.0 + self.focal * local[:, 0] / z
+            row = self.height / 2.0 - 1.0 - self.focal * local[:, 1] / z
+        return np.stack([col, row, z], axis=1)
+
+    def rays(self) -> np.ndarray:
+        """(H, W, 3) world directions through the pixel centres, forward component 1."""
+        # The tiny renderer's sampling (as ``uav_nav_env.sensors.depth_camera`` measured it).
+        cols = (np.arange(self.width) - self.width / 2.0) / self.focal
+        rows = (self.height / 2.0 - 1.0 - np.arange(self.height)) / self.focal
+        r = self.axes()
+        return (
+            cols[None, :, None] * r[:, 0]
+            + rows[:, None, None] * r[:, 1]
+            + np.ones((self.height, self.width, 1)) * r[:, 2]
+        )
+
+
+def chase_camera(
+    position: Sequence[float], yaw: float, width: int, height: int, far: float = 200.0
+) -> Camera:
+    """The camera behind and above a vehicle at ``position`` heading ``yaw`` (rad)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    x, y, z = (float(v) for v in position)
+    eye = (x - CHASE_BACK * c, y - CHASE_BACK * s, max(z + CHASE_UP, 0.3))
+    target = (x + CHASE_AHEAD * c, y + CHASE_AHEAD * s, z)
+    return Camera(eye, target, width, height, fov_deg=60.0, near=0.05, far=far)
+
+
+def overview_camera(region: AABB, width: int, height: int) -> Camera:
+    """A camera from above the south side of ``region`` that sees all of it."""
+    lo, hi = np.asarray(region.lo, dtype=np.float64), np.asarray(region.hi, dtype=np.float64)
+    centre = (lo + hi) / 2.0
+    centre[2] = lo[2] + 0.3 * (hi[2] - lo[2])
+    direction = np.asarray(OVERVIEW_DIRECTION) / np.linalg.norm(OVERVIEW_DIRECTION)
+    corners = np.array([[a, b, c] for a in (lo[0], hi[0]) for b in (lo[1], hi[1])
+                        for c in (lo[2], hi[2])])  # fmt: skip
+    size = float(np.linalg.norm(hi - lo))
+    distance = max(0.3 * size, 1.0)
+    for _ in range(80):  # the nearest distance (5 % steps) that frames every corner
+        eye = centre + direction * distance
+        cam = Camera(tuple(eye), tuple(centre), width, height, fov_deg=45.0,
+                     near=0.1, far=3.0 * distance + size)  # fmt: skip
+        uv = cam.project(corners)
+        if np.all(uv[:, 2] > 0) and np.all(
+            (uv[:, 0] > 0.03 * width) & (uv[:, 0] < 0.97 * width)
+            & (uv[:, 1] > 0.03 * height) & (uv[:, 1] < 0.97 * height)
+        ):  # fmt: skip
+            return cam
+        distance *= 1.05
+    return cam
+
+
+def compose(
+    rgb: np.ndarray,
+    depth: np.ndarray,
+    camera: Camera,
+    arena: AABB,
+    zones: Sequence[Rect] = (),
+    zone_top: float = 5.0,
+    trail: np.ndarray | None = None,
+    lines: Sequence[tuple[np.ndarray, tuple[int, int, int]]] = (),
+) -> np.ndarray:
+    """Finish a tiny-renderer picture into a frame (see the module docstring).
+
+    Args:
+        rgb: ``(H, W, 3)`` uint8 picture.
+        depth: ``(H, W)`` depth buffer in [0, 1] of the same render.
+        camera: The camera it was rendered with.
+        arena: The arena (the ground inside it is lighter).
+        zones: Restricted zones, drawn from the ground up to ``zone_top`` (m).
+        zone_top: Height of the zones' volumes, m.
+        trail: ``(N, 3)`` points of the UAV's path, m, or ``None``.
+        lines: More depth-tested polylines: ``((N, 3) points, RGB)`` each.
+
+    Returns:
+        The ``(H, W, 3)`` uint8 frame.
+    """
+    w = depth.shape[1]
+    near, far = camera.near, camera.far
+    eye = np.asarray(camera.eye, dtype=np.float64)
+    rays = camera.rays()
+    b = depth.astype(np.float64)
+    z = far * near / (far - (far - near) * b)  # distance along the view axis
+    empty = b >= 1.0 - 1e-6
+    z[empty] = np.inf
+    out = rgb.astype(np.float32)
+    # The ground: where the ray meets z = 0 before any other surface.
+    dz = rays[:, :, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_ground = np.where(dz < -1e-9, -eye[2] / dz, np.inf)
+    ground = np.isfinite(t_ground) & (t_ground <= z * (1.0 + 1e-3) + 1e-3) & (t_ground < far)
+    gx = eye[0] + t_ground * rays[:, :, 0]
+    gy = eye[1] + t_ground * rays[:, :, 1]
+    with np.errstate(invalid="ignore"):
+        checker = ((np.floor(gx) + np.floor(gy)) % 2.0 == 0.0)[ground]
+        inside = (
+            (gx >= arena.lo[0]) & (gx <= arena.hi[0]) & (gy >= arena.lo[1]) & (gy <= arena.hi[1])
+        )[ground]
+    base = np.where(inside, 206.0, 160.0)
+    shade = base + np.where(checker, 10.0, -10.0)
+    # Far ground fades into the horizon's haze.
+    haze = np.clip(t_ground[ground] / far, 0.0, 1.0)[:, None] ** 0.7
+    tone = np.stack([shade - 4.0, shade + 4.0, shade - 10.0], axis=1)
+    out[ground] = tone * (1.0 - haze) + np.asarray(SKY[1], np.float32) * haze
+    z = np.where(ground, np.minimum(z, t_ground), z)
+    sky = ~ground & empty
+    if sky.any():
+        up = dz / np.linalg.norm(rays, axis=2)
+        k = np.clip(up, 0.0, 1.0)[sky][:, None] ** 0.6
+        out[sky] = np.asarray(SKY[1], np.float32) * (1.0 - k) + np.asarray(SKY[0], np.float32) * k
+    norm = np.linalg.norm(rays, axis=2)
+    for zone in zones:
+        lo = np.array([zone.xmin, zone.ymin, 0.0])
+        hi = np.array([zone.xmax, zone.ymax, zone_top])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_a = (lo - eye) / rays
+            t_b = (hi - eye) / rays
+        t_a = np.where(np.isnan(t_a), -np.inf, t_a)
+        t_b = np.where(np.isnan(t_b), np.inf, t_b)
+        t_in = np.max(np.minimum(t_a, t_b), axis=2)
+        t_out = np.min(np.maximum(t_a, t_b), axis=2)
+        seen = (np.minimum(t_out, z) - np.maximum(t_in, near)) * norm  # metres inside, visible
+        tinted = seen > 0.0
+        if tinted.any():
+            alpha = (0.3 + 0.3 * (1.0 - np.exp(-seen[tinted] / 6.0)))[:, None]
+            out[tinted] = out[tinted] * (1.0 - alpha) + np.asarray(ZONE_RGB, np.float32) * alpha
+    frame = np.clip(out, 0.0, 255.0).astype(np.uint8)
+    polylines = list(lines)
+    for zone in zones:
+        x0, x1, y0, y1 = zone.xmin, zone.xmax, zone.ymin, zone.ymax
+        for zz in (0.0, zone_top):
+            ring = np.array([[x0, y0, zz], [x1, y0, zz], [x1, y1, zz], [x0, y1, zz], [x0, y0, zz]])
+            polylines.append((ring, (150, 20, 20)))
+        for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
+            polylines.append((np.array([[x, y, 0.0], [x, y, zone_top]]), (150, 20, 20)))
+    if trail is not None and len(trail) > 1:
+        polylines.append((np.asarray(trail, dtype=np.float64), TRAIL_RGB))
+    if polylines:
+        frame = _draw_lines(frame, camera, z, polylines, max(1, round(w / 240)))
+    return frame
+
+
+def _draw_lines(
+    frame: np.ndarray, camera: Camera, z: np.ndarray,
+    polylines: Sequence[tuple[np.ndarray, tuple[int, int, int]]], width: int,
+) -> np.ndarray:  # fmt: skip
+    """Draw world polylines on ``frame``, each part only where no nearer surface hides it."""
+    h, w = z.shape
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image)
+    for points, colour in polylines:
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if len(p) < 2:
+            continue
+        # Samples about every 5 cm, so occlusion is judged along the line, not at its ends.
+        seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        n = np.maximum(np.ceil(seg / 0.05).astype(np.int64), 1)
+        total = int(n.sum())
+        if total > 20000:  # a very long path: coarser samples
+            n = np.maximum((n * (20000 / total)).astype(np.int64), 1)
+        parts = [p[i] + np.outer(np.arange(k) / k, p[i + 1] - p[i]) for i, k in enumerate(n)]
+        dense = np.concatenate([*parts, p[-1:]])
+        uv = camera.project(dense)
+        col, row, depth = uv[:, 0], uv[:, 1], uv[:, 2]
+        ic, ir = np.round(col).astype(np.int64), np.round(row).astype(np.int64)
+        on = (depth > camera.near) & (ic >= 0) & (ic < w) & (ir >= 0) & (ir < h)
+        visible = np.zeros(len(dense), dtype=bool)
+        idx = np.nonzero(on)[0]
+        surface = z[ir[idx], ic[idx]]
+        visible[idx] = depth[idx] <= surface * 1.002 + 0.03
+        # Runs of visible samples become strokes.
+        edges = np.diff(np.concatenate([[0], visible.astype(np.int8), [0]]))
+        starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
+        for a, e in zip(starts.tolist(), ends.tolist(), strict=True):
+            pts = list(zip(col[a:e].tolist(), row[a:e].tolist(), strict=True))
+            if len(pts) == 1:
+                pts = pts * 2
+            draw.line(pts, fill=colour, width=width)
+    return np.asarray(image, dtype=np.uint8).copy()
