@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Generator
+import shutil
+import subprocess
+import time
+from collections.abc import Generator, Iterator
 from typing import Any
 
 import pytest
@@ -21,6 +24,49 @@ green. Locally, without the variable, ``pytest.importorskip`` skips as usual.
 
 MISSING_DEPENDENCY = "could not import"
 """How ``pytest.importorskip`` words its skip reason."""
+
+
+@pytest.fixture(scope="session")
+def virtual_display() -> Iterator[str]:
+    """A virtual X display (Xvfb) for the tests of PyBullet's window; its ``DISPLAY`` value.
+
+    ``.ci/run`` installs Xvfb, so under CI a missing one fails; elsewhere the test skips.
+    ``DISPLAY`` is set to it for the session and put back afterwards.
+    """
+    binary = shutil.which("Xvfb")
+    if binary is None:
+        message = "Xvfb is not installed (apt-get install -y xvfb): no virtual display"
+        if _extras_required():
+            pytest.fail(f"{message}; {REQUIRE_EXTRAS}=1 needs it")
+        pytest.skip(message)
+    number = next(
+        n for n in range(99, 1000)
+        if not os.path.exists(f"/tmp/.X11-unix/X{n}") and not os.path.exists(f"/tmp/.X{n}-lock")
+    )  # fmt: skip
+    display = f":{number}"
+    server = subprocess.Popen(
+        [binary, display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    socket = f"/tmp/.X11-unix/X{number}"
+    for _ in range(200):  # until the server listens (it exits at once on failure)
+        if os.path.exists(socket) or server.poll() is not None:
+            break
+        time.sleep(0.05)
+    if not os.path.exists(socket):
+        server.kill()
+        pytest.fail(f"Xvfb {display} did not start (exit status {server.poll()})")
+    before = os.environ.get("DISPLAY")
+    os.environ["DISPLAY"] = display
+    try:
+        yield display
+    finally:
+        if before is None:
+            os.environ.pop("DISPLAY", None)
+        else:
+            os.environ["DISPLAY"] = before
+        server.terminate()
+        server.wait(timeout=10)
 
 
 @pytest.fixture(params=VEHICLES)

@@ -39,8 +39,9 @@ def test_v0_is_out_of_date_and_v1_is_not():
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_gymnasium_check_env_is_silent(env_id):
-    env = gym.make(env_id, render_mode="rgb_array").unwrapped
+def test_gymnasium_check_env_is_silent(env_id, virtual_display):
+    # The checker makes the env in every render mode, "human" (PyBullet's window) too.
+    env = gym.make(env_id, render_mode="rgb_array", render_size=64).unwrapped
     try:
         _no_warnings(lambda: check_env(env, skip_render_check=False))
     finally:

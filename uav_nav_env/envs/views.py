@@ -221,9 +221,9 @@ def compose(
     with np.errstate(divide="ignore", invalid="ignore"):
         t_ground = np.where(dz < -1e-9, -eye[2] / dz, np.inf)
     ground = np.isfinite(t_ground) & (t_ground <= z * (1.0 + 1e-3) + 1e-3) & (t_ground < far)
-    gx = eye[0] + t_ground * rays[:, :, 0]
-    gy = eye[1] + t_ground * rays[:, :, 1]
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"):  # inf * 0 where a ray never meets the ground
+        gx = eye[0] + t_ground * rays[:, :, 0]
+        gy = eye[1] + t_ground * rays[:, :, 1]
         checker = ((np.floor(gx) + np.floor(gy)) % 2.0 == 0.0)[ground]
         inside = (
             (gx >= arena.lo[0]) & (gx <= arena.hi[0]) & (gy >= arena.lo[1]) & (gy <= arena.hi[1])

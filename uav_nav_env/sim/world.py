@@ -303,7 +303,10 @@ class SimWorld:
                 raise RuntimeError(f"cannot open PyBullet's window: {problem}")
             w, h = (integer(f"window_size {n}", v, 16, 8192)
                     for n, v in zip(("width", "height"), window_size, strict=True))  # fmt: skip
-            client = pb.connect(pb.GUI, options=f"--width={w} --height={h}")
+            try:
+                client = pb.connect(pb.GUI, options=f"--width={w} --height={h}")
+            except pb.error:  # another GUI connection is open in this process
+                client = -1
             if client < 0:
                 raise RuntimeError(
                     "cannot open PyBullet's window: PyBullet allows one GUI connection per "

@@ -1,0 +1,224 @@
+"""The envs' views: 3-D frames (chase, overview) and the top-down map, checked by their pixels.
+
+A frame's pixels are compared with where the env's own ``project()`` puts the UAV, the zones
+and the target; the decorations are checked to be invisible to both depth methods; and a
+rendered episode is checked to be the unrendered one, bit for bit.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uav_nav_env  # noqa: F401
+from uav_nav_env.envs.views import TRAIL_RGB, Camera
+from uav_nav_env.sensors import DepthCamera, DepthCameraConfig
+from uav_nav_env.sim import SimWorld
+
+CASE = {
+    "UavRestrictedArea-v1": "1.2",
+    "UavStaticObstacles-v1": "pillars",
+    "UavDynamicObstacle-v1": "4.1",
+    "UavNavigation-v1": "zone-wall",
+}
+"""A named layout per env (every env's latest version)."""
+SIZE = {"chase": (96, 72), "overview": (240, 180), "top": (120, 90)}
+"""Small frames; the overview's is larger so the UAV, tens of metres away, covers pixels."""
+UP = np.array([0.0, 0.0, 1.0], dtype=np.float32)
+
+
+def _env(env_id: str, view: str, **kwargs: object) -> gym.Env:
+    return gym.make(env_id, case=CASE[env_id], render_mode="rgb_array", render_view=view,
+                    render_size=SIZE[view], **kwargs)  # fmt: skip
+
+
+def _climbed(env: gym.Env, steps: int = 8) -> np.ndarray:
+    env.reset(seed=0)
+    for _ in range(steps):
+        env.step(UP)
+    return np.asarray(env.unwrapped.world.pose(env.unwrapped.uav.body)[0])
+
+
+def _pixel(frame: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    c, r = (round(float(v)) for v in uv)
+    return frame[r, c].astype(int)
+
+
+@pytest.mark.parametrize("view", ["chase", "overview", "top"])
+@pytest.mark.parametrize("env_id", sorted(CASE))
+def test_the_uav_is_where_its_projection_says(env_id, view):
+    env = _env(env_id, view)
+    try:
+        position = _climbed(env)
+        frame = env.render()
+        (uv,) = env.unwrapped.project([position])
+    finally:
+        env.close()
+    w, h = SIZE[view]
+    assert frame.shape == (h, w, 3) and frame.dtype == np.uint8
+    assert 0 <= uv[0] < w and 0 <= uv[1] < h
+    r, g, b = _pixel(frame, uv)
+    if view == "top":
+        assert (r, g, b) == TRAIL_RGB  # drawn in exactly its colour
+    else:
+        assert b > r + 60 and b > g + 40, (r, g, b)  # the blue body, shaded
+        if view == "chase":  # behind and above it, looking ahead: below the middle
+            assert abs(uv[0] - w / 2) < 0.1 * w and h / 2 < uv[1] < 0.85 * h
+
+
+@pytest.mark.parametrize("view", ["chase", "overview"])
+def test_a_zone_is_tinted_and_open_ground_is_grey(view):
+    env = _env("UavRestrictedArea-v1", view)
+    try:
+        env.reset(seed=0)
+        u = env.unwrapped
+        (zone,) = u.scenario.zones
+        frame = env.render()
+        # A point on the ground inside the zone, one well outside it (and its margin).
+        inside = [(zone.xmin + zone.xmax) / 2, (zone.ymin + zone.ymax) / 2, 0.0]
+        outside = [zone.xmin - 6.0, (zone.ymin + zone.ymax) / 2, 0.0]
+        uv_in, uv_out = u.project([inside, outside])
+    finally:
+        env.close()
+    for uv in (uv_in, uv_out):
+        assert 0 <= uv[0] < frame.shape[1] and 0 <= uv[1] < frame.shape[0]
+    r, g, b = _pixel(frame, uv_in)
+    assert r > g + 50 and r > b + 50, (r, g, b)
+    r, g, b = _pixel(frame, uv_out)
+    assert max(r, g, b) - min(r, g, b) < 25, (r, g, b)  # the chequered grey ground
+
+
+def test_the_target_and_its_pole_are_gold_in_the_overview():
+    env = _env("UavRestrictedArea-v1", "overview")
+    try:
+        env.reset(seed=0)
+        u = env.unwrapped
+        frame = env.render()
+        t = u.target
+        uv = u.project([t, [t[0], t[1], t[2] / 2]])
+    finally:
+        env.close()
+    for p in uv:
+        r, g, b = _pixel(frame, p)
+        # Gold (a zone in front may redden it): far more green than blue, unlike grey ground
+        # and a zone's tint.
+        assert r > 150 and g > b + 50, (r, g, b)
+
+
+def test_the_top_view_draws_the_target_and_the_zones():
+    env = _env("UavRestrictedArea-v1", "top")
+    try:
+        env.reset(seed=0)
+        u = env.unwrapped
+        frame = env.render()
+        (zone,) = u.scenario.zones
+        uv_target, uv_corner = u.project([u.target, [zone.xmin, zone.ymin, 0.0]])
+    finally:
+        env.close()
+    assert tuple(_pixel(frame, uv_target)) == (0, 0, 0)  # the asterisk's centre
+    assert tuple(_pixel(frame, uv_corner)) == (200, 40, 40)  # where the zone's dashes start
+
+
+@pytest.mark.parametrize("depth_method", ["raycast", "render"])
+@pytest.mark.parametrize("env_id", ["UavRestrictedArea-v1", "UavNavigation-v1"])
+def test_rendering_never_changes_the_episode(env_id, depth_method):
+    """The same seed gives the same episode, bit for bit, rendered every step or never."""
+
+    def fly(render_mode: str | None) -> bytes:
+        env = gym.make(env_id, case=CASE[env_id], render_mode=render_mode, render_size=32,
+                       depth_method=depth_method)  # fmt: skip
+        out = []
+        try:
+            obs, _ = env.reset(seed=3)
+            for n in range(12):
+                if render_mode is not None:
+                    env.unwrapped.render_view = ("chase", "overview", "top")[n % 3]
+                    env.render()
+                obs, reward, *_ = env.step(np.array([0.8, 0.3, 0.6], dtype=np.float32))
+                out += [*(obs[k].tobytes() for k in sorted(obs)), np.float64(reward).tobytes()]
+            out.append(env.unwrapped.map.known_cells()[1].tobytes())
+        finally:
+            env.close()
+        return b"".join(out)
+
+    assert fly("rgb_array") == fly(None)
+
+
+@pytest.mark.parametrize("method", ["raycast", "render"])
+def test_no_depth_camera_sees_a_decoration(method):
+    """A decoration box in front of the camera returns nothing; a solid box there does."""
+    cam = DepthCamera(DepthCameraConfig(width=16, height=12, max_range=10.0))
+    pose = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))  # looking along +x
+    with SimWorld() as world:
+        world.add_decoration("box", (3.0, 0.0, 1.0), (1.0, 0.0, 0.0, 1.0),
+                             half_extents=(0.5, 2.0, 2.0))  # fmt: skip
+        world.add_decoration("sphere", (2.0, 0.0, 1.0), (1.0, 1.0, 0.0, 1.0), radius=0.4)
+        assert world.all_primitives  # decorations do not turn the cast off
+        seen = cam.capture(world, *pose, method=method)
+        fraction, _ = world.ray_test([[0.0, 0.0, 1.0]], [[6.0, 0.0, 1.0]])
+        assert fraction[0] == 1.0  # nor do PyBullet's ray tests meet them
+        world.add_box((3.0, 0.0, 1.0), (0.5, 2.0, 2.0))
+        solid = cam.capture(world, *pose, method=method)
+    assert np.all(seen.points[seen.hit][:, 2] < 0.01)  # only the floor, below the horizon
+    assert seen.hit.sum() < solid.hit.sum()
+    hits = solid.points[solid.hit & (solid.points[:, 2] > 0.05)]
+    assert len(hits) >= seen.hit.size // 2
+    np.testing.assert_allclose(hits[:, 0], 2.5, atol=0.02)  # the solid box's face
+
+
+def test_a_frame_shows_a_decoration_where_the_camera_projects_it():
+    cam = Camera(eye=(-6.0, 0.5, 2.0), target=(0.0, 0.0, 1.0), width=80, height=60)
+    with SimWorld() as world:
+        world.add_decoration("sphere", (0.0, 0.0, 1.0), (1.0, 0.0, 0.0, 1.0), radius=0.3)
+        rgb, depth = world.render_image(cam.view_matrix(), cam.projection_matrix(), 80, 60)
+    red = (rgb[:, :, 0] > 100) & (rgb[:, :, 1] < 40) & (rgb[:, :, 2] < 40)
+    rows, cols = np.nonzero(red)
+    (uv,) = cam.project([(0.0, 0.0, 1.0)])
+    assert abs(cols.mean() - uv[0]) < 0.5 and abs(rows.mean() - uv[1]) < 0.5
+    # Its depth buffer says how far it is: the sphere's near side, 6.0 m - 0.3 m away.
+    b = float(depth[round(float(uv[1])), round(float(uv[0]))])
+    z = cam.far * cam.near / (cam.far - (cam.far - cam.near) * b)
+    assert z == pytest.approx(np.linalg.norm(np.subtract(cam.eye, (0, 0, 1))) - 0.3, abs=0.02)
+
+
+def test_camera_and_render_refuse_what_they_cannot_do():
+    env = _env("UavRestrictedArea-v1", "top")
+    try:
+        with pytest.raises(RuntimeError, match=r"call reset\(\) before render\(\)"):
+            env.unwrapped.render()
+        env.reset(seed=0)
+        with pytest.raises(ValueError, match="the 'top' view is a 2-D map, not a camera"):
+            env.unwrapped.camera()
+        with pytest.raises(ValueError, match=r"view must be one of \['chase', 'overview', 'top'\]"):
+            env.unwrapped.camera("side")
+        assert env.unwrapped.camera("chase").width == SIZE["top"][0]
+    finally:
+        env.close()
+
+
+def test_a_point_behind_the_chase_camera_has_no_pixel():
+    env = _env("UavRestrictedArea-v1", "chase")
+    try:
+        position = _climbed(env, 2)
+        cam = env.unwrapped.camera()
+        behind = np.asarray(cam.eye) + (np.asarray(cam.eye) - position)
+        uv = env.unwrapped.project([behind, position])
+    finally:
+        env.close()
+    assert np.all(np.isnan(uv[0])) and np.all(np.isfinite(uv[1]))
+
+
+def test_decoration_input_is_checked():
+    with SimWorld() as world:
+        with pytest.raises(
+            ValueError, match=r"kind must be one of \['box', 'sphere', 'cylinder'\]"
+        ):
+            world.add_decoration("cone", (0, 0, 0), (1, 0, 0, 1))
+        with pytest.raises(ValueError, match=r"rgba must be 4 numbers in \[0, 1\]"):
+            world.add_decoration("box", (0, 0, 0), (255, 0, 0, 1))
+        with pytest.raises(ValueError, match="no decoration with id 0"):
+            world.move_decoration(0, (1, 2, 3))
+        body = world.add_decoration("sphere", (0, 0, 0), (1, 0, 0, 1), radius=0.2)
+        world.move_decoration(body, (1.0, 2.0, 3.0))
+        assert world.decorations == (body,) and body not in world.bodies
