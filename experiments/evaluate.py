@@ -6,7 +6,14 @@ This module is the command line, the per-episode table, the summary line and the
 
 Plots show the zones dashed and the target as an asterisk (as the paper's Fig. 9), the
 obstacles (grey) and the occupied cells of the final map (dots), and the moving obstacles'
-paths (orange, with the closest approach dotted, as Figs. 13-17), top-down and in 3-D.
+paths (orange, with the closest approach dotted, as Figs. 13-17), top-down and in 3-D. Where
+the map marked cells occupied, a third figure shows them in 3-D, coloured by height, beside
+the true obstacles (``*_map.png``).
+
+``--video DIR`` writes an mp4 per episode (``experiments.video``: each episode is flown again
+with rendering, which never changes it), in the chase view unless ``--video-view`` says
+otherwise. ``--rerun FILE.rrd`` logs every episode to a Rerun recording
+(``experiments.rerun_log``, the ``rerun`` extra).
 
 Run ``python -m experiments.evaluate --help`` (or ``uav-nav evaluate --help``).
 """
@@ -15,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import math
 import sys
@@ -36,6 +44,7 @@ from experiments._plotting import pyplot, save
 from experiments._table import text_table
 from experiments.episodes import EpisodeResult, check_policy_spec, model_env_kwargs, summary
 from experiments.sweep import Run, SweepError, sweep
+from experiments.video import VIDEO_SIZE, VIEWS, record_video, video_writer_problem
 from uav_nav_env.envs.registration import CASES, ENVS, LATEST
 
 __all__ = ["evaluate", "format_table", "main", "save_plots"]
@@ -173,6 +182,8 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
         ax3.scatter([tx], [ty], [tz], marker="*", s=120, color="tab:red")
         ax3.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", title=f"{r.label} (3-D)")
         written.append(save(fig, directory / f"{title}_{slug}_3d.png"))
+        if len(r.occupied):
+            written.append(save_map_figure(r, directory / f"{title}_{slug}_map.png"))
     if 1 < len(results) <= 9:
         cols = 2 if len(results) <= 4 else 3
         rows = math.ceil(len(results) / cols)
@@ -183,6 +194,68 @@ def save_plots(results: list[EpisodeResult], directory: Path, title: str) -> lis
             ax.axis("off")
         written.append(save(fig, directory / f"{title}_all.png"))
     return written
+
+
+def save_map_figure(r: EpisodeResult, path: Path) -> Path:
+    """The cells the map marked occupied (3-D, coloured by height) beside the true obstacles."""
+    plt = pyplot()
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    fig = plt.figure(figsize=(12, 5.2))
+    cells = r.occupied
+    boxes = r.scenario.get("boxes", [])
+    cylinders = r.scenario.get("cylinders", [])
+    # The same box on both panels: the obstacles, the path and the map's cells.
+    parts = [r.path, cells]
+    for (cx, cy, cz), (hx, hy, hz) in boxes:
+        parts.append(np.array([[cx - hx, cy - hy, cz - hz], [cx + hx, cy + hy, cz + hz]]))
+    for (cx, cy, cz), radius, height in cylinders:
+        parts.append(np.array([[cx - radius, cy - radius, cz - height / 2],
+                               [cx + radius, cy + radius, cz + height / 2]]))  # fmt: skip
+    every = np.concatenate(parts)
+    lo, hi = every.min(axis=0), every.max(axis=0)
+    lo[2] = 0.0
+    top = float(max(hi[2], 1.0))
+    axes = []
+    for n, name in enumerate(("the map's occupied cells", "the true obstacles")):
+        ax = fig.add_subplot(1, 2, n + 1, projection="3d")
+        ax.plot(r.path[:, 0], r.path[:, 1], r.path[:, 2], lw=1.6, color="tab:blue")
+        tx, ty, tz = r.scenario["target"]
+        ax.scatter([tx], [ty], [tz], marker="*", s=120, color="tab:red")
+        ax.set(
+            xlim=(lo[0], hi[0]),
+            ylim=(lo[1], hi[1]),
+            zlim=(0.0, top),
+            xlabel="x [m]",
+            ylabel="y [m]",
+            zlabel="z [m]",
+            title=f"{r.label}: {name}",
+        )
+        ax.set_box_aspect((hi[0] - lo[0], hi[1] - lo[1], top))  # fmt: skip
+        axes.append(ax)
+    shown = cells[:: max(1, len(cells) // 15000)]
+    dots = axes[0].scatter(shown[:, 0], shown[:, 1], shown[:, 2], c=shown[:, 2], cmap="viridis",
+                           vmin=0.0, vmax=top, s=2.0, lw=0, depthshade=False)  # fmt: skip
+    fig.colorbar(dots, ax=axes[0], shrink=0.6, pad=0.08, label="cell height [m]")
+    faces = []
+    for (cx, cy, cz), (hx, hy, hz) in boxes:
+        x0, x1, y0, y1, z0, z1 = cx - hx, cx + hx, cy - hy, cy + hy, cz - hz, cz + hz
+        corners = np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0],
+                            [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]])  # fmt: skip
+        for quad in ((0, 1, 2, 3), (4, 5, 6, 7), (0, 1, 5, 4), (1, 2, 6, 5), (2, 3, 7, 6),
+                     (3, 0, 4, 7)):  # fmt: skip
+            faces.append(corners[list(quad)])
+    for (cx, cy, cz), radius, height in cylinders:
+        a = np.linspace(0.0, 2.0 * np.pi, 25)
+        z0, z1 = cz - height / 2, cz + height / 2
+        for a0, a1 in itertools.pairwise(a):
+            x = cx + radius * np.cos([a0, a1, a1, a0])
+            y = cy + radius * np.sin([a0, a1, a1, a0])
+            faces.append(np.stack([x, y, [z0, z0, z1, z1]], axis=1))
+    if faces:
+        axes[1].add_collection3d(Poly3DCollection(faces, facecolor="0.65", edgecolor="0.4",
+                                                  linewidths=0.2, alpha=0.9))  # fmt: skip
+    return save(fig, path)
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
@@ -214,6 +287,21 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--json", type=Path, metavar="OUT", help="write results and summary")
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write one row per episode")
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write trajectory plots here")
+    parser.add_argument("--video", type=Path, metavar="DIR",
+                        help="write an mp4 per episode here (each episode flown again with "
+                        "rendering, which never changes it)")  # fmt: skip
+    parser.add_argument("--video-view", choices=VIEWS, default="chase",
+                        help="the videos' view (default chase)")  # fmt: skip
+    parser.add_argument("--video-size", type=int, nargs=2, metavar=("W", "H"),
+                        default=list(VIDEO_SIZE),
+                        help=f"the videos' frame size, pixels, even (default "
+                        f"{VIDEO_SIZE[0]} {VIDEO_SIZE[1]})")  # fmt: skip
+    parser.add_argument(
+        "--rerun",
+        type=Path,
+        metavar="FILE.rrd",
+        help="log every episode to a Rerun recording (the 'rerun' extra)",
+    )
     return parser
 
 
@@ -245,6 +333,21 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     check_output_file(parser, "--json", args.json)
     check_output_file(parser, "--csv", args.csv)
     check_output_dir(parser, "--plots", args.plots)
+    check_output_dir(parser, "--video", args.video)
+    if args.video is not None:
+        problem = video_writer_problem()
+        if problem is not None:
+            parser.error(f"--video: {problem}")
+        w, h = args.video_size
+        if not all(16 <= v <= 4096 and v % 2 == 0 for v in (w, h)):
+            parser.error(f"--video-size must be two even ints in [16, 4096], got {w} {h}")
+    if args.rerun is not None:
+        check_output_file(parser, "--rerun", args.rerun)
+        from experiments.rerun_log import rerun_problem
+
+        problem = rerun_problem()
+        if problem is not None:
+            parser.error(f"--rerun: {problem}")
     try:
         results = evaluate(
             args.env, args.policy, cases, args.seeds or 0, args.seed_start,
@@ -295,6 +398,23 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     if args.plots is not None:
         for path in save_plots(results, args.plots, title):
             print(f"wrote {path}")
+    labels = cases or [None] * len(results)
+    if args.video is not None:
+        for r, case in zip(results, labels, strict=True):
+            slug = r.label.replace(" ", "_").replace(".", "_")
+            path = record_video(
+                r, args.env, args.policy, args.video / f"{title}_{slug}.mp4", case=case,
+                view=args.video_view, size=tuple(args.video_size), env_kwargs=env_kwargs,
+                policy_kwargs=policy_kwargs,
+            )  # fmt: skip
+            print(f"wrote {path}")
+    if args.rerun is not None:
+        from experiments.rerun_log import log_episodes
+
+        log_episodes(args.rerun, [(r, case) for r, case in zip(results, labels, strict=True)],
+                     args.env, args.policy, env_kwargs=env_kwargs,
+                     policy_kwargs=policy_kwargs)  # fmt: skip
+        print(f"wrote {args.rerun}")
     return 0
 
 

@@ -179,3 +179,94 @@ def test_the_baseline_seed_breaks_case_1_1s_tie():
     y0, y1 = first.path[:, 1], second.path[:, 1]
     assert y0.max() > 5.0 and y0.min() > -0.1  # round the extended zone's corner (8, 6)
     assert y1.min() < -5.0 and y1.max() < 0.1  # round (8, -6)
+
+
+def test_cli_writes_a_video_per_episode_at_the_decision_rate(tmp_path, capsys):
+    iio = pytest.importorskip("imageio.v3")
+    pytest.importorskip("imageio_ffmpeg")
+    out, video = tmp_path / "r.json", tmp_path / "video"
+    argv = ["--cases", "1.2", "--json", str(out), "--video", str(video), "--video-size", "96",
+            "64", "--set", "env_kwargs.max_episode_steps=30"]  # fmt: skip
+    assert main(argv) == 0
+    assert f"wrote {video / 'table_I_1_2.mp4'}" in capsys.readouterr().out
+    (episode,) = json.loads(out.read_text())["episodes"]
+    frames = iio.imread(video / "table_I_1_2.mp4", plugin="FFMPEG")
+    meta = iio.immeta(video / "table_I_1_2.mp4", plugin="FFMPEG")
+    assert frames.shape == (episode["steps"] + 1, 64, 96, 3)  # the reset and every step
+    assert meta["fps"] == pytest.approx(10.0)
+    # The chase view: sky over ground, the blue UAV below the middle.
+    first = frames[0].astype(int)
+    assert first[1, 1, 2] > first[1, 1, 0] + 30  # the sky in the top corner (a zone beside it)
+    blue = (first[..., 2] > first[..., 0] + 60) & (first[..., 2] > first[..., 1] + 40)
+    rows, cols = np.nonzero(blue)
+    assert rows.size > 10 and rows.mean() > 32 and abs(cols.mean() - 48) < 10
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["--video-size", "95", "64"],
+            "--video-size must be two even ints in [16, 4096], got 95 64",
+        ),
+        (["--video-size", "8", "8"], "--video-size must be two even ints"),
+        (["--video-view", "side"], "invalid choice: 'side'"),
+    ],
+)
+def test_cli_rejects_bad_video_options(tmp_path, argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--cases", "1.2", "--video", str(tmp_path / "v"), *argv])
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_map_figure_and_rerun_recording_of_a_static_episode(tmp_path, capsys):
+    """The map's occupied cells beside the true obstacles, and the episode in Rerun: read back,
+    the UAV's poses are the evaluated path, one cloud per capture, the map's cells above the
+    floor and inside the pillars' reach."""
+    pytest.importorskip("matplotlib")
+    rr = pytest.importorskip("rerun")
+    out, plots, rrd = tmp_path / "r.json", tmp_path / "plots", tmp_path / "run.rrd"
+    argv = ["--env", "UavStaticObstacles-v1", "--cases", "pillars", "--json", str(out),
+            "--plots", str(plots), "--rerun", str(rrd),
+            "--set", "env_kwargs.max_episode_steps=25"]  # fmt: skip
+    assert main(argv) == 0
+    assert sorted(p.name for p in plots.iterdir()) == [
+        "cases_pillars_3d.png", "cases_pillars_map.png", "cases_pillars_xy.png",
+    ]  # fmt: skip
+    (episode,) = json.loads(out.read_text())["episodes"]
+    steps = episode["steps"]
+    assert steps == 25
+    rows: dict[str, list] = {}
+    for chunk in rr.chunk.RrdReader(rrd).stream():
+        batch = chunk.to_record_batch()
+        rows.setdefault(str(chunk.entity_path), []).append(batch)
+    p = "/episodes/pillars"
+
+    def column(entity: str, name: str) -> list:
+        return [v for b in rows[entity] for v in b.column(name).to_pylist()]
+
+    poses = np.array([v[0] for v in column(f"{p}/uav", "Transform3D:translation")])
+    assert poses.shape == (steps + 1, 3)
+    assert column(f"{p}/uav", "step") == list(range(steps + 1))
+    env = gym.make("UavStaticObstacles-v1", case="pillars", max_episode_steps=25)
+    try:
+        r = run_episode(env, make_policy("baseline", env, seed=0), 0, "pillars")
+    finally:
+        env.close()
+    np.testing.assert_allclose(poses, r.path, atol=1e-5)  # the true path, as float32
+    trail = column(f"{p}/trail", "LineStrips3D:strips")
+    assert [len(t[0]) for t in trail] == list(range(1, steps + 2))
+    clouds = column(f"{p}/cloud", "Points3D:positions")
+    assert len(clouds) == steps + 1  # v1 senses at every decision
+    assert sum(len(c) for c in clouds) > 1000
+    maps = column(f"{p}/map", "Boxes3D:centers")
+    assert column(f"{p}/map", "step") == [0, 10, 20, 25]
+    final = np.array(maps[-1])
+    assert len(final) > 100 and final[:, 2].min() > 0.1  # above the floor
+    (pillars,) = column(f"{p}/obstacles/cylinders", "Cylinders3D:centers")
+    assert len(pillars) == len(r.scenario["cylinders"])
+    # Every occupied cell lies within a few cells of a pillar's surface.
+    gaps = [min(abs(np.hypot(*(c[:2] - np.array(cyl[0][:2]))) - cyl[1])
+                for cyl in r.scenario["cylinders"]) for c in final]  # fmt: skip
+    assert max(gaps) < 3 * 0.2

@@ -24,7 +24,7 @@ def _fly(render_mode: str | None, steps: int = 4, **kwargs: object) -> tuple[byt
 
 @pytest.mark.parametrize("view", ["chase", "overview", "top"])
 def test_the_window_shows_the_world_with_its_decorations(virtual_display, view):
-    flown, env = _fly("human", render_view=view)
+    _, env = _fly("human", render_view=view)
     try:
         u = env.unwrapped
         assert u.world.gui and env.render() is None

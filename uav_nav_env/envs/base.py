@@ -54,7 +54,13 @@ from uav_nav_env.mapping.base import (
     WINDOW_LEVELS,
 )
 from uav_nav_env.mapping.sensing import sense_into
-from uav_nav_env.sensors import DepthCameraConfig, Odometry, OdometryNoise, SensorRig
+from uav_nav_env.sensors import (
+    DepthCameraConfig,
+    Odometry,
+    OdometryNoise,
+    PointCloud,
+    SensorRig,
+)
 from uav_nav_env.sensors.depth_camera import DEPTH_METHODS
 from uav_nav_env.sensors.tracker import MAX_HISTORY
 from uav_nav_env.sim import SimConfig, SimWorld
@@ -908,6 +914,21 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         """A gold line from the ground up to the target, so the views show where it stands."""
         t = self.target
         return np.array([[t[0], t[1], 0.0], [t[0], t[1], t[2]]]), (230, 170, 10)
+
+    def capture(self) -> list[PointCloud]:
+        """The rig's point clouds from the UAV's true pose now; it changes nothing.
+
+        What a capture would put in the map: the same cameras, exclusions and depth method.
+
+        Raises:
+            RuntimeError: Before ``reset()``.
+        """
+        if self.world is None or self.uav is None:
+            raise RuntimeError("call reset() before capture()")
+        pos, orn = self.world.pose(self.uav.body)
+        return self.rig.capture(
+            self.world, pos, orn, self._sensor_exclude(), method=self.depth_method
+        )
 
     def camera(self, view: str | None = None) -> Camera:
         """The camera of a 3-D view now, at ``render_size``.

@@ -1,0 +1,117 @@
+"""Videos of evaluated episodes: each flown again with rendering, one mp4 per episode.
+
+Rendering never changes an episode (the same seed gives the same flight, bit for bit, with and
+without frames), so the evaluator runs its episodes as usual, wherever its sweep runs them, and
+this module flies each one again here with ``render_mode="rgb_array"``, writing a frame at the
+reset and after every step (at the env's decision rate: the video plays in real time). The
+flown path is checked against the evaluated one. Writing needs imageio with its ffmpeg plugin
+(the ``viz`` extra).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from experiments.episodes import EpisodeResult, make_policy, model_env_kwargs, run_episode
+from uav_nav_env.envs.views import VIEWS
+
+__all__ = ["VIDEO_SIZE", "VIEWS", "FrameRecorder", "record_video", "video_writer_problem"]
+
+VIDEO_SIZE = (640, 480)
+"""The default frame size, pixels (width, height; multiples of 16, as encoders like)."""
+
+
+class FrameRecorder(gym.Wrapper[Any, Any, Any, Any]):
+    """Keeps ``render()``'s frame after ``reset()`` and after every ``step()``."""
+
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        self.frames: list[np.ndarray] = []
+
+    def reset(self, **kwargs: Any) -> Any:
+        """Reset the env and keep its first frame."""
+        out = self.env.reset(**kwargs)
+        self.frames = [self._frame()]
+        return out
+
+    def step(self, action: Any) -> Any:
+        """Step the env and keep the frame after it."""
+        out = self.env.step(action)
+        self.frames.append(self._frame())
+        return out
+
+    def _frame(self) -> np.ndarray:
+        frame = self.env.render()
+        assert isinstance(frame, np.ndarray)
+        return frame
+
+
+def video_writer_problem() -> str | None:
+    """Why no mp4 can be written here (imageio or its ffmpeg plugin missing), or ``None``."""
+    try:
+        import imageio.v2  # noqa: F401
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError as err:
+        return f"writing videos needs imageio and imageio-ffmpeg (the 'viz' extra): {err}"
+    return None
+
+
+def record_video(
+    result: EpisodeResult, env_id: str, policy_spec: str, path: Path, *,
+    case: str | None = None, view: str = "chase", size: tuple[int, int] = VIDEO_SIZE,
+    env_kwargs: Mapping[str, Any] | None = None, policy_kwargs: Mapping[str, Any] | None = None,
+) -> Path:  # fmt: skip
+    """Fly ``result``'s episode again with rendering and write it to ``path`` as an mp4.
+
+    Args:
+        result: The evaluated episode (its seed, case label and path).
+        env_id: The env it flew in.
+        policy_spec: The policy that flew it (``baseline``, ``random``, ``sb3:PATH``).
+        path: Where the mp4 goes.
+        case: The named case it flew (``None``: a random layout of its seed).
+        view: One of ``VIEWS``.
+        size: Frame (width, height), pixels, each even.
+        env_kwargs: The evaluation's env kwargs (a saved model's card's come first).
+        policy_kwargs: The policy's parameters.
+
+    Returns:
+        ``path``.
+
+    Raises:
+        RuntimeError: The flight differs from the evaluated one (it never should), or no
+            writer is installed.
+    """
+    problem = video_writer_problem()
+    if problem is not None:
+        raise RuntimeError(problem)
+    import imageio.v2 as iio
+
+    kwargs: dict[str, Any] = {**model_env_kwargs(policy_spec), **(env_kwargs or {})}
+    if case is not None:
+        kwargs["case"] = case
+    kwargs.update(render_mode="rgb_array", render_view=view, render_size=size)
+    env = FrameRecorder(gym.make(env_id, **kwargs))
+    try:
+        policy = make_policy(policy_spec, env, result.seed, **(policy_kwargs or {}))
+        again = run_episode(env, policy, result.seed, result.label)
+        frames = env.frames
+        fps = float(env.unwrapped.decision_hz)  # type: ignore[attr-defined]
+    finally:
+        env.close()
+    if again.path.shape != result.path.shape or not np.array_equal(again.path, result.path):
+        raise RuntimeError(
+            f"episode {result.label} (seed {result.seed}) flew differently when rendered: "
+            f"{len(again.path)} against {len(result.path)} positions"
+        )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    writer: Any = iio.get_writer(path, fps=fps, codec="libx264", quality=7,
+                                 macro_block_size=1, ffmpeg_log_level="error")  # fmt: skip
+    with writer:
+        for frame in frames:
+            writer.append_data(frame)
+    return path
