@@ -18,6 +18,8 @@ Subcommands hand everything after their name to the experiment's own parser, so
 * ``uav-nav velocity-window [...]``: the obstacle-velocity window study
   (``experiments.velocity_window``).
 * ``uav-nav map [...]``: fly through a world of boxes and map it (``experiments.mapping_demo``).
+* ``uav-nav frames [...]``: a frame of every view of an env, and each view's cost
+  (``experiments.frames``).
 * ``uav-nav benchmark SECTION [...]``: time the hot paths (``experiments.benchmark``).
 """
 
@@ -52,6 +54,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "estimated against true obstacle speed for windows 0.01-1 s",
     ),
     "map": ("experiments.mapping_demo", "fly through a world of boxes and map it from the sensor"),
+    "frames": ("experiments.frames", "write a frame of every view of an env and time each view"),
     "benchmark": ("experiments.benchmark", "time the simulator's hot paths"),
 }
 """Subcommand name -> (module with a ``main(argv)``, one-line help)."""

@@ -134,17 +134,22 @@ class Camera:
             row = self.height / 2.0 - 1.0 - self.focal * local[:, 1] / z
         return np.stack([col, row, z], axis=1)
 
+    def ray_lengths(self) -> np.ndarray:
+        """(H, W) float32 lengths of ``rays()`` (they do not depend on the camera's pose)."""
+        cols = ((np.arange(self.width) - self.width / 2.0) / self.focal).astype(np.float32)
+        rows = ((self.height / 2.0 - 1.0 - np.arange(self.height)) / self.focal).astype(np.float32)
+        return np.sqrt(1.0 + rows[:, None] ** 2 + cols[None, :] ** 2)
+
     def rays(self) -> np.ndarray:
-        """(H, W, 3) world directions through the pixel centres, forward component 1."""
+        """(H, W, 3) float32 world directions through the pixels, forward component 1."""
         # The tiny renderer's sampling (as ``uav_nav_env.sensors.depth_camera`` measured it).
-        cols = (np.arange(self.width) - self.width / 2.0) / self.focal
-        rows = (self.height / 2.0 - 1.0 - np.arange(self.height)) / self.focal
-        r = self.axes()
-        return (
-            cols[None, :, None] * r[:, 0]
-            + rows[:, None, None] * r[:, 1]
-            + np.ones((self.height, self.width, 1)) * r[:, 2]
-        )
+        cols = ((np.arange(self.width) - self.width / 2.0) / self.focal).astype(np.float32)
+        rows = ((self.height / 2.0 - 1.0 - np.arange(self.height)) / self.focal).astype(np.float32)
+        r = self.axes().astype(np.float32)
+        out = np.empty((self.height, self.width, 3), dtype=np.float32)
+        for a in range(3):
+            out[:, :, a] = rows[:, None] * r[a, 1] + (cols[None, :] * r[a, 0] + r[a, 2])
+        return out
 
 
 def chase_camera(
@@ -209,53 +214,63 @@ def compose(
     """
     w = depth.shape[1]
     near, far = camera.near, camera.far
-    eye = np.asarray(camera.eye, dtype=np.float64)
+    eye = np.asarray(camera.eye, dtype=np.float32)
     rays = camera.rays()
     b = depth.astype(np.float64)
-    z = far * near / (far - (far - near) * b)  # distance along the view axis
+    z = (far * near / (far - (far - near) * b)).astype(np.float32)  # along the view axis
     empty = b >= 1.0 - 1e-6
     z[empty] = np.inf
     out = rgb.astype(np.float32)
-    # The ground: where the ray meets z = 0 before any other surface.
-    dz = rays[:, :, 2]
+    # The ground: where the ray meets z = 0 before any other surface (whole-frame arithmetic
+    # is faster here than gathering the masked pixels).
+    rx, ry, dz = rays[:, :, 0], rays[:, :, 1], rays[:, :, 2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t_ground = np.where(dz < -1e-9, -eye[2] / dz, np.inf)
-    ground = np.isfinite(t_ground) & (t_ground <= z * (1.0 + 1e-3) + 1e-3) & (t_ground < far)
-    with np.errstate(invalid="ignore"):  # inf * 0 where a ray never meets the ground
-        gx = eye[0] + t_ground * rays[:, :, 0]
-        gy = eye[1] + t_ground * rays[:, :, 1]
-        checker = ((np.floor(gx) + np.floor(gy)) % 2.0 == 0.0)[ground]
-        inside = (
-            (gx >= arena.lo[0]) & (gx <= arena.hi[0]) & (gy >= arena.lo[1]) & (gy <= arena.hi[1])
-        )[ground]
-    base = np.where(inside, 206.0, 160.0)
-    shade = base + np.where(checker, 10.0, -10.0)
+        t_ground = np.where(dz < -1e-9, -eye[2] / dz, np.float32(np.inf))
+        ground = (t_ground <= z * (1.0 + 1e-3) + 1e-3) & (t_ground < far)
+        gx = eye[0] + t_ground * rx
+        gy = eye[1] + t_ground * ry
+    gx, gy = np.where(ground, gx, np.float32(0.0)), np.where(ground, gy, np.float32(0.0))
+    cells = np.floor(gx) + np.floor(gy)  # (a remainder of inf or NaN is slow: none here)
+    checker = cells == 2.0 * np.floor(0.5 * cells)
+    inside = (gx >= arena.lo[0]) & (gx <= arena.hi[0]) & (gy >= arena.lo[1]) & (gy <= arena.hi[1])
+    shade = np.where(inside, np.float32(206.0), np.float32(160.0))
+    shade += np.where(checker, np.float32(10.0), np.float32(-10.0))
     # Far ground fades into the horizon's haze.
-    haze = np.clip(t_ground[ground] / far, 0.0, 1.0)[:, None] ** 0.7
-    tone = np.stack([shade - 4.0, shade + 4.0, shade - 10.0], axis=1)
-    out[ground] = tone * (1.0 - haze) + np.asarray(SKY[1], np.float32) * haze
+    haze = np.sqrt(np.clip(t_ground * np.float32(1.0 / far), 0.0, 1.0))[:, :, None]
+    tone = shade[:, :, None] + np.array([-4.0, 4.0, -10.0], np.float32)
+    horizon = np.asarray(SKY[1], np.float32)
+    tone += (horizon - tone) * haze
     z = np.where(ground, np.minimum(z, t_ground), z)
     sky = ~ground & empty
-    if sky.any():
-        up = dz / np.linalg.norm(rays, axis=2)
-        k = np.clip(up, 0.0, 1.0)[sky][:, None] ** 0.6
-        out[sky] = np.asarray(SKY[1], np.float32) * (1.0 - k) + np.asarray(SKY[0], np.float32) * k
-    norm = np.linalg.norm(rays, axis=2)
+    # The sky's colour by the ray's elevation (its sine is dz over the ray's length).
+    norm = camera.ray_lengths()
+    k = np.sqrt(np.clip(dz / norm, 0.0, 1.0))[:, :, None]
+    sky_tone = horizon + (np.asarray(SKY[0], np.float32) - horizon) * k
+    out = np.where(ground[:, :, None], tone, np.where(sky[:, :, None], sky_tone, out))
     for zone in zones:
         lo = np.array([zone.xmin, zone.ymin, 0.0])
         hi = np.array([zone.xmax, zone.ymax, zone_top])
+        r0, r1, c0, c1 = _screen_box(camera, lo, hi)
+        if r0 >= r1 or c0 >= c1:
+            continue
+        ray = rays[r0:r1, c0:c1]
+        t_in = np.full(ray.shape[:2], -np.inf, dtype=np.float32)
+        t_out = np.full(ray.shape[:2], np.inf, dtype=np.float32)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t_a = (lo - eye) / rays
-            t_b = (hi - eye) / rays
-        t_a = np.where(np.isnan(t_a), -np.inf, t_a)
-        t_b = np.where(np.isnan(t_b), np.inf, t_b)
-        t_in = np.max(np.minimum(t_a, t_b), axis=2)
-        t_out = np.min(np.maximum(t_a, t_b), axis=2)
-        seen = (np.minimum(t_out, z) - np.maximum(t_in, near)) * norm  # metres inside, visible
-        tinted = seen > 0.0
+            for a in range(3):
+                d = ray[:, :, a]
+                ta, tb = (lo[a] - eye[a]) / d, (hi[a] - eye[a]) / d
+                parallel = d == 0.0
+                outside = parallel & ((eye[a] < lo[a]) | (eye[a] > hi[a]))
+                t_in = np.maximum(t_in, np.where(parallel, -np.inf, np.minimum(ta, tb)))
+                t_out = np.minimum(t_out, np.where(parallel, np.inf, np.maximum(ta, tb)))
+                t_out[outside] = -np.inf
+        seen = (np.minimum(t_out, z[r0:r1, c0:c1]) - np.maximum(t_in, near)) * norm[r0:r1, c0:c1]
+        tinted = seen > 0.0  # metres of the ray inside the zone, in front of the surface
         if tinted.any():
             alpha = (0.3 + 0.3 * (1.0 - np.exp(-seen[tinted] / 6.0)))[:, None]
-            out[tinted] = out[tinted] * (1.0 - alpha) + np.asarray(ZONE_RGB, np.float32) * alpha
+            part = out[r0:r1, c0:c1]
+            part[tinted] = part[tinted] * (1.0 - alpha) + np.asarray(ZONE_RGB, np.float32) * alpha
     frame = np.clip(out, 0.0, 255.0).astype(np.uint8)
     polylines = list(lines)
     for zone in zones:
@@ -270,6 +285,24 @@ def compose(
     if polylines:
         frame = _draw_lines(frame, camera, z, polylines, max(1, round(w / 240)))
     return frame
+
+
+def _screen_box(camera: Camera, lo: np.ndarray, hi: np.ndarray) -> tuple[int, int, int, int]:
+    """Rows and columns ``(r0, r1, c0, c1)`` (half-open) that the box ``lo``-``hi`` may cover.
+
+    The whole picture when a corner lies behind the camera (the projection then bounds
+    nothing).
+    """
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])  # fmt: skip
+    uvz = camera.project(corners)
+    if np.any(uvz[:, 2] <= camera.near):
+        return 0, camera.height, 0, camera.width
+    c0 = max(int(np.floor(uvz[:, 0].min())) - 1, 0)
+    c1 = min(int(np.ceil(uvz[:, 0].max())) + 2, camera.width)
+    r0 = max(int(np.floor(uvz[:, 1].min())) - 1, 0)
+    r1 = min(int(np.ceil(uvz[:, 1].max())) + 2, camera.height)
+    return r0, r1, c0, c1
 
 
 def _draw_lines(
