@@ -15,6 +15,7 @@ import argparse
 import statistics
 import time
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -40,7 +41,7 @@ def render_views(
     """
     from PIL import Image
 
-    kwargs: dict[str, object] = {"render_mode": "rgb_array", "render_size": size}
+    kwargs: dict[str, Any] = {"render_mode": "rgb_array", "render_size": size}
     if case is not None:
         kwargs["case"] = case
     env = gym.make(env_id, **kwargs)
