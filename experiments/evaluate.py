@@ -236,7 +236,7 @@ def save_map_figure(r: EpisodeResult, path: Path) -> Path:
     shown = cells[:: max(1, len(cells) // 15000)]
     dots = axes[0].scatter(shown[:, 0], shown[:, 1], shown[:, 2], c=shown[:, 2], cmap="viridis",
                            vmin=0.0, vmax=top, s=2.0, lw=0, depthshade=False)  # fmt: skip
-    fig.colorbar(dots, ax=axes[0], shrink=0.6, pad=0.08, label="cell height [m]")
+    fig.colorbar(dots, ax=axes[0], shrink=0.6, pad=0.14, label="cell height [m]")
     faces = []
     for (cx, cy, cz), (hx, hy, hz) in boxes:
         x0, x1, y0, y1, z0, z1 = cx - hx, cx + hx, cy - hy, cy + hy, cz - hz, cz + hz

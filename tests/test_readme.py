@@ -111,3 +111,23 @@ def test_a_rig_sees_all_round_only_when_its_frusta_cover_the_sphere():
     assert not SensorRig(surround_rig()[:5]).sees_all_round  # no downward face
     narrow = tuple(c.with_changes(hfov_deg=80.0) for c in surround_rig())
     assert not SensorRig(narrow).sees_all_round  # gaps along the cube's edges
+
+
+PRINTED_SIZE = "render_size=(640, 480), max_episode_steps=100"
+
+
+def test_the_readme_video_example_records_every_frame(tmp_path, monkeypatch):
+    """The RecordVideo block under "Seeing it", run as printed but with small, short frames."""
+    pytest.importorskip("moviepy")
+    iio = pytest.importorskip("imageio.v3")
+    text = README.read_text()
+    section = text[text.index("## Seeing it") :]
+    match = re.search(r"```python\n(.*?RecordVideo.*?)```", section, re.DOTALL)
+    assert match is not None, "no RecordVideo block under 'Seeing it'"
+    code = match.group(1)
+    assert PRINTED_SIZE in code, "the README's video example changed its size or length"
+    code = code.replace(PRINTED_SIZE, "render_size=(64, 48), max_episode_steps=5")
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, str(README), "exec"), {"__name__": "readme_video"})
+    frames = iio.imread(tmp_path / "videos" / "overview-episode-0.mp4", plugin="FFMPEG")
+    assert frames.shape == (6, 48, 64, 3)  # the reset and 5 steps

@@ -159,7 +159,8 @@ class UavRestrictedAreaEnv(UavNavEnv):
     ``map_window_cell``, ``goal_radius``, ``max_zones``, ``max_obstacles``,
     ``obstacle_history``, ``odometry_noise``, ``reward_weights``, ``terminate_on_intrusion``,
     ``observation``, ``action_frame``, ``anchor``, ``wind``, ``integral_gain``,
-    ``render_mode``) are documented in the Args of ``UavNavEnv.__init__``. ``wind`` (default
+    ``render_mode``, ``render_view``, ``render_size``) are documented in the Args of
+    ``UavNavEnv.__init__``. ``wind`` (default
     ``None``, calm air) blows a steady wind, gusts and Dryden turbulence on the UAV, through
     drag on its air-relative velocity, e.g. ``wind={"steady": [5, 0, 0], "turbulence":
     {"w20": 5}}``; the controller is never told it, and ``info["scenario"]["wind"]`` (the
