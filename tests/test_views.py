@@ -17,12 +17,15 @@ from uav_nav_env.sensors import DepthCamera, DepthCameraConfig
 from uav_nav_env.sim import SimWorld
 
 CASE = {
+    "UavRestrictedArea-v0": "1.2",
     "UavRestrictedArea-v1": "1.2",
+    "UavStaticObstacles-v0": "pillars",
     "UavStaticObstacles-v1": "pillars",
+    "UavDynamicObstacle-v0": "4.1",
     "UavDynamicObstacle-v1": "4.1",
     "UavNavigation-v1": "zone-wall",
 }
-"""A named layout per env (every env's latest version)."""
+"""A named layout per registered env."""
 SIZE = {"chase": (96, 72), "overview": (240, 180), "top": (120, 90)}
 """Small frames; the overview's is larger so the UAV, tens of metres away, covers pixels."""
 UP = np.array([0.0, 0.0, 1.0], dtype=np.float32)
@@ -180,6 +183,30 @@ def test_a_frame_shows_a_decoration_where_the_camera_projects_it():
     b = float(depth[round(float(uv[1])), round(float(uv[0]))])
     z = cam.far * cam.near / (cam.far - (cam.far - cam.near) * b)
     assert z == pytest.approx(np.linalg.norm(np.subtract(cam.eye, (0, 0, 1))) - 0.3, abs=0.02)
+
+
+def test_every_registered_env_is_tested():
+    from uav_nav_env.envs.registration import ENVS
+
+    assert sorted(CASE) == sorted(ENVS)
+
+
+def test_the_view_can_change_between_frames_but_only_to_a_view():
+    env = _env("UavRestrictedArea-v1", "top")
+    try:
+        env.reset(seed=0)
+        top = env.render()
+        env.unwrapped.render_view = "chase"
+        chase = env.render()
+        with pytest.raises(
+            ValueError,
+            match=r"render_view must be one of \['chase', 'overview', 'top'\], got 'side'",
+        ):
+            env.unwrapped.render_view = "side"
+        assert env.unwrapped.render_view == "chase"
+    finally:
+        env.close()
+    assert top.shape == chase.shape and not np.array_equal(top, chase)
 
 
 def test_camera_and_render_refuse_what_they_cannot_do():

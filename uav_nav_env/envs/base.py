@@ -501,7 +501,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f"got {render_mode!r}"
             )
         self.render_mode = render_mode
-        self.render_view = choice("render_view", render_view, RENDER_VIEWS)
+        self.render_view = render_view
         self.render_size = _render_size(render_size)
         if render_mode == "human":
             problem = display_problem()
@@ -914,6 +914,15 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         """A gold line from the ground up to the target, so the views show where it stands."""
         t = self.target
         return np.array([[t[0], t[1], 0.0], [t[0], t[1], t[2]]]), (230, 170, 10)
+
+    @property
+    def render_view(self) -> str:
+        """What ``render()`` shows, one of ``RENDER_VIEWS``; it may be changed at any time."""
+        return self._render_view
+
+    @render_view.setter
+    def render_view(self, view: str) -> None:
+        self._render_view = choice("render_view", view, RENDER_VIEWS)
 
     def capture(self) -> list[PointCloud]:
         """The rig's point clouds from the UAV's true pose now; it changes nothing.

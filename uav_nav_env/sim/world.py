@@ -364,6 +364,8 @@ class SimWorld:
         self._grid = None
         self._all_primitives = None
         self._decorations.clear()
+        if self.gui:
+            pb.removeAllUserDebugItems(physicsClientId=c)  # the last episode's lines
         self.ground_id = -1
         if self.config.ground:
             plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
