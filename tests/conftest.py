@@ -26,19 +26,22 @@ MISSING_DEPENDENCY = "could not import"
 """How ``pytest.importorskip`` words its skip reason."""
 
 
-@pytest.fixture(scope="session")
-def virtual_display() -> Iterator[str]:
-    """A virtual X display (Xvfb) for the tests of PyBullet's window; its ``DISPLAY`` value.
+NO_XVFB = "Xvfb is not installed (apt-get install -y xvfb): no virtual display"
 
-    ``.ci/run`` installs Xvfb, so under CI a missing one fails; elsewhere the test skips.
+
+@pytest.fixture(scope="session")
+def display_if_any() -> Iterator[str | None]:
+    """A virtual X display (Xvfb) for PyBullet's window: its ``DISPLAY`` value, or ``None``
+    where Xvfb is missing (under CI, which installs it, that fails instead).
+
     ``DISPLAY`` is set to it for the session and put back afterwards.
     """
     binary = shutil.which("Xvfb")
     if binary is None:
-        message = "Xvfb is not installed (apt-get install -y xvfb): no virtual display"
         if _extras_required():
-            pytest.fail(f"{message}; {REQUIRE_EXTRAS}=1 needs it")
-        pytest.skip(message)
+            pytest.fail(f"{NO_XVFB}; {REQUIRE_EXTRAS}=1 needs it (.ci/run installs it)")
+        yield None
+        return
     number = next(
         n for n in range(99, 1000)
         if not os.path.exists(f"/tmp/.X11-unix/X{n}") and not os.path.exists(f"/tmp/.X{n}-lock")
@@ -67,6 +70,14 @@ def virtual_display() -> Iterator[str]:
             os.environ["DISPLAY"] = before
         server.terminate()
         server.wait(timeout=10)
+
+
+@pytest.fixture
+def virtual_display(display_if_any: str | None) -> str:
+    """``display_if_any``'s display; the test skips without one."""
+    if display_if_any is None:
+        pytest.skip(NO_XVFB)
+    return display_if_any
 
 
 @pytest.fixture(params=VEHICLES)

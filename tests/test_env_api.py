@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from gymnasium.utils.passive_env_checker import env_render_passive_checker
 
 import uav_nav_env  # noqa: F401
 from uav_nav_env.envs.registration import ENVS
@@ -39,11 +40,16 @@ def test_v0_is_out_of_date_and_v1_is_not():
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_gymnasium_check_env_is_silent(env_id, virtual_display):
-    # The checker makes the env in every render mode, "human" (PyBullet's window) too.
+def test_gymnasium_check_env_is_silent(env_id, display_if_any):
+    # The checker makes the env in every render mode, "human" (PyBullet's window) too: that
+    # needs a display; without one the rgb_array mode alone is checked.
     env = gym.make(env_id, render_mode="rgb_array", render_size=64).unwrapped
     try:
-        _no_warnings(lambda: check_env(env, skip_render_check=False))
+        if display_if_any is None:
+            _no_warnings(lambda: check_env(env, skip_render_check=True))
+            _no_warnings(lambda: env_render_passive_checker(env))
+        else:
+            _no_warnings(lambda: check_env(env, skip_render_check=False))
     finally:
         env.close()
 
