@@ -330,6 +330,12 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             check_policy_spec(args.policy)
         except ValueError as err:
             parser.error(f"--policy {args.policy!r}: {err}")
+    if (args.video is not None or args.rerun is not None) and args.backend != "local":
+        try:  # the videos and the recording fly the episodes again on this machine
+            check_policy_spec(args.policy)
+        except ValueError as err:
+            parser.error(f"--video and --rerun fly the episodes again here: --policy "
+                         f"{args.policy!r}: {err}")  # fmt: skip
     check_output_file(parser, "--json", args.json)
     check_output_file(parser, "--csv", args.csv)
     check_output_dir(parser, "--plots", args.plots)

@@ -197,7 +197,8 @@ def test_cli_writes_a_video_per_episode_at_the_decision_rate(tmp_path, capsys):
     # The chase view: sky over ground, the blue UAV below the middle.
     first = frames[0].astype(int)
     assert first[1, 1, 2] > first[1, 1, 0] + 30  # the sky in the top corner (a zone beside it)
-    blue = (first[..., 2] > first[..., 0] + 60) & (first[..., 2] > first[..., 1] + 40)
+    r, g, b = first[..., 0], first[..., 1], first[..., 2]
+    blue = (r < 90) & (g < 130) & (b > r + 60)  # the body's dark blue, not the pale sky
     rows, cols = np.nonzero(blue)
     assert rows.size > 10 and rows.mean() > 32 and abs(cols.mean() - 48) < 10
 

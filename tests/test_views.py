@@ -65,7 +65,7 @@ def test_the_uav_is_where_its_projection_says(env_id, view):
     if view == "top":
         assert (r, g, b) == TRAIL_RGB  # drawn in exactly its colour
     else:
-        assert b > r + 60 and b > g + 40, (r, g, b)  # the blue body, shaded
+        assert r < 90 and g < 130 and b > r + 60, (r, g, b)  # the body's blue, not the sky's
         if view == "chase":  # behind and above it, looking ahead: below the middle
             assert abs(uv[0] - w / 2) < 0.1 * w and h / 2 < uv[1] < 0.85 * h
 

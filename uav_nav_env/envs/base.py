@@ -33,6 +33,7 @@ from uav_nav_env._validate import (
 from uav_nav_env.control import LeeController
 from uav_nav_env.control.gains import LeeGains, gains_for
 from uav_nav_env.envs import learning_obs
+from uav_nav_env.envs.topdown import Canvas
 from uav_nav_env.envs.views import (
     MAX_RENDER_SIZE,
     MIN_RENDER_SIZE,
@@ -987,10 +988,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         uv[uvz[:, 2] <= 0.0] = np.nan
         return uv
 
-    def _top_canvas(self, draw: bool = True) -> Any:
-        """The top-down map (``topdown.Canvas``), drawn unless ``draw`` is false."""
-        from uav_nav_env.envs.topdown import Canvas
-
+    def _top_canvas(self, draw: bool = True) -> Canvas:
+        """The top-down map, drawn unless ``draw`` is false."""
         assert self.arena is not None
         lo, hi = self.arena.lo, self.arena.hi
         canvas = Canvas(*self.render_size, (lo[0], hi[0], lo[1], hi[1]))
