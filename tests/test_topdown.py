@@ -1,11 +1,11 @@
-"""The numpy software rasteriser behind the envs' ``rgb_array`` renders."""
+"""The top-down view's canvas (Pillow): strokes, fills and markers land on their pixels."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from uav_nav_env.envs.raster import Canvas
+from uav_nav_env.envs.topdown import Canvas
 
 RED = (255, 0, 0)
 BLUE = (0, 0, 255)
@@ -116,7 +116,7 @@ def test_circle_filled_and_outline() -> None:
     canvas.circle((5.0, 5.0), 1.0, RED)
     hit = _is(canvas.image, RED)
     assert hit[50, 50] and hit[50, 60] and hit[40, 50] and not hit[50, 62]
-    assert abs(int(hit.sum()) - np.pi * 100) < 20
+    assert np.pi * 10**2 <= int(hit.sum()) <= np.pi * 11**2  # the disk, at most a pixel more
 
     ring = _unit_canvas()
     ring.circle((5.0, 5.0), 1.0, RED, fill=False)
