@@ -51,7 +51,14 @@ from uav_nav_env.sim import SimConfig, SimWorld
 from uav_nav_env.sim.wind import Wind, WindConfig
 from uav_nav_env.state import Setpoint, VehicleState
 from uav_nav_env.vehicle import VehicleParams, get_vehicle
-from uav_nav_env.vehicle.randomize import VehicleRandomization, apply_factors, check_factors
+from uav_nav_env.vehicle.randomize import (
+    NOISES,
+    VehicleRandomization,
+    apply_factors,
+    check_factors,
+    noise_generators,
+    odometry_noise,
+)
 
 __all__ = [
     "ACTION_FRAMES",
@@ -417,7 +424,15 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 ``motor_time_constant``) to relative half-widths in [0, 0.5]; each episode
                 draws factors uniform in ``[1 - w, 1 + w]`` (drawn last, so a layout and its
                 wind are the same without it) and flies the scaled vehicle while the
-                controller keeps the nominal model. The factors are
+                controller keeps the nominal model. It may also draw the sensors' noise
+                (``uav_nav_env.vehicle.randomize.NOISES``): ``depth_noise`` (m, at most 0.5),
+                ``position_noise`` (m, 1), ``velocity_noise`` (m/s, 1), ``attitude_noise``
+                (rad, 0.1) and ``body_rate_noise`` (rad/s, 1), each a range ``(lo, hi)`` the
+                episode's std is drawn uniform in. The drawn ``depth_noise`` is every camera's
+                ``noise_std`` (its ``noise_quadratic`` kept); the drawn odometry stds replace
+                ``odometry_noise``'s (the others kept), and the odometry noise is in what the
+                controller and the observation see, never in the physics. The factors, the
+                stds and the noise's seed (``noise_seed``) are
                 ``info["scenario"]["vehicle"]``; a replayed scenario's are flown instead.
             render_mode: ``None`` or ``"rgb_array"``.
 
@@ -469,7 +484,11 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f"got {render_mode!r}"
             )
         self.render_mode = render_mode
+        # The rig the vehicle carries this episode: the nominal one, or with the depth noise
+        # randomize drew for the episode.
         self.rig = SensorRig(rig)
+        self._nominal_rig = self.rig
+        self._depth_rng: np.random.Generator | None = None
         self.depth_method = choice("depth_method", depth_method, DEPTH_METHODS)
         self.map_resolution = number_in(
             "map_resolution", map_resolution, MIN_RESOLUTION, MAX_RESOLUTION, "m"
@@ -538,6 +557,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._trail: list[tuple[float, float, float]] = []
         self._state: VehicleState | None = None
         self._steps = 0
+        self._tracked: tuple[float, float, float] | None = None
+        """The position setpoint the controller tracked in the last step (waypoint mode)."""
 
     def _check_integral_gain(self, value: object) -> LeeGains | None:
         """The controller's gains with ``integral_gain``, or ``None`` for RotorS's (no integral)."""
@@ -763,7 +784,6 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         noise_rng = None
         if self.odometry_noise is not None:
             noise_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
-        odometry = Odometry(self.odometry_noise, noise_rng)
         wind_config = replayed_wind if replay_has_wind else self.wind_config
         vehicle, wind = self.vehicle, None
         if wind_config is not None:
@@ -775,10 +795,24 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         factors = replayed_factors
         if factors is None and self.randomization is not None:
             factors = self.randomization.draw(self.np_random)  # drawn last of all
-        flown = vehicle
+        flown, noise, rig, depth_rng = vehicle, self.odometry_noise, self._nominal_rig, None
         if factors is not None:
             flown = apply_factors(vehicle, factors)
             scenario = {**scenario, "vehicle": factors}
+            if any(k in factors for k in NOISES):
+                # The sensors' noise from the recorded seed, so a replay senses the same.
+                depth_rng, odometry_rng = noise_generators(factors)
+                noise = odometry_noise(noise, factors)
+                if noise is not self.odometry_noise:  # some odometry std drawn
+                    noise_rng = odometry_rng
+                if "depth_noise" in factors:
+                    rig = self._noisy_rig(factors["depth_noise"])
+        self.rig = rig
+        if depth_rng is None and self._rig_noisy():
+            # Noise in the rig's own configs: a generator of the env's (drawn last of all).
+            depth_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
+        self._depth_rng = depth_rng
+        odometry = Odometry(noise, noise_rng)
         # The controller keeps the nominal model; the body and rotors are the flown vehicle's.
         controller = LeeController(
             vehicle, self.gains, gravity=self.sim_config.gravity, period=self.sim_config.dt
@@ -794,6 +828,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._airborne = False
         self._prev_action = np.zeros(3, dtype=np.float32)
         self._steps = 0
+        self._tracked = None
         self._state = self.uav.state()
         pos, orn = self.world.pose(self.uav.body)
         self._sense(pos, orn)
@@ -818,6 +853,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             raise RuntimeError("call reset() before step()")
         act = self._check_action(action)
         setpoint = self._setpoint(act)
+        self._tracked = setpoint.position if self.action_mode == "waypoint" else None
         collision = False
         world, uav, body = self.world, self.uav, self.uav.body
         for _ in range(self.substeps):
@@ -992,8 +1028,18 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         assert self.world is not None and self.uav is not None and self.map is not None
         sense_into(
             self.map, self.rig, self.world, pos, orn, exclude=self._sensor_exclude(),
-            method=self.depth_method,
+            rng=self._depth_rng, method=self.depth_method,
         )  # fmt: skip
+
+    def _rig_noisy(self) -> bool:
+        """Whether any camera of this episode's rig adds depth noise."""
+        return any(c.noise_std > 0 or c.noise_quadratic > 0 for c in self.rig.configs)
+
+    def _noisy_rig(self, std: float) -> SensorRig:
+        """The nominal rig with every camera's ``noise_std`` at ``std`` (kept while it is)."""
+        if self.rig is not self._nominal_rig and self.rig.configs[0].noise_std == std:
+            return self.rig
+        return SensorRig([c.with_changes(noise_std=std) for c in self._nominal_rig.configs])
 
     def _collided(self, body: int) -> bool:
         assert self.world is not None
@@ -1126,6 +1172,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             # Ground truth for metrics only; never part of the observation.
             "position": events.position,
             "tilt": events.tilt,
+            "tracking_error": (
+                math.dist(events.position, self._tracked) if self._tracked is not None else math.nan
+            ),
         }
         info.update(self._extra_info())
         info.update(terms)
