@@ -15,6 +15,7 @@ import pytest
 from bad_input import Bad, check
 
 import uav_nav_env  # noqa: F401
+from uav_nav_env.sensors import DepthCameraConfig
 from uav_nav_env.vehicle.randomize import NOISES, VehicleRandomization, check_factors
 
 NOISY = {
@@ -189,3 +190,13 @@ BAD = [
 @pytest.mark.parametrize("row", [b.param() for b in BAD])
 def test_bad_input(row):
     check(row)
+
+
+def test_a_rig_noisy_in_its_own_configs_senses_with_the_envs_generator():
+    rig = [DepthCameraConfig(noise_std=0.02)]
+    env = gym.make("UavRestrictedArea-v1", case="1.1", rig=rig)
+    try:
+        a, b, c = _rollout(env, 0, steps=3), _rollout(env, 0, steps=3), _rollout(env, 1, steps=3)
+    finally:
+        env.close()
+    assert a[2] == b[2] and a[2] != c[2]  # seeded by the env: the same seed, the same map

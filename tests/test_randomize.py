@@ -110,3 +110,20 @@ BAD = [
 @pytest.mark.parametrize("row", [b.param() for b in BAD])
 def test_bad_input(row):
     check(row)
+
+
+def test_the_tracking_error_is_the_sag_below_the_held_waypoint():
+    env = gym.make("UavNavigation-v1", **HOVER)
+    try:
+        _, info = env.reset(seed=0)
+        assert np.isnan(info["tracking_error"])  # no setpoint yet
+        errors = {}
+        for mass in (1.0, 1.1):
+            env.reset(options={"scenario": {**info["scenario"], "vehicle": {"mass": mass}}})
+            for _ in range(150):
+                *_, step_info = env.step(np.zeros(3, dtype=np.float32))
+            errors[mass] = step_info["tracking_error"]
+    finally:
+        env.close()
+    assert errors[1.0] < 0.01
+    assert 0.22 <= errors[1.1] <= 0.29  # the sag of the test above
