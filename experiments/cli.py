@@ -17,6 +17,8 @@ Subcommands hand everything after their name to the experiment's own parser, so
 * ``uav-nav static-study [...]``: the static-obstacle study (``experiments.static_study``).
 * ``uav-nav velocity-window [...]``: the obstacle-velocity window study
   (``experiments.velocity_window``).
+* ``uav-nav robustness [...]``: the baseline against wind and mass error in every env
+  (``experiments.robustness``).
 * ``uav-nav map [...]``: fly through a world of boxes and map it (``experiments.mapping_demo``).
 * ``uav-nav benchmark SECTION [...]``: time the hot paths (``experiments.benchmark``).
 """
@@ -50,6 +52,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "velocity-window": (
         "experiments.velocity_window",
         "estimated against true obstacle speed for windows 0.01-1 s",
+    ),
+    "robustness": (
+        "experiments.robustness",
+        "the baseline against wind 0-10 m/s and mass error +-30 % in every env",
     ),
     "map": ("experiments.mapping_demo", "fly through a world of boxes and map it from the sensor"),
     "benchmark": ("experiments.benchmark", "time the simulator's hot paths"),

@@ -18,7 +18,11 @@ and computes:
 * ``in_zone_s``: time with the body inside a zone, s;
 * ``collision``: the episode ended in a collision or crash;
 * ``max_tilt_deg``: largest tilt, deg;
-* ``policy_ms``: wall time of one ``predict`` call, ms.
+* ``policy_ms``: wall time of one ``predict`` call, ms;
+* ``tracking_m``: mean distance from the true position to the waypoint the controller
+  tracked, at the end of each step, m (``info["tracking_error"]``; NaN in velocity mode);
+* ``tracking_z_m``: the mean of the true height minus the waypoint's, m
+  (``info["tracking_error_z"]``; negative: below the waypoints).
 
 A training run of a sweep flies its model here too, with :func:`run_episodes`.
 
@@ -42,6 +46,7 @@ import gymnasium as gym
 import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
+from uav_nav_env.envs.base import layout
 from uav_nav_env.geometry.planar import Rect, shortest_path_around
 from uav_nav_env.scenarios.restricted_area import SAFETY_MARGIN
 
@@ -53,6 +58,7 @@ __all__ = [
     "check_policy_spec",
     "ending",
     "make_policy",
+    "mean_finite",
     "run_episode",
     "run_episodes",
     "shortest_navigation_path",
@@ -93,6 +99,8 @@ class EpisodeResult:
     occupied: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
     obstacles: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)), repr=False)
     """Moving obstacles' true paths, (steps + 1, M, 3); empty without moving obstacles."""
+    tracking_m: float = math.nan
+    tracking_z_m: float = math.nan
 
     def row(self) -> dict[str, Any]:
         """The figures without the paths and map cells, JSON-serialisable."""
@@ -335,6 +343,7 @@ def run_episode(
     min_zone, in_zone, max_tilt, policy_s, steps = info["zone_distance"], 0.0, info["tilt"], 0.0, 0
     min_sep = info.get("obstacle_distance", math.inf)
     min_clear = info.get("min_clearance", math.inf)
+    tracking, tracking_z = [], []
     movers = [info["obstacle_positions"]] if "obstacle_positions" in info else []
     start = True
     terminated = truncated = False
@@ -349,6 +358,8 @@ def run_episode(
         min_zone = min(min_zone, info["zone_distance"])
         min_sep = min(min_sep, info.get("obstacle_distance", math.inf))
         min_clear = min(min_clear, info.get("min_clearance", math.inf))
+        tracking.append(info["tracking_error"])
+        tracking_z.append(info["tracking_error_z"])
         if movers:
             movers.append(info["obstacle_positions"])
         in_zone += dt if info["intrusion"] else 0.0
@@ -356,14 +367,15 @@ def run_episode(
     p = np.asarray(path)
     occupied = _occupied_cells(env)
     length = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
-    if "zones" in scenario and "boxes" in scenario:
+    shape = layout(scenario)  # without the wind and the vehicle it was flown with
+    if "zones" in shape and "boxes" in shape:
         radius = float(env.unwrapped.vehicle.radius)  # type: ignore[attr-defined]
-        shortest = shortest_navigation_path(scenario, radius)
-    elif "zones" in scenario:
-        shortest = shortest_safe_path(scenario, p[0])
-    elif "boxes" in scenario:
+        shortest = shortest_navigation_path(shape, radius)
+    elif "zones" in shape:
+        shortest = shortest_safe_path(shape, p[0])
+    elif "boxes" in shape:
         radius = float(env.unwrapped.vehicle.radius)  # type: ignore[attr-defined]
-        shortest = shortest_obstacle_path(scenario, p[0], radius)
+        shortest = shortest_obstacle_path(shape, p[0], radius)
     else:
         shortest = math.nan
     success = bool(info["is_success"])
@@ -382,7 +394,15 @@ def run_episode(
         obstacles=(
             np.asarray(movers, dtype=np.float64) if movers else np.zeros((0, 0, 3))
         ),
+        tracking_m=mean_finite(tracking),
+        tracking_z_m=mean_finite(tracking_z),
     )  # fmt: skip
+
+
+def mean_finite(values: Sequence[float]) -> float:
+    """The mean of the finite values, NaN when there is none."""
+    finite = [v for v in values if math.isfinite(v)]
+    return float(np.mean(finite)) if finite else math.nan
 
 
 def _occupied_cells(env: gym.Env[Any, Any], limit: int = 20_000) -> np.ndarray:

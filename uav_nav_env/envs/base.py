@@ -75,10 +75,12 @@ __all__ = [
     "OBSERVATIONS",
     "POSITION_BOUND",
     "POTENTIALS",
+    "RUN_CONDITIONS",
     "YAW_MODES",
     "RewardWeights",
     "StepEvents",
     "UavNavEnv",
+    "layout",
     "map_cells",
     "named_or_custom",
 ]
@@ -101,6 +103,9 @@ MAP_FRAMES = ("world", "task")
 ANCHORS = ("position", "setpoint")
 """Where a waypoint offset starts: the measured position, or the last waypoint (a zero action
 then holds it)."""
+RUN_CONDITIONS = ("wind", "vehicle")
+"""Keys the base env adds to a scenario's layout in ``info["scenario"]``: the wind flown and
+the vehicle's drawn factors and noise (``layout`` takes them out again)."""
 BASELINE_KEYS = ("state", "target", "local_map", "zones", "obstacles")
 LEARNING_KEYS = ("goal", "velocity", "arena", "zone_ranges", "nearest_zones", "movers",
                  "prev_action")  # fmt: skip
@@ -231,6 +236,14 @@ class StepEvents:
     zone_distance: float
     position: tuple[float, float, float]
     tilt: float
+
+
+def layout(scenario: Mapping[str, Any]) -> dict[str, Any]:
+    """``info["scenario"]`` without the run's conditions (``RUN_CONDITIONS``): the layout alone.
+
+    What the scenario classes' ``from_dict`` read.
+    """
+    return {k: v for k, v in scenario.items() if k not in RUN_CONDITIONS}
 
 
 def _window_offsets(shape: Sequence[int], cell: float) -> np.ndarray:
@@ -558,7 +571,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._state: VehicleState | None = None
         self._steps = 0
         self._tracked: tuple[float, float, float] | None = None
-        """The position setpoint the controller tracked in the last step (waypoint mode)."""
+        """The waypoint the controller tracked in the last step (waypoint mode)."""
 
     def _check_integral_gain(self, value: object) -> LeeGains | None:
         """The controller's gains with ``integral_gain``, or ``None`` for RotorS's (no integral)."""
@@ -1157,6 +1170,15 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             "prev_action": self._prev_action.astype(np.float64),
         }
 
+    def _tracking_errors(self, position: Sequence[float]) -> dict[str, float]:
+        """``tracking_error`` and ``tracking_error_z`` of the last step (NaN: no waypoint)."""
+        if self._tracked is None:
+            return {"tracking_error": math.nan, "tracking_error_z": math.nan}
+        return {
+            "tracking_error": math.dist(position, self._tracked),
+            "tracking_error_z": position[2] - self._tracked[2],
+        }
+
     def _info(self, events: StepEvents, terms: dict[str, float]) -> dict[str, Any]:
         assert self.world is not None and self.uav is not None
         info: dict[str, Any] = {
@@ -1172,9 +1194,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             # Ground truth for metrics only; never part of the observation.
             "position": events.position,
             "tilt": events.tilt,
-            "tracking_error": (
-                math.dist(events.position, self._tracked) if self._tracked is not None else math.nan
-            ),
+            **self._tracking_errors(events.position),
         }
         info.update(self._extra_info())
         info.update(terms)

@@ -1,0 +1,87 @@
+"""The robustness study's machinery on a few small cells, and what its figures mean."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from experiments.robustness import Setting, cells, fly, format_table, main, settings, wind_config
+
+CASE = ("UavRestrictedArea-v1", "1.1")
+
+
+def test_calm_air_and_the_nominal_mass_reach_the_target_of_case_1_1():
+    f = fly(CASE[0], 0, Setting(0.0, 0.0, False), case=CASE[1])
+    assert f.success and f.end == "success" and not f.collision
+    # The baseline keeps the zones' 2 m margin less its radius (1.69 m here).
+    assert 1.5 <= f.clearance_m <= 2.0
+    # Chasing a waypoint up to 1 m ahead per axis: about 1 m behind it, level with it.
+    assert 0.8 <= f.tracking_m <= 1.2
+    assert abs(f.tracking_z_m) < 0.1
+
+
+def test_a_heavier_vehicle_sags_below_its_waypoints_unless_integrated():
+    heavy = fly(CASE[0], 0, Setting(0.0, 15.0, False), case=CASE[1])
+    integrated = fly(CASE[0], 0, Setting(0.0, 15.0, True), case=CASE[1])
+    # 15 % heavier than the model: 0.235 kg the controller does not know, 2.31 N over the
+    # position gain of 6 N/m, 0.385 m below its waypoints: more than the 0.3 m goal radius, so
+    # it hovers under the target to the time limit. The integral action takes the sag out.
+    assert heavy.end == "time limit" and not heavy.success
+    assert -0.45 <= heavy.tracking_z_m <= -0.33
+    assert integrated.success and abs(integrated.tracking_z_m) < 0.1
+    (cell_off, cell_on) = cells([heavy, integrated])
+    assert (cell_off.success_rate, cell_on.success_rate) == (0.0, 1.0)
+    assert cell_off.failures == (0,) and cell_on.failures == ()
+    table = format_table([cell_off, cell_on])
+    assert "mass +15 %" in table and "0% / 100%" in table  # one row: integral off / on
+
+
+def test_the_settings_and_the_wind():
+    points = settings((0.0, 5.0), (-30.0, 0.0), (False,))
+    assert [p.label for p in points] == ["nominal", "wind 5 m/s", "mass -30 %"]
+    assert wind_config(0.0, 3) is None
+    w = wind_config(5.0, 3)
+    assert w is not None and w["turbulence"] == {"w20": 5.0, "height": 2.0}
+    assert math.hypot(*w["steady"][:2]) == pytest.approx(5.0) and w["steady"][2] == 0.0
+    # The direction is the seed's at every speed.
+    w10 = wind_config(10.0, 3)
+    assert w10 is not None and w10["steady"] == pytest.approx([2 * v for v in w["steady"]])
+
+
+def test_the_command_line_writes_the_cells_and_the_plot(tmp_path):
+    out, plot = tmp_path / "robustness.json", tmp_path / "fig" / "robustness.png"
+    argv = ["--envs", "UavDynamicObstacle-v1", "--seeds", "2", "--winds", "0,5", "--masses", "0",
+            "--integral", "off", "--json", str(out), "--plot", str(plot)]  # fmt: skip
+    assert main([*argv, "--workers", "2"]) == 0
+    doc = json.loads(out.read_text())
+    assert [c["setting"]["wind"] for c in doc["cells"]] == [0.0, 5.0]
+    assert [c["episodes"] for c in doc["cells"]] == [2, 2]
+    assert len(doc["flights"]) == 4 and doc["wall_s"] > 0
+    pytest.importorskip("matplotlib")
+    assert plot.stat().st_size > 10_000
+    # Flown in worker processes, the flights are the ones flown here.
+    here = fly("UavDynamicObstacle-v1", 1, Setting(5.0, 0.0, False))
+    there = doc["flights"][3]
+    assert there["seed"] == 1 and there["setting"]["wind"] == 5.0
+    for key in ("success", "end", "clearance_m", "tracking_m", "tracking_z_m"):
+        assert there[key] == getattr(here, key), key
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--winds", "0,40"], "expected numbers in [0, 30] m/s, got '40'"),
+        (["--masses", "60"], "expected numbers in [-50, 50] %, got '60'"),
+        (["--envs", "UavRestrictedArea-v0"], "unknown env 'UavRestrictedArea-v0'"),
+        (["--plot", "figure.jpg"], "--plot must name a .png file, got 'figure.jpg'"),
+        (["--seeds", "0"], "--seeds must be a positive count"),
+        (["--workers", "0"], "--workers must be a positive count"),
+        (["--integral", "maybe"], "invalid choice: 'maybe'"),
+    ],
+)
+def test_bad_study_arguments(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        main(argv)
+    assert message in capsys.readouterr().err
