@@ -81,3 +81,22 @@ def test_a_training_run_counts_its_evaluation_episodes():
     for name in ("success", "collisions", "intrusions"):
         assert row[name] == pytest.approx(one_each[name]), name
     assert (row["success"], row["collisions"], row["intrusions"]) == (0.5, 1, 2)
+
+
+@pytest.mark.parametrize("env_id", ["UavStaticObstacles-v1", "UavNavigation-v1"])
+def test_an_episode_in_wind_on_a_randomised_vehicle_has_its_figures(env_id):
+    """The shortest path reads the layout alone, not the wind and vehicle it was flown with."""
+    import gymnasium as gym
+
+    from experiments.episodes import make_policy, run_episode
+
+    env = gym.make(env_id, wind={"steady": [1.0, 0.0, 0.0]}, randomize={"mass": 0.05})
+    try:
+        r = run_episode(env, make_policy("baseline", env, 0), 0, "seed 0")
+    finally:
+        env.close()
+    assert {"wind", "vehicle"} <= set(r.scenario)
+    assert r.success and math.isfinite(r.shortest_m) and 1.0 <= r.ratio < 3.0
+    # Among obstacles: a clearance to them, and the controller about a step behind its waypoint.
+    assert 0.0 < r.min_clearance_m < 5.0
+    assert 0.5 < r.tracking_m < 1.5 and abs(r.tracking_z_m) < 0.2

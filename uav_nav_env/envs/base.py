@@ -353,7 +353,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         anchor: str = "position",
         wind: WindConfig | Mapping[str, Any] | None = None,
         integral_gain: float | Sequence[float] | None = None,
-        randomize: Mapping[str, float] | None = None,
+        randomize: Mapping[str, Any] | None = None,
         render_mode: str | None = None,
     ) -> None:
         """Check every argument and build the spaces; the world is made at ``reset()``.
@@ -570,8 +570,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._trail: list[tuple[float, float, float]] = []
         self._state: VehicleState | None = None
         self._steps = 0
+        # The waypoint the controller tracked in the last step (waypoint mode).
         self._tracked: tuple[float, float, float] | None = None
-        """The waypoint the controller tracked in the last step (waypoint mode)."""
 
     def _check_integral_gain(self, value: object) -> LeeGains | None:
         """The controller's gains with ``integral_gain``, or ``None`` for RotorS's (no integral)."""
