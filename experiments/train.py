@@ -384,6 +384,23 @@ def _refuse_zoo_only(hyper: dict[str, Any]) -> None:
         hyper.pop(key, None)
 
 
+def _stop_workers(env: Any) -> None:
+    """End a vector env's worker processes without waiting on them (after an interrupt).
+
+    A ``SubprocVecEnv`` interrupted mid-step may have a worker that died with the interrupt
+    or still owes a reply; its ``close()`` would wait on that worker for ever.
+    """
+    processes = getattr(env, "processes", None)
+    if processes is None:
+        env.close()
+        return
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(timeout=5)
+    env.closed = True
+
+
 def _make_vec(
     env_id: str, n_envs: int, seed: int | None, env_kwargs: dict[str, Any],
     monitor_dir: Path | None, layouts: list[int] | None = None,
@@ -617,6 +634,7 @@ def train(
     hyper = recipe.hyper
 
     env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor")
+    interrupted = False
     validation = list(range(VALIDATION_SEED, VALIDATION_SEED + eval_episodes))
     eval_env = _make_vec(env_id, 1, None, env_kwargs, None, validation)
     try:
@@ -651,7 +669,6 @@ def train(
                                name_prefix=algo),
         ])  # fmt: skip
         t0 = time.perf_counter()
-        interrupted = False
         with warnings.catch_warnings():
             # One eval env in-process beside subprocess workers is intended.
             warnings.filterwarnings("ignore", "Training and eval env are not of the same type")
@@ -664,29 +681,34 @@ def train(
         done = int(model.num_timesteps)
         path = out / f"{algo}_{env_id}.zip"
         model.save(path)
+        record = {
+            "env": env_id, "algo": algo, "timesteps": done, "requested_timesteps": steps,
+            "n_envs": n, "seed": seed, "wall_s": wall, "steps_per_s": done / wall,
+            "max_minutes": max_minutes, "stopped_on_budget": budget.spent,
+            "interrupted": interrupted, "hyperparameters": {
+                k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
+            }, "env_kwargs": env_kwargs, "model": path.name, "validation_seeds": validation,
+            "init_from": None if init_from is None else str(init_from),
+            "curriculum": None if curriculum is None else {
+                "start": curriculum.start, "step": curriculum.step,
+                "raise_at": curriculum.raise_at, "lower_at": curriculum.lower_at,
+                "window": curriculum.window, "history": graded_by[0].history,
+            },
+        }  # fmt: skip
+        # The record and the cards before the workers are closed: after an interrupt a
+        # worker may be gone, and closing can then wait on it.
+        text = json.dumps(record, indent=2) + "\n"
+        (out / "train.json").write_text(text, encoding="utf-8")
+        # Each saved model's card: the env it flies in, read back by the evaluator.
+        for model_file in (path, out / "best" / "best_model.zip"):
+            if model_file.is_file():
+                model_card_path(model_file).write_text(text, encoding="utf-8")
     finally:
-        env.close()
+        if interrupted:
+            _stop_workers(env)
+        else:
+            env.close()
         eval_env.close()
-    record = {
-        "env": env_id, "algo": algo, "timesteps": done, "requested_timesteps": steps,
-        "n_envs": n, "seed": seed, "wall_s": wall, "steps_per_s": done / wall,
-        "max_minutes": max_minutes, "stopped_on_budget": budget.spent,
-        "interrupted": interrupted, "hyperparameters": {
-            k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
-        }, "env_kwargs": env_kwargs, "model": path.name, "validation_seeds": validation,
-        "init_from": None if init_from is None else str(init_from),
-        "curriculum": None if curriculum is None else {
-            "start": curriculum.start, "step": curriculum.step, "raise_at": curriculum.raise_at,
-            "lower_at": curriculum.lower_at, "window": curriculum.window,
-            "history": graded_by[0].history,
-        },
-    }  # fmt: skip
-    text = json.dumps(record, indent=2) + "\n"
-    (out / "train.json").write_text(text, encoding="utf-8")
-    # Each saved model's card: the env it flies in, read back by the evaluator.
-    for model_file in (path, out / "best" / "best_model.zip"):
-        if model_file.is_file():
-            model_card_path(model_file).write_text(text, encoding="utf-8")
     return path
 
 

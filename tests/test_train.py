@@ -139,3 +139,40 @@ def test_a_budget_not_spent_lets_the_training_finish(tmp_path, small_config):
     record = json.loads((tmp_path / "t" / "train.json").read_text())
     assert path.is_file() and record["timesteps"] == 128
     assert record["stopped_on_budget"] is False
+
+
+def test_an_interrupt_saves_the_model_and_its_card(tmp_path, small_config):
+    """Ctrl-C (KeyboardInterrupt) mid-training, here raised by the clock at its 60th reading:
+    the model and its card are written as at the end, recorded as interrupted."""
+    from stable_baselines3 import PPO
+
+    ticks = itertools.count()
+
+    def clock() -> float:
+        if next(ticks) == 60:
+            raise KeyboardInterrupt
+        return 0.0
+
+    path = train("UavRestrictedArea-v0", "ppo", 1_000_000, 2, 0, tmp_path / "t", small_config,
+                 progress=False, max_minutes=10.0, clock=clock)  # fmt: skip
+    record = json.loads((tmp_path / "t" / "train.json").read_text())
+    assert record["interrupted"] is True and record["stopped_on_budget"] is False
+    assert 0 < record["timesteps"] < 1_000_000
+    assert json.loads(path.with_suffix(".json").read_text()) == record
+    assert PPO.load(path).num_timesteps == record["timesteps"]
+
+
+def test_workers_are_stopped_even_when_one_died_mid_step():
+    """After an interrupt a worker may be gone while the vector env still waits for its reply
+    (SubprocVecEnv.close() would then wait for ever): the trainer stops the workers instead."""
+    import os
+    import signal
+
+    from experiments.train import _make_vec, _stop_workers
+
+    env = _make_vec("UavRestrictedArea-v0", 2, 0, {}, None)
+    env.reset()
+    env.step_async(np.zeros((2, 3), dtype=np.float32))
+    os.kill(env.processes[0].pid, signal.SIGKILL)
+    _stop_workers(env)
+    assert all(not p.is_alive() for p in env.processes) and env.closed
