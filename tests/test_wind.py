@@ -134,7 +134,8 @@ def test_integral_action_holds_the_setpoint_in_a_steady_wind():
 
 def test_integral_anti_windup_clamps_its_force():
     """Held 10 m away by a far setpoint, the integral does not wind up (the error is clipped),
-    and its force never exceeds mass * max_integral_accel."""
+    and its force never exceeds mass * max_integral_accel. At rest 1 m off a held setpoint
+    (outside the 0.5 m band, but settled) it integrates."""
     gains = dataclasses.replace(gains_for(FIREFLY), integral=(2.0, 2.0, 2.0))
     controller = LeeController(FIREFLY, gains, period=DT)
     from uav_nav_env.state import VehicleState
@@ -150,6 +151,35 @@ def test_integral_anti_windup_clamps_its_force():
     assert controller.integral[0] == pytest.approx(limit)
     controller.reset()
     assert controller.integral == (0.0, 0.0, 0.0)
+
+
+def test_integral_holds_while_chasing_a_waypoint_ahead():
+    """Calm air, a waypoint that starts 1 m ahead and moves on at 1 m/s for 8 s, then stops.
+
+    The vehicle chases it about 0.7 m behind at 1 m/s: its position error is never zero, but
+    it is outside the 0.5 m band and the vehicle is not at rest, so the integral holds what it
+    took at the start (about 0.35 m s, from rest) instead of winding up to its clamp (2.35 m s,
+    which integrating throughout reached, overshooting the stopped waypoint by 0.70 m)."""
+    gains = dataclasses.replace(gains_for(FIREFLY), integral=(2.0, 2.0, 2.0))
+    with FlightSim.hovering("firefly", HOVER, gains=gains) as sim:
+        controller = sim.uav.controller
+        moving = []
+        for k in range(8 * 240):
+            sim.step(Setpoint.hold_position((1.0 + k * DT, 0.0, 2.0)))
+            moving.append(controller.integral[0])
+        lag = 1.0 + 8.0 - sim.world.pose(sim.uav.body)[0][0]
+        x = []
+        for _ in range(10 * 240):
+            sim.step(Setpoint.hold_position((9.0, 0.0, 2.0)))
+            x.append(sim.world.pose(sim.uav.body)[0][0])
+        final = controller.integral
+    limit = FIREFLY.mass * controller.limits.max_integral_accel / 2.0
+    assert limit == pytest.approx(2.35, abs=0.01)
+    assert max(abs(i) for i in moving) < 0.4  # a sixth of the clamp
+    assert moving[-1] == moving[2 * 240]  # held, bit for bit, over the last 6 s of the chase
+    assert 0.6 < lag < 0.8  # behind the waypoint as a proportional controller is (0.84 m)
+    assert max(x) - 9.0 < 0.2  # overshoots the stopped waypoint by 0.15 m
+    assert abs(x[-1] - 9.0) < 0.01 and max(abs(i) for i in final) < 0.05
 
 
 # -- turbulence and gusts -------------------------------------------------------------------------

@@ -131,11 +131,20 @@ class ControllerLimits:
     min_vertical_accel: float = 2.0
     thrust_margin: float = 0.9
     max_integral_accel: float = 3.0
+    integral_error_band: float = 0.5
+    integral_speed_band: float = 0.5
 
     def __post_init__(self) -> None:
         if not (0.0 < self.max_tilt < math.radians(80.0)):
             raise ValueError(f"max_tilt must lie in (0, 80 deg) as radians, got {self.max_tilt!r}")
-        for name in ("max_speed_xy", "max_speed_z", "min_vertical_accel", "max_integral_accel"):
+        for name in (
+            "max_speed_xy",
+            "max_speed_z",
+            "min_vertical_accel",
+            "max_integral_accel",
+            "integral_error_band",
+            "integral_speed_band",
+        ):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")

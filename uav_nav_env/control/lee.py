@@ -63,7 +63,9 @@ _P_KI = 25
 _P_I_MAX = 28
 _P_DT = 31
 _P_I_ON = 32
-_P_SIZE = 33
+_P_I_BAND = 33
+_P_I_SPEED = 34
+_P_SIZE = 35
 
 _POSITION = int(ControlMode.POSITION)
 _VELOCITY = int(ControlMode.VELOCITY)
@@ -164,14 +166,25 @@ def lee_kernel(
             fy *= s
             integrate = False
         if integrate:
-            # ... nor while the thrust saturates; the integral's force is clamped per axis.
+            # ... nor while the thrust saturates; and per part (horizontal, vertical) only while
+            # the vehicle is near its setpoint or settled: position error within the band, or
+            # velocity error within the speed band. A vehicle chasing a waypoint ahead is
+            # neither (its error is balanced by its speed), so it holds the integral; one
+            # pushed off a held setpoint by a steady force comes to rest, and integrates.
+            band = prm[_P_I_BAND]
+            speed = prm[_P_I_SPEED]
+            near_xy = ex * ex + ey * ey <= band * band or evx * evx + evy * evy <= speed * speed
+            near_z = abs(ez) <= band or abs(evz) <= speed
+            # The integral's force is clamped per axis.
             dt = prm[_P_DT]
-            lim = prm[_P_I_MAX]
-            integral[0] = min(max(integral[0] + ex * dt, -lim), lim)
-            lim = prm[_P_I_MAX + 1]
-            integral[1] = min(max(integral[1] + ey * dt, -lim), lim)
-            lim = prm[_P_I_MAX + 2]
-            integral[2] = min(max(integral[2] + ez * dt, -lim), lim)
+            if near_xy:
+                lim = prm[_P_I_MAX]
+                integral[0] = min(max(integral[0] + ex * dt, -lim), lim)
+                lim = prm[_P_I_MAX + 1]
+                integral[1] = min(max(integral[1] + ey * dt, -lim), lim)
+            if near_z:
+                lim = prm[_P_I_MAX + 2]
+                integral[2] = min(max(integral[2] + ez * dt, -lim), lim)
         fn = math.sqrt(fx * fx + fy * fy + fz * fz)
         b3x = fx / fn
         b3y = fy / fn
@@ -350,6 +363,8 @@ class LeeController:
             ]
             prm[_P_DT] = self.period
             prm[_P_I_ON] = 1.0
+            prm[_P_I_BAND] = lim.integral_error_band
+            prm[_P_I_SPEED] = lim.integral_speed_band
         prm.setflags(write=False)
         self._params = prm
         self._integral = np.zeros(3)
