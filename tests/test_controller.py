@@ -152,6 +152,10 @@ def test_bad_controller_inputs():
         LeeController(FIREFLY.with_changes(name="custom"))
     with pytest.raises(ValueError, match="max_tilt"):
         ControllerLimits(max_tilt=2.0)
+    with pytest.raises(ValueError, match="integral_error_band must be a positive finite"):
+        ControllerLimits(integral_error_band=0.0)
+    with pytest.raises(ValueError, match="integral_speed_band must be a positive finite"):
+        ControllerLimits(integral_speed_band=math.inf)
     with pytest.raises(ValueError, match="position gains"):
         LeeGains((1, 1, -1), (1, 1, 1), (1, 1, 1), (1, 1, 1))
     with pytest.raises(ValueError, match="cannot hover"):

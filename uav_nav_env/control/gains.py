@@ -112,8 +112,11 @@ class ControllerLimits:
     altitude for horizontal acceleration.
 
     The integral action (``LeeGains.integral``) has its own anti-windup: its force is clamped
-    to ``max_integral_accel`` times the mass per axis, and it does not integrate while any of
-    the three saturations above is active.
+    to ``max_integral_accel`` times the mass per axis, it does not integrate while any of the
+    three saturations above is active, and its horizontal (vertical) part integrates only
+    while the horizontal (vertical) position error is within ``integral_error_band`` or the
+    velocity error within ``integral_speed_band``: near the setpoint, or at rest off it, not
+    while chasing a setpoint ahead.
 
     Attributes:
         max_tilt: Largest commanded tilt, rad.
@@ -123,6 +126,10 @@ class ControllerLimits:
         thrust_margin: Fraction of the maximum total thrust the position loop may use.
         max_integral_accel: Largest specific force the integral action may add per axis,
             m/s^2 (3 m/s^2 holds a vehicle against about 17 deg of steady lean).
+        integral_error_band: Position error, m, within which the integral action integrates
+            at any speed (horizontal norm, and vertical, each on its own).
+        integral_speed_band: Velocity error, m/s, within which it integrates at any position
+            error (a vehicle settled off its setpoint by a steady force).
     """
 
     max_tilt: float = math.radians(35.0)

@@ -11,7 +11,7 @@ follow from the pseudo-inverse of the allocation matrix. RotorS drops the gyrosc
 ``W x W`` is zero) and the feed-forward term; we keep both, as Lee et al.'s law has them. Both
 vanish in hover, so hover and step responses are RotorS's. Beyond RotorS, an optional integral
 action on the position error, ``- k_i int(e_p) / m`` in ``f``, with anti-windup (off by
-default; see ``LeeController``).
+default; see ``LeeController``): it integrates only near its setpoint or at rest.
 """
 
 from __future__ import annotations
@@ -98,7 +98,8 @@ def lee_kernel(
     """One controller update; writes rotor speed references to ``out``.
 
     ``integral`` holds the integrated position error (m s), read and, in position mode with
-    integral action on, advanced by the control period unless the command saturated.
+    integral action on, advanced by the control period unless the command saturated, per part
+    (horizontal, vertical) only while that part's position or velocity error is in its band.
 
     Returns (thrust N, Mx, My, Mz N m), the wrench the references were allocated for.
     """
@@ -291,9 +292,18 @@ class LeeController:
     advance it). Anti-windup: the integral is clamped so that its force stays within
     ``limits.max_integral_accel`` times the mass per axis, and it is not advanced while the
     position error is clipped (a far setpoint) or the commanded force saturates (altitude,
-    tilt or thrust budget). ``reset()`` clears it. With it a steady disturbance, such as a
-    steady wind's drag, leaves no steady-state position error; without it the vehicle sits
-    off the setpoint by the disturbance force over the position gain.
+    tilt or thrust budget). Nor is it advanced while the vehicle chases its setpoint: the
+    horizontal part (x, y) integrates only while the horizontal position error is within
+    ``limits.integral_error_band`` (0.5 m) or the horizontal velocity error within
+    ``limits.integral_speed_band`` (0.5 m/s), the vertical part (z) likewise on its own
+    errors; otherwise the integral holds its value (no leak, no reset). A vehicle chasing a
+    waypoint set ahead of it (a proportional controller lags 0.84 m behind one moving at
+    1 m/s) is outside both bands, so the integral does not wind up along the direction of
+    travel and overshoot when the waypoint stops; one held off its setpoint by a steady force
+    comes to rest, so it integrates however far off it is, and once within the band it
+    integrates whatever the speed. ``reset()`` clears it. With it a steady disturbance, such
+    as a steady wind's drag, leaves no steady-state position error; without it the vehicle
+    sits off the setpoint by the disturbance force over the position gain.
 
     >>> from uav_nav_env.vehicle import FIREFLY
     >>> ctrl = LeeController(FIREFLY)
