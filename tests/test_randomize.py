@@ -67,15 +67,19 @@ def test_apply_factors_scales_the_vehicle():
     assert VehicleRandomization.of({"mass": 0.0}).draw(np.random.default_rng(0)) == {"mass": 1.0}
 
 
-@pytest.mark.parametrize(("gain", "low", "high"), [(None, 0.22, 0.29), (2.0, -0.1, 0.1)])
-def test_a_heavier_vehicle_sags_below_its_waypoint_unless_integrated(gain, low, high):
+@pytest.mark.parametrize(
+    ("mass", "gain", "low", "high"),
+    [(1.1, None, 0.22, 0.29), (1.1, 2.0, -0.005, 0.005), (1.15, 2.0, -0.005, 0.005)],
+)
+def test_a_heavier_vehicle_sags_below_its_waypoint_unless_integrated(mass, gain, low, high):
     # 10 % heavier than the model: 0.157 kg the controller does not know, 1.54 N over the
-    # position gain of 6 N/m: 0.256 m below a held waypoint without integral action.
+    # position gain of 6 N/m: 0.256 m below a held waypoint without integral action (15 %:
+    # 0.385 m). The integral action takes it out: within 2 mm at the held waypoint.
     kwargs = {} if gain is None else {"integral_gain": gain}
     env = gym.make("UavNavigation-v1", **HOVER, **kwargs)
     try:
         _, info = env.reset(seed=0)
-        scenario = {**info["scenario"], "vehicle": {"mass": 1.1}}
+        scenario = {**info["scenario"], "vehicle": {"mass": mass}}
         _, states = _rollout(env, 0, steps=150, options={"scenario": scenario})
     finally:
         env.close()
