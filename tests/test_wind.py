@@ -182,6 +182,29 @@ def test_integral_holds_while_chasing_a_waypoint_ahead():
     assert abs(x[-1] - 9.0) < 0.01 and max(abs(i) for i in final) < 0.05
 
 
+def test_the_one_call_path_flies_the_controllers_own_integral_rule():
+    """The sim's one-call kernel (ideal odometry) and the controller's own update give the same
+    bits with integral action, in wind, on a moving then held waypoint (a stale compiled copy
+    of the controller in the one-call kernel would not)."""
+
+    class Plain(LeeController):  # not the library's own type: the sim calls update()
+        pass
+
+    gains = dataclasses.replace(gains_for(FIREFLY), integral=(2.0, 2.0, 2.0))
+    wind = {"steady": [4.0, 2.0, 0.0]}
+    runs = []
+    for plain in (False, True):
+        with FlightSim.hovering("firefly", HOVER, gains=gains, wind=wind) as sim:
+            if plain:
+                sim.uav.controller = Plain(sim.uav.controller.vehicle, gains, period=DT)
+            for k in range(3 * 240):
+                x = 1.0 + min(k * DT, 2.0)
+                sim.step(Setpoint.hold_position((x, 0.0, 2.0)))
+            runs.append((sim.world.pose(sim.uav.body)[0], sim.uav.controller.integral))
+    assert runs[0] == runs[1]
+    assert runs[0][1] != (0.0, 0.0, 0.0)
+
+
 # -- turbulence and gusts -------------------------------------------------------------------------
 
 

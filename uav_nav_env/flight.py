@@ -49,6 +49,10 @@ def _substep_kernel(
     bits), without the calls' overhead in between. ``u`` is the wind (world frame, m/s; zeros
     in calm air): the rotors and the airframe meet the air-relative velocity ``v - u``, the
     controller only ever sees ``v``. ``c`` is the airframe's drag (zeros: none).
+
+    Numba's on-disk cache of this kernel is keyed on this file alone: after a change to a
+    kernel it calls (``lee_kernel`` and the others, in their own modules), clear the cache or
+    touch this file, or this path keeps flying the old code.
     """
     if control:
         rx, ry, rz = rotate_to_body_kernel(qx, qy, qz, qw, wx, wy, wz)
