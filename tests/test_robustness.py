@@ -40,6 +40,17 @@ def test_a_heavier_vehicle_sags_below_its_waypoints_unless_integrated():
     assert "mass +15 %" in table and "0% / 100%" in table  # one row: integral off / on
 
 
+def test_integral_action_in_calm_air_keeps_the_baselines_margins():
+    """Seed 0's restricted area, calm air, nominal mass, integral action on. Integrating
+    whenever unsaturated, the integral wound up behind the waypoint the baseline sets ahead
+    and the episode ended in a collision (clearance 0.97 m); holding while it chases, it
+    reaches the target with the margins it has without integral action."""
+    off = fly(CASE[0], 0, Setting(0.0, 0.0, False))
+    on = fly(CASE[0], 0, Setting(0.0, 0.0, True))
+    assert off.success and on.success and on.end == "success" and not on.collision
+    assert on.clearance_m >= 1.4 and abs(on.clearance_m - off.clearance_m) < 0.2
+
+
 def test_the_settings_and_the_wind():
     points = settings((0.0, 5.0), (-30.0, 0.0), (False,))
     assert [p.label for p in points] == ["nominal", "wind 5 m/s", "mass -30 %"]
