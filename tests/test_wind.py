@@ -134,7 +134,8 @@ def test_integral_action_holds_the_setpoint_in_a_steady_wind():
 
 def test_integral_anti_windup_clamps_its_force():
     """Held 10 m away by a far setpoint, the integral does not wind up (the error is clipped),
-    and its force never exceeds mass * max_integral_accel."""
+    and its force never exceeds mass * max_integral_accel. At rest 1 m off a held setpoint
+    (outside the 0.5 m band, but settled) it integrates."""
     gains = dataclasses.replace(gains_for(FIREFLY), integral=(2.0, 2.0, 2.0))
     controller = LeeController(FIREFLY, gains, period=DT)
     from uav_nav_env.state import VehicleState
@@ -150,6 +151,58 @@ def test_integral_anti_windup_clamps_its_force():
     assert controller.integral[0] == pytest.approx(limit)
     controller.reset()
     assert controller.integral == (0.0, 0.0, 0.0)
+
+
+def test_integral_holds_while_chasing_a_waypoint_ahead():
+    """Calm air, a waypoint that starts 1 m ahead and moves on at 1 m/s for 8 s, then stops.
+
+    The vehicle chases it about 0.7 m behind at 1 m/s: its position error is never zero, but
+    it is outside the 0.5 m band and the vehicle is not at rest, so the integral holds what it
+    took at the start (about 0.35 m s, from rest) instead of winding up to its clamp (2.35 m s,
+    which integrating throughout reached, overshooting the stopped waypoint by 0.70 m)."""
+    gains = dataclasses.replace(gains_for(FIREFLY), integral=(2.0, 2.0, 2.0))
+    with FlightSim.hovering("firefly", HOVER, gains=gains) as sim:
+        controller = sim.uav.controller
+        moving = []
+        for k in range(8 * 240):
+            sim.step(Setpoint.hold_position((1.0 + k * DT, 0.0, 2.0)))
+            moving.append(controller.integral[0])
+        lag = 1.0 + 8.0 - sim.world.pose(sim.uav.body)[0][0]
+        x = []
+        for _ in range(10 * 240):
+            sim.step(Setpoint.hold_position((9.0, 0.0, 2.0)))
+            x.append(sim.world.pose(sim.uav.body)[0][0])
+        final = controller.integral
+    limit = FIREFLY.mass * controller.limits.max_integral_accel / 2.0
+    assert limit == pytest.approx(2.35, abs=0.01)
+    assert max(abs(i) for i in moving) < 0.4  # a sixth of the clamp
+    assert moving[-1] == moving[2 * 240]  # held, bit for bit, over the last 6 s of the chase
+    assert 0.6 < lag < 0.8  # behind the waypoint as a proportional controller is (0.84 m)
+    assert max(x) - 9.0 < 0.2  # overshoots the stopped waypoint by 0.15 m
+    assert abs(x[-1] - 9.0) < 0.01 and max(abs(i) for i in final) < 0.05
+
+
+def test_the_one_call_path_flies_the_controllers_own_integral_rule():
+    """The sim's one-call kernel (ideal odometry) and the controller's own update give the same
+    bits with integral action, in wind, on a moving then held waypoint (a stale compiled copy
+    of the controller in the one-call kernel would not)."""
+
+    class Plain(LeeController):  # not the library's own type: the sim calls update()
+        pass
+
+    gains = dataclasses.replace(gains_for(FIREFLY), integral=(2.0, 2.0, 2.0))
+    wind = {"steady": [4.0, 2.0, 0.0]}
+    runs = []
+    for plain in (False, True):
+        with FlightSim.hovering("firefly", HOVER, gains=gains, wind=wind) as sim:
+            if plain:
+                sim.uav.controller = Plain(sim.uav.controller.vehicle, gains, period=DT)
+            for k in range(3 * 240):
+                x = 1.0 + min(k * DT, 2.0)
+                sim.step(Setpoint.hold_position((x, 0.0, 2.0)))
+            runs.append((sim.world.pose(sim.uav.body)[0], sim.uav.controller.integral))
+    assert runs[0] == runs[1]
+    assert runs[0][1] != (0.0, 0.0, 0.0)
 
 
 # -- turbulence and gusts -------------------------------------------------------------------------

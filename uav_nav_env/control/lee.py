@@ -11,7 +11,7 @@ follow from the pseudo-inverse of the allocation matrix. RotorS drops the gyrosc
 ``W x W`` is zero) and the feed-forward term; we keep both, as Lee et al.'s law has them. Both
 vanish in hover, so hover and step responses are RotorS's. Beyond RotorS, an optional integral
 action on the position error, ``- k_i int(e_p) / m`` in ``f``, with anti-windup (off by
-default; see ``LeeController``).
+default; see ``LeeController``): it integrates only near its setpoint or at rest.
 """
 
 from __future__ import annotations
@@ -63,7 +63,9 @@ _P_KI = 25
 _P_I_MAX = 28
 _P_DT = 31
 _P_I_ON = 32
-_P_SIZE = 33
+_P_I_BAND = 33
+_P_I_SPEED = 34
+_P_SIZE = 35
 
 _POSITION = int(ControlMode.POSITION)
 _VELOCITY = int(ControlMode.VELOCITY)
@@ -96,7 +98,8 @@ def lee_kernel(
     """One controller update; writes rotor speed references to ``out``.
 
     ``integral`` holds the integrated position error (m s), read and, in position mode with
-    integral action on, advanced by the control period unless the command saturated.
+    integral action on, advanced by the control period unless the command saturated, per part
+    (horizontal, vertical) only while that part's position or velocity error is in its band.
 
     Returns (thrust N, Mx, My, Mz N m), the wrench the references were allocated for.
     """
@@ -164,14 +167,25 @@ def lee_kernel(
             fy *= s
             integrate = False
         if integrate:
-            # ... nor while the thrust saturates; the integral's force is clamped per axis.
+            # ... nor while the thrust saturates; and per part (horizontal, vertical) only while
+            # the vehicle is near its setpoint or settled: position error within the band, or
+            # velocity error within the speed band. A vehicle chasing a waypoint ahead is
+            # neither (its error is balanced by its speed), so it holds the integral; one
+            # pushed off a held setpoint by a steady force comes to rest, and integrates.
+            band = prm[_P_I_BAND]
+            speed = prm[_P_I_SPEED]
+            near_xy = ex * ex + ey * ey <= band * band or evx * evx + evy * evy <= speed * speed
+            near_z = abs(ez) <= band or abs(evz) <= speed
+            # The integral's force is clamped per axis.
             dt = prm[_P_DT]
-            lim = prm[_P_I_MAX]
-            integral[0] = min(max(integral[0] + ex * dt, -lim), lim)
-            lim = prm[_P_I_MAX + 1]
-            integral[1] = min(max(integral[1] + ey * dt, -lim), lim)
-            lim = prm[_P_I_MAX + 2]
-            integral[2] = min(max(integral[2] + ez * dt, -lim), lim)
+            if near_xy:
+                lim = prm[_P_I_MAX]
+                integral[0] = min(max(integral[0] + ex * dt, -lim), lim)
+                lim = prm[_P_I_MAX + 1]
+                integral[1] = min(max(integral[1] + ey * dt, -lim), lim)
+            if near_z:
+                lim = prm[_P_I_MAX + 2]
+                integral[2] = min(max(integral[2] + ez * dt, -lim), lim)
         fn = math.sqrt(fx * fx + fy * fy + fz * fz)
         b3x = fx / fn
         b3y = fy / fn
@@ -278,9 +292,18 @@ class LeeController:
     advance it). Anti-windup: the integral is clamped so that its force stays within
     ``limits.max_integral_accel`` times the mass per axis, and it is not advanced while the
     position error is clipped (a far setpoint) or the commanded force saturates (altitude,
-    tilt or thrust budget). ``reset()`` clears it. With it a steady disturbance, such as a
-    steady wind's drag, leaves no steady-state position error; without it the vehicle sits
-    off the setpoint by the disturbance force over the position gain.
+    tilt or thrust budget). Nor is it advanced while the vehicle chases its setpoint: the
+    horizontal part (x, y) integrates only while the horizontal position error is within
+    ``limits.integral_error_band`` (0.5 m) or the horizontal velocity error within
+    ``limits.integral_speed_band`` (0.5 m/s), the vertical part (z) likewise on its own
+    errors; otherwise the integral holds its value (no leak, no reset). A vehicle chasing a
+    waypoint set ahead of it (a proportional controller lags 0.84 m behind one moving at
+    1 m/s) is outside both bands, so the integral does not wind up along the direction of
+    travel and overshoot when the waypoint stops; one held off its setpoint by a steady force
+    comes to rest, so it integrates however far off it is, and once within the band it
+    integrates whatever the speed. ``reset()`` clears it. With it a steady disturbance, such
+    as a steady wind's drag, leaves no steady-state position error; without it the vehicle
+    sits off the setpoint by the disturbance force over the position gain.
 
     >>> from uav_nav_env.vehicle import FIREFLY
     >>> ctrl = LeeController(FIREFLY)
@@ -350,6 +373,8 @@ class LeeController:
             ]
             prm[_P_DT] = self.period
             prm[_P_I_ON] = 1.0
+            prm[_P_I_BAND] = lim.integral_error_band
+            prm[_P_I_SPEED] = lim.integral_speed_band
         prm.setflags(write=False)
         self._params = prm
         self._integral = np.zeros(3)
