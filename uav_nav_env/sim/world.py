@@ -146,6 +146,14 @@ def _vec(name: str, value: Sequence[float], size: int = 3) -> tuple[float, ...]:
     return out
 
 
+def _half_extents(value: Sequence[float]) -> tuple[float, ...]:
+    """A box's half extents: three finite numbers, each positive (m)."""
+    half = _vec("half_extents", value)
+    if min(half) <= 0:
+        raise ValueError(f"half_extents must be positive, got {half}")
+    return half
+
+
 def _positive(name: str, value: float) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0):
@@ -514,9 +522,7 @@ class SimWorld:
         rgba: Sequence[float] = (0.6, 0.6, 0.6, 1.0),
     ) -> int:
         """Add a static axis-aligned box by centre and half extents (m)."""
-        half = _vec("half_extents", half_extents)
-        if min(half) <= 0:
-            raise ValueError(f"half_extents must be positive, got {half}")
+        half = _half_extents(half_extents)
         body = self._add_fixed(center, rgba, pb.GEOM_BOX, {"halfExtents": half}, {})
         self._shapes[body] = (BOX, half)  # type: ignore[assignment]  # three floats
         return body
@@ -624,10 +630,7 @@ class SimWorld:
         ctr = _vec("center", center)
         color = _colour(rgba)
         if kind == "box":
-            half = _vec("half_extents", half_extents)
-            if min(half) <= 0:
-                raise ValueError(f"half_extents must be positive, got {half}")
-            dims: dict[str, object] = {"halfExtents": half}
+            dims: dict[str, object] = {"halfExtents": _half_extents(half_extents)}
         elif kind == "sphere":
             dims = {"radius": _positive("radius", radius)}
         else:
