@@ -57,7 +57,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "robustness": (
         "experiments.robustness",
-        "the baseline against wind 0-10 m/s and mass error +-30 % in every env",
+        "the baseline against wind 0-10 m/s and mass error +-30 %% in every env",
     ),
     "map": ("experiments.mapping_demo", "fly through a world of boxes and map it from the sensor"),
     "frames": ("experiments.frames", "write a frame of every view of an env and time each view"),
