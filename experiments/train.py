@@ -581,6 +581,7 @@ def train(
     progress: bool = True, max_minutes: float | None = None,
     clock: Callable[[], float] = time.perf_counter,
     curriculum: DifficultyCurriculum | None = None, init_from: Path | None = None,
+    log_std: float | None = None,
 ) -> Path:  # fmt: skip
     """Train and save; returns the final model's path (see the module docstring).
 
@@ -592,7 +593,9 @@ def train(
     fly the env as configured, on the same ``eval_episodes`` validation layouts each time
     (seeds from ``VALIDATION_SEED``), so the best model is chosen on a stable figure.
     ``init_from`` starts from a saved model's policy (see :func:`init_from_model`), e.g.
-    ``experiments.bc``'s, instead of a random one.
+    ``experiments.bc``'s, instead of a random one. ``log_std`` then sets every action
+    dimension's log-std of a Gaussian policy (PPO's) to that value: a clone's log-std has
+    settled at its imitation error, often too small for RL to explore from.
     """
     import torch
     from stable_baselines3.common.callbacks import (
@@ -618,6 +621,19 @@ def train(
             check_policy_spec(f"sb3:{init_from}")
         except ValueError as err:
             raise ValueError(f"--init-from: {err}") from None
+    if log_std is not None:
+        if init_from is None:
+            raise ValueError(
+                "log_std resets a started policy's exploration: give it with init_from (a "
+                "fresh policy's comes from the file's policy_kwargs log_std_init)"
+            )
+        if algo != "ppo":
+            raise ValueError(
+                f"log_std is for PPO's Gaussian policy; {algo}'s exploration is its own "
+                "(SAC tunes its entropy)"
+            )
+        if not (is_real(log_std) and -20.0 <= log_std <= 2.0):
+            raise ValueError(f"log_std must be a number in [-20, 2], got {log_std!r}")
     env_kwargs = recipe.env_kwargs
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -641,6 +657,9 @@ def train(
         model = recipe.make(env, seed, tensorboard_log=str(out / "tb"))
         if init_from is not None:
             init_from_model(model, init_from)
+            if log_std is not None:
+                with torch.no_grad():
+                    model.policy.log_std.fill_(float(log_std))
         every = max(eval_freq // n, 1)
 
         class WallClockBudget(BaseCallback):
@@ -689,6 +708,7 @@ def train(
                 k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
             }, "env_kwargs": env_kwargs, "model": path.name, "validation_seeds": validation,
             "init_from": None if init_from is None else str(init_from),
+            "log_std": log_std,
             "curriculum": None if curriculum is None else {
                 "start": curriculum.start, "step": curriculum.step,
                 "raise_at": curriculum.raise_at, "lower_at": curriculum.lower_at,
@@ -736,6 +756,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--init-from", type=Path, metavar="MODEL.zip",
                         help="start from this saved model's policy (e.g. uav-nav bc's), "
                         "built with the same hyperparameter file")  # fmt: skip
+    parser.add_argument("--log-std", type=float, metavar="L",
+                        help="with --init-from (PPO): set the policy's action log-std to L, "
+                        "e.g. a fresh policy's -0.5, so a clone explores again")  # fmt: skip
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -777,6 +800,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             args.env, args.algo, args.timesteps, args.n_envs, args.seed, args.out,
             args.config, args.eval_freq, args.eval_episodes, progress=not args.no_progress,
             max_minutes=args.max_minutes, curriculum=args.curriculum, init_from=args.init_from,
+            log_std=args.log_std,
         )  # fmt: skip
     except ValueError as err:
         parser.error(str(err))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -149,6 +150,42 @@ def test_fine_tuning_starts_from_the_clones_policy(demos, quick_recipe, tmp_path
     obs = {k: v[:5] for k, v in demo_arrays(load_demos(demos), keys)[0].items()}
     np.testing.assert_array_equal(clone.predict(obs, deterministic=True)[0],
                                   tuned.predict(obs, deterministic=True)[0])  # fmt: skip
+
+
+def test_log_std_resets_the_clones_exploration_and_nothing_else(cloned, quick_recipe,
+                                                                 tmp_path):
+    """--log-std -0.5 after --init-from (learning rate 0): the log-std is -0.5 in every action
+    dimension, every other parameter is the clone's, and the record says so."""
+    from stable_baselines3 import PPO
+
+    out = tmp_path / "run"
+    argv = ["--env", ENV, "--config", str(quick_recipe), "--timesteps", "256", "--n-envs",
+            "1", "--out", str(out), "--init-from", str(cloned.path), "--log-std", "-0.5",
+            "--no-progress"]  # fmt: skip
+    assert train_main(argv) == 0
+    assert json.loads((out / "train.json").read_text())["log_std"] == -0.5
+    clone = _weights(PPO.load(cloned.path, device="cpu").policy)
+    tuned = _weights(PPO.load(out / f"ppo_{ENV}.zip", device="cpu").policy)
+    assert not np.allclose(clone["log_std"], -0.5)
+    np.testing.assert_array_equal(tuned["log_std"], np.full_like(clone["log_std"], -0.5))
+    for k in clone.keys() - {"log_std"}:
+        np.testing.assert_array_equal(tuned[k], clone[k], err_msg=k)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"log_std": -0.5}, "log_std resets a started policy's exploration: give it with init_from"),
+        ({"log_std": float("nan"), "init": True}, "log_std must be a number in [-20, 2], got nan"),
+        ({"log_std": 5.0, "init": True}, "log_std must be a number in [-20, 2], got 5.0"),
+    ],
+)  # fmt: skip
+def test_a_bad_log_std_is_named(kwargs, message, cloned, tmp_path):
+    init = cloned.path if kwargs.pop("init", False) else None
+    with pytest.raises(ValueError, match=re.escape(message)):
+        train(ENV, "ppo", 64, 1, 0, tmp_path / "s", init_from=init, **kwargs)
+    with pytest.raises(ValueError, match="log_std is for PPO's Gaussian policy; sac's"):
+        train(ENV, "sac", 64, 1, 0, tmp_path / "s", init_from=cloned.path, log_std=-0.5)
 
 
 def test_a_random_start_differs_from_the_clone(cloned, quick_recipe):
