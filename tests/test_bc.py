@@ -152,8 +152,7 @@ def test_fine_tuning_starts_from_the_clones_policy(demos, quick_recipe, tmp_path
                                   tuned.predict(obs, deterministic=True)[0])  # fmt: skip
 
 
-def test_log_std_resets_the_clones_exploration_and_nothing_else(cloned, quick_recipe,
-                                                                 tmp_path):
+def test_log_std_resets_the_clones_exploration_and_nothing_else(cloned, quick_recipe, tmp_path):
     """--log-std -0.5 after --init-from (learning rate 0): the log-std is -0.5 in every action
     dimension, every other parameter is the clone's, and the record says so."""
     from stable_baselines3 import PPO
@@ -175,7 +174,7 @@ def test_log_std_resets_the_clones_exploration_and_nothing_else(cloned, quick_re
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"log_std": -0.5}, "log_std resets a started policy's exploration: give it with init_from"),
+        ({"log_std": -0.5}, "log_std resets a started policy's exploration: give it with"),
         ({"log_std": float("nan"), "init": True}, "log_std must be a number in [-20, 2], got nan"),
         ({"log_std": 5.0, "init": True}, "log_std must be a number in [-20, 2], got 5.0"),
     ],

@@ -114,12 +114,14 @@ class DenseReference:
                     if idx is None or idx in seen:
                         continue
                     seen.add(idx)
-                    free += 1
                     old = self.lo[idx]
+                    # A cell at the free clamp is left as it is (and not counted).
                     if math.isnan(old):
                         self.lo[idx] = max(self.miss, self.l_min)
+                        free += 1
                     elif old > self.l_min:
                         self.lo[idx] = max(old + self.miss, self.l_min)
+                        free += 1
         return hits, occ, free, dropped, outside
 
 
@@ -326,3 +328,117 @@ def test_reset_recycles_the_bricks():
         sizes.append(m.memory_bytes())
     assert m.bricks > 500
     assert max(sizes) == min(sizes[1:]) and max(sizes) < 1.5 * sizes[0]
+
+
+def _clamping_cloud(rng: np.random.Generator, origin, n: int, jitter: float) -> PointCloud:
+    """Rays from within ``jitter`` of ``origin``: random directions, axis-aligned ones and
+    exact diagonals (from a cell's centre, ties of the walk), no-returns at the maximum range
+    and hits on a wall at x = 2.85 m."""
+    o = np.asarray(origin, dtype=float) + rng.uniform(-jitter, jitter, 3)
+    d = rng.normal(size=(n, 3))
+    special = np.array([[1, 0, 0], [0, -1, 0], [0, 0, 1], [1, 1, 0], [-1, 1, 0], [1, 1, 1],
+                        [1, -1, -1], [0, 1, 1], [-1, 0, 0], [1, 0, 1]], dtype=float)  # fmt: skip
+    d[: len(special)] = special
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    length = rng.uniform(0.5, 3.0, n)
+    with np.errstate(divide="ignore"):
+        to_wall = np.where(d[:, 0] > 0, (2.85 - o[0]) / d[:, 0], np.inf)
+    hit = to_wall < length
+    length = np.where(hit, to_wall, length)
+    points = o + d * length[:, None]
+    # The special rays end a binary-exact offset away, so that from a cell's centre on a
+    # binary-exact grid their boundary distances tie exactly, all the way.
+    points[: len(special)] = o + special * 1.25
+    hit[: len(special)] = False
+    return PointCloud(o, points, hit, 2.5)
+
+
+@pytest.mark.parametrize(("res", "rays"), [(0.1, 1000), (0.25, 1500)])
+def test_bricks_at_the_free_clamp_are_crossed_without_changing_anything(res, rays):
+    """Scans from almost the same place clamp the space around it free, and most rays then
+    cross whole bricks without visiting their cells: the map, cell for cell, and every
+    scan's figures stay the dense reference's, which visits every cell."""
+    arena = ((-0.3, -2.1, -1.7), (4.4, 2.3, 2.2))
+    rng = np.random.default_rng(int(res * 10))
+    m = make_map(arena, res)
+    ref = DenseReference(m)
+    skipped = []
+    centre = (np.floor(np.array([0.6, 0.85, 1.1]) / res) + 0.5) * res
+    for scan in range(25):
+        # Every third scan from a cell's centre exactly: there, at 0.25 m, the diagonal rays
+        # cross the boundaries of two or three axes at once.
+        cloud = _clamping_cloud(rng, centre, rays, 0.0 if scan % 3 == 2 else 0.02)
+        stats = m.insert(cloud)
+        want = ref.insert(cloud)
+        got = (stats.hits, stats.occupied_updates, stats.free_updates,
+               stats.dropped_nonfinite, stats.out_of_arena)  # fmt: skip
+        assert got == want, scan
+        np.testing.assert_array_equal(dense_log_odds(m), ref.lo, err_msg=f"scan {scan}")
+        skipped.append(m.skipped_runs)
+    # Then, from the cell's centre, every diagonal and axis ray out through the clamped bricks
+    # into space not yet seen, where a cell the walk visits wrongly shows.
+    dirs = np.array([(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)
+                     if (a, b, c) != (0, 0, 0)], dtype=float)  # fmt: skip
+    cloud = PointCloud(centre, centre + dirs * 2.5, np.zeros(len(dirs), bool), math.inf)
+    before = m.skipped_runs
+    assert m.insert(cloud).free_updates == ref.insert(cloud)[2]
+    np.testing.assert_array_equal(dense_log_odds(m), ref.lo)
+    assert m.skipped_runs - before >= 20
+    assert skipped[4] == 0  # five free updates clamp a cell: nothing to skip before that
+    assert skipped[-1] - skipped[-2] > 100  # later scans cross clamped bricks by the hundred
+    assert np.sum(ref.lo == ref.l_min) > 2000 and np.sum(ref.lo >= ref.l_occ) > 20
+    m.reset()
+    assert m.skipped_runs == 0
+
+
+def _walk_to_exit(tm, td, s, c):
+    """The free-space walk's own steps until an axis's countdown runs out (the kernel's
+    branches, in Python): steps per axis, the axis that left, its distance."""
+    tm, c, m = list(tm), list(c), [0, 0, 0]
+    while True:
+        # The kernel's branches: the nearest boundary, axis 2 before 1 before 0 on a tie.
+        a = (0 if tm[0] < tm[2] else 2) if tm[0] < tm[1] else (1 if tm[1] < tm[2] else 2)
+        t = tm[a]
+        tm[a] += td[a]
+        m[a] += 1
+        c[a] -= 1
+        if c[a] == 0:
+            return (*m, a, t, *tm)
+
+
+def test_crossing_a_clamped_brick_lands_where_the_walk_does():
+    """The skip's arithmetic against the walk step by step: random rays from random places in
+    a brick, exact ties (a binary grid, a cell's centre, diagonals), axes the ray keeps."""
+    from uav_nav_env.mapping.octree import _clamped_crossing
+
+    rng = np.random.default_rng(7)
+    ties = 0
+    for trial in range(4000):
+        res = 0.25
+        if trial % 2:
+            d = rng.choice([-1.0, 0.0, 1.0], size=3)
+            if not d.any():
+                d[rng.integers(3)] = 1.0
+            o = (rng.integers(0, 8, 3) + 0.5) * res  # a cell's centre: boundaries tie
+        else:
+            d = rng.normal(size=3)
+            d[rng.random(3) < 0.1] = 0.0
+            if not d.any():
+                d[0] = 1.0
+            o = rng.uniform(0.0, 8 * res, 3)
+        d = d / np.linalg.norm(d)
+        s, tm, td, c = [0] * 3, [math.inf] * 3, [math.inf] * 3, [0] * 3
+        for a in range(3):
+            key = math.floor(o[a] / res)
+            if d[a] != 0.0:
+                s[a] = 1 if d[a] > 0 else -1
+                tm[a] = ((key + 0.5) * res + s[a] * 0.5 * res - o[a]) / d[a]
+                td[a] = res / abs(d[a])
+                c[a] = 8 - key if s[a] > 0 else key + 1
+            else:
+                c[a] = 99  # never runs out
+        want = _walk_to_exit(tm, td, s, c)
+        got = _clamped_crossing(*tm, *td, *s, *c)
+        assert tuple(got) == want, (o, d, c)
+        ties += len({tm[a] for a in range(3) if s[a]}) < sum(1 for a in range(3) if s[a])
+    assert ties > 500  # the tie rules were exercised

@@ -42,7 +42,9 @@ class InsertStats:
         rays: Points in the scan.
         hits: Rays whose end cell was marked occupied (hits within range inside the arena).
         occupied_updates: Cells updated as occupied (each once per scan).
-        free_updates: Cells updated as free (each once per scan, never one marked occupied).
+        free_updates: Cells a free update changed (each once per scan, never one marked
+            occupied). A cell already at the free clamp is left as it is, as OctoMap leaves
+            it, and not counted.
         dropped_nonfinite: Points with a NaN or infinite coordinate, dropped.
         out_of_arena: Hit end points outside the arena; ignored (their rays still clear the
             free cells they cross inside the arena).

@@ -75,7 +75,8 @@ DEFAULT_MAX_MEMORY = 2 * 2**30
 """Default cap on an ``OctreeMap``'s storage, bytes (2 GiB)."""
 
 # Per-scan statistics slots filled by the insert kernel.
-_ST_HITS, _ST_OCC, _ST_FREE, _ST_NONFINITE, _ST_OUTSIDE = range(5)
+_ST_HITS, _ST_OCC, _ST_FREE, _ST_NONFINITE, _ST_OUTSIDE, _ST_SKIPPED = range(6)
+_N_STATS = 6
 # A dense node's count word: known leaves in the low 32 bits, occupied leaves above.
 _OCC_SHIFT = 32
 _KNOWN_MASK = (1 << _OCC_SHIFT) - 1
@@ -100,6 +101,10 @@ _REC_COUNTS = _BRICK_CELLS
 _REC_BYTES = 4 * _REC
 _REC_SEEN = 4 * (_REC_COUNTS + _BRICK_WORDS)
 """Byte offset of the scan bits in a brick record."""
+_REC_CLAMPED = _REC_COUNTS + _BRICK_WORDS + _SEEN_BYTES // 4
+"""Word of a brick record counting its leaves at the free clamp (``log_min``): when all 512
+are, a free update changes none of them, and the free-space walk crosses the brick without
+visiting its cells (in the record's padding)."""
 _BYTES_PER_BRICK = _REC_BYTES + 8 + 8 + 8
 """Pool storage per brick: its record, the scan its bits belong to, its table key and its
 place in the list of bricks the current scan touched."""
@@ -180,6 +185,66 @@ def _check_cap(name: str, value: object, lo: int) -> int:
     if int(value) < lo:
         raise ValueError(f"{name} must be a whole number of bytes >= {lo}, got {value!r}")
     return int(value)
+
+
+@inline_kernel
+def _clamped_crossing(
+    tm0: float, tm1: float, tm2: float, td0: float, td1: float, td2: float, s0: int, s1: int,
+    s2: int, c0: int, c1: int, c2: int,
+) -> tuple[int, int, int, int, float, float, float, float]:  # fmt: skip
+    """Where the free-space walk leaves a brick, without walking it.
+
+    The walk's state per axis: its step ``s`` (0: the ray keeps that axis), the distance of
+    its next boundary ``tm``, the boundaries' spacing ``td`` and the steps ``c`` left before
+    the brick's (or the region's) edge. Each axis's boundary distances are its own sum
+    (``tm += td`` at each of its steps) and the walk takes them in order of distance, the
+    higher axis first on a tie (axis 2 before 1 and 0, 1 before 0); the axis whose countdown
+    runs out first leaves. The sums are made as the walk makes them, so the result is the
+    walk's, bit for bit.
+
+    Returns:
+        The steps along each axis up to and including the one that leaves, that axis, the
+        distance at which it leaves, and each axis's next boundary distance after it.
+    """
+    t0, t1, t2 = np.inf, np.inf, np.inf
+    if s0 != 0:
+        t0 = tm0
+        for _ in range(c0 - 1):
+            t0 += td0
+    if s1 != 0:
+        t1 = tm1
+        for _ in range(c1 - 1):
+            t1 += td1
+    if s2 != 0:
+        t2 = tm2
+        for _ in range(c2 - 1):
+            t2 += td2
+    if t0 < t1:
+        out = 0 if t0 < t2 else 2
+    elif t1 < t2:
+        out = 1
+    else:
+        out = 2
+    t_out = t0 if out == 0 else t1 if out == 1 else t2
+    # The other axes' steps before the one that leaves, ties by the walk's order.
+    m0, m1, m2 = c0, c1, c2
+    u0, u1, u2 = t0 + td0, t1 + td1, t2 + td2
+    if out != 0:
+        m0, u0 = 0, tm0
+        while u0 < t_out:
+            u0 += td0
+            m0 += 1
+    if out != 1:
+        m1, u1 = 0, tm1
+        while u1 < t_out or (u1 == t_out and out == 0):
+            u1 += td1
+            m1 += 1
+    if out != 2:
+        m2, u2 = 0, tm2
+        while u2 <= t_out:
+            u2 += td2
+            m2 += 1
+    return m0, m1, m2, out, t_out, u0, u1, u2
 
 
 @kernel
@@ -278,6 +343,7 @@ def _insert_kernel(
                         leaves[c] = np.nan
                     for c in range(b * _REC + _REC_COUNTS, b * _REC + _REC_COUNTS + _BRICK_WORDS):
                         bcounts[c] = 0
+                    bcounts[b * _REC + _REC_CLAMPED] = 0
                     for c in range(
                         b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
                     ):
@@ -306,6 +372,7 @@ def _insert_kernel(
                     elif value > l_max:
                         value = l_max
                     leaves[cell] = value
+                    bcounts[b * _REC + _REC_CLAMPED] += int(value == l_min) - int(old == l_min)
                     d_known = 0 if was_known else 1
                     d_occ = int(value >= l_occ) - int(was_occ)
                     if d_known != 0 or d_occ != 0:
@@ -439,60 +506,87 @@ def _insert_kernel(
         l0, l1 = s0 << 6, s1 << 3
         while True:
             b = np.int64(table[key])
-            if b < 0:
-                b = meta[_M_USED]
-                if b >= meta[_M_CAP]:
-                    stopped = True
-                    break
-                meta[_M_USED] = b + 1
-                table[key] = b
-                owner[b] = key
-                stamp[b] = scan
-                touched[meta[_M_TOUCHED]] = b
-                meta[_M_TOUCHED] += 1
-                for c in range(b * _REC, b * _REC + _BRICK_CELLS):
-                    leaves[c] = np.nan
-                for c in range(b * _REC + _REC_COUNTS, b * _REC + _REC_COUNTS + _BRICK_WORDS):
-                    bcounts[c] = 0
-                for c in range(
-                    b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
-                ):
-                    seen[c] = 0
-            elif stamp[b] != scan:
-                stamp[b] = scan
-                touched[meta[_M_TOUCHED]] = b
-                meta[_M_TOUCHED] += 1
-                for c in range(
-                    b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
-                ):
-                    seen[c] = 0
             # The end cell's place, if it is in this brick (-1: it is not).
             e_local = -1
             if end_budget >= 0 and (ei >> 3) == bi and (ej >> 3) == bj and (ek >> 3) == bk:
                 e_local = ((ei & 7) << 6) | ((ej & 7) << 3) | (ek & 7)
-            seen0, cell0 = b * _REC_BYTES + _REC_SEEN, b * _REC
-            words0 = cell0 + _REC_COUNTS
             # The inner loop keeps no cell index: only the place in the brick, and which
             # axis's step left the brick when one does (-1: the ray is done).
             left = -1
-            while True:
+            walk = True
+            if b >= 0 and e_local < 0 and bcounts[b * _REC + _REC_CLAMPED] == _BRICK_CELLS:
+                # Every leaf of the brick is at the free clamp: the walk through it changes
+                # nothing, so only where it leaves is needed (``_clamped_crossing``). The
+                # brick is not marked touched by this scan: nothing in it changes.
+                m0, m1, m2, out, t_out, u0, u1, u2 = _clamped_crossing(
+                    tm0, tm1, tm2, td0, td1, td2, s0, s1, s2, c0, c1, c2
+                )
+                steps = m0 + m1 + m2
+                # The walk would stop inside the brick if its budget ran out or the ray
+                # ended there (a distance beyond its length before the last step).
+                if budget > steps and (steps == 1 or t_out <= length):
+                    walk = False
+                    stats[_ST_SKIPPED] += 1
+                    budget -= steps
+                    tm0, tm1, tm2 = u0, u1, u2
+                    local += m0 * l0 + m1 * l1 + m2 * s2
+                    c0 -= m0
+                    c1 -= m1
+                    c2 -= m2
+                    left = out
+            if walk:
+                if b < 0:
+                    b = meta[_M_USED]
+                    if b >= meta[_M_CAP]:
+                        stopped = True
+                        break
+                    meta[_M_USED] = b + 1
+                    table[key] = b
+                    owner[b] = key
+                    stamp[b] = scan
+                    touched[meta[_M_TOUCHED]] = b
+                    meta[_M_TOUCHED] += 1
+                    for c in range(b * _REC, b * _REC + _BRICK_CELLS):
+                        leaves[c] = np.nan
+                    for c in range(b * _REC + _REC_COUNTS, b * _REC + _REC_COUNTS + _BRICK_WORDS):
+                        bcounts[c] = 0
+                    bcounts[b * _REC + _REC_CLAMPED] = 0
+                    for c in range(
+                        b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
+                    ):
+                        seen[c] = 0
+                elif stamp[b] != scan:
+                    stamp[b] = scan
+                    touched[meta[_M_TOUCHED]] = b
+                    meta[_M_TOUCHED] += 1
+                    for c in range(
+                        b * _REC_BYTES + _REC_SEEN, b * _REC_BYTES + _REC_SEEN + _SEEN_BYTES
+                    ):
+                        seen[c] = 0
+            seen0, cell0 = b * _REC_BYTES + _REC_SEEN, b * _REC
+            words0 = cell0 + _REC_COUNTS
+            pend_clamped = 0
+            while walk:
                 # Unsigned indices: no negative-index wraparound on the hot path.
                 sb = np.uint64(seen0 + (local >> 3))
                 bit = 1 << (local & 7)
                 if not seen[sb] & bit:
                     seen[sb] |= bit
-                    n_free += 1
                     cell = np.uint64(cell0 + local)
                     old = leaves[cell]
                     d_brick = 0
                     if old > l_min:
+                        n_free += 1
                         value = max(old + l_miss, l_min)
                         leaves[cell] = value
+                        pend_clamped += int(value == l_min)
                         if old >= l_occ and value < l_occ:
                             d_brick = -(1 << _B_OCC_SHIFT)
                     elif math.isnan(old):
+                        n_free += 1
                         value = max(l_miss, l_min)
                         leaves[cell] = value
+                        pend_clamped += int(value == l_min)
                         d_brick = 1 + (int(value >= l_occ) << _B_OCC_SHIFT)
                     if d_brick != 0:
                         # The brick's nodes of 2 and 4 cells a side, from the cell's place.
@@ -539,6 +633,8 @@ def _insert_kernel(
                     break
                 if min(tm0, tm1, tm2) > length:
                     break
+            if pend_clamped != 0:
+                bcounts[cell0 + _REC_CLAMPED] += pend_clamped
             if pend_delta != 0:
                 # The brick's own count, and its change for the levels above.
                 bcounts[words0 + _L3_WORD] += pend_delta
@@ -987,6 +1083,9 @@ class OctreeMap(OccupancyMap):
         self._consts = tuple(
             np.float32(v) for v in (m.log_hit, m.log_miss, m.log_min, m.log_max, m.log_occupancy)
         )
+        self.skipped_runs = 0
+        """Runs of a ray through a brick whose every leaf was at the free clamp, crossed
+        without visiting its cells (none would change), since the map was made or reset."""
 
     def _check_size(self, shape: tuple[int, int, int]) -> None:
         problem = size_error(self.bounds, self.resolution, shape, self.max_memory_bytes)
@@ -1068,9 +1167,10 @@ class OctreeMap(OccupancyMap):
         self._meta[_M_USED] = 0
         self._meta[_M_TOUCHED] = 0
         self.scans = 0
+        self.skipped_runs = 0
 
     def _insert(self, cloud: PointCloud) -> InsertStats:
-        stats = np.zeros(5, dtype=np.int64)
+        stats = np.zeros(_N_STATS, dtype=np.int64)
         ends = np.empty((len(cloud), 3), dtype=np.float32)
         l_hit, l_miss, l_min, l_max, l_occ = self._consts
         meta = self._meta
@@ -1094,6 +1194,7 @@ class OctreeMap(OccupancyMap):
                 self._propagate()  # what the scan did so far, consistent in every level
                 raise
         self._propagate()
+        self.skipped_runs += int(stats[_ST_SKIPPED])
         return InsertStats(
             rays=len(cloud),
             hits=int(stats[_ST_HITS]),

@@ -29,11 +29,13 @@ from uav_nav_env.mapping.octree import (
     _M_SCAN,
     _M_STOP_AT,
     _M_STOP_PASS,
+    _N_STATS,
     _ST_FREE,
     _ST_HITS,
     _ST_NONFINITE,
     _ST_OCC,
     _ST_OUTSIDE,
+    _ST_SKIPPED,
     OctreeMap,
     _insert_kernel,
     _propagate_touched,
@@ -97,7 +99,7 @@ class _RigArrays:
         self.points = np.empty((n, 3))
         self.hit = np.empty(n, dtype=np.bool_)
         self.ends = np.empty((n, 3), dtype=np.float32)
-        self.stats = np.zeros((len(cams), 5), dtype=np.int64)
+        self.stats = np.zeros((len(cams), _N_STATS), dtype=np.int64)
 
 
 def _camera_params(camera: DepthCamera) -> tuple[float, ...]:
@@ -170,6 +172,7 @@ def _fused(
             m.scans += stop  # the scans before it are complete
             raise
     m.scans += k
+    m.skipped_runs += int(a.stats[:k, _ST_SKIPPED].sum())
     return [
         InsertStats(
             rays=int(a.offsets[i + 1] - a.offsets[i]),
