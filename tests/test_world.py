@@ -152,6 +152,11 @@ def test_a_forked_child_closing_an_inherited_world_leaves_the_client_alone():
         (lambda w: w.add_box((0, 0, 1), (1, 0, 1)), "half_extents must be positive"),
         (lambda w: w.add_box((0, math.nan, 1), (1, 1, 1)), "center must be 3 finite"),
         (lambda w: w.add_cylinder((0, 0, 1), -0.1, 1), "radius must be a positive"),
+        (
+            lambda w: w.add_box((0, 0, 1), (1, 1, 1), rgba=(2, 0, 0, 1)),
+            r"rgba must be 4 numbers in \[0, 1\] .*got \(2, 0, 0, 1\)",
+        ),
+        (lambda w: w.add_sphere((0, 0, 1), 0.5, rgba=(0.5, 0.5, 0.5)), r"rgba must be 4 numbers"),
         (lambda w: w.add_multirotor(FIREFLY, (0, 0)), "position must be 3 finite"),
         (lambda w: w.kinematics(999), "no body with id 999"),
     ],

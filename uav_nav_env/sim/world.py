@@ -570,7 +570,7 @@ class SimWorld:
         """
         c = self._cid
         ctr = _vec("center", center)
-        color = _vec("rgba", rgba, 4)
+        color = _colour(rgba)
         shape = pb.createCollisionShape(geom, **dims, **collision_only, physicsClientId=c)
         visual = pb.createVisualShape(
             geom, **dims, **(visual_only or {}), rgbaColor=color, physicsClientId=c
