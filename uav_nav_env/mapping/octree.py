@@ -39,7 +39,13 @@ occupied or unknown leaf. Windows read brick by brick too.
 
 Scan insertion follows OctoMap's ``computeUpdate`` and ``computeRayKeys`` step by step,
 including their float32 arithmetic, so both backends visit the same cells; the free-space walk
-goes brick by brick, looking up each brick once per ray that enters it. When the pool runs out
+goes brick by brick, looking up each brick once per ray that enters it. A brick whose 512
+leaves are all at the free clamp (``log_min``; its record counts them) is crossed without
+visiting its cells: a free update would change none of them (OctoMap's ``updateNode`` returns
+early on a clamped node as well), so only where the walk leaves the brick is computed, from
+the same boundary sums the walk makes, and the map is the same bit for bit. In a flight the
+space round the UAV is soon clamped free, and most of a ray's bricks are crossed so; the
+scan's ``free_updates`` counts the cells a free update changed. When the pool runs out
 of bricks mid-scan the compiled kernel stops and says where; the pool grows and the same scan
 resumes at the ray it stopped on, whose cells already updated are skipped by the scan's bits.
 """
