@@ -1,6 +1,7 @@
 """The learning curve of a training run: success rate and return against env steps.
 
-``python -m experiments.learning_curve DIR [DIR ...] [--plot PNG] [--window N]`` reads what
+``python -m experiments.learning_curve DIR [DIR ...] [--plot PNG] [--window N] [--labels NAME
+...] [--offsets STEPS ...]`` reads what
 ``experiments.train`` wrote under each ``DIR`` (several runs, e.g. PPO and SAC on one env,
 share one figure, a colour each):
 
@@ -12,13 +13,16 @@ share one figure, a colour each):
   layouts of the eval env's seeded stream, so every evaluation sees new ones).
 
 It prints both curves as a table and plots them (two panels: success rate, return), the
-training curve as a moving average over ``--window`` episodes.
+training curve as a moving average over ``--window`` episodes. ``--offsets`` adds env steps
+to each run's, so that a run started with ``--init-from`` another's final model continues
+that one's curve.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import math
 from dataclasses import dataclass
@@ -110,11 +114,16 @@ def plot(
             for ax, values in ((a, evals.success), (b, evals.returns)):
                 ax.plot(evals.steps, values, "o--", ms=3, lw=0.8, color=colour,
                         label=f"{name}evaluation (deterministic)")  # fmt: skip
-    a.set(xlabel="env steps", ylabel="success rate", ylim=(-0.02, 1.02), title=title)
-    b.set(xlabel="env steps", ylabel="episode return", title=title)
+    a.set(xlabel="env steps", ylabel="success rate", ylim=(-0.02, 1.02))
+    b.set(xlabel="env steps", ylabel="episode return")
+    fig.suptitle(title)
     for ax in (a, b):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
+        # 100k, 1.5M: step counts that do not run into each other under the axis.
+        ax.xaxis.set_major_formatter(
+            lambda x, _: f"{x / 1e6:g}M" if abs(x) >= 1e6 else f"{x / 1e3:g}k" if x else "0"
+        )
     return save(fig, path)
 
 
@@ -142,6 +151,11 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         "--labels", nargs="+", metavar="NAME",
         help="a name per run, in the order of the directories (default: each run's algorithm)",
     )  # fmt: skip
+    parser.add_argument(
+        "--offsets", nargs="+", type=int, metavar="STEPS",
+        help="env steps to add to each run's, one per directory: a run started with "
+        "--init-from another's final model continues where that one stopped",
+    )  # fmt: skip
     parser.add_argument("--window", type=int, default=100, help="episodes per training point")
     parser.add_argument("--points", type=int, default=15, help="rows of the printed table")
     args = parser.parse_args(argv)
@@ -157,6 +171,14 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             f"--labels names {len(args.labels)} runs for {len(args.directories)} directories; "
             "give one name per directory"
         )
+    offsets = args.offsets if args.offsets is not None else [0] * len(args.directories)
+    if len(offsets) != len(args.directories):
+        parser.error(
+            f"--offsets gives {len(offsets)} offsets for {len(args.directories)} directories; "
+            "give one per directory"
+        )
+    if any(o < 0 for o in offsets):
+        parser.error(f"--offsets must be env steps >= 0, got {offsets}")
     runs = []
     for n, directory in enumerate(args.directories):
         try:
@@ -164,6 +186,10 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         except ValueError as err:
             parser.error(str(err))
         evals = eval_curve(directory)
+        if offsets[n]:
+            train = dataclasses.replace(train, steps=train.steps + offsets[n])
+            if evals is not None:
+                evals = dataclasses.replace(evals, steps=evals.steps + offsets[n])
         algo, env = _label(directory)
         if args.labels is not None:
             algo = args.labels[n]
@@ -182,7 +208,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     if args.plot is not None:
         envs = sorted({env for _, env, _, _ in runs if env != "?"}) or ["?"]
         algos = " and ".join(algo for algo, _, _, _ in runs)
-        title = f"{algos} on {', '.join(envs)}"
+        title = f"{algos} on {', '.join(envs)}" if len(runs) == 1 else ", ".join(envs)
         curves = [(algo, train, evals) for algo, _, train, evals in runs]
         written = plot(curves, args.plot, title, args.window)
         if written is not None:

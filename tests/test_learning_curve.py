@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from bad_input import usage_error
 
 from experiments.learning_curve import eval_curve, main, training_curve
 
@@ -95,3 +96,19 @@ def test_two_runs_share_one_figure(tmp_path, capsys, monkeypatch):
     assert "ppo on E-v0" in ppo and "100%" in ppo and "100%" not in sac
     assert out.stat().st_size > 0
     assert panels[0] == ["ppo: training (mean of 2 episodes)", "sac: training (mean of 2 episodes)"]
+
+
+def test_offsets_continue_a_run_where_another_stopped(tmp_path, capsys):
+    """A fine-tuning run started from another's final model: --offsets shifts its steps."""
+    for name, t0 in (("first", 0.0), ("second", 0.0)):
+        _monitor(tmp_path / name / "monitor/0.monitor.csv", t0, [(1, 5, 1.0, True)] * 4)
+    argv = [str(tmp_path / "first"), str(tmp_path / "second"), "--window", "2"]
+    assert main([*argv, "--offsets", "0", "1000"]) == 0
+    first, second = capsys.readouterr().out.split(str(tmp_path / "second"))
+    assert "        10" in first and "      1010" in second and "      1020" in second
+    assert "--offsets gives 1 offsets for 2 directories" in usage_error(
+        main, [*argv, "--offsets", "5"], capsys
+    )
+    assert "--offsets must be env steps >= 0, got [0, -1]" in usage_error(
+        main, [*argv, "--offsets", "0", "-1"], capsys
+    )
