@@ -354,7 +354,10 @@ KINDS = [
         "assert info['reward_time'] == -0.5 and env.unwrapped.weights.goal == 1.0\n"
         "assert env.unwrapped.weights.intrusion == RewardWeights().intrusion\n", error=None),
     row("reward-weights-unknown-name", "gym.make(R, reward_weights={'gaol': 1.0})",
-        r"unknown reward_weights keys \['gaol'\]; allowed \['collision', 'goal'"),
+        r"unknown reward_weights keys \['gaol'\]; allowed \['clearance', 'clearance_margin', "
+        r"'collision', 'goal'"),
+    row("reward-weights-negative-clearance", "gym.make(R, reward_weights={'clearance': -1.0})",
+        r"reward_weights clearance must be a finite number >= 0, got -1.0"),
     row("reward-weights-int", "gym.make(R, reward_weights=5)",
         r"reward_weights must be a RewardWeights, a mapping of its fields \['progress', 'goal'"),
     row("reward-weight-negative", "gym.make(R, reward_weights={'goal': -1})",

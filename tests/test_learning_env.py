@@ -6,6 +6,7 @@ Features are checked on hand-made states; actions and rewards in flight.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -385,3 +386,29 @@ def test_static_difficulty_sets_the_density_of_random_worlds():
         env.close()
     with pytest.raises(ValueError, match=r"difficulty \(0.5\) sets the density of random worlds"):
         gym.make("UavStaticObstacles-v1", difficulty=0.5, density="dense")
+
+
+def test_the_clearance_cost_grows_towards_an_obstacle():
+    """Past a box 0.3 m beside the path: the cost follows the true clearance (``info``),
+    -clearance * (1 - d / margin) within the margin, 0 beyond it and with the weight at 0."""
+    weights = dataclasses.replace(LEARNING_WEIGHTS, clearance=0.2, clearance_margin=0.8)
+    runs = {}
+    for name, w in (("on", weights), ("off", LEARNING_WEIGHTS)):
+        env = gym.make("UavStaticObstacles-v1", target=(12.0, 0.0, 2.0),
+                       obstacles=[((5.0, 0.75, 2.0), (0.5, 0.25, 2.0))], reward_weights=w,
+                       yaw_mode="fixed", action_mode="velocity")  # fmt: skip
+        try:
+            env.reset(seed=0)
+            _fly(env, (0.0, 0.0, 0.5), 10)
+            rows = []
+            for _ in range(60):  # along y = 0 at 1 m/s, 0.5 m from the box's face
+                _, _, terminated, _, info = env.step(np.array([0.5, 0.0, 0.0], np.float32))
+                rows.append((info["min_clearance"], info["reward_clearance"]))
+                assert not terminated
+        finally:
+            env.close()
+        runs[name] = rows
+    for d, c in runs["on"]:
+        assert c == pytest.approx(-0.2 * max(0.0, 1.0 - d / 0.8), abs=1e-9)
+    assert min(c for _, c in runs["on"]) < -0.02  # it came within the margin
+    assert all(c == 0.0 for _, c in runs["off"])

@@ -182,6 +182,12 @@ class RewardWeights:
             ``proximity_margin`` from it (the airframe's distance; 0 turns it off).
         proximity_margin: How far from a zone the proximity cost reaches, m (the baseline
             keeps the paper's 2 m).
+        clearance: Penalty per step at contact with another body (an obstacle, a moving
+            multirotor; not the ground), falling linearly to 0 at ``clearance_margin`` (the
+            true distance between the bodies, the ``min_clearance`` of ``info``; 0 turns it
+            off). A risk priced before the collision: the collision penalty alone lets a fast
+            pass close by pay.
+        clearance_margin: How far from another body the clearance cost reaches, m.
         shaping_gamma: The discount of the progress shaping, in (0, 1]: the term is
             ``progress * (shaping_gamma * Phi(d') - Phi(d))`` with ``Phi = -potential(d)``,
             potential-based (Ng et al.) when it equals the training gamma. 1 with the
@@ -201,6 +207,8 @@ class RewardWeights:
     smoothness: float = 0.01
     proximity: float = 0.0
     proximity_margin: float = 2.0
+    clearance: float = 0.0
+    clearance_margin: float = 0.5
     shaping_gamma: float = 1.0
     potential: str = "linear"
 
@@ -244,7 +252,7 @@ class RewardWeights:
 
 _WEIGHT_NAMES = (
     "progress", "goal", "intrusion", "collision", "out_of_arena", "time", "smoothness",
-    "proximity", "proximity_margin",
+    "proximity", "proximity_margin", "clearance", "clearance_margin",
 )  # fmt: skip
 _FIELD_NAMES = (*_WEIGHT_NAMES, "shaping_gamma", "potential")
 POTENTIALS = ("linear", "log")
@@ -1344,9 +1352,15 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         near = 0.0
         if w.proximity > 0.0 and w.proximity_margin > 0.0 and math.isfinite(events.zone_distance):
             near = max(0.0, 1.0 - max(events.zone_distance, 0.0) / w.proximity_margin)
+        close = 0.0
+        if w.clearance > 0.0 and w.clearance_margin > 0.0:
+            assert self.world is not None and self.uav is not None
+            gap = self.world.clearance(self.uav.body, max_distance=w.clearance_margin)
+            close = max(0.0, 1.0 - gap / w.clearance_margin)
         return {
             "reward_progress": w.progress * progress,
             "reward_proximity": -w.proximity * near,
+            "reward_clearance": -w.clearance * close,
             "reward_goal": w.goal if events.success else 0.0,
             "reward_intrusion": -w.intrusion if events.intrusion else 0.0,
             "reward_collision": -w.collision if (events.collision or events.crash) else 0.0,

@@ -147,7 +147,8 @@ class UavDynamicObstacleEnv(UavNavEnv):
 
     ## Rewards
     The base's named terms (progress, goal, intrusion (never here), collision, time,
-    smoothness), each in ``info``; weights via ``reward_weights``.
+    smoothness, and, off by default, clearance: a cost per step near another body), each in
+    ``info``; weights via ``reward_weights``.
 
     ## Starting State
     Hovering with the centre of gravity at ``start`` when its z is above the ground (Table III

@@ -53,8 +53,9 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
     ``obstacles`` (``max_obstacles`` (2) x ``obstacle_history`` (51) x 4 tracks).
 
     ## Rewards
-    The base's named terms (progress, goal, intrusion, collision, time, smoothness), each in
-    ``info``; weights via ``reward_weights``.
+    The base's named terms (progress, goal, intrusion, collision, time, smoothness, and, off
+    by default, proximity to zones and clearance from bodies), each in ``info``; weights via
+    ``reward_weights``.
 
     ## Starting State
     Standing on the ground at ``start`` (random layouts: (0, 0, 0)), or hovering with its centre

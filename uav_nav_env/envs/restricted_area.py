@@ -114,7 +114,9 @@ class UavRestrictedAreaEnv(UavNavEnv):
     crash), ``reward_out_of_arena`` (-``out_of_arena`` on leaving the arena), ``reward_time``
     (-``time`` per step), ``reward_smoothness`` (-``smoothness`` times the
     squared change of the action), ``reward_proximity`` (-``proximity`` at a zone's edge,
-    falling to 0 at ``proximity_margin``; off by default). Weights:
+    falling to 0 at ``proximity_margin``; off by default), ``reward_clearance``
+    (-``clearance`` at contact with another body, falling to 0 at ``clearance_margin``; off
+    by default). Weights:
     ``reward_weights=RewardWeights(...)``. The progress term is ``progress * (Phi(d) -
     shaping_gamma * Phi(d'))`` for the ``potential`` ``"linear"`` (d, the default, with
     ``shaping_gamma`` 1: the distance gained) or ``"log"`` (``log(1 + d)``); with the

@@ -77,7 +77,8 @@ class UavStaticObstaclesEnv(UavNavEnv):
 
     ## Rewards
     The base's named terms (progress, goal, intrusion (never here), collision, time,
-    smoothness), each in ``info``; weights via ``reward_weights``.
+    smoothness, and, off by default, clearance: a cost per step near an obstacle), each in
+    ``info``; weights via ``reward_weights``.
 
     ## Starting State
     Standing on the ground at ``start`` (default (0, 0, 0)), level, facing the target.
