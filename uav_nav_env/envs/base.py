@@ -272,6 +272,8 @@ class StepEvents:
     zone_distance: float
     position: tuple[float, float, float]
     tilt: float
+    clearance: float
+    """From the UAV's body to the nearest other body, m (not the ground; inf beyond 10 m)."""
 
 
 def layout(scenario: Mapping[str, Any]) -> dict[str, Any]:
@@ -1329,7 +1331,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         tilt = tilt_angle(orn)
         crash = not finite or tilt > CRASH_TILT
         zone_distance = self._zone_distance(p)
-        assert self.arena is not None
+        assert self.arena is not None and self.world is not None and self.uav is not None
         return StepEvents(
             success=finite and distance <= self.goal_radius,
             collision=collision,
@@ -1340,6 +1342,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             zone_distance=zone_distance,
             position=(float(p[0]), float(p[1]), float(p[2])),
             tilt=tilt,
+            clearance=self.world.clearance(self.uav.body),
         )
 
     def _reward_terms(self, events: StepEvents, action: np.ndarray) -> dict[str, float]:
@@ -1354,9 +1357,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             near = max(0.0, 1.0 - max(events.zone_distance, 0.0) / w.proximity_margin)
         close = 0.0
         if w.clearance > 0.0 and w.clearance_margin > 0.0:
-            assert self.world is not None and self.uav is not None
-            gap = self.world.clearance(self.uav.body, max_distance=w.clearance_margin)
-            close = max(0.0, 1.0 - gap / w.clearance_margin)
+            close = max(0.0, 1.0 - events.clearance / w.clearance_margin)
         return {
             "reward_progress": w.progress * progress,
             "reward_proximity": -w.proximity * near,
@@ -1454,7 +1455,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             "collision": events.collision or events.crash,
             "crash": events.crash,
             "out_of_arena": events.out_of_arena,
-            "min_clearance": self.world.clearance(self.uav.body),
+            "min_clearance": events.clearance,
             "is_success": events.success,
             # Ground truth for metrics only; never part of the observation.
             "position": events.position,
