@@ -14,7 +14,8 @@
   ``frame_stack``, wrappers, callbacks, schedule strings) are refused by name. The command
   line's ``--timesteps`` and ``--n-envs`` win over the file. ``--max-minutes`` ends the
   training early at a wall-time budget (the model is saved as at the end), and so does a
-  SIGINT to the trainer (Ctrl-C; recorded as ``interrupted`` in the card). ``--init-from
+  SIGINT or SIGTERM to the trainer (Ctrl-C, ``kill``, a scheduler's or a shell's end;
+  recorded as ``interrupted`` in the card). ``--init-from
   MODEL.zip`` starts from a saved model's policy instead of a random one (e.g. behaviour
   cloning's, ``experiments.bc``, built from the same file): every policy parameter is copied,
   for PPO the value net and the log-std too.
@@ -27,8 +28,10 @@
   observation with a map window, SB3's own extractor for one without, unless the file names
   another extractor.
 * ``EvalCallback`` on a separate env (deterministic actions) records the success rate and
-  keeps the best model; ``CheckpointCallback`` saves checkpoints; TensorBoard logs go to
-  ``DIR/tb``; a progress bar shows the run (``--no-progress`` hides it).
+  keeps the best model; ``CheckpointCallback`` saves checkpoints, each with its card (the
+  run's record up to it), so that a checkpoint is evaluated as the final model is;
+  TensorBoard logs go to ``DIR/tb``; a progress bar shows the run (``--no-progress`` hides
+  it).
 * Under ``DIR``: the final model ``<algo>_<env id>.zip``, ``best/best_model.zip``,
   ``checkpoints/``, ``eval/evaluations.npz``, ``monitor/<worker>.monitor.csv`` (every training
   episode's return, length, time and ``is_success``) and ``train.json`` (settings, wall time).
@@ -42,17 +45,20 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import dataclasses
 import difflib
 import importlib
 import inspect
 import json
 import math
+import signal
+import threading
 import time
 import types
 import typing
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -401,6 +407,28 @@ def _stop_workers(env: Any) -> None:
     env.closed = True
 
 
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """Within: SIGTERM stops the training as Ctrl-C does (saved, recorded as interrupted).
+
+    A batch scheduler, ``kill`` or the end of a shell sends SIGTERM, whose default would end
+    the process with nothing saved since the last checkpoint. Outside the main thread (where
+    no signal handler can be set) it does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _make_vec(
     env_id: str, n_envs: int, seed: int | None, env_kwargs: dict[str, Any],
     monitor_dir: Path | None, layouts: list[int] | None = None,
@@ -662,6 +690,38 @@ def train(
                     model.policy.log_std.fill_(float(log_std))
         every = max(eval_freq // n, 1)
 
+        def card(done: int, model_name: str, spent: bool, stopped: bool) -> str:
+            """The run's record up to ``done`` steps, as ``train.json`` and a model's card."""
+            wall = time.perf_counter() - t0
+            record = {
+                "env": env_id, "algo": algo, "timesteps": done, "requested_timesteps": steps,
+                "n_envs": n, "seed": seed, "wall_s": wall, "steps_per_s": done / wall,
+                "max_minutes": max_minutes, "stopped_on_budget": spent,
+                "interrupted": stopped, "hyperparameters": {
+                    k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
+                }, "env_kwargs": env_kwargs, "model": model_name,
+                "validation_seeds": validation,
+                "init_from": None if init_from is None else str(init_from),
+                "log_std": log_std,
+                "curriculum": None if curriculum is None else {
+                    "start": curriculum.start, "step": curriculum.step,
+                    "raise_at": curriculum.raise_at, "lower_at": curriculum.lower_at,
+                    "window": curriculum.window, "history": list(graded_by[0].history),
+                },
+            }  # fmt: skip
+            return json.dumps(record, indent=2) + "\n"
+
+        class CardedCheckpoints(CheckpointCallback):
+            """``CheckpointCallback`` that writes each checkpoint's card beside it."""
+
+            def _on_step(self) -> bool:
+                if self.n_calls % self.save_freq == 0:
+                    super()._on_step()
+                    saved = Path(self._checkpoint_path(extension="zip"))
+                    text = card(int(self.num_timesteps), saved.name, False, False)
+                    model_card_path(saved).write_text(text, encoding="utf-8")
+                return True
+
         class WallClockBudget(BaseCallback):
             """Stops the training once ``max_minutes`` of wall time have passed."""
 
@@ -684,40 +744,24 @@ def train(
                 eval_env, n_eval_episodes=eval_episodes, eval_freq=every, deterministic=True,
                 best_model_save_path=str(out / "best"), log_path=str(out / "eval"), verbose=0,
             ),
-            CheckpointCallback(save_freq=every, save_path=str(out / "checkpoints"),
-                               name_prefix=algo),
+            CardedCheckpoints(save_freq=every, save_path=str(out / "checkpoints"),
+                              name_prefix=algo),
         ])  # fmt: skip
         t0 = time.perf_counter()
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _sigterm_as_interrupt():
             # One eval env in-process beside subprocess workers is intended.
             warnings.filterwarnings("ignore", "Training and eval env are not of the same type")
             try:
                 model.learn(total_timesteps=steps, callback=callbacks, progress_bar=progress)
             except KeyboardInterrupt:
-                # Stopped by hand (Ctrl-C, SIGINT): saved and recorded as at the end.
+                # Stopped by hand or by its surroundings (SIGINT, SIGTERM): saved and
+                # recorded as at the end.
                 interrupted = True
-        wall = time.perf_counter() - t0
-        done = int(model.num_timesteps)
         path = out / f"{algo}_{env_id}.zip"
         model.save(path)
-        record = {
-            "env": env_id, "algo": algo, "timesteps": done, "requested_timesteps": steps,
-            "n_envs": n, "seed": seed, "wall_s": wall, "steps_per_s": done / wall,
-            "max_minutes": max_minutes, "stopped_on_budget": budget.spent,
-            "interrupted": interrupted, "hyperparameters": {
-                k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
-            }, "env_kwargs": env_kwargs, "model": path.name, "validation_seeds": validation,
-            "init_from": None if init_from is None else str(init_from),
-            "log_std": log_std,
-            "curriculum": None if curriculum is None else {
-                "start": curriculum.start, "step": curriculum.step,
-                "raise_at": curriculum.raise_at, "lower_at": curriculum.lower_at,
-                "window": curriculum.window, "history": graded_by[0].history,
-            },
-        }  # fmt: skip
         # The record and the cards before the workers are closed: after an interrupt a
         # worker may be gone, and closing can then wait on it.
-        text = json.dumps(record, indent=2) + "\n"
+        text = card(int(model.num_timesteps), path.name, budget.spent, interrupted)
         (out / "train.json").write_text(text, encoding="utf-8")
         # Each saved model's card: the env it flies in, read back by the evaluator.
         for model_file in (path, out / "best" / "best_model.zip"):

@@ -162,6 +162,50 @@ def test_an_interrupt_saves_the_model_and_its_card(tmp_path, small_config):
     assert PPO.load(path).num_timesteps == record["timesteps"]
 
 
+def test_sigterm_stops_the_training_as_an_interrupt_does(tmp_path, small_config):
+    """SIGTERM (``kill``, a scheduler, a shell's end), here sent by the clock at its 60th
+    reading: saved with its card, recorded as interrupted; the previous handler is back."""
+    import os
+    import signal
+
+    from stable_baselines3 import PPO
+
+    ticks = itertools.count()
+
+    def clock() -> float:
+        if next(ticks) == 60:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return 0.0
+
+    before = signal.getsignal(signal.SIGTERM)
+    path = train("UavRestrictedArea-v0", "ppo", 1_000_000, 1, 0, tmp_path / "t", small_config,
+                 progress=False, max_minutes=10.0, clock=clock)  # fmt: skip
+    record = json.loads((tmp_path / "t" / "train.json").read_text())
+    assert record["interrupted"] is True and 0 < record["timesteps"] < 1_000_000
+    assert PPO.load(path).num_timesteps == record["timesteps"]
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_every_checkpoint_has_its_card(tmp_path, small_config):
+    """Each checkpoint gets the run's record up to it, so it is evaluated in its env as the
+    final model is."""
+    from stable_baselines3 import PPO
+
+    train("UavRestrictedArea-v0", "ppo", 192, 1, 0, tmp_path / "t", small_config,
+          progress=False, eval_freq=64, eval_episodes=1)  # fmt: skip
+    final = json.loads((tmp_path / "t" / "train.json").read_text())
+    saved = sorted((tmp_path / "t" / "checkpoints").glob("ppo_*_steps.zip"))
+    assert [p.name for p in saved] == ["ppo_128_steps.zip", "ppo_192_steps.zip",
+                                       "ppo_64_steps.zip"]  # fmt: skip
+    for checkpoint in saved:
+        card = json.loads(checkpoint.with_suffix(".json").read_text())
+        assert card["model"] == checkpoint.name
+        assert card["timesteps"] == PPO.load(checkpoint).num_timesteps
+        assert card["timesteps"] == int(checkpoint.stem.split("_")[1])
+        assert card["env_kwargs"] == final["env_kwargs"]
+        assert card["interrupted"] is False and card["stopped_on_budget"] is False
+
+
 def test_workers_are_stopped_even_when_one_died_mid_step():
     """After an interrupt a worker may be gone while the vector env still waits for its reply
     (SubprocVecEnv.close() would then wait for ever): the trainer stops the workers instead."""
