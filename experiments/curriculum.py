@@ -5,7 +5,9 @@ or lower an env's ``difficulty`` (Aerial Gym's rule: raise above 70 % success, l
 60 %). ``curriculum_callback`` applies it to a stable-baselines3 training through the vector
 env's ``env_method("set_difficulty", d)``. ``FixedLayouts`` makes an evaluation env replay the
 same seeds at every evaluation, so the best model is chosen on a stable figure rather than on
-the luck of newly drawn layouts.
+the luck of newly drawn layouts. ``ReplayFailures`` makes a training env fly the layouts of
+its failed episodes again (the replay half of Jiang et al.'s prioritised level replay, 2021),
+so that the rare layouts an agent fails in are met more often than the world draws them.
 """
 
 from __future__ import annotations
@@ -16,10 +18,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from uav_nav_env._validate import integer, number_in
 
-__all__ = ["DifficultyCurriculum", "FixedLayouts", "curriculum_callback"]
+__all__ = ["DifficultyCurriculum", "FixedLayouts", "ReplayFailures", "curriculum_callback"]
 
 
 @dataclass
@@ -140,3 +143,58 @@ class FixedLayouts(gym.Wrapper[Any, Any, Any, Any]):
             seed = self.seeds[self._next % len(self.seeds)]
             self._next += 1
         return self.env.reset(seed=seed, options=options)
+
+
+class ReplayFailures(gym.Wrapper[Any, Any, Any, Any]):
+    """Training resets that fly the layouts of failed episodes again.
+
+    Every reset without a seed picks the layout's seed itself: with ``probability`` one of
+    the failed layouts' seeds (drawn uniformly), otherwise a fresh one. An episode on a
+    fresh layout that ends (terminated or truncated) without ``info["is_success"]`` puts its
+    seed on the list, which keeps the newest ``capacity``; a failed layout leaves the list
+    when it is flown again with success. An explicit seed is flown as given and restarts the
+    wrapper's own draws from it, so a vector env seeded as usual trains the same way every
+    time.
+
+    Attributes:
+        replays: How many resets flew a failed layout again.
+        failed: The failed layouts' seeds waiting to be flown again, oldest first.
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], probability: float, capacity: int = 256) -> None:
+        super().__init__(env)
+        self.probability = number_in("replay probability", probability, 0.0, 1.0)
+        self.capacity = integer("replay capacity", capacity, 1)
+        self.failed: list[int] = []
+        self.replays = 0
+        self._rng = np.random.default_rng()
+        self._layout: int | None = None
+        self._replaying = False
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        """Reset on a failed layout (with ``probability``), a fresh one, or the one given."""
+        self._replaying = False
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+            layout = seed
+        elif self.failed and self._rng.random() < self.probability:
+            layout = self.failed[int(self._rng.integers(len(self.failed)))]
+            self._replaying = True
+            self.replays += 1
+        else:
+            layout = int(self._rng.integers(2**31 - 1))
+        self._layout = layout
+        return self.env.reset(seed=layout, options=options)
+
+    def step(self, action: Any) -> Any:
+        """Step; a failure keeps its layout for replays, a replay's success drops it."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if (terminated or truncated) and self._layout is not None:
+            success = bool(info.get("is_success", False))
+            if self._replaying and success and self._layout in self.failed:
+                self.failed.remove(self._layout)
+            elif not self._replaying and not success:
+                self.failed.append(self._layout)
+                del self.failed[: -self.capacity]
+            self._layout = None
+        return obs, reward, terminated, truncated, info

@@ -18,7 +18,9 @@
   recorded as ``interrupted`` in the card). ``--init-from
   MODEL.zip`` starts from a saved model's policy instead of a random one (e.g. behaviour
   cloning's, ``experiments.bc``, built from the same file): every policy parameter is copied,
-  for PPO the value net and the log-std too.
+  for PPO the value net and the log-std too. ``--replay-failures P`` makes each training env
+  fly the layouts of its failed episodes again, with probability P per reset, until they
+  succeed (``experiments.curriculum.ReplayFailures``).
 * The envs are vectorised: ``SubprocVecEnv`` with the forkserver start method for K > 1,
   ``DummyVecEnv`` for K = 1, each wrapped in ``Monitor`` so episode returns and
   ``is_success`` reach the logs.
@@ -64,7 +66,12 @@ from typing import Any
 
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments._args import check_count, check_output_dir, read_yaml
-from experiments.curriculum import DifficultyCurriculum, FixedLayouts, curriculum_callback
+from experiments.curriculum import (
+    DifficultyCurriculum,
+    FixedLayouts,
+    ReplayFailures,
+    curriculum_callback,
+)
 from experiments.episodes import model_card_path
 from uav_nav_env._validate import integer, is_real
 from uav_nav_env.envs.registration import ENVS, LATEST
@@ -431,12 +438,22 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 
 def _make_vec(
     env_id: str, n_envs: int, seed: int | None, env_kwargs: dict[str, Any],
-    monitor_dir: Path | None, layouts: list[int] | None = None,
+    monitor_dir: Path | None, layouts: list[int] | None = None, replay: float | None = None,
 ) -> Any:  # fmt: skip
-    """Training envs, or (with ``layouts``) an evaluation env cycling through fixed seeds."""
+    """Training envs, or (with ``layouts``) an evaluation env cycling through fixed seeds.
+
+    ``replay``: each training env flies its failed episodes' layouts again with this
+    probability per reset (``ReplayFailures``).
+    """
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    wrapper: Any = None
+    wrapper_kwargs: dict[str, Any] | None = None
+    if layouts is not None:
+        wrapper, wrapper_kwargs = FixedLayouts, {"seeds": layouts}
+    elif replay is not None:
+        wrapper, wrapper_kwargs = ReplayFailures, {"probability": replay}
     # Workers import nothing themselves: the module prefix makes gym.make import the package.
     return make_vec_env(
         f"uav_nav_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
@@ -444,8 +461,7 @@ def _make_vec(
         vec_env_kwargs={"start_method": "forkserver"} if n_envs > 1 else None,
         monitor_dir=None if monitor_dir is None else str(monitor_dir),
         monitor_kwargs={"info_keywords": ("is_success",)},
-        wrapper_class=None if layouts is None else FixedLayouts,  # type: ignore[arg-type]
-        wrapper_kwargs=None if layouts is None else {"seeds": layouts},
+        wrapper_class=wrapper, wrapper_kwargs=wrapper_kwargs,
     )  # fmt: skip
 
 
@@ -609,7 +625,7 @@ def train(
     progress: bool = True, max_minutes: float | None = None,
     clock: Callable[[], float] = time.perf_counter,
     curriculum: DifficultyCurriculum | None = None, init_from: Path | None = None,
-    log_std: float | None = None,
+    log_std: float | None = None, replay_failures: float | None = None,
 ) -> Path:  # fmt: skip
     """Train and save; returns the final model's path (see the module docstring).
 
@@ -624,6 +640,8 @@ def train(
     ``experiments.bc``'s, instead of a random one. ``log_std`` then sets every action
     dimension's log-std of a Gaussian policy (PPO's) to that value: a clone's log-std has
     settled at its imitation error, often too small for RL to explore from.
+    ``replay_failures`` makes each training env fly the layouts of its failed episodes again
+    with that probability per reset (``experiments.curriculum.ReplayFailures``).
     """
     import torch
     from stable_baselines3.common.callbacks import (
@@ -662,6 +680,12 @@ def train(
             )
         if not (is_real(log_std) and -20.0 <= log_std <= 2.0):
             raise ValueError(f"log_std must be a number in [-20, 2], got {log_std!r}")
+    if replay_failures is not None and not (
+        is_real(replay_failures) and 0.0 < replay_failures <= 1.0
+    ):
+        raise ValueError(
+            f"replay_failures must be a probability in (0, 1], got {replay_failures!r}"
+        )
     env_kwargs = recipe.env_kwargs
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -677,7 +701,7 @@ def train(
         raise ValueError(f"{env_id} has no difficulty to raise: train it without a curriculum")
     hyper = recipe.hyper
 
-    env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor")
+    env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor", replay=replay_failures)
     interrupted = False
     validation = list(range(VALIDATION_SEED, VALIDATION_SEED + eval_episodes))
     eval_env = _make_vec(env_id, 1, None, env_kwargs, None, validation)
@@ -702,7 +726,7 @@ def train(
                 }, "env_kwargs": env_kwargs, "model": model_name,
                 "validation_seeds": validation,
                 "init_from": None if init_from is None else str(init_from),
-                "log_std": log_std,
+                "log_std": log_std, "replay_failures": replay_failures,
                 "curriculum": None if curriculum is None else {
                     "start": curriculum.start, "step": curriculum.step,
                     "raise_at": curriculum.raise_at, "lower_at": curriculum.lower_at,
@@ -803,6 +827,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--log-std", type=float, metavar="L",
                         help="with --init-from (PPO): set the policy's action log-std to L, "
                         "e.g. a fresh policy's -0.5, so a clone explores again")  # fmt: skip
+    parser.add_argument("--replay-failures", type=float, metavar="P",
+                        help="each training env flies its failed episodes' layouts again, "
+                        "with probability P per reset")  # fmt: skip
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -844,7 +871,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             args.env, args.algo, args.timesteps, args.n_envs, args.seed, args.out,
             args.config, args.eval_freq, args.eval_episodes, progress=not args.no_progress,
             max_minutes=args.max_minutes, curriculum=args.curriculum, init_from=args.init_from,
-            log_std=args.log_std,
+            log_std=args.log_std, replay_failures=args.replay_failures,
         )  # fmt: skip
     except ValueError as err:
         parser.error(str(err))

@@ -1,4 +1,5 @@
-"""The difficulty curriculum on synthetic outcomes, its SB3 callback, and fixed layouts."""
+"""The difficulty curriculum on synthetic outcomes, its SB3 callback, fixed layouts, and the
+replay of failed layouts."""
 
 from __future__ import annotations
 
@@ -9,7 +10,12 @@ import gymnasium as gym
 import pytest
 
 import uav_nav_env  # noqa: F401
-from experiments.curriculum import DifficultyCurriculum, FixedLayouts, curriculum_callback
+from experiments.curriculum import (
+    DifficultyCurriculum,
+    FixedLayouts,
+    ReplayFailures,
+    curriculum_callback,
+)
 
 
 def feed(curriculum, rate, episodes):
@@ -85,6 +91,94 @@ def test_fixed_layouts_replay_the_same_seeds_at_every_evaluation():
         env.close()
     with pytest.raises(ValueError, match="at least one seed"):
         FixedLayouts(gym.make("UavRestrictedArea-v0"), seeds=[])
+
+
+class OneStepLayouts(gym.Env):
+    """Episodes of one step on the layout of the reset's seed; ``solved(seed, tries)`` says
+    whether the ``tries``-th flight of that layout succeeds."""
+
+    observation_space = gym.spaces.Discrete(1)
+    action_space = gym.spaces.Discrete(1)
+
+    def __init__(self, solved):
+        self.solved, self.tries, self.layouts = solved, {}, []
+
+    def reset(self, *, seed=None, options=None):
+        assert seed is not None  # the wrapper always chooses the layout
+        self.layout = seed
+        self.tries[seed] = self.tries.get(seed, 0) + 1
+        self.layouts.append(seed)
+        return 0, {}
+
+    def step(self, action):
+        success = self.solved(self.layout, self.tries[self.layout])
+        return 0, 0.0, True, False, {"is_success": success}
+
+
+def fly(env, episodes):
+    for _ in range(episodes):
+        env.reset()
+        env.step(0)
+
+
+def test_failed_layouts_are_flown_again_until_solved():
+    """A third of the fresh layouts fail on their first flight and succeed on their second:
+    each failure comes back, about ``probability`` of the resets are replays, and a solved
+    layout leaves the list."""
+    inner = OneStepLayouts(lambda seed, tries: seed % 3 != 0 or tries > 1)
+    env = ReplayFailures(inner, probability=0.4)
+    env.reset(seed=7)
+    env.step(0)
+    fly(env, 3000)
+    fresh = [s for s in dict.fromkeys(inner.layouts)]
+    failures = [s for s in fresh if s % 3 == 0]
+    replayed = [s for s in failures if inner.tries[s] > 1]
+    # Every failure but those still waiting was flown again, once (then it was solved).
+    assert len(replayed) >= len(failures) - len(env.failed) and len(failures) > 500
+    assert all(inner.tries[s] == 2 for s in replayed)
+    assert all(inner.tries[s] == 1 for s in fresh if s % 3 != 0)
+    assert env.replays == sum(inner.tries[s] - 1 for s in fresh)
+    # A third of fresh layouts fail, each replayed once: replays are a quarter of resets.
+    assert 0.2 < env.replays / 3001 < 0.3
+    assert set(env.failed) <= set(failures) and len(env.failed) < 20
+
+
+def test_a_layout_that_keeps_failing_stays_and_the_list_is_capped():
+    inner = OneStepLayouts(lambda seed, tries: False)
+    env = ReplayFailures(inner, probability=0.5, capacity=8)
+    env.reset(seed=1)
+    env.step(0)
+    fly(env, 200)
+    assert len(env.failed) == 8 and env.replays > 50
+    # Only fresh failures join the list: a failing replay does not add its layout twice.
+    assert len(set(env.failed)) == 8
+
+
+def test_replays_are_the_same_from_the_same_seed():
+    runs = []
+    for _ in range(2):
+        inner = OneStepLayouts(lambda seed, tries: seed % 2 == 0)
+        env = ReplayFailures(inner, probability=0.3)
+        env.reset(seed=123)
+        env.step(0)
+        fly(env, 100)
+        runs.append(inner.layouts)
+    assert runs[0] == runs[1] and runs[0][0] == 123
+
+
+def test_a_replayed_layout_is_the_failed_world():
+    """On the static env: an episode cut short (a failure) is flown again in the same world."""
+    env = ReplayFailures(gym.make("UavStaticObstacles-v1", max_episode_steps=1), probability=1.0)
+    try:
+        _, info = env.reset(seed=5)
+        env.step(env.action_space.sample())
+        assert env.failed == [5]
+        _, again = env.reset()
+        assert again["scenario"] == info["scenario"] and env.replays == 1
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="replay probability"):
+        ReplayFailures(OneStepLayouts(lambda s, t: True), probability=1.5)
 
 
 def test_training_records_its_curriculum_and_validation_layouts(tmp_path):

@@ -100,6 +100,7 @@ def test_hyperparameter_files_follow_the_zoo_layout():
         (["--algo", "dqn"], "invalid choice: 'dqn'"),
         (["--timesteps", "0"], "--timesteps must be a positive count"),
         (["--config", "/no/such.yml"], "no hyperparameter file"),
+        (["--replay-failures", "0"], "replay_failures must be a probability in (0, 1], got 0.0"),
     ],
 )
 def test_bad_training_arguments(argv, message, capsys, tmp_path):
