@@ -130,7 +130,7 @@ def test_failed_layouts_are_flown_again_until_solved():
     env.reset(seed=7)
     env.step(0)
     fly(env, 3000)
-    fresh = [s for s in dict.fromkeys(inner.layouts)]
+    fresh = list(dict.fromkeys(inner.layouts))
     failures = [s for s in fresh if s % 3 == 0]
     replayed = [s for s in failures if inner.tries[s] > 1]
     # Every failure but those still waiting was flown again, once (then it was solved).
