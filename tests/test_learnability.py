@@ -82,6 +82,9 @@ def test_the_evaluator_flies_a_saved_model_in_the_env_of_its_card(tmp_path, caps
     assert main(["--policy", f"sb3:{model}", "--seeds", "2"]) == 0
     out = capsys.readouterr().out
     assert "env_kwargs from the model card" in out and "of 2" in out
+    # A setting that needs the card's (braking needs its velocity actions) is checked with it.
+    assert main(["--policy", f"sb3:{model}", "--seeds", "1", "--set", "env_kwargs.braking=2"]) == 0
+    assert "of 1" in capsys.readouterr().out
     model_card_path(model).write_text("[1, 2]")
     with pytest.raises(ValueError, match="must hold a mapping with an 'env_kwargs' mapping"):
         model_env_kwargs(f"sb3:{model}")

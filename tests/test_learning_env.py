@@ -412,3 +412,63 @@ def test_the_clearance_cost_grows_towards_an_obstacle():
         assert c == pytest.approx(-0.2 * max(0.0, 1.0 - d / 0.8), abs=1e-9)
     assert min(c for _, c in runs["on"]) < -0.02  # it came within the margin
     assert all(c == 0.0 for _, c in runs["off"])
+
+
+def test_braking_speeds_stop_within_the_room():
+    """The capped speed covers exactly the room: the reaction's run plus the braking distance."""
+    room = np.array([-0.5, 0.0, 0.3, 1.0, 3.0])
+    v = lo.braking_speeds(room, 2.0, 0.9)
+    assert v[0] == 0.0 and v[1] == 0.0
+    np.testing.assert_allclose(v[2:] * 0.9 + v[2:] ** 2 / (2 * 2.0), room[2:], rtol=1e-12)
+    assert np.all(np.diff(v) >= 0.0)
+
+
+def test_brake_velocity_caps_the_way_in_and_keeps_the_rest():
+    """Towards a wall (cap 0 along x): the x part goes, the part along the wall stays; away
+    from it nothing changes; random commands end within every cap."""
+    d = lo.map_ray_directions(0.0)
+    caps = np.full(len(d), 10.0)
+    caps[0] = 0.0  # the ray along +x
+    np.testing.assert_allclose(lo.brake_velocity(np.array([1.0, 0.0, 0.0]), d, caps), 0.0,
+                               atol=1e-12)  # fmt: skip
+    slid = lo.brake_velocity(np.array([1.0, 1.0, 0.0]), d, caps)
+    assert slid[0] <= 1e-9 and slid[1] == pytest.approx(1.0)
+    away = np.array([-2.0, 0.5, 0.3])
+    np.testing.assert_array_equal(lo.brake_velocity(away, d, caps), away)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        caps = rng.uniform(0.0, 2.0, len(d)) * (rng.random(len(d)) < 0.5) + 5.0 * (
+            rng.random(len(d)) < 0.3
+        )
+        v = rng.uniform(-2.0, 2.0, 3)
+        out = lo.brake_velocity(v, d, caps)
+        assert np.all(d @ out <= caps + 1e-9)
+        assert np.linalg.norm(out) <= np.linalg.norm(v) + 1e-9 or np.all(d @ v <= caps + 1e-9)
+
+
+def test_braking_stops_a_full_speed_flight_short_of_a_sensed_wall():
+    """Full speed at the wall case's wall: flown as given it hits the wall; with ``braking``
+    (which reads only the map the rig wrote) it stops in front and stays there."""
+    ends = {}
+    for braking in (None, 2.0):
+        env = gym.make("UavStaticObstacles-v1", case="wall", braking=braking,
+                       observation="learning", learning_map="ranges", action_mode="velocity",
+                       action_frame="task", yaw_mode="fixed")  # fmt: skip
+        try:
+            env.reset(seed=0)
+            _fly(env, (0.0, 0.0, 1.0), 10)  # climb first: a forward command on the ground tips over
+            closest, x = math.inf, []
+            for _ in range(100):
+                _, _, terminated, _, info = env.step(np.array([1.0, 0.0, 0.1], np.float32))
+                closest = min(closest, info["min_clearance"])
+                x.append(info["position"][0])
+                if terminated:
+                    break
+            ends[braking] = (info["collision"], closest, x)
+        finally:
+            env.close()
+    assert ends[None][0]  # the wall's face is at x = 5.8
+    collided, closest, x = ends[2.0]
+    assert not collided and len(x) == 100
+    assert 0.05 < closest < 0.6  # in front of the wall, not far off
+    assert max(x) - min(x[-20:]) < 0.05  # held there

@@ -15,6 +15,7 @@ import gymnasium as gym
 from tqdm import tqdm
 
 import uav_nav_env  # noqa: F401  (registers the envs)
+from experiments.episodes import model_env_kwargs
 from experiments.sweep.backends import BACKENDS, run_local, run_on_ray
 from experiments.sweep.runs import Outcome
 from experiments.sweep.spec import Run, SweepError
@@ -82,12 +83,15 @@ def sweep(
 
 
 def _precheck(runs: Sequence[Run]) -> None:
-    """Make each distinct env of the evaluation runs once, so a bad kwarg fails before any run."""
+    """Make each distinct env of the evaluation runs once, so a bad kwarg fails before any run.
+
+    A saved model's env is its card's kwargs with the run's on top, as the run makes it.
+    """
     seen: set[str] = set()
     for run in runs:
         if run.kind != "evaluate":
             continue
-        kwargs = dict(run.env_kwargs)
+        kwargs = {**model_env_kwargs(run.policy), **run.env_kwargs}
         if run.case is not None:
             kwargs["case"] = run.case
         ident = json.dumps([run.env, kwargs], sort_keys=True)

@@ -133,6 +133,14 @@ POSITION_BOUND = 1000.0
 """Bound of every position-like observation, m (arenas are far smaller)."""
 VELOCITY_BOUND = 50.0
 """Bound of the velocity observations, m/s."""
+MAX_BRAKING = 20.0
+"""Largest ``braking`` deceleration, m/s^2."""
+BRAKING_REACTION = 0.9
+"""Seconds a braked velocity command allows before braking starts: a decision and the
+velocity controller's lag (the firefly, flown head-on at a wall at 2 m/s with ``braking=2``,
+stops 0.14 m from it at 0.9 s; at 0.3 s it hits it)."""
+BRAKING_MARGIN = 0.1
+"""How far short of its radius from a blocked cell a braked UAV means to stop, m."""
 RATE_BOUND = 50.0
 """Bound of the body-rate observations, rad/s."""
 CRASH_TILT = math.pi / 2
@@ -389,6 +397,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         observation: str = "baseline",
         action_frame: str = "world",
         anchor: str = "position",
+        braking: float | None = None,
         wind: WindConfig | Mapping[str, Any] | None = None,
         integral_gain: float | Sequence[float] | None = None,
         randomize: Mapping[str, Any] | None = None,
@@ -451,6 +460,16 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             anchor: Where a waypoint offset starts, ``"position"`` (the measured position)
                 or ``"setpoint"`` (the last waypoint, so a zero action holds it; the waypoint
                 is kept within ``max_offset`` of the measured position per axis).
+            braking: ``None`` (the default: velocity actions are flown as given) or a
+                deceleration, m/s^2, in (0, 20], with ``action_mode="velocity"``: each velocity
+                command is capped, along each of the 34 directions of the map's range
+                readings (``learning_obs.map_ray_directions``, in the task frame), to the
+                speed from which the UAV, braking at this rate after ``BRAKING_REACTION``
+                seconds, stops ``BRAKING_MARGIN`` short of its radius from the first cell the
+                map does not know free in that direction (unknown counts as blocked, as for
+                the readings and the baseline). It reads only the map the sensors wrote, so a
+                policy stays on equal terms; components away from an obstacle are not
+                limited (``learning_obs.brake_velocity``).
             wind: ``None`` (calm air, the default) or the wind the UAV flies in: a
                 ``WindConfig`` or a mapping with any of the keys ``steady`` ([vx, vy, vz]
                 m/s, world frame, at most 30 m/s), ``gusts`` ({``amplitude`` m/s, ``duration``
@@ -577,6 +596,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._map_ray_offsets, self._map_ray_distances = learning_obs.map_ray_offsets(
             0.0, self.map_resolution
         )
+        self._map_ray_units = learning_obs.map_ray_directions(0.0)
         self._window_offsets = (
             _window_offsets(self.window_shape, self.window_cell)
             if self.map_frame == "task"
@@ -592,6 +612,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.observation_mode = choice("observation", observation, OBSERVATIONS)
         self.action_frame = choice("action_frame", action_frame, ACTION_FRAMES)
         self.anchor = choice("anchor", anchor, ANCHORS)
+        self.braking = self._check_braking(braking)
         self.wind_config = WindConfig.of(wind, "wind")
         self.gains = self._check_integral_gain(integral_gain)
         self.randomization = VehicleRandomization.of(randomize, "randomize")
@@ -899,8 +920,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.map = make_map(arena, self.map_resolution, self.map_backend)
         self._setpoint_yaw = yaw
         self._task_yaw = yaw
-        if "map_ranges" in self.observation_space.spaces:  # type: ignore[attr-defined]
+        spaces_ = self.observation_space.spaces  # type: ignore[attr-defined]
+        if self.braking is not None or "map_ranges" in spaces_:
             self._map_ray_offsets, _ = learning_obs.map_ray_offsets(yaw, self.map_resolution)
+            self._map_ray_units = learning_obs.map_ray_directions(yaw)
         self._anchor = cog.copy()
         self._airborne = False
         self._prev_action = np.zeros(3, dtype=np.float32)
@@ -1284,6 +1307,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             direction = offset[:2]
         else:
             velocity = command * self.max_speed
+            if self.braking is not None:
+                velocity = self._braked(velocity, p)
             direction = velocity[:2]
         if self.yaw_mode == "travel" and float(np.hypot(*direction)) > 0.05:
             # Turn towards the direction of travel at a bounded rate: a heading step near
@@ -1297,6 +1322,26 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         if self.action_mode == "waypoint":
             return Setpoint.hold_position(tuple(p + offset), yaw=yaw)
         return Setpoint.track_velocity(tuple(velocity), yaw=yaw)
+
+    def _braked(self, velocity: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """``velocity`` capped so that the UAV can stop short of what the map does not know free."""
+        assert self.map is not None and self.braking is not None
+        labels = self.map.labels_at(p + self._map_ray_offsets)
+        reach = learning_obs.map_ranges(labels, self._map_ray_distances) * learning_obs.MAP_REACH
+        room = reach - self.vehicle.radius - BRAKING_MARGIN
+        caps = learning_obs.braking_speeds(room, self.braking, BRAKING_REACTION)
+        return learning_obs.brake_velocity(velocity, self._map_ray_units, caps)
+
+    def _check_braking(self, braking: object) -> float | None:
+        if braking is None:
+            return None
+        value = number_in("braking", scalar(braking), 0.0, MAX_BRAKING, "m/s^2", open_lo=True)
+        if self.action_mode != "velocity":
+            raise ValueError(
+                f"braking caps velocity actions: it needs action_mode='velocity', got "
+                f"action_mode={self.action_mode!r} with braking={value:g}"
+            )
+        return value
 
     def _sense(self, pos: Sequence[float], orn: Sequence[float]) -> None:
         assert self.world is not None and self.uav is not None and self.map is not None

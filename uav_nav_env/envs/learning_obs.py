@@ -36,6 +36,8 @@ __all__ = [
     "WALL_RAYS",
     "ZONE_RAYS",
     "arena_ranges",
+    "brake_velocity",
+    "braking_speeds",
     "goal_features",
     "map_ranges",
     "map_ray_directions",
@@ -258,3 +260,41 @@ def map_ranges(labels: np.ndarray, distances: np.ndarray) -> np.ndarray:
     hit = blocked[np.arange(MAP_RAYS), first]
     reach = np.where(hit, distances[first], MAP_REACH)
     return np.clip(reach / MAP_REACH, 0.0, 1.0)
+
+
+def braking_speeds(room: np.ndarray, deceleration: float, reaction: float) -> np.ndarray:
+    """The fastest speeds towards obstacles ``room`` metres away that can still stop short.
+
+    A UAV closing at speed ``v`` travels ``v * reaction`` before it starts to brake and then
+    ``v**2 / (2 * deceleration)``; the speed whose sum is ``room`` is
+    ``deceleration * (sqrt(reaction**2 + 2 * room / deceleration) - reaction)``, 0 where
+    ``room <= 0``.
+    """
+    room = np.maximum(np.asarray(room, dtype=np.float64), 0.0)
+    a, t = float(deceleration), float(reaction)
+    return a * (np.sqrt(t * t + 2.0 * room / a) - t)
+
+
+def brake_velocity(velocity: np.ndarray, directions: np.ndarray, caps: np.ndarray) -> np.ndarray:
+    """``velocity`` with its component along each of ``directions`` at most that one's cap.
+
+    ``directions`` (n, 3) are unit vectors and ``caps`` (n,) non-negative speeds. The most
+    exceeded component is removed first, a few times (the command keeps what it asks for
+    along every direction within its cap, say sliding along a wall), and if some direction is
+    still exceeded the whole vector is scaled down until none is. Components away from a
+    direction (negative ones) are never limited, so flying away from an obstacle is free.
+    """
+    v = np.array(velocity, dtype=np.float64)
+    d = np.asarray(directions, dtype=np.float64)
+    caps = np.asarray(caps, dtype=np.float64)
+    for _ in range(4):
+        excess = d @ v - caps
+        i = int(np.argmax(excess))
+        if excess[i] <= 1e-9:
+            return v
+        v -= excess[i] * d[i]
+    along = d @ v
+    over = along > caps + 1e-9
+    if np.any(over):
+        v *= max(0.0, float(np.min(caps[over] / along[over])))
+    return v

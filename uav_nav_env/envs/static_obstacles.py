@@ -75,6 +75,12 @@ class UavStaticObstaclesEnv(UavNavEnv):
     (``learning_obs.map_ranges``). ``learning_map="ranges"`` gives the readings alone, which
     an MLP learns from (the PPO recipe's choice); ``"window"`` the window alone.
 
+    With ``action_mode="velocity"``, ``braking`` (a deceleration, m/s^2; off by default)
+    caps each command, along each of those 34 directions, to a speed from which the UAV can
+    stop short of the first cell the map does not know free. It reads the same map as the
+    policy and the baseline, no ground truth, and limits only the approach, not flight along
+    or away from an obstacle.
+
     ## Rewards
     The base's named terms (progress, goal, intrusion (never here), collision, time,
     smoothness, and, off by default, clearance: a cost per step near an obstacle), each in
@@ -124,7 +130,9 @@ class UavStaticObstaclesEnv(UavNavEnv):
       the UAV through drag on its air-relative velocity, recorded in and replayed from
       ``info["scenario"]["wind"]``) and ``integral_gain`` (the controller's integral action),
       both documented in the Args of ``UavNavEnv.__init__`` and off by default (the same
-      episodes bit for bit).
+      episodes bit for bit); ``braking`` (velocity actions capped so that the UAV can stop
+      short of what the map does not know free, in each direction of the map's range
+      readings), likewise off by default.
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
