@@ -472,3 +472,32 @@ def test_braking_stops_a_full_speed_flight_short_of_a_sensed_wall():
     assert not collided and len(x) == 100
     assert 0.05 < closest < 0.6  # in front of the wall, not far off
     assert max(x) - min(x[-20:]) < 0.05  # held there
+
+
+def test_braking_meets_a_pillar_between_the_readings_rays():
+    """A thin pillar 3 m off at 11.25 deg (the task frame is the world's here), half-way
+    between two of the readings' horizontal rays, which pass it by about 0.5 m: braking also
+    reads along the command and the velocity, so it stops for it too (on the rays alone it
+    hits it)."""
+    bearing = math.radians(11.25)
+    pillar = ((3.0 * math.cos(bearing), 3.0 * math.sin(bearing), 3.0), (0.1, 0.1, 3.0))
+    heading = np.array([math.cos(bearing), math.sin(bearing), 0.0], np.float32)
+    ends = {}
+    for braking in (None, 2.0):
+        env = gym.make("UavStaticObstacles-v1", target=(12.0, 0.0, 2.0), obstacles=[pillar],
+                       braking=braking, observation="learning", learning_map="ranges",
+                       action_mode="velocity", yaw_mode="fixed")  # fmt: skip
+        try:
+            env.reset(seed=0)
+            _fly(env, (0.0, 0.0, 1.0), 8)
+            closest = math.inf
+            for _ in range(60):
+                _, _, terminated, _, info = env.step(heading)
+                closest = min(closest, info["min_clearance"])
+                if terminated:
+                    break
+            ends[braking] = (info["collision"], closest)
+        finally:
+            env.close()
+    assert ends[None][0]
+    assert not ends[2.0][0] and 0.05 < ends[2.0][1] < 0.6, ends

@@ -463,7 +463,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             braking: ``None`` (the default: velocity actions are flown as given) or a
                 deceleration, m/s^2, in (0, 20], with ``action_mode="velocity"``: each velocity
                 command is capped, along each of the 34 directions of the map's range
-                readings (``learning_obs.map_ray_directions``, in the task frame), to the
+                readings (``learning_obs.map_ray_directions``, in the task frame) and along
+                the command's own and the measured velocity's directions, to the
                 speed from which the UAV, braking at this rate after ``BRAKING_REACTION``
                 seconds, stops ``BRAKING_MARGIN`` short of its radius from the first cell the
                 map does not know free in that direction (unknown counts as blocked, as for
@@ -1324,13 +1325,24 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         return Setpoint.track_velocity(tuple(velocity), yaw=yaw)
 
     def _braked(self, velocity: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """``velocity`` capped so that the UAV can stop short of what the map does not know free."""
-        assert self.map is not None and self.braking is not None
-        labels = self.map.labels_at(p + self._map_ray_offsets)
-        reach = learning_obs.map_ranges(labels, self._map_ray_distances) * learning_obs.MAP_REACH
-        room = reach - self.vehicle.radius - BRAKING_MARGIN
+        """``velocity`` capped so that the UAV can stop short of what the map does not know free.
+
+        The directions: the map readings' 34, and those of the command and of the UAV's
+        measured velocity (an obstacle between the readings' rays is then still met).
+        """
+        assert self.map is not None and self.braking is not None and self._state is not None
+        units = [self._map_ray_units]
+        for v in (velocity, np.asarray(self._state.velocity, dtype=np.float64)):
+            speed = float(np.linalg.norm(v))
+            if speed > 1e-3:
+                units.append((v / speed)[None, :])
+        directions = np.vstack(units)
+        distances = self._map_ray_distances
+        offsets = (directions[:, None, :] * distances[None, :, None]).reshape(-1, 3)
+        labels = self.map.labels_at(p + offsets)
+        room = learning_obs.free_reach(labels, distances) - self.vehicle.radius - BRAKING_MARGIN
         caps = learning_obs.braking_speeds(room, self.braking, BRAKING_REACTION)
-        return learning_obs.brake_velocity(velocity, self._map_ray_units, caps)
+        return learning_obs.brake_velocity(velocity, directions, caps)
 
     def _check_braking(self, braking: object) -> float | None:
         if braking is None:

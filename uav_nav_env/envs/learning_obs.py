@@ -38,6 +38,7 @@ __all__ = [
     "arena_ranges",
     "brake_velocity",
     "braking_speeds",
+    "free_reach",
     "goal_features",
     "map_ranges",
     "map_ray_directions",
@@ -71,6 +72,8 @@ MAP_RAYS = MAP_RING + 2 * MAP_TILTED + 2
 """Map range readings: the horizontal ring, the rings tilted up and down, straight up, down."""
 MAP_REACH = 4.0
 """Map range readings saturate at this distance, m (inside the cube rig's 5 m range)."""
+BRAKE_PASSES = 64
+"""Projections ``brake_velocity`` makes at most before it scales what is left."""
 
 
 def to_frame(vectors: np.ndarray, yaw: float) -> np.ndarray:
@@ -255,11 +258,19 @@ def map_ranges(labels: np.ndarray, distances: np.ndarray) -> np.ndarray:
     1 where the whole ray is free, a small value where the blocked cell is close. The body's
     own cell is not sampled.
     """
-    blocked = np.asarray(labels).reshape(MAP_RAYS, distances.size) != 0
+    return np.clip(free_reach(labels, distances) / MAP_REACH, 0.0, 1.0)
+
+
+def free_reach(labels: np.ndarray, distances: np.ndarray) -> np.ndarray:
+    """How far each ray runs through known-free cells, m (``MAP_REACH`` where all of it does).
+
+    ``labels`` are the map's labels at each ray's samples, ray by ray, ``distances`` the
+    samples' distances along a ray (``map_ray_offsets``'s).
+    """
+    blocked = np.asarray(labels).reshape(-1, distances.size) != 0
     first = np.argmax(blocked, axis=1)
-    hit = blocked[np.arange(MAP_RAYS), first]
-    reach = np.where(hit, distances[first], MAP_REACH)
-    return np.clip(reach / MAP_REACH, 0.0, 1.0)
+    hit = blocked[np.arange(blocked.shape[0]), first]
+    return np.where(hit, distances[first], MAP_REACH)
 
 
 def braking_speeds(room: np.ndarray, deceleration: float, reaction: float) -> np.ndarray:
@@ -279,15 +290,17 @@ def brake_velocity(velocity: np.ndarray, directions: np.ndarray, caps: np.ndarra
     """``velocity`` with its component along each of ``directions`` at most that one's cap.
 
     ``directions`` (n, 3) are unit vectors and ``caps`` (n,) non-negative speeds. The most
-    exceeded component is removed first, a few times (the command keeps what it asks for
-    along every direction within its cap, say sliding along a wall), and if some direction is
-    still exceeded the whole vector is scaled down until none is. Components away from a
+    exceeded component is removed, again and again (projections onto the half-spaces, which
+    converge on a command within every cap: it keeps what it asks for along every direction
+    within its cap, say sliding along a wall, or climbing where the ground blocks the rays
+    tilted down), and if after ``BRAKE_PASSES`` some direction is still exceeded the whole
+    vector is scaled down until none is. Components away from a
     direction (negative ones) are never limited, so flying away from an obstacle is free.
     """
     v = np.array(velocity, dtype=np.float64)
     d = np.asarray(directions, dtype=np.float64)
     caps = np.asarray(caps, dtype=np.float64)
-    for _ in range(4):
+    for _ in range(BRAKE_PASSES):
         excess = d @ v - caps
         i = int(np.argmax(excess))
         if excess[i] <= 1e-9:
