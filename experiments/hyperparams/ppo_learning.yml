@@ -67,7 +67,10 @@ UavDynamicObstacle-v1: &dynamic
 # unknown counting as blocked, as for the baseline), which an MLP reads; learning_map:
 # window or both give the local_map window instead or as well, read by a 3-D CNN
 # (LearningFeatures, chosen by the trainer).
-# A curriculum raises the density (--curriculum: the env's difficulty).
+# A curriculum raises the density (--curriculum: the env's difficulty). Braking at 2 m/s^2
+# caps each velocity command so that the UAV can stop short of what the map does not know
+# free (the map the agent sees, no ground truth): without it both PPO agents kept full speed
+# at solids seen ahead and collided in about 5 % of flights.
 UavStaticObstacles-v1: &static
   <<: *restricted
   env_kwargs:
@@ -77,6 +80,7 @@ UavStaticObstacles-v1: &static
     action_frame: task
     yaw_mode: fixed
     sensor_every: 1
+    braking: 2.0
     reward_weights:
       progress: 2.0
       goal: 50.0
