@@ -57,6 +57,7 @@ __all__ = [
     "Predictor",
     "check_policy_spec",
     "ending",
+    "flown_env_kwargs",
     "make_policy",
     "mean_finite",
     "run_episode",
@@ -221,6 +222,20 @@ def model_env_kwargs(spec: str) -> dict[str, Any]:
             f"the model card {str(card)!r} must hold a mapping with an 'env_kwargs' mapping"
         )
     return dict(kwargs)
+
+
+def flown_env_kwargs(
+    spec: str, env_kwargs: Mapping[str, Any] | None = None, case: str | None = None
+) -> dict[str, Any]:
+    """The kwargs an episode of policy ``spec`` makes its env with.
+
+    A saved model's card's ``env_kwargs`` (``model_env_kwargs``), the given ones on top,
+    and ``case`` if any.
+    """
+    kwargs = {**model_env_kwargs(spec), **(env_kwargs or {})}
+    if case is not None:
+        kwargs["case"] = case
+    return kwargs
 
 
 def make_policy(spec: str, env: gym.Env[Any, Any], seed: int, **params: Any) -> Predictor:

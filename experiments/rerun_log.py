@@ -25,7 +25,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from experiments.episodes import EpisodeResult, make_policy, model_env_kwargs, run_episode
+from experiments.episodes import EpisodeResult, flown_env_kwargs, make_policy, run_episode
 
 __all__ = ["MAP_EVERY", "height_colours", "log_episodes", "rerun_problem"]
 
@@ -172,9 +172,7 @@ def log_episodes(
     rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     try:
         for result, case in episodes:
-            kwargs: dict[str, Any] = {**model_env_kwargs(policy_spec), **(env_kwargs or {})}
-            if case is not None:
-                kwargs["case"] = case
+            kwargs = flown_env_kwargs(policy_spec, env_kwargs, case)
             prefix = "episodes/" + rr.escape_entity_path_part(result.label.replace(" ", "_"))
             env = _Logger(gym.make(env_id, **kwargs), rec, prefix, map_every)
             try:

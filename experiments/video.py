@@ -17,7 +17,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from experiments.episodes import EpisodeResult, make_policy, model_env_kwargs, run_episode
+from experiments.episodes import EpisodeResult, flown_env_kwargs, make_policy, run_episode
 from uav_nav_env.envs.views import VIEWS
 
 __all__ = ["VIDEO_SIZE", "VIEWS", "FrameRecorder", "record_video", "video_writer_problem"]
@@ -91,9 +91,7 @@ def record_video(
         raise RuntimeError(problem)
     import imageio.v2 as iio
 
-    kwargs: dict[str, Any] = {**model_env_kwargs(policy_spec), **(env_kwargs or {})}
-    if case is not None:
-        kwargs["case"] = case
+    kwargs = flown_env_kwargs(policy_spec, env_kwargs, case)
     kwargs.update(render_mode="rgb_array", render_view=view, render_size=size)
     env = FrameRecorder(gym.make(env_id, **kwargs))
     try:

@@ -15,7 +15,7 @@ import gymnasium as gym
 from tqdm import tqdm
 
 import uav_nav_env  # noqa: F401  (registers the envs)
-from experiments.episodes import model_env_kwargs
+from experiments.episodes import flown_env_kwargs
 from experiments.sweep.backends import BACKENDS, run_local, run_on_ray
 from experiments.sweep.runs import Outcome
 from experiments.sweep.spec import Run, SweepError
@@ -91,9 +91,7 @@ def _precheck(runs: Sequence[Run]) -> None:
     for run in runs:
         if run.kind != "evaluate":
             continue
-        kwargs = {**model_env_kwargs(run.policy), **run.env_kwargs}
-        if run.case is not None:
-            kwargs["case"] = run.case
+        kwargs = flown_env_kwargs(run.policy, run.env_kwargs, run.case)
         ident = json.dumps([run.env, kwargs], sort_keys=True)
         if ident in seen:
             continue

@@ -20,8 +20,8 @@ import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments.episodes import (
+    flown_env_kwargs,
     make_policy,
-    model_env_kwargs,
     run_episode,
     run_episodes,
     summary,
@@ -64,9 +64,7 @@ def execute_run(run: Run, keep_episode: bool = False, workdir: str | None = None
 
 def _episode_run(run: Run) -> tuple[dict[str, Any], Any]:
     # A saved model flies the env it was trained in (its card's env_kwargs), the run's on top.
-    kwargs = {**model_env_kwargs(run.policy), **run.env_kwargs}
-    if run.case is not None:
-        kwargs["case"] = run.case
+    kwargs = flown_env_kwargs(run.policy, run.env_kwargs, run.case)
     env = _SensingTimer(gym.make(run.env, **kwargs))
     try:
         policy = make_policy(run.policy, env, run.seed, **run.policy_kwargs)

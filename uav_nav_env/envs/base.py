@@ -923,8 +923,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._task_yaw = yaw
         spaces_ = self.observation_space.spaces  # type: ignore[attr-defined]
         if self.braking is not None or "map_ranges" in spaces_:
-            self._map_ray_offsets, _ = learning_obs.map_ray_offsets(yaw, self.map_resolution)
             self._map_ray_units = learning_obs.map_ray_directions(yaw)
+            self._map_ray_offsets = learning_obs.ray_offsets(
+                self._map_ray_units, self._map_ray_distances
+            )
         self._anchor = cog.copy()
         self._airborne = False
         self._prev_action = np.zeros(3, dtype=np.float32)
@@ -1331,14 +1333,16 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         measured velocity (an obstacle between the readings' rays is then still met).
         """
         assert self.map is not None and self.braking is not None and self._state is not None
-        units = [self._map_ray_units]
-        for v in (velocity, np.asarray(self._state.velocity, dtype=np.float64)):
-            speed = float(np.linalg.norm(v))
-            if speed > 1e-3:
-                units.append((v / speed)[None, :])
-        directions = np.vstack(units)
+        own = [
+            v / speed
+            for v in (velocity, np.asarray(self._state.velocity, dtype=np.float64))
+            if (speed := float(np.linalg.norm(v))) > 1e-3
+        ]
+        directions = np.vstack([self._map_ray_units, *own])
         distances = self._map_ray_distances
-        offsets = (directions[:, None, :] * distances[None, :, None]).reshape(-1, 3)
+        offsets = self._map_ray_offsets  # the readings' rays, made at reset
+        if own:
+            offsets = np.vstack([offsets, learning_obs.ray_offsets(np.array(own), distances)])
         labels = self.map.labels_at(p + offsets)
         room = learning_obs.free_reach(labels, distances) - self.vehicle.radius - BRAKING_MARGIN
         caps = learning_obs.braking_speeds(room, self.braking, BRAKING_REACTION)

@@ -46,6 +46,7 @@ __all__ = [
     "nearest_zones",
     "obstacle_features",
     "ray_directions",
+    "ray_offsets",
     "to_frame",
     "zone_ranges",
 ]
@@ -245,8 +246,16 @@ def map_ray_offsets(yaw: float, resolution: float) -> tuple[np.ndarray, np.ndarr
     step = min(0.5 * float(resolution), 0.1)
     n = max(1, math.ceil(MAP_REACH / step - 1e-9))
     distances = step * np.arange(1, n + 1)
-    offsets = map_ray_directions(yaw)[:, None, :] * distances[None, :, None]
-    return offsets.reshape(-1, 3), distances
+    return ray_offsets(map_ray_directions(yaw), distances), distances
+
+
+def ray_offsets(directions: np.ndarray, distances: np.ndarray) -> np.ndarray:
+    """Each unit direction's sample offsets at ``distances``, ray by ray.
+
+    Returns ``(len(directions) * len(distances), 3)``, the layout ``map_ranges`` and
+    ``free_reach`` read.
+    """
+    return (directions[:, None, :] * distances[None, :, None]).reshape(-1, 3)
 
 
 def map_ranges(labels: np.ndarray, distances: np.ndarray) -> np.ndarray:
