@@ -575,26 +575,26 @@ def _insert_kernel(
             while walk:
                 # Unsigned indices: no negative-index wraparound on the hot path.
                 sb = np.uint64(seen0 + (local >> 3))
-                bit = 1 << (local & 7)
-                if not seen[sb] & bit:
-                    seen[sb] |= bit
+                bit = np.uint8(1 << (local & 7))
+                byte = seen[sb]
+                if not byte & bit:
+                    seen[sb] = byte | bit
+                    # The update as a select, not branches: whether a leaf changes comes
+                    # about at random along a ray. An unknown leaf (NaN) starts from 0; one
+                    # at the clamp stays there (``l_miss`` < 0).
                     cell = np.uint64(cell0 + local)
                     old = leaves[cell]
-                    d_brick = 0
-                    if old > l_min:
-                        n_free += 1
-                        value = max(old + l_miss, l_min)
-                        leaves[cell] = value
-                        pend_clamped += int(value == l_min)
-                        if old >= l_occ and value < l_occ:
+                    unknown = old != old
+                    value = max((np.float32(0.0) if unknown else old) + l_miss, l_min)
+                    changed = unknown | (old > l_min)
+                    leaves[cell] = value if changed else old
+                    n_free += changed
+                    pend_clamped += changed & (value == l_min)
+                    if changed & (unknown | ((old >= l_occ) & (value < l_occ))):
+                        if unknown:
+                            d_brick = 1 + (int(value >= l_occ) << _B_OCC_SHIFT)
+                        else:
                             d_brick = -(1 << _B_OCC_SHIFT)
-                    elif math.isnan(old):
-                        n_free += 1
-                        value = max(l_miss, l_min)
-                        leaves[cell] = value
-                        pend_clamped += int(value == l_min)
-                        d_brick = 1 + (int(value >= l_occ) << _B_OCC_SHIFT)
-                    if d_brick != 0:
                         # The brick's nodes of 2 and 4 cells a side, from the cell's place.
                         w = np.uint64(words0 + (((local >> 3) & 0o60) | ((local >> 2) & 0o14)
                                                 | ((local >> 1) & 0o3)))  # fmt: skip
