@@ -27,6 +27,11 @@ Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pos
 
     * ``insert_ms_<rays>_<res>``: one scan into the default backend, median over the tour's 20
       scans into a new map (the map fills as it goes); ``insert_ms_3072`` is the 0.1 m case.
+    * ``insert_steps_3072``: the cell steps of a scan's free-space walks (3072 rays, 0.1 m;
+      per ray the L1 distance of its end cell from the sensor's), mean over the tour;
+      ``insert_cells_3072``: the distinct cells one scan updates (its free and occupied updates
+      into a new map), mean; ``insert_ns_per_step_3072``: ``insert_ms_3072`` over the steps,
+      the walk's cost per cell step.
     * ``insert_steady_ms_3072``: the same scans again into the full map.
     * ``octomap_insert_ms_<rays>_<res>``: the same with the ``octomap`` backend (first 5 scans).
     * ``label_us``, ``box_small_us`` (1 m cube), ``box_medium_us`` (2 x 2 x 1 m),
@@ -68,6 +73,7 @@ import numpy as np
 
 from experiments.bench_common import Metric, time_call
 from experiments.mapping_scene import box_world, scan_tour, tour_poses
+from uav_nav_env.geometry import AABB
 from uav_nav_env.mapping import OccupancyMap, make_map
 from uav_nav_env.mapping.compare import compare_maps
 from uav_nav_env.mapping.sensing import sense_into
@@ -235,6 +241,8 @@ def bench_mapping(repeats: int) -> list[Metric]:
                 m = make_map(arena, res)
                 metric.samples.append(float(np.median(_insert_times(m, clouds[rays]))) * 1e3)
             metrics.append(metric)
+    insert = next(m for m in metrics if m.name == "insert_ms_3072")
+    metrics += _walk_figures(arena, clouds[3072], insert, repeats)
     steady = Metric("insert_steady_ms_3072", "ms", "octree insert, 3072 rays, 0.1 m, full map")
     full = make_map(arena, 0.1)
     _insert_times(full, clouds[3072])
@@ -272,6 +280,44 @@ def bench_mapping(repeats: int) -> list[Metric]:
     tour_mem = Metric("memory_tour_mb_0.1", "MB", "octree storage after the tour, 0.1 m")
     tour_mem.samples = [ours.memory_bytes() / 1e6] * repeats
     return [*metrics, tour_mem, octo_mem, parity, parity_occ, *_bench_big_arena(repeats)]
+
+
+def walk_steps(cloud: PointCloud, resolution: float) -> int:
+    """The cell steps of a scan's free-space walks: per ray, its cells apart along each axis.
+
+    A walk moves one cell along one axis per step, so a ray from cell ``o`` to cell ``e``
+    takes ``|e - o|`` (the L1 distance of their indices) steps; a point beyond the range is
+    cut to it first, as the map cuts it.
+    """
+    origin = np.asarray(cloud.origin, dtype=np.float64)
+    points = np.asarray(cloud.points, dtype=np.float64)
+    d = points - origin
+    length = np.linalg.norm(d, axis=1)
+    far = length > cloud.max_range
+    points = points.copy()
+    points[far] = origin + d[far] / length[far, None] * cloud.max_range
+    keys = np.floor(points / resolution)
+    return int(np.abs(keys - np.floor(origin / resolution)).sum())
+
+
+def _walk_figures(
+    arena: AABB, clouds: list[PointCloud], insert: Metric, repeats: int
+) -> list[Metric]:
+    """What a scan of ``insert`` (3072 rays, 0.1 m) walks, and its cost per step."""
+    steps = Metric("insert_steps_3072", "steps", "cell steps of a scan's walks, mean of the tour")
+    distinct = Metric(
+        "insert_cells_3072", "cells", "distinct cells a scan updates (into a new map), mean"
+    )
+    per_step = Metric("insert_ns_per_step_3072", "ns", "insert_ms_3072 over insert_steps_3072")
+    mean_steps = float(np.mean([walk_steps(c, 0.1) for c in clouds]))
+    updated = []
+    for cloud in clouds:
+        stats = make_map(arena, 0.1).insert(cloud)
+        updated.append(stats.free_updates + stats.occupied_updates)
+    steps.samples = [mean_steps] * repeats
+    distinct.samples = [float(np.mean(updated))] * repeats
+    per_step.samples = [ms * 1e6 / mean_steps for ms in insert.samples]
+    return [steps, distinct, per_step]
 
 
 def big_arena_clouds(scans: int = BIG_ARENA_SCANS, seed: int = 0) -> list[PointCloud]:
