@@ -31,7 +31,9 @@ Both run in the world of boxes of ``experiments.mapping_scene`` along its 20-pos
       per ray the L1 distance of its end cell from the sensor's), mean over the tour;
       ``insert_cells_3072``: the distinct cells one scan updates (its free and occupied updates
       into a new map), mean; ``insert_ns_per_step_3072``: ``insert_ms_3072`` over the steps,
-      the walk's cost per cell step.
+      the walk's cost per cell step; ``walk_only_ms_3072`` and ``walk_only_ns_per_step_3072``:
+      the same scans' walks with no map at all (OctoMap's stepping and stopping rules only),
+      the floor that a walk ray by ray, cell by cell, cannot go below.
     * ``insert_steady_ms_3072``: the same scans again into the full map.
     * ``octomap_insert_ms_<rays>_<res>``: the same with the ``octomap`` backend (first 5 scans).
     * ``label_us``, ``box_small_us`` (1 m cube), ``box_medium_us`` (2 x 2 x 1 m),
@@ -73,9 +75,11 @@ import numpy as np
 
 from experiments.bench_common import Metric, time_call
 from experiments.mapping_scene import box_world, scan_tour, tour_poses
+from uav_nav_env._jit import kernel
 from uav_nav_env.geometry import AABB
 from uav_nav_env.mapping import OccupancyMap, make_map
 from uav_nav_env.mapping.compare import compare_maps
+from uav_nav_env.mapping.octree import _axis_setup
 from uav_nav_env.mapping.sensing import sense_into
 from uav_nav_env.sensors import (
     DepthCamera,
@@ -289,6 +293,58 @@ def walk_steps(cloud: PointCloud, resolution: float) -> int:
     takes ``|e - o|`` (the L1 distance of their indices) steps; a point beyond the range is
     cut to it first, as the map cuts it.
     """
+    keys = np.floor(_walk_ends(cloud).astype(np.float64) / resolution)
+    return int(np.abs(keys - np.floor(np.asarray(cloud.origin) / resolution)).sum())
+
+
+@kernel
+def _walk_only(origin: np.ndarray, ends: np.ndarray, res: float) -> int:
+    """The free-space walks of a scan with no map: OctoMap's computeRayKeys stepping only.
+
+    The map's own axis set-up and stopping rules (the end cell, the ray's length), no cell
+    read or written; the keys are summed so that no step can be left out. Returns the sum.
+    """
+    inv = 1.0 / res
+    half = np.float32(0.5 * res)
+    ox, oy, oz = np.float32(origin[0]), np.float32(origin[1]), np.float32(origin[2])
+    total = 0
+    for p in range(ends.shape[0]):
+        ex, ey, ez = ends[p, 0], ends[p, 1], ends[p, 2]
+        dx, dy, dz = ex - ox, ey - oy, ez - oz
+        length = np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
+        i, j, k = math.floor(inv * ox), math.floor(inv * oy), math.floor(inv * oz)
+        ei, ej, ek = math.floor(inv * ex), math.floor(inv * ey), math.floor(inv * ez)
+        if i == ei and j == ej and k == ek:
+            continue
+        s0, tm0, td0 = _axis_setup(i, ox, dx / length, res, half)
+        s1, tm1, td1 = _axis_setup(j, oy, dy / length, res, half)
+        s2, tm2, td2 = _axis_setup(k, oz, dz / length, res, half)
+        budget = abs(ei - i) + abs(ej - j) + abs(ek - k) + 3
+        while True:
+            total += i + j + k
+            budget -= 1
+            if budget <= 0:
+                break
+            if tm0 < tm1:
+                if tm0 < tm2:
+                    i += s0
+                    tm0 += td0
+                else:
+                    k += s2
+                    tm2 += td2
+            elif tm1 < tm2:
+                j += s1
+                tm1 += td1
+            else:
+                k += s2
+                tm2 += td2
+            if (i == ei and j == ej and k == ek) or min(tm0, tm1, tm2) > length:
+                break
+    return total
+
+
+def _walk_ends(cloud: PointCloud) -> np.ndarray:
+    """A cloud's free-ray ends as the map takes them: float32, cut to the range."""
     origin = np.asarray(cloud.origin, dtype=np.float64)
     points = np.asarray(cloud.points, dtype=np.float64)
     d = points - origin
@@ -296,8 +352,7 @@ def walk_steps(cloud: PointCloud, resolution: float) -> int:
     far = length > cloud.max_range
     points = points.copy()
     points[far] = origin + d[far] / length[far, None] * cloud.max_range
-    keys = np.floor(points / resolution)
-    return int(np.abs(keys - np.floor(origin / resolution)).sum())
+    return np.ascontiguousarray(points, dtype=np.float32)
 
 
 def _walk_figures(
@@ -309,7 +364,19 @@ def _walk_figures(
         "insert_cells_3072", "cells", "distinct cells a scan updates (into a new map), mean"
     )
     per_step = Metric("insert_ns_per_step_3072", "ns", "insert_ms_3072 over insert_steps_3072")
+    walk = Metric("walk_only_ms_3072", "ms", "the same scans' walks with no map, median scan")
+    walk_step = Metric("walk_only_ns_per_step_3072", "ns", "walk_only_ms_3072 over the steps")
     mean_steps = float(np.mean([walk_steps(c, 0.1) for c in clouds]))
+    scans = [(np.asarray(c.origin, dtype=np.float64), _walk_ends(c)) for c in clouds]
+    _walk_only(*scans[0], 0.1)  # compile or load
+    for _ in range(repeats):
+        times = []
+        for origin, ends in scans:
+            t0 = time.perf_counter()
+            _walk_only(origin, ends, 0.1)
+            times.append(time.perf_counter() - t0)
+        walk.samples.append(float(np.median(times)) * 1e3)
+        walk_step.samples.append(walk.samples[-1] * 1e6 / mean_steps)
     updated = []
     for cloud in clouds:
         stats = make_map(arena, 0.1).insert(cloud)
@@ -317,7 +384,7 @@ def _walk_figures(
     steps.samples = [mean_steps] * repeats
     distinct.samples = [float(np.mean(updated))] * repeats
     per_step.samples = [ms * 1e6 / mean_steps for ms in insert.samples]
-    return [steps, distinct, per_step]
+    return [steps, distinct, per_step, walk, walk_step]
 
 
 def big_arena_clouds(scans: int = BIG_ARENA_SCANS, seed: int = 0) -> list[PointCloud]:
