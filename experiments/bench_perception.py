@@ -286,7 +286,7 @@ def bench_mapping(repeats: int) -> list[Metric]:
     return [*metrics, tour_mem, octo_mem, parity, parity_occ, *_bench_big_arena(repeats)]
 
 
-def walk_steps(cloud: PointCloud, resolution: float) -> int:
+def _walk_steps(cloud: PointCloud, resolution: float) -> int:
     """The cell steps of a scan's free-space walks: per ray, its cells apart along each axis.
 
     A walk moves one cell along one axis per step, so a ray from cell ``o`` to cell ``e``
@@ -366,7 +366,7 @@ def _walk_figures(
     per_step = Metric("insert_ns_per_step_3072", "ns", "insert_ms_3072 over insert_steps_3072")
     walk = Metric("walk_only_ms_3072", "ms", "the same scans' walks with no map, median scan")
     walk_step = Metric("walk_only_ns_per_step_3072", "ns", "walk_only_ms_3072 over the steps")
-    mean_steps = float(np.mean([walk_steps(c, 0.1) for c in clouds]))
+    mean_steps = float(np.mean([_walk_steps(c, 0.1) for c in clouds]))
     scans = [(np.asarray(c.origin, dtype=np.float64), _walk_ends(c)) for c in clouds]
     _walk_only(*scans[0], 0.1)  # compile or load
     for _ in range(repeats):
