@@ -79,7 +79,7 @@ from uav_nav_env._jit import kernel
 from uav_nav_env.geometry import AABB
 from uav_nav_env.mapping import OccupancyMap, make_map
 from uav_nav_env.mapping.compare import compare_maps
-from uav_nav_env.mapping.octree import _axis_setup
+from uav_nav_env.mapping.octree import _axis_setup, _ray_step
 from uav_nav_env.mapping.sensing import sense_into
 from uav_nav_env.sensors import (
     DepthCamera,
@@ -325,19 +325,9 @@ def _walk_only(origin: np.ndarray, ends: np.ndarray, res: float) -> int:
             budget -= 1
             if budget <= 0:
                 break
-            if tm0 < tm1:
-                if tm0 < tm2:
-                    i += s0
-                    tm0 += td0
-                else:
-                    k += s2
-                    tm2 += td2
-            elif tm1 < tm2:
-                j += s1
-                tm1 += td1
-            else:
-                k += s2
-                tm2 += td2
+            i, j, k, tm0, tm1, tm2 = _ray_step(
+                i, j, k, tm0, tm1, tm2, s0, s1, s2, td0, td1, td2
+            )  # fmt: skip
             if (i == ei and j == ej and k == ek) or min(tm0, tm1, tm2) > length:
                 break
     return total

@@ -464,19 +464,9 @@ def _insert_kernel(
         live = True
         while not (0 <= i < nx and 0 <= j < ny and 0 <= k < nz):
             budget -= 1
-            if tm0 < tm1:
-                if tm0 < tm2:
-                    i += s0
-                    tm0 += td0
-                else:
-                    k += s2
-                    tm2 += td2
-            elif tm1 < tm2:
-                j += s1
-                tm1 += td1
-            else:
-                k += s2
-                tm2 += td2
+            i, j, k, tm0, tm1, tm2 = _ray_step(
+                i, j, k, tm0, tm1, tm2, s0, s1, s2, td0, td1, td2
+            )  # fmt: skip
             if budget <= 0 or (i == ei and j == ej and k == ek) or min(tm0, tm1, tm2) > length:
                 live = False
                 break
@@ -739,6 +729,25 @@ def _in_region(
         and key_lo[1] <= inv * y < key_lo[1] + n[1]
         and key_lo[2] <= inv * z < key_lo[2] + n[2]
     )
+
+
+@inline_kernel
+def _ray_step(
+    i: int, j: int, k: int, tm0: float, tm1: float, tm2: float, s0: int, s1: int, s2: int,
+    td0: float, td1: float, td2: float,
+) -> tuple[int, int, int, float, float, float]:  # fmt: skip
+    """One step of computeRayKeys' walk, along the axis whose next boundary is nearest.
+
+    The higher axis goes first on a tie. Returns the cell and each axis's next boundary
+    distance.
+    """
+    if tm0 < tm1:
+        if tm0 < tm2:
+            return i + s0, j, k, tm0 + td0, tm1, tm2
+        return i, j, k + s2, tm0, tm1, tm2 + td2
+    if tm1 < tm2:
+        return i, j + s1, k, tm0, tm1 + td1, tm2
+    return i, j, k + s2, tm0, tm1, tm2 + td2
 
 
 @inline_kernel
