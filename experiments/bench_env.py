@@ -24,6 +24,15 @@ only ``env.step`` is timed, the policy is not.
   5 m front camera and the map at every decision); ``..._dynamic_random_2``: random
   crossings with two obstacles (a different one per repeat); ``step_ms_dynamic_no_sensor``:
   case 4.1 with a 1-pixel camera (the moving obstacle and the tracker without the sensing).
+* ``walk_floor_ms``, ``walk_floor_ms_static``, ``walk_floor_ms_dynamic``: the free-space walks
+  alone (``experiments.bench_perception``'s ``walk_only``: OctoMap's stepping and stopping, no
+  map) of the scans each decision of the restricted area's, the wall's and case 4.1's timed
+  flights takes, every camera, per decision (each ray cut where it leaves the map's region,
+  as the map cuts it). ``step_floor_ms`` and ``realtime_factor_floor``
+  (and ``_static``, ``_dynamic``): the step without sensing (``step_ms_no_sensor``, the
+  1-pixel ``step_ms_static_no_sensor``, ``step_ms_dynamic_no_sensor``) plus that walk, repeat
+  by repeat: the most an exact map update ray by ray leaves room for, with the cast and every
+  read and write of the map at no cost.
 * ``step_ms_navigation``, ``realtime_factor_navigation``: ``UavNavigation-v1`` in random
   layouts at its default (medium) difficulty, a different one per repeat;
   ``navigation_over_parts``: its step over the sum of the base step and what its parts add to
@@ -42,6 +51,9 @@ import numpy as np
 
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments.bench_common import Metric, time_baseline_flight
+from experiments.bench_perception import walk_ends, walk_only
+from policies import CognitionPolicy
+from uav_nav_env.envs.base import UavNavEnv
 from uav_nav_env.sensors import DepthCameraConfig
 
 __all__ = ["bench_env", "bench_vector"]
@@ -67,6 +79,70 @@ def _time_episode(
         env.close()
 
 
+def _flight_scans(
+    env_id: str, case: str, seed: int = 0
+) -> tuple[list[list[tuple[np.ndarray, np.ndarray]]], float]:  # fmt: skip
+    """The scans of ``_time_episode``'s flight, per decision: each camera's origin and ray ends.
+
+    The baseline flies the env as when timed; after each step the rig captures from the pose
+    the env sensed from (the defaults sense at every decision, without noise, so these are
+    the env's own scans), each ray cut where it leaves the map's region, as the map cuts it.
+    Returns them and the map's resolution.
+    """
+    env = gym.make(env_id, case=case)
+    u = env.unwrapped
+    assert isinstance(u, UavNavEnv)
+    if u.sensor_every != 1:
+        raise ValueError(f"{env_id} senses every {u.sensor_every} decisions; the floor needs 1")
+    try:
+        policy = CognitionPolicy.for_env(env, seed=seed)
+        obs, _ = env.reset(seed=seed)
+        scans = []
+        for _ in range(DECISIONS):
+            action, _ = policy.predict(obs)
+            obs, _, terminated, truncated, _ = env.step(action)
+            assert u.world is not None and u.uav is not None and u.map is not None
+            pos, orn = u.world.pose(u.uav.body)
+            clouds = u.rig.capture(u.world, pos, orn, u._sensor_exclude())
+            region = u.map.mapped_bounds
+            scans.append([(np.asarray(c.origin, np.float64), walk_ends(c, region)) for c in clouds])
+            if terminated or truncated:
+                break
+        return scans, float(u.map_resolution)
+    finally:
+        env.close()
+
+
+def _walk_floor_ms(scans: list[list[tuple[np.ndarray, np.ndarray]]], res: float) -> float:
+    """Mean wall time per decision of the decisions' walks with no map, ms."""
+    walk_only(*scans[0][0], res)  # compile or load
+    t0 = time.perf_counter()
+    for decision in scans:
+        for origin, ends in decision:
+            walk_only(origin, ends, res)
+    return (time.perf_counter() - t0) / len(scans) * 1e3
+
+
+def _floors(repeats: int, by_name: dict[str, list[float]]) -> list[Metric]:
+    """The walk floors and the step floors over them (see the module docstring)."""
+    metrics = []
+    flights = (
+        ("", "UavRestrictedArea-v1", "1.1", "step_ms_no_sensor"),
+        ("_static", "UavStaticObstacles-v1", "wall", "step_ms_static_no_sensor"),
+        ("_dynamic", "UavDynamicObstacle-v1", "4.1", "step_ms_dynamic_no_sensor"),
+    )
+    for suffix, env_id, case, base in flights:
+        scans, res = _flight_scans(env_id, case)
+        walk = Metric(f"walk_floor_ms{suffix}", "ms", f"{env_id} {case}: its scans' walks alone")
+        walk.samples = [_walk_floor_ms(scans, res) for _ in range(repeats)]
+        step = Metric(f"step_floor_ms{suffix}", "ms", f"{base} plus walk_floor_ms{suffix}")
+        step.samples = [a + b for a, b in zip(by_name[base], walk.samples, strict=True)]
+        rtf = Metric(f"realtime_factor_floor{suffix}", "x", f"the real-time factor at {step.name}")
+        rtf.samples = [100.0 / ms for ms in step.samples]
+        metrics += [walk, step, rtf]
+    return metrics
+
+
 def bench_env(repeats: int) -> list[Metric]:
     """Time env steps of every env (see the module docstring for the variants)."""
     variants: dict[str, tuple[str, dict[str, Any]]] = {
@@ -89,6 +165,8 @@ def bench_env(repeats: int) -> list[Metric]:
     scenes: tuple[tuple[str, str, str | None, dict[str, Any], str], ...] = (
         ("static", "UavStaticObstacles-v1", "wall", {}, "wall"),
         ("static_random", "UavStaticObstacles-v1", None, {}, "random medium worlds"),
+        ("static_no_sensor", "UavStaticObstacles-v1", "wall", {"rig": [_PIXEL]},
+         "wall, a 1-pixel camera"),
         ("dynamic", "UavDynamicObstacle-v1", "4.1", {}, "case 4.1"),
         ("dynamic_random_2", "UavDynamicObstacle-v1", None, {"num_obstacles": 2},
          "random crossings, two obstacles"),
@@ -103,8 +181,9 @@ def bench_env(repeats: int) -> list[Metric]:
             wall, simulated = _time_episode(kwargs, env_id, case, seed=n + 1)
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
-        metrics += [step, rtf] if name != "dynamic_no_sensor" else [step]
+        metrics += [step] if name.endswith("_no_sensor") else [step, rtf]
     by_name = {m.name: m.samples for m in metrics}
+    metrics += _floors(repeats, by_name)
     floor = float(np.median(by_name["step_ms_no_sensor"]))
     parts = Metric(
         "navigation_over_parts", "x",

@@ -90,7 +90,14 @@ from uav_nav_env.sensors import (
 )
 from uav_nav_env.vehicle import FIREFLY
 
-__all__ = ["BIG_ARENA", "bench_mapping", "bench_sensor", "big_arena_clouds"]
+__all__ = [
+    "BIG_ARENA",
+    "bench_mapping",
+    "bench_sensor",
+    "big_arena_clouds",
+    "walk_ends",
+    "walk_only",
+]
 
 RANGE = 8.0
 """Maximum range of the benchmark's clouds, m."""
@@ -293,12 +300,12 @@ def _walk_steps(cloud: PointCloud, resolution: float) -> int:
     takes ``|e - o|`` (the L1 distance of their indices) steps; a point beyond the range is
     cut to it first, as the map cuts it.
     """
-    keys = np.floor(_walk_ends(cloud).astype(np.float64) / resolution)
+    keys = np.floor(walk_ends(cloud).astype(np.float64) / resolution)
     return int(np.abs(keys - np.floor(np.asarray(cloud.origin) / resolution)).sum())
 
 
 @kernel
-def _walk_only(origin: np.ndarray, ends: np.ndarray, res: float) -> int:
+def walk_only(origin: np.ndarray, ends: np.ndarray, res: float) -> int:
     """The free-space walks of a scan with no map: OctoMap's computeRayKeys stepping only.
 
     The map's own axis set-up and stopping rules (the end cell, the ray's length), no cell
@@ -333,8 +340,13 @@ def _walk_only(origin: np.ndarray, ends: np.ndarray, res: float) -> int:
     return total
 
 
-def _walk_ends(cloud: PointCloud) -> np.ndarray:
-    """A cloud's free-ray ends as the map takes them: float32, cut to the range."""
+def walk_ends(cloud: PointCloud, region: AABB | None = None) -> np.ndarray:
+    """A cloud's free-ray ends as the map takes them: float32, cut to the range.
+
+    With ``region`` (a map's ``mapped_bounds``, the sensor inside it), each ray is cut where
+    it leaves the region too, as the map's walk stops there (to within the one cell of the
+    boundary itself).
+    """
     origin = np.asarray(cloud.origin, dtype=np.float64)
     points = np.asarray(cloud.points, dtype=np.float64)
     d = points - origin
@@ -342,6 +354,14 @@ def _walk_ends(cloud: PointCloud) -> np.ndarray:
     far = length > cloud.max_range
     points = points.copy()
     points[far] = origin + d[far] / length[far, None] * cloud.max_range
+    if region is not None:
+        lo, hi = np.asarray(region.lo, dtype=np.float64), np.asarray(region.hi, dtype=np.float64)
+        if not np.all((lo <= origin) & (origin < hi)):
+            raise ValueError(f"the sensor at {origin.tolist()} is outside the region {region}")
+        d = points - origin
+        with np.errstate(divide="ignore", invalid="ignore"):
+            exit_at = np.where(d > 0, (hi - origin) / d, np.where(d < 0, (lo - origin) / d, np.inf))
+        points = origin + d * np.minimum(1.0, exit_at.min(axis=1))[:, None]
     return np.ascontiguousarray(points, dtype=np.float32)
 
 
@@ -357,13 +377,13 @@ def _walk_figures(
     walk = Metric("walk_only_ms_3072", "ms", "the same scans' walks with no map, median scan")
     walk_step = Metric("walk_only_ns_per_step_3072", "ns", "walk_only_ms_3072 over the steps")
     mean_steps = float(np.mean([_walk_steps(c, 0.1) for c in clouds]))
-    scans = [(np.asarray(c.origin, dtype=np.float64), _walk_ends(c)) for c in clouds]
-    _walk_only(*scans[0], 0.1)  # compile or load
+    scans = [(np.asarray(c.origin, dtype=np.float64), walk_ends(c)) for c in clouds]
+    walk_only(*scans[0], 0.1)  # compile or load
     for _ in range(repeats):
         times = []
         for origin, ends in scans:
             t0 = time.perf_counter()
-            _walk_only(origin, ends, 0.1)
+            walk_only(origin, ends, 0.1)
             times.append(time.perf_counter() - t0)
         walk.samples.append(float(np.median(times)) * 1e3)
         walk_step.samples.append(walk.samples[-1] * 1e6 / mean_steps)
