@@ -116,6 +116,26 @@ def test_an_obstacle_flying_into_a_hovering_uav_is_a_collision():
     assert info["obstacle_distance"] < 2 * 0.315 + 0.05
 
 
+def test_the_obstacle_flies_and_is_tracked_on_fresh_positions_through_a_collision_step():
+    """The substeps after the contact still read where the obstacle is: its controller and
+    the tracker (here sampling every physics step) see it move until the step ends."""
+    env = gym.make(
+        ENV, start=(0, 0, 2), target=(0, 8, 2), obstacle_paths=[((-4.5, 0, 2), (5, 0, 2))],
+        track_hz=240.0,
+    )  # fmt: skip
+    try:
+        env.reset(seed=0)
+        _, _, info = _flight(env, 200)
+        u = env.unwrapped
+        last_step = [p[0] for t, p in u.tracker.samples if t > u.world.time - 0.1 - 1e-9]
+    finally:
+        env.close()
+    assert info["collision"]
+    assert len(last_step) == 24  # the terminal step's 24 substeps, each sampled
+    moves = np.linalg.norm(np.diff(np.asarray(last_step), axis=0), axis=1)
+    assert moves.min() > 5e-4  # moving at 0.4 m/s or more: never the same sample twice
+
+
 def test_moving_obstacles_are_tracked_not_mapped():
     """The obstacle crosses right in front of the camera: the map holds no occupied cell
     above the ground anywhere near its path."""

@@ -965,7 +965,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             uav.act(setpoint)
             self._advance_scene(world.dt)
             world.step()
-            collision = collision or self._collided(body)
+            # Checked after a collision too: an env's check may also read the scene's state
+            # for its next substep (the dynamic env's obstacle positions).
+            hit = self._collided(body)
+            collision = collision or hit
         self._state = state = uav.state()
         pos, orn = world.pose(body)
         self._steps += 1
