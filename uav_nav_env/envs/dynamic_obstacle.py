@@ -199,6 +199,10 @@ class UavDynamicObstacleEnv(UavNavEnv):
       ``info["scenario"]["wind"]``) and ``integral_gain`` (the controller's integral action),
       both documented in the Args of ``UavNavEnv.__init__`` and off by default (the same
       episodes bit for bit). The obstacles fly in calm air: only the UAV meets the wind.
+    * Both versions, a fix: in a step that ends in a collision, the obstacles' controllers and
+      the tracker read their positions to the step's end (they were frozen from the substep of
+      the contact on). Only such terminal steps change; no other step, and none of the paper's
+      cases (they have no collision).
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
