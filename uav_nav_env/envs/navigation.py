@@ -90,7 +90,8 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
 
     ## Version History
     * v1: first release (numbered with the other envs' current versions: sensing at every
-      decision, depth cast exactly).
+      decision, depth cast exactly). A fix since, as in ``UavDynamicObstacle``: in a step that
+      ends in a collision, the obstacles fly and are tracked on fresh positions to its end.
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
