@@ -85,6 +85,24 @@ def test_the_tracker_reports_true_positions_at_its_rate():
     assert not rows[1].any()  # one obstacle: the second block stays zero
 
 
+@pytest.mark.parametrize("hz", [10.0, 100.0])
+def test_the_observation_holds_the_sample_due_at_the_decision(hz):
+    """Decisions fall on the tracker's ticks here: the newest sample in each observation is
+    the obstacle where it is now (age 0), not the one before (a tick or two older)."""
+    env = gym.make(ENV, case="4.1", track_hz=hz)
+    try:
+        env.reset(seed=0)
+        u = env.unwrapped
+        for _ in range(30):
+            obs, _, _, _, info = env.step(HOVER)
+            newest = obs["obstacles"].reshape(u.max_obstacles, u.obstacle_history, 4)[0, 0]
+            true = np.subtract(info["obstacle_positions"][0], info["position"])
+            assert newest[3] == pytest.approx(0.0, abs=1e-6)
+            np.testing.assert_allclose(newest[:3], true, atol=1e-5)
+    finally:
+        env.close()
+
+
 def test_tracker_latency_and_noise():
     cfg = TrackerConfig(rate_hz=100.0, noise_std=0.05, latency=0.1, history=5)
     tracker = ObstacleTracker(1, cfg, np.random.default_rng(0))
@@ -127,7 +145,7 @@ def test_the_obstacle_flies_and_is_tracked_on_fresh_positions_through_a_collisio
         env.reset(seed=0)
         _, _, info = _flight(env, 200)
         u = env.unwrapped
-        last_step = [p[0] for t, p in u.tracker.samples if t > u.world.time - 0.1 - 1e-9]
+        last_step = [p[0] for t, p in u.tracker.samples if t > u.world.time - 0.1 + 1e-9]
     finally:
         env.close()
     assert info["collision"]

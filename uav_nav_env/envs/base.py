@@ -824,7 +824,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         return (*BASELINE_KEYS, *(k for k in learning if k not in BASELINE_KEYS))
 
     def _advance_scene(self, dt: float) -> None:
-        """Move the scenario's moving bodies by one physics step."""
+        """Move the scenario's moving bodies by one physics step (before it is taken)."""
+
+    def _observe_scene(self) -> None:
+        """Read the scene after a physics step (before the collision check), for its sensors."""
 
     def _sensor_exclude(self) -> tuple[int, ...]:
         """Bodies the depth cameras never see: the UAV itself, and tracked moving obstacles."""
@@ -965,8 +968,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             uav.act(setpoint)
             self._advance_scene(world.dt)
             world.step()
-            # Checked after a collision too: an env's check may also read the scene's state
-            # for its next substep (the dynamic env's obstacle positions).
+            self._observe_scene()
             hit = self._collided(body)
             collision = collision or hit
         self._state = state = uav.state()

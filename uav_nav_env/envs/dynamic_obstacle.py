@@ -352,14 +352,19 @@ class UavDynamicObstacleEnv(UavNavEnv):
         self.tracker.observe(world.time, self._positions)
 
     def _advance_scene(self, dt: float) -> None:
-        assert self.world is not None and self.tracker is not None
-        # The positions read after the last physics step (by the collision check) are the
-        # positions now: one pose read per obstacle and step.
-        positions = self._positions
-        for o, p in zip(self.obstacles, positions, strict=True):
+        # The positions read after the last physics step are the positions now: one pose
+        # read per obstacle and step (``_observe_scene``).
+        for o, p in zip(self.obstacles, self._positions, strict=True):
             o.act(p)
+
+    def _observe_scene(self) -> None:
+        # After each physics step: the obstacles' positions, for the collision check, for
+        # their controllers in the next step and for the tracker, which so holds every sample
+        # due by the end of a decision when its observation is made.
+        assert self.world is not None and self.tracker is not None
+        self._positions = [o.position() for o in self.obstacles]
         if self.tracker.due(self.world.time):
-            self.tracker.observe(self.world.time, positions)
+            self.tracker.observe(self.world.time, self._positions)
 
     def _sensor_exclude(self) -> tuple[int, ...]:
         return (*super()._sensor_exclude(), *(o.body for o in self.obstacles))
@@ -372,7 +377,6 @@ class UavDynamicObstacleEnv(UavNavEnv):
 
     def _collided(self, body: int) -> bool:
         assert self.world is not None
-        self._positions = [o.position() for o in self.obstacles]
         if super()._collided(body):
             return True
         p = self.world.pose(body)[0]
