@@ -361,6 +361,47 @@ def test_tiny_and_coarse_maps_work(backend):
     assert coarse.mapped_bounds.hi == (3.5, 2.5, 1.5)
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_map_of_few_cells_answers_windows_at_every_level(backend):
+    """Levels up to WINDOW_LEVELS (4) on a 4 x 4 x 4 cell map: one node above the root."""
+    m = make_map(((0, 0, 0), (0.4, 0.4, 0.4)), 0.1, backend=backend)
+    m.insert_points((0.05, 0.05, 0.05), [(0.35, 0.05, 0.05)])
+    for level in range(5):
+        got = m.window((0.05, 0.05, 0.05), (3, 3, 3), level)
+        # The ray's first cell is free; its node of 2 a side is partly unknown; the occupied
+        # end cell is in the centre node from level 2 on (4 cells a side).
+        want = (Label.FREE, Label.UNKNOWN, Label.OCCUPIED, Label.OCCUPIED, Label.OCCUPIED)[level]
+        assert got[1, 1, 1] == want, level
+        assert got[0, 1, 1] == Label.UNKNOWN  # beyond the arena
+
+
+def test_unknown_cells_read_nan_log_odds(new_map):
+    m = new_map()
+    assert math.isnan(lo_at(m, (1.05, 1.05, 1.05)))  # a new map
+    m.insert_points((0.05, 0.05, 0.05), [(1.05, 0.05, 0.05)])
+    assert lo_at(m, (0.55, 0.05, 0.05)) == pytest.approx(MISS)
+    assert math.isnan(lo_at(m, (1.55, 1.55, 1.55)))
+
+
+def test_a_no_return_short_of_the_range_marks_nothing_occupied(new_map):
+    """Outside PointCloud's rule (a no-return lies at the range), but never a false obstacle:
+    the cells up to its end are free in both backends."""
+    m = new_map()
+    cloud = PointCloud((0.05, 0.05, 0.05), [(0.55, 0.05, 0.05)], [False], max_range=2.0)
+    stats = m.insert(cloud)
+    labels = m.labels_at([(x, 0.05, 0.05) for x in np.arange(0.05, 1.5, 0.1)])
+    assert stats.occupied_updates == 0 and not np.any(labels == Label.OCCUPIED)
+    assert np.all(labels[:5] == Label.FREE)
+
+
+def test_the_octomap_backend_refuses_arenas_beyond_its_keys():
+    with pytest.raises(ValueError, match="16-bit"):
+        make_map(((3300.0, 0.0, 0.0), (3301.0, 1.0, 1.0)), 0.1, backend="octomap")
+    m = make_map(((3200.0, 0.0, 0.0), (3201.0, 1.0, 1.0)), 0.1, backend="octomap")
+    m.insert_points((3200.05, 0.05, 0.05), [(3200.55, 0.05, 0.05)])
+    assert m.label_at((3200.55, 0.05, 0.05)) == Label.OCCUPIED  # within them, it maps
+
+
 def test_scan_from_outside_the_arena_clears_what_it_crosses_inside():
     """A sensor outside the arena: its rays are walked in from outside, as OctoMap walks them."""
     rng = np.random.default_rng(5)

@@ -64,6 +64,7 @@ from uav_nav_env.geometry.aabb import AABB
 from uav_nav_env.mapping.base import (
     _FAR_KEY,
     MAX_CELLS,
+    WINDOW_LEVELS,
     BoxCounts,
     InsertStats,
     OccupancyMap,
@@ -134,9 +135,13 @@ _INITIAL_BRICKS = 1024
 
 
 def _level_dims(shape: Sequence[int]) -> list[tuple[int, int, int]]:
-    """Nodes per axis at every level, the leaves first, up to the single root."""
+    """Nodes per axis at every level, the leaves first, up to the single root.
+
+    At least up to ``WINDOW_LEVELS``, the coarsest a window may ask for: a map of 8 cells or
+    fewer a side has a root of one node repeated up to there.
+    """
     dims = [(int(shape[0]), int(shape[1]), int(shape[2]))]
-    while max(dims[-1]) > 1:
+    while max(dims[-1]) > 1 or len(dims) <= WINDOW_LEVELS:
         dims.append(tuple((n + 1) // 2 for n in dims[-1]))  # type: ignore[arg-type]
     return dims
 
@@ -1264,11 +1269,11 @@ class OctreeMap(OccupancyMap):
         )
 
     def classify_box(self, lo: Point, hi: Point) -> BoxCounts:
-        """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
+        """The leaf cells the box ``[lo, hi]`` overlaps, counted by label (see ``OccupancyMap``)."""
         return self._box(lo, hi, stop_early=False)
 
     def box_is_clear(self, lo: Point, hi: Point) -> bool:
-        """Whether every cell the box touches is known free (stops at the first that is not)."""
+        """Whether every cell the box overlaps is known free (stops at the first that is not)."""
         return self._box(lo, hi, stop_early=True).clear
 
     def window(
