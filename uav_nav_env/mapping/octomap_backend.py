@@ -29,6 +29,9 @@ from uav_nav_env.sensors.pointcloud import PointCloud
 
 __all__ = ["OctoMapMap", "octree_from_cells"]
 
+_OCTOMAP_KEYS = 32768
+"""OctoMap's keys per axis on either side of the origin (16 bits)."""
+
 
 def _octomap() -> Any:
     try:
@@ -86,6 +89,15 @@ class OctoMapMap(OccupancyMap):
         model: SensorModel | None = None,
     ) -> None:
         super().__init__(bounds, resolution, model)
+        # OctoMap's keys are 16 bits, centred on the origin: cells -32768 .. 32767 per axis.
+        lo, hi = self.key_lo, self.key_lo + np.asarray(self.shape) - 1
+        if np.any(lo < -_OCTOMAP_KEYS) or np.any(hi >= _OCTOMAP_KEYS):
+            reach = _OCTOMAP_KEYS * self.resolution
+            raise ValueError(
+                f"the octomap backend maps within +-{reach:g} m of the origin at "
+                f"{self.resolution:g} m (OctoMap's 16-bit keys); the arena {self.bounds} is "
+                f"beyond that: use the default backend, or a coarser resolution"
+            )
         self.tree = new_octree(self.resolution, self.model)
 
     def reset(self) -> None:
@@ -101,9 +113,15 @@ class OctoMapMap(OccupancyMap):
         if not np.all(hit):
             if not math.isfinite(cloud.max_range):
                 raise ValueError("rays that are not hits need a finite max_range for OctoMap")
-            # OctoMap's only way to say "free, no obstacle": a point beyond maxrange.
+            # OctoMap's only way to say "free, no obstacle": a point beyond maxrange, so each
+            # such ray is drawn out past it (it clears free space up to maxrange; one that
+            # ends short of it, outside PointCloud's rule, clears to maxrange here too).
             pts = pts.copy()
-            pts[~hit] = cloud.origin + 2.0 * (pts[~hit] - cloud.origin)
+            ray = pts[~hit] - cloud.origin
+            length = np.linalg.norm(ray, axis=1)
+            with np.errstate(divide="ignore"):
+                stretch = np.maximum(2.0, 2.0 * cloud.max_range / length)
+            pts[~hit] = cloud.origin + ray * np.where(length > 0, stretch, 1.0)[:, None]
         maxrange = cloud.max_range if math.isfinite(cloud.max_range) else -1.0
         self.tree.insertPointCloud(
             np.ascontiguousarray(pts), np.ascontiguousarray(cloud.origin), maxrange=maxrange
@@ -143,10 +161,13 @@ class OctoMapMap(OccupancyMap):
         idx = self.cell_index(pts)
         ok = self._inside(idx)
         out = np.full(pts.shape[0], np.nan, dtype=np.float32)
+        null = _octomap().NullPointerException
         for n, c in zip(np.flatnonzero(ok), self.cell_centers(idx[ok]), strict=True):
-            node = self.tree.search(c)
-            if node is not None:
-                out[n] = node.getLogOdds()
+            # An unknown cell: ``search`` gives a null node, whose value raises.
+            try:
+                out[n] = self.tree.search(c).getLogOdds()
+            except null:
+                continue
         return out
 
     def _index_labels(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -161,7 +182,7 @@ class OctoMapMap(OccupancyMap):
         return out.reshape(tuple(len(x) for x in axes))
 
     def classify_box(self, lo: Point, hi: Point) -> BoxCounts:
-        """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
+        """The leaf cells the box ``[lo, hi]`` overlaps, counted by label (see ``OccupancyMap``)."""
         a, b = self._box_index_range(lo, hi)
         total = (b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1)
         # Only the part inside the mapped region is read: beyond it every cell is unknown,
