@@ -188,6 +188,14 @@ def test_bad_render_and_ray_test_inputs_raise(walled_world):
         cam.depth_to_cloud(np.zeros((10, 10)), np.zeros(3), np.eye(3))
 
 
+def test_a_cloud_keeps_its_own_origin_not_the_callers_array():
+    cam = DepthCamera()
+    eye = np.array([0.0, 0.0, 1.0])
+    cloud = cam.depth_to_cloud(np.ones((cam.config.height, cam.config.width)), eye, np.eye(3))
+    eye[0] = 5.0  # the caller's array stays the caller's, writable
+    assert cloud.origin.tolist() == [0.0, 0.0, 1.0] and not cloud.origin.flags.writeable
+
+
 def test_rig_capture_hides_far_bodies_without_changing_a_bit():
     """Bodies beyond every camera's reach are hidden from the rig's renders; the clouds are
     the cameras' own, bit for bit, and the bodies get their colour back."""

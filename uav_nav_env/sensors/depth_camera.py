@@ -336,7 +336,8 @@ class DepthCamera:
     ) -> PointCloud:  # fmt: skip
         cfg = self.config
         noise = self._noise(rng)
-        eye = np.asarray(eye, dtype=np.float64)
+        # A copy: the cloud freezes its origin, which must not be the caller's array.
+        eye = np.array(eye, dtype=np.float64)
         n = cfg.num_pixels
         depth, is_hit = np.empty(n), np.empty(n, dtype=np.bool_)
         to_depth(values, self._ray_norm, cfg.min_range, cfg.max_range, cfg.max_range, depth,
