@@ -67,7 +67,7 @@ class MapWindow:
         return cls(np.rint(arr).astype(np.int8).reshape(shape), np.asarray(position), resolution)
 
     def blocked(self, lo: np.ndarray, hi: np.ndarray) -> bool:
-        """Whether the closed box [lo, hi] touches an occupied or unknown cell.
+        """Whether the box [lo, hi] overlaps an occupied or unknown cell (as ``classify_box``).
 
         A box reaching beyond the window is blocked too: nothing is known there.
         """

@@ -71,7 +71,7 @@ class BoxCounts:
 
     @property
     def total(self) -> int:
-        """Cells the box touches."""
+        """Cells the box overlaps."""
         return self.occupied + self.unknown + self.free
 
     @property
@@ -328,10 +328,16 @@ class OccupancyMap(abc.ABC):
 
     @abc.abstractmethod
     def classify_box(self, lo: Point, hi: Point) -> BoxCounts:
-        """Count the leaf cells that the closed box ``[lo, hi]`` touches, by label."""
+        """Count the leaf cells that the box ``[lo, hi]`` overlaps, by label.
+
+        A face exactly on a cell boundary reaches no further: at 0.1 m the box from x = 0 to
+        x = 0.5 holds cells 0 to 4 along x, not cell 5 beyond its face (though ``label_at`` of
+        a point on that face reads cell 5). A box flat on an axis (``lo == hi`` there) holds
+        the one cell containing that coordinate.
+        """
 
     def box_is_clear(self, lo: Point, hi: Point) -> bool:
-        """Whether every cell the box touches is known free."""
+        """Whether every cell the box overlaps (as ``classify_box`` counts them) is known free."""
         return self.classify_box(lo, hi).clear
 
     @abc.abstractmethod
@@ -363,7 +369,7 @@ class OccupancyMap(abc.ABC):
     def _box_index_range(
         self, lo: Point, hi: Point
     ) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
-        """Inclusive cell index range ``[a, b]`` of the cells a closed box touches.
+        """Inclusive cell index range ``[a, b]`` of the cells a box overlaps (``classify_box``).
 
         Plain-float arithmetic: planners call box queries often, and NumPy's per-call overhead
         on three-vectors would cost more than the query itself.
