@@ -199,10 +199,12 @@ class UavDynamicObstacleEnv(UavNavEnv):
       ``info["scenario"]["wind"]``) and ``integral_gain`` (the controller's integral action),
       both documented in the Args of ``UavNavEnv.__init__`` and off by default (the same
       episodes bit for bit). The obstacles fly in calm air: only the UAV meets the wind.
-    * Both versions, a fix: in a step that ends in a collision, the obstacles' controllers and
-      the tracker read their positions to the step's end (they were frozen from the substep of
-      the contact on). Only such terminal steps change; no other step, and none of the paper's
-      cases (they have no collision).
+    * Both versions, two fixes. In a step that ends in a collision, the obstacles' controllers
+      and the tracker read their positions to the step's end (they were frozen from the
+      substep of the contact on). And the tracker samples after each physics step, so an
+      observation holds the sample due at its decision (it arrived a step later: at 100 Hz the
+      newest sample was 8 ms old, at 10 Hz a whole decision). Observations change by that
+      much; the paper's Table III and the 100 random crossings fly as before, to the digit.
 
     >>> import gymnasium as gym
     >>> import uav_nav_env

@@ -90,8 +90,9 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
 
     ## Version History
     * v1: first release (numbered with the other envs' current versions: sensing at every
-      decision, depth cast exactly). A fix since, as in ``UavDynamicObstacle``: in a step that
-      ends in a collision, the obstacles fly and are tracked on fresh positions to its end.
+      decision, depth cast exactly). Two fixes since, as in ``UavDynamicObstacle``: in a step
+      that ends in a collision the obstacles fly and are tracked on fresh positions to its
+      end, and an observation holds the tracker's sample due at its decision.
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
