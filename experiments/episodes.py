@@ -394,9 +394,15 @@ def run_episode(
     else:
         shortest = math.nan
     success = bool(info["is_success"])
-    end = next(
-        (k for k in ("is_success", "collision", "intrusion", "out_of_arena") if info.get(k)),
-        "time limit" if truncated else "other",
+    # Why it ended: a terminated episode by its events, one cut short by the time limit so,
+    # whatever the last step's flags (an env may let the UAV stay in a zone).
+    end = (
+        next(
+            (k for k in ("is_success", "collision", "intrusion", "out_of_arena") if info.get(k)),
+            "other",
+        )
+        if terminated
+        else "time limit"
     )
     return EpisodeResult(
         label=label, seed=seed, success=success, time_s=info["sim_time"] if success else math.nan,

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
-from experiments.episodes import EpisodeResult, ending, summary
+from experiments.episodes import EpisodeResult, ending, run_episode, summary
 from experiments.sweep import Run, group_summary
 
 ENV = "UavRestrictedArea-v0"
@@ -100,3 +101,32 @@ def test_an_episode_in_wind_on_a_randomised_vehicle_has_its_figures(env_id):
     # Among obstacles: a clearance to them, and the controller about a step behind its waypoint.
     assert 0.0 < r.min_clearance_m < 5.0
     assert 0.5 < r.tracking_m < 1.5 and abs(r.tracking_z_m) < 0.2
+
+
+class _IntoTheZone:
+    """Flies to the nearest zone's centre at 2 m up and stays there."""
+
+    def __init__(self, max_offset: float) -> None:
+        self.max_offset = max_offset
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        zones = np.asarray(obs["zones"]).reshape(-1, 5)
+        zone = zones[zones[:, 4] > 0.5][0]  # relative to the UAV: x from, x to, y from, y to
+        action = np.zeros(3, dtype=np.float32)
+        action[0] = (zone[0] + zone[1]) / 2 / self.max_offset
+        action[1] = (zone[2] + zone[3]) / 2 / self.max_offset
+        action[2] = (2.0 - float(obs["state"][2])) / self.max_offset
+        return np.clip(action, -1, 1), state
+
+
+def test_an_episode_cut_short_in_a_zone_ends_by_the_time_limit():
+    env = gym.make(
+        "UavRestrictedArea-v1", case="1.2", terminate_on_intrusion=False, max_episode_steps=120
+    )
+    try:
+        result = run_episode(env, _IntoTheZone(env.unwrapped.max_offset), 0, "1.2")
+    finally:
+        env.close()
+    assert result.steps == 120 and result.in_zone_s > 1.0  # it stayed in the zone
+    assert result.end == "time limit" and ending(result.row()).intrusion
+    assert summary([result])["failures"][0]["end"] == "time limit"
