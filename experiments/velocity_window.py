@@ -107,9 +107,13 @@ def fly(config: TrackerConfig, speed: float = 1.0, seed: int = 0, duration: floa
 
 
 def _nominal(block: np.ndarray, window: float) -> np.ndarray:
-    """The position held now minus the one held ``window`` ago, over ``window`` itself."""
+    """The position held now minus the one held ``window`` ago, over ``window`` itself.
+
+    The position held ``window`` ago is the newest sample at least that old (ages count from
+    now, not from the newest sample): the newest itself while it is older than the window.
+    """
     rows = block[0][np.any(block[0] != 0.0, axis=1)]
-    older = np.nonzero(rows[:, 3] - rows[0, 3] >= window - 1e-9)[0]
+    older = np.nonzero(rows[:, 3] >= window - 1e-9)[0]
     if len(older) == 0:
         return np.zeros(3)
     return (rows[0, :3] - rows[older[0], :3]) / window

@@ -31,6 +31,17 @@ def test_short_windows_overestimate_when_positions_update_slowly(results):
     assert results[("nominal", "updates every 35 ms", 0.1)].max_ratio < 1.1
 
 
+def test_the_nominal_window_reads_the_position_held_that_long_ago(results):
+    """The held position ``t`` ago is the newest sample at least ``t`` old. Below the update
+    interval it is often the newest itself (estimate 0), else the one before (v T / t): on
+    average the true speed. Behind a 50 ms latency every window up to 50 ms reads 0."""
+    for w in (0.01, 0.02):
+        r = results[("nominal", "updates every 35 ms", w)]
+        assert r.mean_ratio == pytest.approx(1.0, abs=0.1) and r.max_ratio > 1.5
+    assert results[("nominal", "latency 50 ms", 0.04)].max_ratio == 0.0
+    assert results[("nominal", "latency 50 ms", 0.2)].mean_ratio > 0.7
+
+
 def test_noise_makes_the_papers_window_overestimate(results):
     """With 2 cm of tracker noise, 0.04 s already gives more than twice the true top speed."""
     assert results[("timestamped", "noise 2 cm", 0.04)].max_ratio > 2.0
