@@ -367,10 +367,9 @@ class CognitionPolicy:
         self._task_yaws[i] = None
 
     def reset(self) -> None:
-        """Forget every env's memory (the random streams continue)."""
+        """Forget every env's memory, as a new episode does (the random streams continue)."""
         for i in range(len(self._memories)):
-            self._memories[i] = SpaceAwarenessMemory()
-            self._task_yaws[i] = None
+            self._reset_env(i)
 
     def act(self, obs: Mapping[str, np.ndarray], i: int = 0) -> np.ndarray:
         """The action for one env's observation (``i``: the env's index, for its memory)."""

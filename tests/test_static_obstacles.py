@@ -172,6 +172,31 @@ def test_decisions_depend_only_on_the_observation():
             e.close()
 
 
+def test_the_policys_reset_forgets_the_static_memory_too():
+    """After ``reset()`` (not an episode start), an episode replays as to a new policy."""
+    from policies import CognitionPolicy
+
+    env = gym.make(ENV, case="wall")
+    try:
+        policy = CognitionPolicy.for_env(env, seed=0)
+        observations = []
+        obs, _ = env.reset(seed=0)
+        for n in range(80):
+            action, _ = policy.predict(obs, episode_start=np.array([n == 0]))
+            observations.append(obs)
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+        fresh = _replay(CognitionPolicy.for_env(env, seed=0), observations)
+        used = CognitionPolicy.for_env(env, seed=0)
+        _replay(used, observations)  # its memory now holds an episode's visits and progress
+        used.reset()
+        again = [used.predict(o)[0] for o in observations]
+    finally:
+        env.close()
+    np.testing.assert_array_equal(again, fresh)
+
+
 def _replay(policy, observations):
     return [
         policy.predict(o, episode_start=np.array([i == 0]))[0] for i, o in enumerate(observations)
