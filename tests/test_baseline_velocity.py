@@ -83,6 +83,36 @@ def test_task_frame_actions_are_the_world_frame_ones_turned_by_the_start_bearing
     assert np.abs(task - world).max() > 0.1
 
 
+def test_task_frame_waypoints_keep_the_direction_the_baseline_checked():
+    """Turned into the task frame a diagonal step can pass the action's range on one axis; it
+    is shortened as a whole, not clipped axis by axis (which turned it off the checked path)."""
+    env = gym.make("UavRestrictedArea-v1", case="1.2", yaw_mode="fixed")
+    task_env = gym.make("UavRestrictedArea-v1", case="1.2", yaw_mode="fixed", action_frame="task")
+    try:
+        world_policy = CognitionPolicy.for_env(env, seed=0)
+        task_policy = CognitionPolicy.for_env(task_env, seed=0)
+        obs, _ = env.reset(seed=0)
+        task_env.reset(seed=0)
+        yaw = task_env.unwrapped._task_yaw
+        c, s = math.cos(yaw), math.sin(yaw)
+        shortened = 0
+        for n in range(60):
+            start = np.array([n == 0])
+            w = world_policy.predict(obs, episode_start=start)[0].astype(np.float64)
+            t = task_policy.predict(obs, episode_start=start)[0].astype(np.float64)
+            turned = np.array([c * t[0] - s * t[1], s * t[0] + c * t[1], t[2]])
+            assert np.abs(t).max() <= 1.0
+            assert np.linalg.norm(np.cross(turned, w)) < 1e-5 and turned @ w >= 0  # parallel
+            shortened += np.linalg.norm(turned) < np.linalg.norm(w) - 1e-6
+            obs, _, terminated, truncated, _ = env.step(w.astype(np.float32))
+            if terminated or truncated:
+                break
+    finally:
+        env.close()
+        task_env.close()
+    assert shortened > 5  # the diagonal legs were shortened, not turned
+
+
 @pytest.mark.parametrize("env_id", ["UavRestrictedArea-v1", "UavStaticObstacles-v1",
                                     "UavDynamicObstacle-v1"])  # fmt: skip
 def test_in_the_learners_env_the_baseline_reaches_the_target(env_id):
