@@ -64,6 +64,8 @@ from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
+
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments._args import check_count, check_output_dir, read_yaml
 from experiments.curriculum import (
@@ -446,13 +448,25 @@ def _make_vec(
     probability per reset (``ReplayFailures``).
     """
     from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    if layouts is not None:
+        # Built here, not by make_vec_env: that seeds a vector env even without a seed (a
+        # random one), and the first reset would pass it through FixedLayouts, so the first
+        # evaluation would fly one random layout in place of the first fixed one.
+        if n_envs != 1 or monitor_dir is not None:
+            raise ValueError("an evaluation env is one env without a monitor file")
+        return DummyVecEnv([
+            lambda: FixedLayouts(
+                Monitor(gym.make(f"uav_nav_env:{env_id}", **env_kwargs),
+                        info_keywords=("is_success",)),
+                layouts,
+            )
+        ])  # fmt: skip
     wrapper: Any = None
     wrapper_kwargs: dict[str, Any] | None = None
-    if layouts is not None:
-        wrapper, wrapper_kwargs = FixedLayouts, {"seeds": layouts}
-    elif replay is not None:
+    if replay is not None:
         wrapper, wrapper_kwargs = ReplayFailures, {"probability": replay}
     # Workers import nothing themselves: the module prefix makes gym.make import the package.
     return make_vec_env(

@@ -221,3 +221,25 @@ def test_workers_are_stopped_even_when_one_died_mid_step():
     os.kill(env.processes[0].pid, signal.SIGKILL)
     _stop_workers(env)
     assert all(not p.is_alive() for p in env.processes) and env.closed
+
+
+def test_every_evaluation_flies_the_validation_layouts_from_the_first():
+    """The evaluation env's resets take the fixed seeds in order from its very first reset
+    (a vector env seeded by make_vec_env would hand that one a random seed)."""
+    from experiments.train import _make_vec
+
+    seeds = [50000, 50001, 50002]
+    expected = []
+    for seed in seeds:
+        env = gym.make("UavRestrictedArea-v1")
+        expected.append(env.reset(seed=seed)[1]["scenario"])
+        env.close()
+    vec = _make_vec("UavRestrictedArea-v1", 1, None, {}, None, seeds)
+    try:
+        flown = []
+        for _ in range(4):
+            vec.reset()
+            flown.append(vec.reset_infos[0]["scenario"])
+    finally:
+        vec.close()
+    assert flown == [*expected, expected[0]]  # in order, then round again
