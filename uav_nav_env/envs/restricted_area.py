@@ -48,9 +48,9 @@ class UavRestrictedAreaEnv(UavNavEnv):
     The paper's space-awareness scenario (Li, He, Tiwari, section IV-A): restricted areas are
     vertical prisms over ``[xmin, xmax] x [ymin, ymax]`` whose size and position the UAV knows
     in advance. A firefly hexacopter (RotorS parameters) flies under Lee's geometric controller
-    on PyBullet. The forward depth camera renders and the occupancy map learns every
-    ``sensor_every`` decisions (every second one by default, 5 Hz); the map starts all unknown
-    and is never given to the policy in advance.
+    on PyBullet. The forward depth camera captures (its depth cast exactly) and the occupancy
+    map learns every ``sensor_every`` decisions (every one by default, 10 Hz; v0: every second,
+    rendered); the map starts all unknown and is never given to the policy in advance.
 
     ## Action Space
     ``Box(-1, 1, (3,), float32)``. With ``action_mode="waypoint"`` (default) the action is a
