@@ -12,6 +12,8 @@ and computes:
   the 2 m margin around every zone (a visibility graph over the extended zones' corners, with
   the climb spread along it); among obstacles the grid-A* path on the ground truth for the
   airframe's radius (0.25 m cells, so slightly long: ratios can dip a little below 1);
+  NaN where a scenario has neither (the dynamic obstacle's open field: no shortest path
+  around a mover is defined) and for an episode that did not succeed;
 * ``min_zone_m``: minimum signed distance from the body to any zone, m (negative: intrusion);
 * ``min_separation_m``: minimum distance between the centres of the UAV and a moving obstacle,
   m (inf where there is none);
