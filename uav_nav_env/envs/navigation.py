@@ -92,7 +92,8 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
     * v1: first release (numbered with the other envs' current versions: sensing at every
       decision, depth cast exactly). Two fixes since, as in ``UavDynamicObstacle``: in a step
       that ends in a collision the obstacles fly and are tracked on fresh positions to its
-      end, and an observation holds the tracker's sample due at its decision.
+      end, and an observation holds the tracker's sample due at its decision (the baseline
+      then flies 8 of 100 random layouts a little differently; the success rate is the same).
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
