@@ -167,3 +167,37 @@ def test_one_call_substep_flies_the_same_bits(vehicle, control_every):
     np.testing.assert_array_equal(logs[0].position, logs[1].position)
     np.testing.assert_array_equal(logs[0].rotor_speeds, logs[1].rotor_speeds)
     assert np.ptp(logs[0].position[:, 0]) > 0.5  # it flew
+
+
+def test_a_commanded_yaw_rate_is_flown_in_rate_mode_with_the_drag_feedforward():
+    """Rate mode adds the rotor drag torque at the commanded yaw rate, as the other modes do
+    at the reference's: 1 rad/s settles at 1 rad/s (6 % low without the term)."""
+    rates = {}
+    for feedforward in (True, False):
+        sim = FlightSim.hovering("firefly", (0, 0, 20))
+        try:
+            sim.uav.controller = LeeController(sim.uav.vehicle, rotor_drag_feedforward=feedforward)
+            thrust = sim.uav.vehicle.mass * 9.81
+            log = sim.run(Setpoint.track_rates((0, 0, 1.0), thrust), 6.0)
+            rates[feedforward] = log.body_rates[-1, 2]
+        finally:
+            sim.close()
+    assert rates[True] == pytest.approx(1.0, abs=0.01)
+    assert rates[False] < 0.96
+
+
+def test_the_default_controller_compensates_the_worlds_gravity():
+    from uav_nav_env.flight import Multirotor
+    from uav_nav_env.sim import SimConfig, SimWorld
+
+    world = SimWorld(SimConfig(gravity=3.71))  # Mars
+    try:
+        uav = Multirotor(world, "firefly", (0, 0, 2))
+        uav.reset((0, 0, 2), rotor_speed=None)
+        for _ in range(240 * 5):
+            uav.act(Setpoint.hold_position((0, 0, 2)))
+            world.step()
+        z = uav.true_state().position[2]
+    finally:
+        world.close()
+    assert uav.controller.gravity == 3.71 and z == pytest.approx(2.0, abs=0.02)

@@ -234,6 +234,7 @@ def lee_kernel(
         mx = -prm[_P_KW] * (wx - wdx) + gx
         my = -prm[_P_KW + 1] * (wy - wdy) + gy
         mz = -prm[_P_KW + 2] * (wz - wdz) + gz
+        mz += prm[_P_DRAG_YAW] * wdz  # rotor drag at the commanded yaw rate, as below
     else:
         # E = R_d^T R; e_R = 1/2 vee(E - E^T); e_W = W - E^T W_d.
         e01 = d00 * r01 + d10 * r11 + d20 * r21
