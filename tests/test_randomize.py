@@ -57,6 +57,23 @@ def test_factors_are_drawn_recorded_and_replayed():
         plain.close()
 
 
+def test_a_vehicle_drawn_too_heavy_for_its_rotors_starts_at_full_speed():
+    """Spreads the randomisation allows can draw a hover speed above the rotors' top speed:
+    the reset starts the rotors at their top speed (the vehicle sinks) instead of failing."""
+    env = gym.make("UavRestrictedArea-v1", randomize={"mass": 0.5, "motor_constant": 0.5})
+    try:
+        heavy = 0
+        for seed in range(40):
+            env.reset(seed=seed)
+            uav = env.unwrapped.uav
+            if uav.vehicle.hover_rotor_speed > uav.vehicle.max_rotor_speed:
+                heavy += 1
+                assert np.all(uav.rotors.speeds == uav.vehicle.max_rotor_speed)
+    finally:
+        env.close()
+    assert heavy > 0  # such draws came up among these seeds
+
+
 def test_apply_factors_scales_the_vehicle():
     v = apply_factors(FIREFLY, {"mass": 1.2, "inertia": [1.1, 0.9, 1.0], "motor_time_constant": 2})
     assert v.mass == pytest.approx(1.2 * FIREFLY.mass)

@@ -129,7 +129,11 @@ class Multirotor:
         if wind is not None and not isinstance(wind, Wind):
             raise ValueError(f"wind must be a Wind or None, got {wind!r}")
         self.world = world
-        self.controller = controller if controller is not None else LeeController(self.vehicle)
+        self.controller = (
+            controller
+            if controller is not None
+            else LeeController(self.vehicle, gravity=world.config.gravity)
+        )
         model = self.controller.vehicle
         if model is not self.vehicle and (
             model.rotor_angles != self.vehicle.rotor_angles
@@ -173,7 +177,9 @@ class Multirotor:
             position: Centre of gravity, m.
             yaw: Heading, rad.
             rotor_speed: Initial speed of every rotor, rad/s; ``None`` starts at the speed
-                that carries the weight under the world's gravity.
+                that carries the weight under the world's gravity (at most the rotors' top
+                speed: a vehicle too heavy for its rotors, as a randomised one may be, starts
+                at full speed and sinks).
             velocity: Initial world velocity, m/s.
 
         The controller's state (its integral) is cleared; the wind is not restarted (its own
@@ -184,6 +190,7 @@ class Multirotor:
             g = self.world.config.gravity
             k_f = self.vehicle.motor_constant
             rotor_speed = math.sqrt(self.vehicle.mass * g / (self.vehicle.num_rotors * k_f))
+            rotor_speed = min(rotor_speed, self.vehicle.max_rotor_speed)
         self.rotors.reset(rotor_speed)
         self.controller.reset()
         self._tick = 0
