@@ -406,6 +406,12 @@ RESET = [
         "a = gym.make(R)\nb = gym.make(R)\n"
         "x, _ = a.reset(seed=np.int64(3))\ny, _ = b.reset(seed=3)\na.close()\nb.close()\n"
         "assert all(np.array_equal(x[k], y[k]) for k in x)\n", error=None),
+    row("replay-integer-beyond-a-float", "replay({'target': [10**400, 0, 2]})",
+        r"target must be finite, got an integer of 1329 bits, beyond a float's range"),
+    row("difficulty-integer-beyond-a-float", "gym.make(R, difficulty=10**400)",
+        r"difficulty must be finite, got an integer of 1329 bits"),
+    row("replay-unknown-keys-of-mixed-types", "replay({1: 0, 'foo': 0})",
+        r"unknown scenario keys \['foo', 1\]; allowed \['name', 'start', 'target', 'zones'\]"),
     row("options-not-a-mapping", "gym.make(R).reset(options=5)",
         r"options must be a mapping such as \{'scenario': info\['scenario'\]\}, got int 5"),
     row("options-unknown-key", "gym.make(R).reset(options={'scenaro': {}})",

@@ -50,7 +50,16 @@ def is_sequence(value: object) -> TypeGuard[Sequence[Any] | np.ndarray]:
 def _real(name: str, value: object, allowed: str) -> float:
     if not is_real(value):
         raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return float(value)  # type: ignore[arg-type]
+    return _as_float(name, value)
+
+
+def _as_float(name: str, value: Any) -> float:
+    """``float(value)``; an integer beyond float's range (JSON's are unbounded) is an error."""
+    try:
+        return float(value)
+    except OverflowError:
+        size = f"an integer of {int(value).bit_length()} bits"
+        raise ValueError(f"{name} must be finite, got {size}, beyond a float's range") from None
 
 
 def finite_number(name: str, value: object) -> float:
@@ -130,7 +139,7 @@ def finite_triple(name: str, value: object) -> tuple[float, float, float]:
         items = list(value)
         if len(items) != 3 or not all(is_real(v) for v in items):
             raise ValueError(f"{name} must be 3 numbers (x, y, z), got {value!r}")
-        triple = (float(items[0]), float(items[1]), float(items[2]))
+        triple = (_as_float(name, items[0]), _as_float(name, items[1]), _as_float(name, items[2]))
     if not all(math.isfinite(v) for v in triple):
         raise ValueError(f"{name} must be finite, got {triple}")
     return triple
@@ -152,7 +161,8 @@ def check_keys(
         raise ValueError(f"a {what} is a mapping, got {type(data).__name__}")
     unknown = set(data) - set(allowed)
     if unknown:
-        raise ValueError(f"unknown {what} keys {sorted(unknown)}; allowed {sorted(allowed)}")
+        listed = sorted(unknown, key=repr)  # keys of any type, in a stable order
+        raise ValueError(f"unknown {what} keys {listed}; allowed {sorted(allowed)}")
     missing = set(required) - set(data)
     if missing:
         raise ValueError(f"{what} is missing {sorted(missing)}")
