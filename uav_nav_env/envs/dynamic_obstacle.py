@@ -20,6 +20,7 @@ from uav_nav_env.scenarios.dynamic_obstacle import (
     TABLE_III,
     DynamicObstacleScenario,
     ObstaclePath,
+    check_overtaking,
     obstacle_speed_of,
     paths_of,
     random_crossing,
@@ -266,6 +267,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
             name = f"num_obstacles (at most max_obstacles={self.max_obstacles} and 4)"
             num_obstacles = integer(name, num_obstacles, 1, most)
         self.crossing, self.num_obstacles = crossing, 1 if num_obstacles is None else num_obstacles
+        check_overtaking(self.crossing, self.num_obstacles)
         self.obstacle_speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
         self.obstacle_vehicle = get_vehicle(obstacle_vehicle)
         # The env's names for the tracker's settings; the config checks the same ranges.
@@ -281,6 +283,8 @@ class UavDynamicObstacleEnv(UavNavEnv):
         # The observation's history sets the tracker's.
         self.tracker_config = TrackerConfig(rate, noise, latency, self.obstacle_history)
         given = {"target": target, "obstacle_paths": obstacle_paths}
+        if case is None:  # a start alone is no layout (with a case it is checked below)
+            given["start"] = start
         self.fixed: DynamicObstacleScenario | None = named_or_custom(
             case, TABLE_III, "Table III", given, ("target", "obstacle_paths"),
             lambda: DynamicObstacleScenario(
@@ -348,7 +352,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         ]
         noise_rng = None
         if self.tracker_config.noise_std > 0:
-            noise_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
+            noise_rng = np.random.default_rng(self._stream_seed("tracker"))
         self.tracker = ObstacleTracker(len(self.obstacles), self.tracker_config, noise_rng)
         self._positions = [o.position() for o in self.obstacles]
         self.tracker.observe(world.time, self._positions)

@@ -186,6 +186,8 @@ class UavStaticObstaclesEnv(UavNavEnv):
         # What a feasible world's path keeps from every obstacle and the ground, m.
         self.clearance = self.vehicle.radius + FEASIBILITY_MARGIN
         given = {"obstacles": obstacles, "target": target}
+        if case is None:  # a start alone is no layout (with a case it is checked below)
+            given["start"] = start
         self.fixed: StaticObstacleScenario | None = named_or_custom(
             case, STATIC_CASES, "STATIC_CASES", given, ("target",),
             lambda: StaticObstacleScenario(

@@ -23,6 +23,7 @@ from uav_nav_env.scenarios.static_obstacles import world_point
 __all__ = [
     "CROSSING_KINDS",
     "MAX_OBSTACLE_SPEED",
+    "MAX_OVERTAKEN",
     "MAX_RANDOM_OBSTACLES",
     "MIN_FLIGHT_HEIGHT",
     "MIN_OBSTACLE_SPEED",
@@ -30,6 +31,7 @@ __all__ = [
     "TABLE_III",
     "DynamicObstacleScenario",
     "ObstaclePath",
+    "check_overtaking",
     "random_crossing",
 ]
 
@@ -59,6 +61,8 @@ MAX_PATHS = 100
 MAX_RANDOM_OBSTACLES = 4
 """Most obstacles a random crossing draws: they meet the UAV at evenly spaced points of its
 12-20 m path, and more would crowd it."""
+MAX_OVERTAKEN = 2
+"""Most obstacles a random ``"overtaking"`` conflict can hold (see ``check_overtaking``)."""
 MIN_OBSTACLE_SPEED, MAX_OBSTACLE_SPEED = 0.1, 2.0
 """Obstacle cruise speeds the scenarios take, m/s. Slower than 0.1 m/s an obstacle barely
 leaves its start in a 60 s episode. The cap is the speed limit of its position controller; it
@@ -240,6 +244,7 @@ def random_crossing(
     if kind is not None and not (isinstance(kind, str) and kind in CROSSING_KINDS):
         raise ValueError(f"unknown crossing kind {kind!r}; choose from {list(CROSSING_KINDS)}")
     obstacles = integer("obstacles", obstacles, 1, MAX_RANDOM_OBSTACLES)
+    check_overtaking(kind, obstacles)
     speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
     for _ in range(100):
         heading = rng.uniform(-math.pi, math.pi)
@@ -262,6 +267,21 @@ def random_crossing(
         except ValueError:
             continue  # starts too close: draw again
     raise RuntimeError("could not draw a crossing in 100 tries")  # pragma: no cover
+
+
+def check_overtaking(kind: object, obstacles: int) -> None:
+    """Refuse more overtaken obstacles than the UAV's path has room for.
+
+    They meet the UAV evenly along its way and run 3-6 m on past the meeting point, ending
+    at least ``RANDOM_TARGET_CLEARANCE`` from its target: with three or more, the last meets
+    it too near the target for that ever to hold.
+    """
+    if kind == "overtaking" and obstacles > MAX_OVERTAKEN:
+        raise ValueError(
+            f"crossing='overtaking' takes at most {MAX_OVERTAKEN} obstacles, got {obstacles}: "
+            "the last would always end within 3 m of the UAV's target; draw fewer, or mix the "
+            "kinds (crossing=None)"
+        )
 
 
 def obstacle_speed_of(name: str, value: object) -> float:

@@ -407,8 +407,14 @@ def _infeasibility(scenario: StaticObstacleScenario, clearance: float) -> str | 
     )
     # The lowest cell centre clear of the ground's inflation: where the vehicle can fly.
     low = next(
-        z for z in (grid.center((0, 0, k))[2] for k in range(grid.shape[2])) if z > clearance
+        (z for z in (grid.center((0, 0, k))[2] for k in range(grid.shape[2])) if z > clearance),
+        None,
     )
+    if low is None:
+        return (
+            f"a path must keep {clearance:.3g} m from the ground, and the layout's arena is "
+            f"only {arena.size[2]:.3g} m tall: no height is clear to fly at"
+        )
     sx, sy, sz = scenario.start
     tx, ty, tz = scenario.target
     # It takes off straight up, from as low as it can fly or from 1 m (as random worlds are
