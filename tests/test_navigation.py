@@ -178,3 +178,13 @@ BAD = [
 @pytest.mark.parametrize("row", [b.param() for b in BAD])
 def test_bad_input(row):
     check(row)
+
+
+def test_the_difficultys_movers_are_capped_by_what_the_observation_holds():
+    """At difficulty 1 the mix has two moving UAVs; with max_obstacles=1 a layout gets one."""
+    env = gym.make("UavNavigation-v1", max_obstacles=1, difficulty=1.0)
+    try:
+        counts = [len(env.reset(seed=seed)[1]["scenario"]["obstacles"]) for seed in range(3)]
+    finally:
+        env.close()
+    assert counts == [1, 1, 1]

@@ -23,6 +23,7 @@ from uav_nav_env.scenarios.dynamic_obstacle import CROSSING_KINDS, MAX_RANDOM_OB
 from uav_nav_env.scenarios.navigation import (
     NAVIGATION_CASES,
     NavigationScenario,
+    navigation_mix,
     random_navigation,
 )
 from uav_nav_env.scenarios.static_obstacles import FEASIBILITY_MARGIN, density_fraction
@@ -187,8 +188,8 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
 
         0: one small zone, sparse obstacles, no moving UAV; 0.5 (the default): the medium mix;
         1: up to ``max_zones`` large zones, dense obstacles, two moving UAVs (see
-        ``scenarios.navigation.navigation_mix``). The explicit ``density`` and
-        ``num_obstacles`` keep their values.
+        ``scenarios.navigation.navigation_mix``), never more than ``max_obstacles``. The
+        explicit ``density`` and ``num_obstacles`` keep their values.
         """
         self.difficulty = number_in("difficulty", scalar(difficulty), 0.0, 1.0)
 
@@ -213,8 +214,11 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
         elif self.fixed_layout is not None:
             layout = self.fixed_layout
         else:
+            movers = self.movers
+            if movers is None:  # the difficulty's number, as many as the observation holds
+                movers = min(navigation_mix(self.difficulty)[1], self.max_obstacles)
             layout = random_navigation(
-                self.np_random, self.difficulty, self.max_zones, self.density, self.movers,
+                self.np_random, self.difficulty, self.max_zones, self.density, movers,
                 self.obstacle_speed, self.crossing, self.clearance,
             )  # fmt: skip
             self._check_navigation(layout, "random layout")
