@@ -224,3 +224,12 @@ def test_leaving_the_arena_ends_the_episode_with_a_penalty():
         assert info["reward_out_of_arena"] == -10.0 and reward < -9.0
     finally:
         env.close()
+
+
+def test_random_layouts_take_a_numpy_count_of_zones_and_refuse_a_bool():
+    from uav_nav_env.scenarios.restricted_area import random_restricted_area
+
+    scenario = random_restricted_area(np.random.default_rng(0), max_zones=np.int64(2))
+    assert 1 <= len(scenario.zones) <= 2
+    with pytest.raises(ValueError, match=r"max_zones must be a positive int, got True"):
+        random_restricted_area(np.random.default_rng(0), max_zones=True)

@@ -19,6 +19,7 @@ from uav_nav_env._validate import (
     check_keys,
     finite_number,
     finite_triple,
+    integer,
     is_sequence,
     number_in,
     sequence_of,
@@ -185,8 +186,7 @@ def random_restricted_area(
     from every zone, and the zones' inflated boxes stay at least 1 m apart, so a path that
     keeps the margin always exists.
     """
-    if not (isinstance(max_zones, int) and max_zones >= 1):
-        raise ValueError(f"max_zones must be a positive int, got {max_zones!r}")
+    max_zones = integer("max_zones", max_zones, 1)
     distances, most_zones, sides = difficulty_ranges(difficulty, max_zones)
     clearance = margin + 1.0
     for _ in range(1000):
