@@ -122,9 +122,10 @@ MAP_FRAMES = ("world", "task")
 ANCHORS = ("position", "setpoint")
 """Where a waypoint offset starts: the measured position, or the last waypoint (a zero action
 then holds it)."""
-RUN_CONDITIONS = ("wind", "vehicle")
-"""Keys the base env adds to a scenario's layout in ``info["scenario"]``: the wind flown and
-the vehicle's drawn factors and noise (``layout`` takes them out again)."""
+RUN_CONDITIONS = ("wind", "vehicle", "sensor_seeds")
+"""Keys the base env adds to a scenario's layout in ``info["scenario"]``: the wind flown, the
+vehicle's drawn factors and noise, and the seeds of its own sensor noise (``layout`` takes them
+out again)."""
 BASELINE_KEYS = ("state", "target", "local_map", "zones", "obstacles")
 LEARNING_KEYS = ("goal", "velocity", "arena", "zone_ranges", "nearest_zones", "movers",
                  "prev_action")  # fmt: skip
@@ -297,6 +298,20 @@ def _window_offsets(shape: Sequence[int], cell: float) -> np.ndarray:
     axes = [(np.arange(n) - n // 2) * cell for n in shape]
     grid = np.meshgrid(*axes, indexing="ij")
     return np.ascontiguousarray(np.stack([g.reshape(-1) for g in grid], axis=1))
+
+
+SENSOR_SEEDS = RUN_CONDITIONS[2]
+"""The ``info["scenario"]`` key recording the seeds of the episode's sensor noise streams."""
+SENSOR_STREAMS = ("depth", "odometry", "tracker")
+"""The noise streams seeded per episode from ``np_random`` when an env's own settings add noise
+(``odometry_noise``, cameras with ``noise_std``, ``track_noise``); a randomisation's noise has
+its own recorded ``noise_seed``."""
+
+
+def _sensor_seeds(value: object, name: str) -> dict[str, int]:
+    """A replayed scenario's ``sensor_seeds``: a mapping of ``SENSOR_STREAMS`` to seeds."""
+    data = check_keys(value, SENSOR_STREAMS, (), name)
+    return {k: integer(f"{name}[{k!r}]", v, 0) for k, v in data.items()}
 
 
 def named_or_custom(
@@ -865,6 +880,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             options, "wind", WindConfig.of
         )
         options, _, replayed_factors = self._take_replayed(options, "vehicle", check_factors)
+        options, _, replayed_seeds = self._take_replayed(options, SENSOR_SEEDS, _sensor_seeds)
+        self._replayed_seeds: dict[str, int] = replayed_seeds or {}
+        self._sensor_seeds: dict[str, int] = {}
         # A reset that fails below leaves no half-built episode for step() to run.
         self.uav, self._state = None, None
         super().reset(seed=seed)
@@ -885,7 +903,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         yaw = math.atan2(self.target[1] - cog[1], self.target[0] - cog[0])
         noise_rng = None
         if self.odometry_noise is not None:
-            noise_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
+            noise_rng = np.random.default_rng(self._stream_seed("odometry"))
         wind_config = replayed_wind if replay_has_wind else self.wind_config
         vehicle, wind = self.vehicle, None
         if wind_config is not None:
@@ -912,8 +930,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.rig = rig
         if depth_rng is None and self._rig_noisy():
             # Noise in the rig's own configs: a generator of the env's (drawn last of all).
-            depth_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
+            depth_rng = np.random.default_rng(self._stream_seed("depth"))
         self._depth_rng = depth_rng
+        if self._sensor_seeds:
+            scenario = {**scenario, SENSOR_SEEDS: dict(self._sensor_seeds)}
         odometry = Odometry(noise, noise_rng)
         # The controller keeps the nominal model; the body and rotors are the flown vehicle's.
         controller = LeeController(
@@ -1242,6 +1262,18 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         except ValueError as err:
             raise ValueError(f"options['scenario']: {err}") from None
         return {**(options or {}), "scenario": rest}, True, value
+
+    def _stream_seed(self, name: str) -> int:
+        """The seed of one sensor noise stream of this episode (``SENSOR_STREAMS``).
+
+        A replayed scenario's recorded seed, else one drawn from ``np_random``; either is
+        recorded in ``info["scenario"]["sensor_seeds"]``, so that a replay senses alike.
+        """
+        seed = self._replayed_seeds.get(name)
+        if seed is None:
+            seed = int(self.np_random.integers(2**63))
+        self._sensor_seeds[name] = seed
+        return seed
 
     def _resolve_wind(self, config: WindConfig) -> tuple[WindConfig, VehicleParams]:
         """The episode's wind with its seed and airframe drag filled in, and the vehicle."""
