@@ -474,6 +474,27 @@ def test_braking_stops_a_full_speed_flight_short_of_a_sensed_wall():
     assert max(x) - min(x[-20:]) < 0.05  # held there
 
 
+def test_braking_holds_at_a_slow_decision_rate():
+    """A command held for a whole slow decision still stops short: the reaction the caps
+    allow grows by the longer hold (at 2 Hz the 0.9 s of 10 Hz let it reach the wall)."""
+    decision_hz = 2.0
+    env = gym.make("UavStaticObstacles-v1", case="wall", braking=2.0, decision_hz=decision_hz,
+                   observation="learning", learning_map="ranges", action_mode="velocity",
+                   action_frame="task", yaw_mode="fixed")  # fmt: skip
+    try:
+        env.reset(seed=0)
+        _fly(env, (0.0, 0.0, 1.0), round(decision_hz))  # a second's climb
+        closest = math.inf
+        for _ in range(round(10 * decision_hz)):
+            _, _, terminated, _, info = env.step(np.array([1.0, 0.0, 0.1], np.float32))
+            closest = min(closest, info["min_clearance"])
+            if terminated:
+                break
+    finally:
+        env.close()
+    assert not info["collision"] and closest > 0.01
+
+
 def test_braking_meets_a_pillar_between_the_readings_rays():
     """A thin pillar 3 m off at 11.25 deg (the task frame is the world's here), half-way
     between two of the readings' horizontal rays, which pass it by about 0.5 m: braking also
@@ -501,3 +522,22 @@ def test_braking_meets_a_pillar_between_the_readings_rays():
             env.close()
     assert ends[None][0]
     assert not ends[2.0][0] and 0.05 < ends[2.0][1] < 0.6, ends
+
+
+@pytest.mark.parametrize("bearing_deg", [0.0, 30.0, 45.0])
+def test_a_setpoint_anchored_waypoint_is_kept_in_the_task_frame(bearing_deg):
+    """With task-frame actions the waypoint is kept within max_offset per task axis: the
+    same action from the same state gives the same task-frame step, whatever the bearing."""
+    b = math.radians(bearing_deg)
+    target = (15 * math.cos(b), 15 * math.sin(b), 2.0)
+    env = gym.make("UavRestrictedArea-v1", target=target, zones=[], observation="learning",
+                   action_frame="task", anchor="setpoint")  # fmt: skip
+    try:
+        env.reset(seed=0)
+        u = env.unwrapped
+        p = np.asarray(u._state.position)
+        waypoint = u._setpoint(np.array([1.0, 1.0, 0.0], np.float32)).position
+        step = lo.to_frame(np.asarray(waypoint) - p, u._task_yaw)
+    finally:
+        env.close()
+    np.testing.assert_allclose(step, (1.0, 1.0, 0.0), atol=1e-9)

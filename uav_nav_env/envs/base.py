@@ -137,9 +137,10 @@ VELOCITY_BOUND = 50.0
 MAX_BRAKING = 20.0
 """Largest ``braking`` deceleration, m/s^2."""
 BRAKING_REACTION = 0.9
-"""Seconds a braked velocity command allows before braking starts: a decision and the
-velocity controller's lag (the firefly, flown head-on at a wall at 2 m/s with ``braking=2``,
-stops 0.14 m from it at 0.9 s; at 0.3 s it hits it)."""
+"""Seconds a braked velocity command allows before braking starts at the default 10 Hz: a
+decision (0.1 s) and the velocity controller's lag (the firefly, flown head-on at a wall at
+2 m/s with ``braking=2``, stops 0.14 m from it at 0.9 s; at 0.3 s it hits it). At slower
+decision rates a command is held longer, and the reaction grows by as much."""
 BRAKING_MARGIN = 0.1
 """How far short of its radius from a blocked cell a braked UAV means to stop, m."""
 RATE_BOUND = 50.0
@@ -481,11 +482,14 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 readings (``learning_obs.map_ray_directions``, in the task frame) and along
                 the command's own and the measured velocity's directions, to the
                 speed from which the UAV, braking at this rate after ``BRAKING_REACTION``
-                seconds, stops ``BRAKING_MARGIN`` short of its radius from the first cell the
-                map does not know free in that direction (unknown counts as blocked, as for
-                the readings and the baseline). It reads only the map the sensors wrote, so a
-                policy stays on equal terms; components away from an obstacle are not
-                limited (``learning_obs.brake_velocity``).
+                seconds (more below 10 Hz decisions, by the longer hold), stops
+                ``BRAKING_MARGIN`` short of its radius from the first cell the map does not
+                know free in that direction (unknown counts as blocked, as for the readings
+                and the baseline). It reads only the map the sensors wrote, so a policy stays
+                on equal terms; components away from an obstacle are not limited
+                (``learning_obs.brake_velocity``), but near a wall the readings slanted
+                towards it cap part of a command along it too (2 m/s along a wall 0.4 m off
+                flies at about 1.5 m/s).
             wind: ``None`` (calm air, the default) or the wind the UAV flies in: a
                 ``WindConfig`` or a mapping with any of the keys ``steady`` ([vx, vy, vz]
                 m/s, world frame, at most 30 m/s), ``gusts`` ({``amplitude`` m/s, ``duration``
@@ -1340,9 +1344,18 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             offset = command * self.max_offset
             if self.anchor == "setpoint":
                 # From the last waypoint, kept within max_offset of where the UAV is, so a
-                # blocked vehicle's waypoint does not run away from it.
+                # blocked vehicle's waypoint does not run away from it: per axis of the frame
+                # the actions are in (the task frame's turn with the layout, not the world's).
                 reach = self.max_offset
-                offset = np.clip(self._anchor + offset, p - reach, p + reach) - p
+                if self.action_frame == "task":
+                    ahead = learning_obs.to_frame(self._anchor + offset - p, self._task_yaw)
+                    kept = np.clip(ahead, -reach, reach)
+                    c, s = math.cos(self._task_yaw), math.sin(self._task_yaw)
+                    offset = np.array(
+                        [c * kept[0] - s * kept[1], s * kept[0] + c * kept[1], kept[2]]
+                    )
+                else:
+                    offset = np.clip(self._anchor + offset, p - reach, p + reach) - p
                 self._anchor = p + offset
             direction = offset[:2]
         else:
@@ -1382,7 +1395,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             offsets = np.vstack([offsets, learning_obs.ray_offsets(np.array(own), distances)])
         labels = self.map.labels_at(p + offsets)
         room = learning_obs.free_reach(labels, distances) - self.vehicle.radius - BRAKING_MARGIN
-        caps = learning_obs.braking_speeds(room, self.braking, BRAKING_REACTION)
+        # A command holds for a decision: longer than the reaction's 0.1 s below 10 Hz.
+        reaction = BRAKING_REACTION + max(0.0, 1.0 / self.decision_hz - 0.1)
+        caps = learning_obs.braking_speeds(room, self.braking, reaction)
         return learning_obs.brake_velocity(velocity, directions, caps)
 
     def _check_braking(self, braking: object) -> float | None:

@@ -78,8 +78,8 @@ class UavStaticObstaclesEnv(UavNavEnv):
     With ``action_mode="velocity"``, ``braking`` (a deceleration, m/s^2; off by default)
     caps each command, along each of those 34 directions, to a speed from which the UAV can
     stop short of the first cell the map does not know free. It reads the same map as the
-    policy and the baseline, no ground truth, and limits only the approach, not flight along
-    or away from an obstacle.
+    policy and the baseline, no ground truth, and limits the approach, not flight away from
+    an obstacle (close along a wall, the readings slanted into it cap part of the command).
 
     ## Rewards
     The base's named terms (progress, goal, intrusion (never here), collision, time,
