@@ -112,6 +112,15 @@ def test_cases_make_one_run_each():
         ({"env": ENV, "policy": "greedy"}, "unknown policy 'greedy'"),
         ({"env": ENV, "env_kwargs": {"x": {1, 2}}}, "plain YAML/JSON values"),
         ({"env": ENV, "kind": "train", "train": {"lr": 1}}, "unknown train settings ['lr']"),
+        (
+            {"env": ENV, "kind": "train", "grid": {"policy": ["baseline", "random"]}},
+            "a training run takes no policy",
+        ),
+        (
+            {"env": ENV, "kind": "train", "policy_kwargs": {"step": 0.5}},
+            "a training run takes no policy_kwargs",
+        ),
+        ({"env": ENV, "kind": "train", "cases": ["1.1"]}, "a training run takes no case"),
         ({"seeds": 2}, "needs an 'env'"),
         ({"env": ENV, "seeds": 2, "seed_start": -1}, "'seed_start' must be a non-negative int"),
         ({"env": ENV, "seeds": 2, "seed_start": "9000"}, "'seed_start' must be a non-negative"),
@@ -267,6 +276,11 @@ def test_a_foreign_file_is_refused(tmp_path):
     bad.write_text("hello\n")
     with pytest.raises(SweepError, match="not a sweep results file"):
         ResultsFile(bad).load()
+    notes = tmp_path / "notes.txt"
+    notes.write_text("my notes, no newline at the end")  # not a record cut short
+    with pytest.raises(SweepError, match="not a sweep results file"):
+        ResultsFile(notes).load()
+    assert notes.read_text() == "my notes, no newline at the end"  # left as it was
     with pytest.raises(SweepError, match="does not exist"):
         ResultsFile(tmp_path / "no" / "such.jsonl")
 
@@ -290,6 +304,15 @@ def test_the_command_line(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["--env", ENV, "--ray-address", "head:6379"])
     assert "need --backend ray" in capsys.readouterr().err
+
+
+def test_cases_on_the_command_line_replace_the_files_seeds(tmp_path, capsys):
+    spec = tmp_path / "spec.yml"
+    spec.write_text(json.dumps({"env": ENV, "seeds": 3}))
+    out = tmp_path / "r.jsonl"
+    assert main([str(spec), "--cases", "1.1", "--out", str(out), "--no-progress"]) == 0
+    records = [json.loads(x) for x in out.read_text().splitlines()]
+    assert [r["run"]["case"] for r in records] == ["1.1"]
 
 
 def test_seed_start_sweeps_later_seeds_without_a_file(tmp_path, capsys):

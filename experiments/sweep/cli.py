@@ -76,6 +76,10 @@ def _spec_from_args(args: argparse.Namespace) -> dict[str, Any]:
     for name in ("env", "policy", "seeds", "seed_start", "cases"):
         if getattr(args, name) is not None:
             spec[name] = getattr(args, name)
+    # Seeds or cases from the command line replace the file's, whichever it had.
+    for given, other in (("seeds", "cases"), ("cases", "seeds")):
+        if getattr(args, given) is not None and getattr(args, other) is None:
+            spec.pop(other, None)
     try:
         settings = nested_settings(args.set, SETTINGS)
     except ValueError as err:

@@ -92,6 +92,19 @@ class Run:
             if self.train:
                 raise SweepError("an evaluation run takes no 'train' settings")
         else:
+            # A training run trains the algorithm on random layouts: what only an evaluation
+            # takes would be ignored, so it is refused.
+            given = {
+                "policy": self.policy != "baseline",
+                "policy_kwargs": bool(self.policy_kwargs),
+                "case": self.case is not None,
+            }
+            ignored = [name for name, there in given.items() if there]
+            if ignored:
+                raise SweepError(
+                    f"a training run takes no {', '.join(ignored)} (they set evaluation runs); "
+                    "give the algorithm in 'train'"
+                )
             bad = sorted(set(self.train) - set(TRAIN_KEYS))
             if bad:
                 raise SweepError(f"unknown train settings {bad}; allowed: {list(TRAIN_KEYS)}")

@@ -37,7 +37,13 @@ class ResultsFile:
         keep = 0
         for line in lines:
             if not line.endswith(b"\n"):
-                break  # a partial write: drop it (and make the file end at the last record)
+                # A record cut short by a kill: dropped (the file then ends at the last whole
+                # record). Anything else is some other file, not to be cut.
+                if not line.lstrip().startswith(b"{"):
+                    raise SweepError(
+                        f"{str(self.path)!r} is not a sweep results file (line {keep + 1})"
+                    )
+                break
             try:
                 record = json.loads(line)
             except json.JSONDecodeError:
