@@ -402,6 +402,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         check_count(parser, f"--{name.replace('_', '-')}", getattr(args, name))
     if args.value_epochs is not None and args.value_epochs < 0:
         parser.error(f"--value-epochs must be an int >= 0, got {args.value_epochs}")
+    if args.value_epochs and args.algo != "ppo":
+        parser.error(f"--value-epochs fits PPO's value head; --algo {args.algo} has none")
     if args.seed < 0:
         parser.error(f"--seed must be an int >= 0, got {args.seed}")
     if not (math.isfinite(args.lr) and args.lr > 0):

@@ -380,7 +380,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             policy_kwargs=settings.get("policy_kwargs"), successes_only=args.successes_only,
             dataset_id=args.dataset_id, progress=args.progress,
         )  # fmt: skip
-    except ValueError as err:
+    except (ValueError, TypeError) as err:  # TypeError: a parameter the policy has not
         parser.error(str(err))
     print(
         f"saved {record.dataset_id} under {args.out}: {record.episodes} episodes, "

@@ -293,12 +293,11 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--video", type=Path, metavar="DIR",
                         help="write an mp4 per episode here (each episode flown again with "
                         "rendering, which never changes it)")  # fmt: skip
-    parser.add_argument("--video-view", choices=VIEWS, default="chase",
-                        help="the videos' view (default chase)")  # fmt: skip
+    parser.add_argument("--video-view", choices=VIEWS,
+                        help="the videos' view (default chase; with --video)")  # fmt: skip
     parser.add_argument("--video-size", type=int, nargs=2, metavar=("W", "H"),
-                        default=list(VIDEO_SIZE),
                         help=f"the videos' frame size, pixels, even (default "
-                        f"{VIDEO_SIZE[0]} {VIDEO_SIZE[1]})")  # fmt: skip
+                        f"{VIDEO_SIZE[0]} {VIDEO_SIZE[1]}; with --video)")  # fmt: skip
     parser.add_argument(
         "--rerun",
         type=Path,
@@ -316,6 +315,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     cases = args.cases if args.cases else ([] if args.seeds else list(known))
     check_count(parser, "--seeds", args.seeds)
     check_count(parser, "--workers", args.workers)
+    if args.backend == "ray" and args.workers != 1:
+        parser.error("--workers sets local processes; Ray spreads the episodes over its cluster")
     if args.seed_start < 0:
         parser.error(f"--seed-start must be a non-negative int, got {args.seed_start}")
     for c in cases:
@@ -341,13 +342,21 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
                          f"{args.policy!r}: {err}")  # fmt: skip
     check_output_file(parser, "--json", args.json)
     check_output_file(parser, "--csv", args.csv)
+    if args.json is not None and args.csv is not None and args.json.resolve() == args.csv.resolve():
+        parser.error(f"--json and --csv name the same file {str(args.json)!r}: give two")
+    if args.video is None:
+        named = [f"--video-{n}" for n in ("view", "size") if getattr(args, f"video_{n}")]
+        if named:
+            parser.error(f"{' and '.join(named)} set the videos: give them with --video DIR")
+    view = args.video_view or "chase"
+    size = tuple(args.video_size or VIDEO_SIZE)
     check_output_dir(parser, "--plots", args.plots)
     check_output_dir(parser, "--video", args.video)
     if args.video is not None:
         problem = video_writer_problem()
         if problem is not None:
             parser.error(f"--video: {problem}")
-        w, h = args.video_size
+        w, h = size
         if not all(16 <= v <= 4096 and v % 2 == 0 for v in (w, h)):
             parser.error(f"--video-size must be two even ints in [16, 4096], got {w} {h}")
     if args.rerun is not None:
@@ -416,7 +425,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             slug = r.label.replace(" ", "_").replace(".", "_")
             path = record_video(
                 r, args.env, args.policy, args.video / f"{title}_{slug}.mp4", case=case,
-                view=args.video_view, size=tuple(args.video_size), env_kwargs=env_kwargs,
+                view=view, size=size, env_kwargs=env_kwargs,
                 policy_kwargs=policy_kwargs,
             )  # fmt: skip
             print(f"wrote {path}")

@@ -217,6 +217,8 @@ def test_a_random_start_differs_from_the_clone(cloned, quick_recipe):
         (["--env", ENV, "--val-fraction", "1.5"], "--val-fraction must be in [0, 0.9], got 1.5"),
         (["--env", ENV, "--lr", "-1"], "--lr must be a positive number, got -1.0"),
         (["--env", ENV, "--value-epochs", "-2"], "--value-epochs must be an int >= 0, got -2"),
+        (["--env", ENV, "--algo", "sac", "--value-epochs", "5"],
+         "--value-epochs fits PPO's value head; --algo sac has none"),
         (["--env", ENV, "--keep", "worst"], "argument --keep: invalid choice: 'worst'"),
     ],
 )  # fmt: skip

@@ -159,6 +159,8 @@ def test_nothing_is_written_to_the_home_directory(tmp_path, monkeypatch):
          "action_mode must be one of"),
         (["--env", ENV, "--episodes", "1", "--set", "policy.step=1"],
          "--set 'policy.step': use env_kwargs.NAME or policy_kwargs.NAME"),
+        (["--env", ENV, "--episodes", "1", "--set", "policy_kwargs.nope=1"],
+         "unknown CognitionPolicy parameters ['nope']"),
         (["--env", ENV, "--episodes", "1", "--dataset-id", "no spaces/allowed here-v0"],
          "dataset id 'no spaces/allowed here-v0' is not (namespace/)name-vN"),
         (["--env", "UavStaticObstacles-v0", "--episodes", "1"],

@@ -55,6 +55,10 @@ def test_cli_writes_table_json_csv_and_plots(tmp_path, capsys):
             ["--policy", "random", "--cases", "1.2", "--set", "policy_kwargs.step=1"],
             "takes no parameters",
         ),
+        (["--cases", "1.2", "--video-size", "64", "48"], "--video-size set the videos: give"),
+        (["--cases", "1.2", "--video-view", "top"], "--video-view set the videos: give them"),
+        (["--cases", "1.2", "--json", "x.out", "--csv", "x.out"], "name the same file"),
+        (["--cases", "1.2", "--backend", "ray", "--workers", "2"], "--workers sets local"),
     ],
 )
 def test_cli_rejects_bad_input(argv, message, capsys):

@@ -304,6 +304,9 @@ def test_the_command_line(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["--env", ENV, "--ray-address", "head:6379"])
     assert "need --backend ray" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--env", ENV, "--backend", "ray", "--workers", "2"])
+    assert "--workers sets local processes" in capsys.readouterr().err
 
 
 def test_cases_on_the_command_line_replace_the_files_seeds(tmp_path, capsys):

@@ -115,6 +115,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         parser.error(f"--seed-start must be a non-negative int, got {args.seed_start}")
     if args.backend == "local" and (args.ray_address or args.ray_runtime_env):
         parser.error("--ray-address and --ray-runtime-env need --backend ray")
+    if args.backend == "ray" and args.workers != 1:
+        parser.error("--workers sets local processes; Ray spreads the runs over its cluster")
     group_by = [g.strip() for g in args.group_by.split(",")] if args.group_by.strip() else []
     if not all(group_by):
         parser.error(f"--group-by must be parameter names, comma-separated, with no empty "
