@@ -120,13 +120,41 @@ def nested_settings(
     return out
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing a key written twice in one mapping.
+
+    YAML would keep the last silently. Keys merged in with ``<<:`` may still be overridden, as
+    YAML means them to be.
+    """
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> Any:
+        seen: dict[Any, Any] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                earlier = seen.get(key)
+            except TypeError:  # an unhashable key: YAML's own error follows
+                continue
+            if earlier is not None:
+                raise yaml.constructor.ConstructorError(
+                    "while reading a mapping", node.start_mark,
+                    f"found the key {key!r} again (first on line {earlier.line + 1})",
+                    key_node.start_mark,
+                )  # fmt: skip
+            seen[key] = key_node.start_mark
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: Path, what: str) -> Any:
     """The document in a YAML (or JSON) file, or a ``ValueError`` naming the ``what`` file.
 
-    Missing, unreadable and malformed files each get their own message, with the path.
+    Missing, unreadable and malformed files each get their own message, with the path; so does
+    a mapping that writes one key twice.
     """
     try:
-        return yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        return yaml.load(Path(path).read_text(encoding="utf-8"), Loader=_UniqueKeyLoader)
     except FileNotFoundError:
         raise ValueError(f"no {what} file {str(path)!r}") from None
     except (OSError, UnicodeDecodeError) as err:

@@ -429,7 +429,12 @@ def test_a_training_run_evaluates_in_the_env_it_was_trained_in(tmp_path, monkeyp
 
 
 @pytest.mark.parametrize(
-    ("text", "message"), [("- a\n- b\n", "must hold a mapping"), ("env: [\n", "malformed")]
+    ("text", "message"),
+    [
+        ("- a\n- b\n", "must hold a mapping"),
+        ("env: [\n", "malformed"),
+        ("seeds: 1\nenv: UavRestrictedArea-v1\nseeds: 3\n", "found the key 'seeds' again"),
+    ],
 )
 def test_a_bad_sweep_file_is_named(tmp_path, text, message):
     from experiments.sweep import load_sweep
