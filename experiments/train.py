@@ -216,6 +216,22 @@ def check_hyperparams(cls: Any, hyper: Mapping[str, Any], where: str) -> None:
             raise ValueError(
                 f"{where}: {key} must be {' or '.join(k for k, _ in kinds)}, got {value!r}{hint}"
             )
+        if key in _RANGES and is_real(value):
+            low, high, closed = _RANGES[key]
+            if not ((low <= value) if closed else (low < value)) or value > high:
+                interval = f"{'[' if closed else '('}{low}, {high}]"
+                raise ValueError(f"{where}: {key} must be in {interval}, got {value!r}")
+
+
+_RANGES: dict[str, tuple[float, float, bool]] = {
+    "gamma": (0.0, 1.0, False), "gae_lambda": (0.0, 1.0, False), "tau": (0.0, 1.0, False),
+    "learning_rate": (0.0, math.inf, True), "n_steps": (0, math.inf, False),
+    "batch_size": (1, math.inf, False), "n_epochs": (0, math.inf, False),
+    "buffer_size": (0, math.inf, False), "clip_range": (0.0, math.inf, False),
+}  # fmt: skip
+"""Where a number hyperparameter makes sense, (low, high, whether low itself is allowed):
+what SB3 checks only when training, or never (a discount of 7 would train without a word).
+A learning rate of 0 is allowed: it trains nothing, as a test of a start may want."""
 
 
 def _looks_like_a_float(text: str) -> bool:
@@ -599,6 +615,30 @@ def load_recipe(env_id: str, algo: str, config: Path | None = None) -> Recipe:
     )  # fmt: skip
 
 
+def _check_model(
+    recipe: Recipe, env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any],
+    init_from: Path | str | None,
+) -> None:  # fmt: skip
+    """Make the recipe's model on ``n_envs`` plain envs (and start it from ``init_from``).
+
+    Raises:
+        ValueError: SB3 refuses the recipe's hyperparameters (naming the file's entry), or
+            ``init_from`` does not fit.
+    """
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    probe = DummyVecEnv([lambda: gym.make(f"uav_nav_env:{env_id}", **env_kwargs)] * n_envs)
+    try:
+        try:
+            model = recipe.make(probe, seed)
+        except (AssertionError, TypeError, RuntimeError, ValueError) as err:
+            raise ValueError(f"{recipe.where}: SB3 cannot build {recipe.algo}: {err}") from None
+        if init_from is not None:
+            init_from_model(model, init_from)
+    finally:
+        probe.close()
+
+
 def init_from_model(model: Any, path: Path | str) -> None:
     """Start ``model`` from the policy of the saved model at ``path`` (behaviour cloning's).
 
@@ -714,6 +754,10 @@ def train(
     if curriculum is not None and not recipe.graded:
         raise ValueError(f"{env_id} has no difficulty to raise: train it without a curriculum")
     hyper = recipe.hyper
+    # The model is made once on plain envs first: a hyperparameter SB3 refuses, or an
+    # --init-from that does not fit, is named before the run's monitor files are written
+    # (an existing run's would be emptied).
+    _check_model(recipe, env_id, n, seed, env_kwargs, init_from)
 
     env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor", replay=replay_failures)
     interrupted = False

@@ -265,8 +265,13 @@ def test_init_from_a_missing_or_mismatched_model_is_named(cloned, tmp_path, caps
             "--no-progress"]  # fmt: skip
     err = usage_error(train_main, [*base, "--init-from", str(tmp_path / "none.zip")], capsys)
     assert f"--init-from: no saved model at {str(tmp_path / 'none.zip')!r}" in err
-    # The default ppo.yml's network reads the baseline's observation: the clone does not fit.
+    # The default ppo.yml's network reads the baseline's observation: the clone does not fit,
+    # which is found before the run's monitor files are written (an earlier run's stays).
+    log = tmp_path / "r" / "monitor" / "0.monitor.csv"
+    log.parent.mkdir(parents=True)
+    log.write_text("an earlier run's log\n")
     err = usage_error(train_main, [*base, "--init-from", str(cloned.path)], capsys)
     assert "was trained on other observations than this env gives" in err
+    assert log.read_text() == "an earlier run's log\n"
     with pytest.raises(ValueError, match="max_minutes must be positive"):
         train(ENV, "ppo", 64, 1, 0, tmp_path / "s", init_from=cloned.path, max_minutes=0.0)

@@ -243,3 +243,29 @@ def test_every_evaluation_flies_the_validation_layouts_from_the_first():
     finally:
         vec.close()
     assert flown == [*expected, expected[0]]  # in order, then round again
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ("gamma: 7.0", "gamma must be in (0.0, 1.0], got 7.0"),
+        ("gae_lambda: 2.0", "gae_lambda must be in (0.0, 1.0], got 2.0"),
+        ("n_steps: 0", "found the key 'n_steps' again"),
+        ("device: gpu9", "SB3 cannot build ppo"),
+    ],
+)
+def test_a_hyperparameter_sb3_refuses_is_named_before_anything_is_written(
+    change, message, tmp_path, capsys
+):
+    path = tmp_path / "bad.yml"
+    path.write_text(SMALL.rstrip("\n") + f"\n  {change}\n")
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "monitor").mkdir()
+    log = out / "monitor" / "0.monitor.csv"
+    log.write_text("an earlier run's log\n")
+    with pytest.raises(SystemExit):
+        main(["--env", "UavRestrictedArea-v0", "--config", str(path), "--timesteps", "64",
+              "--out", str(out), "--no-progress"])  # fmt: skip
+    assert message in capsys.readouterr().err
+    assert log.read_text() == "an earlier run's log\n"  # left as it was
