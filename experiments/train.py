@@ -212,7 +212,10 @@ def check_hyperparams(cls: Any, hyper: Mapping[str, Any], where: str) -> None:
         if kinds and not any(test(value) for _, test in kinds):
             hint = ""
             if isinstance(value, str) and _looks_like_a_float(value):
-                hint = f" (YAML reads {value} as a string; write it with a dot, e.g. 3.0e-4)"
+                if "e" in value.lower() and "." not in value:  # YAML 1.1 floats need a dot
+                    hint = f" (YAML reads {value} as a string; write it with a dot, e.g. 3.0e-4)"
+                else:  # a number in quotes
+                    hint = " (a number in quotes is a string in YAML; write it without quotes)"
             raise ValueError(
                 f"{where}: {key} must be {' or '.join(k for k, _ in kinds)}, got {value!r}{hint}"
             )

@@ -260,6 +260,9 @@ CONFIG_ROWS = [
     Bad("train-learning-rate-yaml-string", train_file(ENTRY + "  learning_rate: 3e-4\n"),
         r"learning_rate must be a number, got the string '3e-4' \(YAML reads 3e-4 as a "
         r"string; write it with a dot"),
+    Bad("train-an-int-in-quotes", train_file(ENTRY + "  n_epochs: '4'\n"),
+        r"n_epochs must be an int, got '4' \(a number in quotes is a string in YAML; write it "
+        r"without quotes\)"),
     Bad("train-seed-in-the-file", train_file(ENTRY + "  seed: 3\n"),
         r"'seed' is set by experiments.train itself \(--seed"),
     Bad("train-action-noise-object", train_file(ENTRY + "  action_noise: normal\n"),

@@ -121,6 +121,8 @@ def test_cases_make_one_run_each():
             "a training run takes no policy_kwargs",
         ),
         ({"env": ENV, "kind": "train", "cases": ["1.1"]}, "a training run takes no case"),
+        ({"env": ENV, "seeds": [3, 5, 3]}, "the same run twice"),
+        ({"env": ENV, "seeds": 1, "grid": {"env": [ENV, ENV]}}, "the same run twice"),
         ({"seeds": 2}, "needs an 'env'"),
         ({"env": ENV, "seeds": 2, "seed_start": -1}, "'seed_start' must be a non-negative int"),
         ({"env": ENV, "seeds": 2, "seed_start": "9000"}, "'seed_start' must be a non-negative"),

@@ -214,6 +214,12 @@ def runs_from_spec(spec: Mapping[str, Any]) -> list[Run]:
                 else:
                     point[head] = {**point.get(head, {}), sub: value}
             runs.extend(_expand_seeds(point))
+    # A run given twice (a seed, case or env repeated) would be run once and counted twice.
+    seen: dict[str, Run] = {}
+    for run in runs:
+        if run.key in seen:
+            raise SweepError(f"the sweep holds the same run twice: {run.to_dict()}")
+        seen[run.key] = run
     return runs
 
 
