@@ -34,7 +34,8 @@ def comma_list(item: Callable[[str], T], what: str) -> Callable[[str], list[T]]:
     """An argparse ``type``: a non-empty comma-separated list, each item read by ``item``.
 
     An empty list (``""`` or ``","``) and empty items (``"a,,b"``) are refused: a study over
-    nothing would print an empty table and exit 0.
+    nothing would print an empty table and exit 0. So is an item given twice (``"0,5,5"``): it
+    would be flown and counted twice.
     """
 
     def parse(text: str) -> list[T]:
@@ -46,7 +47,13 @@ def comma_list(item: Callable[[str], T], what: str) -> Callable[[str], list[T]]:
             raise argparse.ArgumentTypeError(
                 f"expected a comma-separated list of {what}, got {text!r} (an empty item)"
             )
-        return [item(p) for p in parts]
+        values = [item(p) for p in parts]
+        twice = [v for i, v in enumerate(values) if v in values[:i]]
+        if twice:
+            raise argparse.ArgumentTypeError(
+                f"expected a comma-separated list of {what}, got {text!r} ({twice[0]!r} twice)"
+            )
+        return values
 
     return parse
 

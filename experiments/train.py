@@ -748,19 +748,19 @@ def train(
     if out.exists() and not out.is_dir():
         raise ValueError(f"out must be a directory, and {str(out)!r} is a file")
     torch.set_num_threads(1)  # deterministic, and no oversubscription beside the workers
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ValueError(f"cannot make the output directory {str(out)!r}: {err}") from None
 
     recipe.complete()
     if curriculum is not None and not recipe.graded:
         raise ValueError(f"{env_id} has no difficulty to raise: train it without a curriculum")
     hyper = recipe.hyper
     # The model is made once on plain envs first: a hyperparameter SB3 refuses, or an
-    # --init-from that does not fit, is named before the run's monitor files are written
-    # (an existing run's would be emptied).
+    # --init-from that does not fit, is named before anything is written (no empty output
+    # folder; an existing run's monitor files would be emptied).
     _check_model(recipe, env_id, n, seed, env_kwargs, init_from)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"cannot make the output directory {str(out)!r}: {err}") from None
 
     env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor", replay=replay_failures)
     interrupted = False

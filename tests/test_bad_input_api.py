@@ -368,6 +368,11 @@ COMMAND_ROWS = [
         r"\(an empty list\)"),
     Bad("study-densities-empty-item", study("--densities", "sparse,,dense"),
         r"argument --densities: .*\(an empty item\)"),
+    Bad("study-densities-twice", study("--densities", "sparse,dense,sparse"),
+        r"argument --densities: .*\('sparse' twice\)"),
+    Bad("study-steps-twice", study("--steps", "0.5,1,0.5"),
+        r"argument --steps: expected a comma-separated list of steps, got '0.5,1,0.5' "
+        r"\(0.5 twice\)"),
     Bad("study-densities-unknown", study("--densities", "sparse,foggy"),
         r"argument --densities: unknown density 'foggy'; use \['dense', 'medium', 'sparse'\]"),
     Bad("study-steps-empty", study("--steps", ""),

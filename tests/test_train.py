@@ -269,3 +269,8 @@ def test_a_hyperparameter_sb3_refuses_is_named_before_anything_is_written(
               "--out", str(out), "--no-progress"])  # fmt: skip
     assert message in capsys.readouterr().err
     assert log.read_text() == "an earlier run's log\n"  # left as it was
+    fresh = tmp_path / "fresh"
+    with pytest.raises(SystemExit):
+        main(["--env", "UavRestrictedArea-v0", "--config", str(path), "--timesteps", "64",
+              "--out", str(fresh), "--no-progress"])  # fmt: skip
+    assert not fresh.exists()  # a refused run leaves no folder behind
