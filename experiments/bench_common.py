@@ -65,12 +65,14 @@ def no_gc() -> Iterator[None]:
             gc.enable()
 
 
-def time_baseline_flight(env: Any, decisions: int, seed: int = 0) -> tuple[float, int, dict]:
+def time_baseline_flight(
+    env: Any, decisions: int, seed: int = 0, after_step: Callable[[], None] | None = None
+) -> tuple[float, int, dict]:
     """The baseline flying ``env`` from ``reset(seed=seed)`` for up to ``decisions`` steps.
 
     Returns (wall seconds inside ``env.step`` only, steps flown, the last step's ``info``);
-    the policy's time is not counted, and the garbage collector is paused. The caller closes
-    the env.
+    the policy's time is not counted, nor ``after_step``'s (called after each step), and the
+    garbage collector is paused. The caller closes the env.
     """
     policy = CognitionPolicy.for_env(env, seed=seed)
     obs, info = env.reset(seed=seed)
@@ -82,6 +84,8 @@ def time_baseline_flight(env: Any, decisions: int, seed: int = 0) -> tuple[float
             obs, _, terminated, truncated, info = env.step(action)
             wall += time.perf_counter() - t0
             steps += 1
+            if after_step is not None:
+                after_step()
             if terminated or truncated:
                 break
     return wall, steps, info

@@ -52,7 +52,6 @@ import numpy as np
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments.bench_common import Metric, time_baseline_flight
 from experiments.bench_perception import walk_ends, walk_only
-from policies import CognitionPolicy
 from uav_nav_env.envs.base import UavNavEnv
 from uav_nav_env.sensors import DepthCameraConfig
 
@@ -94,20 +93,17 @@ def _flight_scans(
     assert isinstance(u, UavNavEnv)
     if u.sensor_every != 1:
         raise ValueError(f"{env_id} senses every {u.sensor_every} decisions; the floor needs 1")
+    scans = []
+
+    def capture() -> None:
+        assert u.world is not None and u.uav is not None and u.map is not None
+        pos, orn = u.world.pose(u.uav.body)
+        clouds = u.rig.capture(u.world, pos, orn, u._sensor_exclude())
+        region = u.map.mapped_bounds
+        scans.append([(np.asarray(c.origin, np.float64), walk_ends(c, region)) for c in clouds])
+
     try:
-        policy = CognitionPolicy.for_env(env, seed=seed)
-        obs, _ = env.reset(seed=seed)
-        scans = []
-        for _ in range(DECISIONS):
-            action, _ = policy.predict(obs)
-            obs, _, terminated, truncated, _ = env.step(action)
-            assert u.world is not None and u.uav is not None and u.map is not None
-            pos, orn = u.world.pose(u.uav.body)
-            clouds = u.rig.capture(u.world, pos, orn, u._sensor_exclude())
-            region = u.map.mapped_bounds
-            scans.append([(np.asarray(c.origin, np.float64), walk_ends(c, region)) for c in clouds])
-            if terminated or truncated:
-                break
+        time_baseline_flight(env, DECISIONS, seed, after_step=capture)
         return scans, float(u.map_resolution)
     finally:
         env.close()

@@ -436,9 +436,10 @@ class CognitionPolicy:
             # Turned into the task frame, a step can reach past the action's range on one
             # axis (a diagonal one, along it): shortened as a whole, it keeps the direction
             # the checks above approved, where clipping each axis would turn it.
-            reach = float(np.max(np.abs(offset))) / self.max_offset
-            if self.action_mode == "waypoint" and reach > 1.0:
-                offset = offset / reach
+            if self.action_mode == "waypoint":
+                reach = float(np.max(np.abs(offset))) / self.max_offset
+                if reach > 1.0:
+                    offset = offset / reach
         if self.action_mode == "velocity":
             velocity = self.speed_gain * offset
             speed = float(np.linalg.norm(velocity))

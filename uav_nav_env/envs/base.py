@@ -122,7 +122,9 @@ MAP_FRAMES = ("world", "task")
 ANCHORS = ("position", "setpoint")
 """Where a waypoint offset starts: the measured position, or the last waypoint (a zero action
 then holds it)."""
-RUN_CONDITIONS = ("wind", "vehicle", "sensor_seeds")
+SENSOR_SEEDS = "sensor_seeds"
+"""The ``info["scenario"]`` key recording the seeds of the episode's sensor noise streams."""
+RUN_CONDITIONS = ("wind", "vehicle", SENSOR_SEEDS)
 """Keys the base env adds to a scenario's layout in ``info["scenario"]``: the wind flown, the
 vehicle's drawn factors and noise, and the seeds of its own sensor noise (``layout`` takes them
 out again)."""
@@ -141,6 +143,8 @@ BRAKING_REACTION = 0.9
 decision (0.1 s) and the velocity controller's lag (the firefly, flown head-on at a wall at
 2 m/s with ``braking=2``, stops 0.14 m from it at 0.9 s; at 0.3 s it hits it). At slower
 decision rates a command is held longer, and the reaction grows by as much."""
+BRAKING_DECISION = 0.1
+"""The decision period ``BRAKING_REACTION`` holds (10 Hz), s."""
 BRAKING_MARGIN = 0.1
 """How far short of its radius from a blocked cell a braked UAV means to stop, m."""
 RATE_BOUND = 50.0
@@ -301,8 +305,6 @@ def _window_offsets(shape: Sequence[int], cell: float) -> np.ndarray:
     return np.ascontiguousarray(np.stack([g.reshape(-1) for g in grid], axis=1))
 
 
-SENSOR_SEEDS = RUN_CONDITIONS[2]
-"""The ``info["scenario"]`` key recording the seeds of the episode's sensor noise streams."""
 SENSOR_STREAMS = ("depth", "odometry", "tracker")
 """The noise streams seeded per episode from ``np_random`` when an env's own settings add noise
 (``odometry_noise``, cameras with ``noise_std``, ``track_noise``); a randomisation's noise has
@@ -993,8 +995,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             self._advance_scene(world.dt)
             world.step()
             self._observe_scene()
-            hit = self._collided(body)
-            collision = collision or hit
+            collision = collision or self._collided(body)
         self._state = state = uav.state()
         pos, orn = world.pose(body)
         self._steps += 1
@@ -1335,11 +1336,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         p = np.asarray(self._state.position)
         command = action.astype(np.float64)
         if self.action_frame == "task":
-            c, s = math.cos(self._task_yaw), math.sin(self._task_yaw)
-            command[0], command[1] = (
-                c * command[0] - s * command[1],
-                s * command[0] + c * command[1],
-            )
+            command = learning_obs.from_frame(command, self._task_yaw)
         if self.action_mode == "waypoint":
             offset = command * self.max_offset
             if self.anchor == "setpoint":
@@ -1349,11 +1346,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 reach = self.max_offset
                 if self.action_frame == "task":
                     ahead = learning_obs.to_frame(self._anchor + offset - p, self._task_yaw)
-                    kept = np.clip(ahead, -reach, reach)
-                    c, s = math.cos(self._task_yaw), math.sin(self._task_yaw)
-                    offset = np.array(
-                        [c * kept[0] - s * kept[1], s * kept[0] + c * kept[1], kept[2]]
-                    )
+                    offset = learning_obs.from_frame(np.clip(ahead, -reach, reach), self._task_yaw)
                 else:
                     offset = np.clip(self._anchor + offset, p - reach, p + reach) - p
                 self._anchor = p + offset
@@ -1396,7 +1389,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         labels = self.map.labels_at(p + offsets)
         room = learning_obs.free_reach(labels, distances) - self.vehicle.radius - BRAKING_MARGIN
         # A command holds for a decision: longer than the reaction's 0.1 s below 10 Hz.
-        reaction = BRAKING_REACTION + max(0.0, 1.0 / self.decision_hz - 0.1)
+        reaction = BRAKING_REACTION + max(0.0, 1.0 / self.decision_hz - BRAKING_DECISION)
         caps = learning_obs.braking_speeds(room, self.braking, reaction)
         return learning_obs.brake_velocity(velocity, directions, caps)
 

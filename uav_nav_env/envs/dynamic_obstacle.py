@@ -354,8 +354,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         if self.tracker_config.noise_std > 0:
             noise_rng = np.random.default_rng(self._stream_seed("tracker"))
         self.tracker = ObstacleTracker(len(self.obstacles), self.tracker_config, noise_rng)
-        self._positions = [o.position() for o in self.obstacles]
-        self.tracker.observe(world.time, self._positions)
+        self._observe_scene()  # the positions at the start, the tracker's first sample
 
     def _advance_scene(self, dt: float) -> None:
         # The positions read after the last physics step are the positions now: one pose
@@ -369,8 +368,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         # due by the end of a decision when its observation is made.
         assert self.world is not None and self.tracker is not None
         self._positions = [o.position() for o in self.obstacles]
-        if self.tracker.due(self.world.time):
-            self.tracker.observe(self.world.time, self._positions)
+        self.tracker.observe(self.world.time, self._positions)  # it samples when one is due
 
     def _sensor_exclude(self) -> tuple[int, ...]:
         return (*super()._sensor_exclude(), *(o.body for o in self.obstacles))

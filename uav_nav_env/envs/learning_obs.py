@@ -39,6 +39,7 @@ __all__ = [
     "brake_velocity",
     "braking_speeds",
     "free_reach",
+    "from_frame",
     "goal_features",
     "map_ranges",
     "map_ray_directions",
@@ -84,6 +85,16 @@ def to_frame(vectors: np.ndarray, yaw: float) -> np.ndarray:
     out = v.copy()
     out[..., 0] = c * v[..., 0] + s * v[..., 1]
     out[..., 1] = -s * v[..., 0] + c * v[..., 1]
+    return out
+
+
+def from_frame(vectors: np.ndarray, yaw: float) -> np.ndarray:
+    """Task-frame vectors ``(..., 2 or 3)`` back in the world frame (``to_frame``'s inverse)."""
+    v = np.asarray(vectors, dtype=np.float64)
+    c, s = math.cos(yaw), math.sin(yaw)
+    out = v.copy()
+    out[..., 0] = c * v[..., 0] - s * v[..., 1]
+    out[..., 1] = s * v[..., 0] + c * v[..., 1]
     return out
 
 
