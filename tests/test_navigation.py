@@ -86,9 +86,44 @@ def test_a_mover_through_a_box_is_refused():
 def test_a_target_within_a_zones_margin_is_infeasible():
     # Outside the zone, but 1 m from it: no safe path ends there.
     near = NavigationScenario((0, 0, 0), (13, 0, 2), ((8, 12, -3, 3),))
-    with pytest.raises(ValueError, match=r"keeps 0.565 m .* 2 m \(SAFETY_MARGIN\) from every"):
+    with pytest.raises(
+        ValueError, match=r"keeps 0.565 m .* 2.56 m \(SAFETY_MARGIN, 2 m, plus that clearance\)"
+    ):
         near.check_feasible(0.565)
     NavigationScenario((0, 0, 0), (15, 0, 2), ((8, 12, -3, 3),)).check_feasible(0.565)
+
+
+@pytest.mark.parametrize(("gap", "feasible"), [(2.4, False), (2.75, True)])
+def test_the_zones_margin_is_the_papers_plus_the_clearance(gap, feasible):
+    # The goal ``gap`` m past a zone's face: the airframe with its margin (0.565 m from the
+    # centre) must keep SAFETY_MARGIN, so the centre keeps 2.565 m, as the message says.
+    s = NavigationScenario((0, 0, 0), (12 + gap, 0, 2), ((8, 12, -3, 3),))
+    assert (s.safe_path(0.565) is not None) is feasible
+    assert s.safe_path(0.01) is not None  # a point body needs 2 m only
+
+
+def test_a_safe_path_is_the_callers_own_list():
+    s = NavigationScenario((0, 0, 0), (10, 0, 2), ((4, 6, -1, 1),))
+    path = s.safe_path(0.565)
+    assert path is not None and len(path) > 2
+    n = len(path)
+    path.clear()
+    again = NavigationScenario((0, 0, 0), (10, 0, 2), ((4, 6, -1, 1),)).safe_path(0.565)
+    assert again is not None and len(again) == n
+
+
+def test_overtaking_beyond_two_movers_is_refused_up_front():
+    with pytest.raises(ValueError, match=r"crossing='overtaking' takes at most 2 obstacles, got 3"):
+        gym.make(ENV, crossing="overtaking", num_obstacles=3, max_obstacles=4)
+    with pytest.raises(ValueError, match=r"takes at most 2 obstacles, got 4"):
+        random_navigation(np.random.default_rng(0), movers=4, crossing="overtaking")
+    gym.make(ENV, crossing="overtaking", num_obstacles=2).close()
+
+
+def test_a_layout_too_large_to_prove_names_its_parts():
+    with pytest.raises(ValueError, match=r"too large to prove a path .* bring the start, target, "
+                       r"zones, obstacles and movers closer together"):  # fmt: skip
+        gym.make(ENV, target=(10, 0, 2), zones=[(-499, -498, -499, -498)])
 
 
 def test_env_observes_every_part_and_replays():

@@ -19,7 +19,11 @@ from uav_nav_env.envs.restricted_area import (
 from uav_nav_env.envs.static_obstacles import draw_map_slice, draw_static, map_sized_rig
 from uav_nav_env.geometry import AABB
 from uav_nav_env.geometry.planar import Rect
-from uav_nav_env.scenarios.dynamic_obstacle import CROSSING_KINDS, MAX_RANDOM_OBSTACLES
+from uav_nav_env.scenarios.dynamic_obstacle import (
+    CROSSING_KINDS,
+    MAX_RANDOM_OBSTACLES,
+    check_overtaking,
+)
 from uav_nav_env.scenarios.navigation import (
     NAVIGATION_CASES,
     NavigationScenario,
@@ -81,7 +85,8 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
     ``min(max_obstacles, 4)``), ``obstacle_speed`` (m/s) and ``crossing`` (one of
     ``CROSSING_KINDS``, or None for any). Every random layout is proven feasible by the
     ground-truth planner: a path that keeps the vehicle's radius plus 0.25 m from every
-    obstacle and the ground and 2 m from every zone. ``reset(options={"scenario":
+    obstacle and the ground, and 2 m more than that from every zone (the airframe with its
+    0.25 m keeps the paper's 2 m). ``reset(options={"scenario":
     info["scenario"]})`` replays an episode; a replayed layout passes the same checks.
     The tracker's ``track_hz``, ``track_noise``, ``track_latency`` and ``obstacle_vehicle``
     are the dynamic env's; ``rig`` (the static env's cube map sized to the map),
@@ -177,6 +182,8 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
                 f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)} or None"
             )
         self.crossing = crossing
+        if self.movers is not None:
+            check_overtaking(crossing, self.movers)  # the difficulty's mix draws at most 2
         self.clearance = self.vehicle.radius + FEASIBILITY_MARGIN
         if self.fixed_layout is not None:
             self._check_navigation(self.fixed_layout, "layout")

@@ -8,9 +8,11 @@ together: every moving UAV's straight path keeps ``MOVER_CLEARANCE`` from every 
 obstacle (they fly under their own controllers and do not avoid anything).
 
 A layout is feasible when a path from the start to the target keeps the vehicle's radius plus
-a margin from every obstacle and the ground, and the paper's ``SAFETY_MARGIN`` (2 m) from every
-zone: the ground-truth planner of ``uav_nav_env.scenarios.feasibility`` proves it, with each
-zone a prism over its rectangle grown by the margin, through all heights. Random layouts
+a margin (the clearance) from every obstacle and the ground, and the paper's ``SAFETY_MARGIN``
+(2 m) plus the same clearance from every zone, so that the airframe with its margin keeps 2 m:
+the ground-truth planner of ``uav_nav_env.scenarios.feasibility`` proves it, with each zone a
+prism over its rectangle grown by ``SAFETY_MARGIN``, through all heights, that the planner
+inflates by the clearance as it does every solid. Random layouts
 (``random_navigation``) are proven at generation time; the moving UAVs are then timed to meet
 the UAV along that proven path. The moving UAVs are not part of the proof: their conflicts are
 meant to be avoided, as in the dynamic scenario.
@@ -36,6 +38,7 @@ from uav_nav_env.scenarios.dynamic_obstacle import (
     DynamicObstacleScenario,
     ObstaclePath,
     _conflict,
+    check_overtaking,
     obstacle_speed_of,
     paths_of,
 )
@@ -54,6 +57,7 @@ from uav_nav_env.scenarios.static_obstacles import (
     cylinders_of,
     density_fraction,
     draw_obstacles,
+    too_large_to_prove,
 )
 
 __all__ = [
@@ -165,11 +169,13 @@ class NavigationScenario:
     def safe_path(self, clearance: float) -> list[tuple[float, float, float]] | None:
         """A safe path from the start to the target, or None (see the module docstring).
 
-        It keeps ``clearance`` from the obstacles and the ground and the safety margin from
-        the zones; cached per layout and clearance.
+        It keeps ``clearance`` from the obstacles and the ground, and ``SAFETY_MARGIN`` plus
+        ``clearance`` from the zones' rectangles; cached per layout and clearance (each call
+        returns its own list).
         """
         clearance = number_in("clearance", clearance, 0.0, 10.0, "m", open_lo=True)
-        return _safe_path(self, clearance)
+        path = _safe_path(self, clearance)
+        return None if path is None else list(path)
 
     def check_feasible(self, clearance: float) -> None:
         """Refuse a layout where no path keeps ``clearance`` and the zones' margin.
@@ -181,8 +187,9 @@ class NavigationScenario:
             raise ValueError(
                 f"no path from the start {self.start} to the target {self.target} keeps "
                 f"{clearance:.3g} m (the vehicle's radius plus a margin) from every obstacle "
-                f"and the ground and {SAFETY_MARGIN:g} m (SAFETY_MARGIN) from every zone: the "
-                "layout is infeasible"
+                f"and the ground and {SAFETY_MARGIN + clearance:.3g} m (SAFETY_MARGIN, "
+                f"{SAFETY_MARGIN:g} m, plus that clearance) from every zone: the layout is "
+                "infeasible"
             )
 
     def to_dict(self) -> dict[str, Any]:
@@ -260,10 +267,13 @@ def _zone_prisms(scenario: NavigationScenario, arena: AABB) -> list[tuple[Any, A
 @functools.lru_cache(maxsize=256)
 def _safe_path(
     scenario: NavigationScenario, clearance: float
-) -> list[tuple[float, float, float]] | None:
+) -> tuple[tuple[float, float, float], ...] | None:
     from uav_nav_env.scenarios.feasibility import GroundTruthGrid, plan
 
     arena = scenario.arena()
+    too_large = too_large_to_prove(arena, "the start, target, zones, obstacles and movers")
+    if too_large is not None:
+        raise ValueError(too_large)
     boxes = [(b.center, b.half_extents) for b in scenario.boxes]
     grid = GroundTruthGrid(
         arena, FEASIBILITY_RESOLUTION, clearance, boxes + _zone_prisms(scenario, arena),
@@ -281,7 +291,7 @@ def _safe_path(
     for take_off in ((sx, sy, max(sz, low)), (sx, sy, max(sz + 1.0, low))):
         path = plan(grid, take_off, goal)
         if path is not None:
-            return [scenario.start, *path]
+            return (scenario.start, *path)
     return None
 
 
@@ -317,6 +327,7 @@ def random_navigation(
     n_movers = integer("movers", n_movers, 0, MAX_RANDOM_OBSTACLES)
     if crossing is not None and not (isinstance(crossing, str) and crossing in CROSSING_KINDS):
         raise ValueError(f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)}")
+    check_overtaking(crossing, n_movers)
     speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
     max_attempts = integer("max_attempts", max_attempts, 1, 1000)
     for _ in range(max_attempts):

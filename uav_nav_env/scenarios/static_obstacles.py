@@ -388,20 +388,33 @@ def draw_obstacles(
     return boxes, cylinders
 
 
+def too_large_to_prove(arena: AABB, parts: str) -> str | None:
+    """Why the feasibility planner cannot take a layout's ``arena``, or None if it can.
+
+    ``parts`` names what sizes the arena, for the advice to bring them closer together.
+    """
+    from uav_nav_env.scenarios.feasibility import MAX_GRID_CELLS
+
+    cells = math.prod(max(math.ceil(v / FEASIBILITY_RESOLUTION), 1) for v in arena.size)
+    if cells <= MAX_GRID_CELLS:
+        return None
+    size = tuple(round(v, 1) for v in arena.size)
+    return (
+        f"the layout's arena {size} m is too large to prove a path through it: "
+        f"{cells:.3g} cells at {FEASIBILITY_RESOLUTION} m, more than the {MAX_GRID_CELLS} "
+        f"the planner allows; bring {parts} closer together"
+    )
+
+
 @functools.lru_cache(maxsize=256)
 def _infeasibility(scenario: StaticObstacleScenario, clearance: float) -> str | None:
     """Why no path keeps ``clearance`` from the start to the target, or None if one does."""
-    from uav_nav_env.scenarios.feasibility import MAX_GRID_CELLS, GroundTruthGrid, plan
+    from uav_nav_env.scenarios.feasibility import GroundTruthGrid, plan
 
     arena = scenario.arena()
-    cells = math.prod(max(math.ceil(v / FEASIBILITY_RESOLUTION), 1) for v in arena.size)
-    if cells > MAX_GRID_CELLS:
-        size = tuple(round(v, 1) for v in arena.size)
-        return (
-            f"the layout's arena {size} m is too large to prove a path through it: "
-            f"{cells:.3g} cells at {FEASIBILITY_RESOLUTION} m, more than the {MAX_GRID_CELLS} "
-            "the planner allows; bring the start, target and obstacles closer together"
-        )
+    too_large = too_large_to_prove(arena, "the start, target and obstacles")
+    if too_large is not None:
+        return too_large
     grid = GroundTruthGrid(
         arena, FEASIBILITY_RESOLUTION, clearance, scenario.boxes, scenario.cylinders
     )
