@@ -10,6 +10,12 @@ paths (orange, with the closest approach dotted, as Figs. 13-17), top-down and i
 the map marked cells occupied, a third figure shows them in 3-D, coloured by height, beside
 the true obstacles (``*_map.png``).
 
+``--json OUT`` writes the summary and every episode's figures, with the settings: ``env_kwargs``
+as given (``--set env_kwargs.NAME=VALUE``) and ``flown_env_kwargs``, those the episodes' envs
+were made with (a saved model's card's ``env_kwargs`` with the given ones on top; ``null``
+for a saved model under ``--backend ray``, whose card is read where the episodes run). Each
+case is flown once: a case given twice is refused (it would be counted twice).
+
 ``--video DIR`` writes an mp4 per episode (``experiments.video``: each episode is flown again
 with rendering, which never changes it), in the chase view unless ``--video-view`` says
 otherwise. ``--rerun FILE.rrd`` logs every episode to a Rerun recording
@@ -25,6 +31,7 @@ import csv
 import itertools
 import json
 import math
+import numbers
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -41,8 +48,14 @@ from experiments._args import (
     nested_settings,
 )
 from experiments._plotting import pyplot, save
-from experiments._table import text_table
-from experiments.episodes import EpisodeResult, check_policy_spec, model_env_kwargs, summary
+from experiments._table import percent, text_table
+from experiments.episodes import (
+    EpisodeResult,
+    check_policy_spec,
+    flown_env_kwargs,
+    model_env_kwargs,
+    summary,
+)
 from experiments.sweep import Run, SweepError, sweep
 from experiments.video import VIDEO_SIZE, VIEWS, record_video, video_writer_problem
 from uav_nav_env.envs.registration import CASES, ENVS, LATEST
@@ -64,16 +77,26 @@ def evaluate(
     ``env_kwargs`` go to ``gym.make`` for every episode, ``policy_kwargs`` to the policy. The
     episodes run through ``experiments.sweep`` (``workers`` local processes, or Ray with
     ``backend="ray"``); the results come back in order, with their paths.
+
+    Raises:
+        ValueError: Neither or both of ``cases`` and ``seeds``, a case given twice (it would be
+            flown once and counted twice), ``seeds`` not a non-negative int, or a run the
+            sweep refuses.
     """
+    if isinstance(seeds, bool) or not isinstance(seeds, numbers.Integral) or seeds < 0:
+        raise ValueError(f"seeds must be a non-negative int (a number of layouts), got {seeds!r}")
     if bool(cases) == bool(seeds):
         raise ValueError("give either cases or a number of seeds")
+    twice = [c for i, c in enumerate(cases) if c in cases[:i]]
+    if twice:
+        raise ValueError(f"case {twice[0]!r} given twice: each case is flown once")
     common: dict[str, Any] = {"env": env_id, "policy": policy_spec, "env_kwargs": env_kwargs,
               "policy_kwargs": policy_kwargs or {}}  # fmt: skip
     try:
         runs = (
             [Run(seed=seed_start, case=c, **common) for c in cases]
             if cases
-            else [Run(seed=s, **common) for s in range(seed_start, seed_start + seeds)]
+            else [Run(seed=s, **common) for s in range(seed_start, seed_start + int(seeds))]
         )
     except SweepError as err:
         raise ValueError(str(err)) from None
@@ -272,7 +295,7 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     which = parser.add_mutually_exclusive_group()
     which.add_argument(
         "--cases", nargs="+", metavar="C",
-        help=f"paper cases, e.g. {' '.join(CASES[LATEST['UavRestrictedArea']])}",
+        help=f"paper cases, e.g. {' '.join(CASES[LATEST['UavRestrictedArea']])} (each once)",
     )  # fmt: skip
     which.add_argument("--seeds", type=int, metavar="N", help="N random layouts (seeds 0..N-1)")
     parser.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
@@ -287,7 +310,10 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         "baseline's parameters, e.g. policy_kwargs.step=1.0). VALUE is read as YAML (3, "
         "velocity, [1, 2], {a: 1}); repeat for more, as uav-nav sweep's --set",
     )  # fmt: skip
-    parser.add_argument("--json", type=Path, metavar="OUT", help="write results and summary")
+    parser.add_argument("--json", type=Path, metavar="OUT",
+                        help="write results and summary, with the env kwargs given "
+                        "(env_kwargs) and those the episodes flew in (flown_env_kwargs: a "
+                        "saved model's card's, the given ones on top)")  # fmt: skip
     parser.add_argument("--csv", type=Path, metavar="OUT", help="write one row per episode")
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write trajectory plots here")
     parser.add_argument("--video", type=Path, metavar="DIR",
@@ -319,9 +345,11 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         parser.error("--workers sets local processes; Ray spreads the episodes over its cluster")
     if args.seed_start < 0:
         parser.error(f"--seed-start must be a non-negative int, got {args.seed_start}")
-    for c in cases:
+    for i, c in enumerate(cases):
         if c not in known:
             parser.error(f"unknown case {c!r} for {args.env}; its cases are {sorted(known)}")
+        if c in cases[:i]:
+            parser.error(f"--cases: {c!r} given twice; give each case once")
     try:
         settings = nested_settings(args.set, SETTINGS)
     except ValueError as err:
@@ -383,11 +411,19 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     carded = model_env_kwargs(args.policy) if args.backend == "local" else {}
     if carded:
         given += f", env_kwargs from the model card {json.dumps(carded)}"
+    # What the episodes' envs were made with (as the sweep makes them): unknown here for a
+    # saved model whose card the Ray workers read.
+    flown = (
+        flown_env_kwargs(args.policy, env_kwargs)
+        if args.backend == "local" or not args.policy.startswith("sb3:")
+        else None
+    )
     print(f"\n{args.env}, policy {args.policy}{given}\n")
     print(format_table(results))
     s = summary(results)
     print(
-        f"\nsuccess {s['success_rate']:.0%} of {s['episodes']}, intrusions {s['intrusions']}, "
+        f"\nsuccess {percent(s['episodes'] - len(s['failures']), s['episodes'])} of "
+        f"{s['episodes']}, intrusions {s['intrusions']}, "
         f"collisions {s['collisions']}, ratio mean {s['mean_ratio']:.3f} max {s['max_ratio']:.3f}, "
         f"mean time {s['mean_time_s']:.1f} s, min zone distance {s['min_zone_m']:.2f} m"
         + "".join(
@@ -403,7 +439,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         print(f"  failed: {f['label']} (seed {f['seed']}): {f['end']}")
     if args.json is not None:
         doc = {"env": args.env, "policy": args.policy, "env_kwargs": env_kwargs,
-               "policy_kwargs": policy_kwargs, "summary": s,
+               "flown_env_kwargs": flown, "policy_kwargs": policy_kwargs, "summary": s,
                "episodes": [r.row() for r in results]}  # fmt: skip
         args.json.write_text(json.dumps(doc, indent=2, default=_jsonable) + "\n", encoding="utf-8")
         print(f"wrote {args.json}")

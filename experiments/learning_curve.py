@@ -13,9 +13,13 @@ share one figure, a colour each):
   layouts of the eval env's seeded stream, so every evaluation sees new ones).
 
 It prints both curves as a table and plots them (two panels: success rate, return), the
-training curve as a moving average over ``--window`` episodes. ``--offsets`` adds env steps
-to each run's, so that a run started with ``--init-from`` another's final model continues
-that one's curve.
+training curve as a moving average over ``--window`` episodes (over all of a run's, and
+labelled so, where it has fewer). ``--offsets`` adds env steps to each run's, so that a run
+started with ``--init-from`` another's final model continues that one's curve.
+
+A run file that cannot be read (a monitor file without its JSON header or its ``r``, ``l``
+and ``t`` columns, a row that is not numbers, a ``train.json`` that is not a JSON mapping)
+stops the command with an error naming the file and what is wrong.
 """
 
 from __future__ import annotations
@@ -43,10 +47,20 @@ class Curve:
     steps: np.ndarray
     success: np.ndarray
     returns: np.ndarray
+    window: int | None = None
+    """Training episodes each point averages (``None``: the evaluations)."""
 
 
 def training_curve(directory: Path, window: int = 100) -> Curve:
-    """Moving averages over the training episodes of every worker, by env steps."""
+    """Moving averages over the training episodes of every worker, by env steps.
+
+    Each point averages ``window`` episodes, or all of them where there are fewer (the
+    curve's ``window`` says which).
+
+    Raises:
+        ValueError: No monitor files, none with an episode, or one that cannot be read as a
+            Monitor file (naming it and what is wrong).
+    """
     # Read here rather than with SB3's load_results, which merges the same way (each row's t
     # plus its file's t_start, sorted by that time) but needs pandas, a dependency of neither
     # the package nor its 'learn' extra; it also asserts on a file that is not a Monitor log
@@ -56,14 +70,7 @@ def training_curve(directory: Path, window: int = 100) -> Curve:
         raise ValueError(f"no monitor files under {str(Path(directory) / 'monitor')!r}")
     episodes = []
     for path in files:
-        with path.open(encoding="utf-8") as fh:
-            header = fh.readline()
-            if not header.startswith("#"):
-                raise ValueError(f"{str(path)!r} is not a Monitor file")
-            t0 = json.loads(header[1:]).get("t_start", 0.0)
-            for row in csv.DictReader(fh):
-                episodes.append((t0 + float(row["t"]), int(row["l"]), float(row["r"]),
-                                 row.get("is_success") == "True"))  # fmt: skip
+        episodes += _monitor_episodes(path)
     if not episodes:
         raise ValueError(f"the monitor files under {str(directory)!r} hold no episodes")
     episodes.sort()
@@ -76,7 +83,53 @@ def training_curve(directory: Path, window: int = 100) -> Curve:
         steps=np.cumsum(lengths)[w - 1 :],
         success=np.convolve(success, kernel, mode="valid"),
         returns=np.convolve(returns, kernel, mode="valid"),
+        window=w,
     )
+
+
+def _monitor_episodes(path: Path) -> list[tuple[float, int, float, bool]]:
+    """(end time, length, return, success) of each episode of one Monitor file.
+
+    Raises:
+        ValueError: Naming the file and what is wrong: no ``#``-JSON header, a missing column,
+            or a row whose figures are not numbers.
+    """
+    where = str(path)
+    try:
+        with path.open(encoding="utf-8") as fh:
+            header = fh.readline()
+            if not header.startswith("#"):
+                raise ValueError(f"{where!r} is not a Monitor file")
+            try:
+                meta = json.loads(header[1:])
+            except json.JSONDecodeError as err:
+                raise ValueError(
+                    f"{where!r} is not a Monitor file: its header is not JSON ({err})"
+                ) from None
+            t0 = meta.get("t_start", 0.0) if isinstance(meta, dict) else None
+            if isinstance(t0, bool) or not isinstance(t0, int | float):
+                raise ValueError(f"{where!r} is not a Monitor file: its header holds no "
+                                 f"t_start time, got {header[1:].strip()!r}")  # fmt: skip
+            reader = csv.DictReader(fh)
+            missing = [c for c in ("r", "l", "t") if c not in (reader.fieldnames or [])]
+            if missing:
+                raise ValueError(
+                    f"{where!r} is not a Monitor file: no {', '.join(missing)} column "
+                    f"(its columns are {reader.fieldnames or []}; a Monitor file has r, l, t)"
+                )
+            episodes = []
+            for row in reader:
+                try:
+                    episodes.append((t0 + float(row["t"]), int(row["l"]), float(row["r"]),
+                                     row.get("is_success") == "True"))  # fmt: skip
+                except (TypeError, ValueError):
+                    raise ValueError(
+                        f"{where!r}, line {reader.line_num + 1}: expected numbers r, l (an int) "
+                        f"and t, got r={row['r']!r}, l={row['l']!r}, t={row['t']!r}"
+                    ) from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"cannot read the monitor file {where!r}: {err}") from None
+    return episodes
 
 
 def eval_curve(directory: Path) -> Curve | None:
@@ -93,12 +146,11 @@ def eval_curve(directory: Path) -> Curve | None:
     return Curve(data["timesteps"], success, data["results"].mean(axis=1))
 
 
-def plot(
-    runs: list[tuple[str, Curve, Curve | None]], path: Path, title: str, window: int
-) -> Path | None:
+def plot(runs: list[tuple[str, Curve, Curve | None]], path: Path, title: str) -> Path | None:
     """Success rate and return against env steps, training and evaluation, of runs.
 
-    Each run is ``(label, training curve, evaluations)``, drawn in a colour of its own.
+    Each run is ``(label, training curve, evaluations)``, drawn in a colour of its own, its
+    training curve labelled with the episodes its points average.
     """
     plt = pyplot("learning_curve")
     if plt is None:
@@ -109,7 +161,7 @@ def plot(
         name = f"{label}: " if len(runs) > 1 else ""
         for ax, values in ((a, train.success), (b, train.returns)):
             ax.plot(train.steps, values, lw=1.2, color=colour,
-                    label=f"{name}training (mean of {window} episodes)")  # fmt: skip
+                    label=f"{name}training (mean of {train.window} episodes)")  # fmt: skip
         if evals is not None:
             for ax, values in ((a, evals.success), (b, evals.returns)):
                 ax.plot(evals.steps, values, "o--", ms=3, lw=0.8, color=colour,
@@ -128,12 +180,24 @@ def plot(
 
 
 def _label(directory: Path) -> tuple[str, str]:
-    """(algorithm, env) of a run from its ``train.json``, or the directory's name."""
+    """(algorithm, env) of a run from its ``train.json``, or the directory's name.
+
+    Raises:
+        ValueError: ``train.json`` cannot be read, is not JSON or holds no mapping.
+    """
     record = directory / "train.json"
-    if record.exists():
+    if not record.exists():
+        return directory.name, "?"
+    try:
         meta = json.loads(record.read_text(encoding="utf-8"))
-        return str(meta.get("algo", directory.name)), str(meta.get("env", "?"))
-    return directory.name, "?"
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"cannot read the run's record {str(record)!r}: {err}") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"the run's record {str(record)!r} is not JSON: {err}") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"the run's record {str(record)!r} must hold a mapping, got "
+                         f"{type(meta).__name__}")  # fmt: skip
+    return str(meta.get("algo", directory.name)), str(meta.get("env", "?"))
 
 
 def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
@@ -183,6 +247,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     for n, directory in enumerate(args.directories):
         try:
             train = training_curve(directory, args.window)
+            algo, env = _label(directory)
         except ValueError as err:
             parser.error(str(err))
         evals = eval_curve(directory)
@@ -190,12 +255,11 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             train = dataclasses.replace(train, steps=train.steps + offsets[n])
             if evals is not None:
                 evals = dataclasses.replace(evals, steps=evals.steps + offsets[n])
-        algo, env = _label(directory)
         if args.labels is not None:
             algo = args.labels[n]
         runs.append((algo, env, train, evals))
         rows = np.unique(np.linspace(0, len(train.steps) - 1, args.points).astype(int))
-        print(f"{algo} on {env} ({directory}): training episodes, mean of {args.window}:")
+        print(f"{algo} on {env} ({directory}): training episodes, mean of {train.window}:")
         print(f"{'env steps':>10}  {'success':>7}  {'return':>7}")
         for i in rows:
             print(f"{train.steps[i]:>10}  {train.success[i]:>7.0%}  {train.returns[i]:>7.1f}")
@@ -210,7 +274,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         algos = " and ".join(algo for algo, _, _, _ in runs)
         title = f"{algos} on {', '.join(envs)}" if len(runs) == 1 else ", ".join(envs)
         curves = [(algo, train, evals) for algo, _, train, evals in runs]
-        written = plot(curves, args.plot, title, args.window)
+        written = plot(curves, args.plot, title)
         if written is not None:
             print(f"wrote {written}")
     return 0

@@ -51,7 +51,7 @@ import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments._args import check_count, check_output_dir, check_output_file, comma_list
 from experiments._args import number_in as number_arg
 from experiments._plotting import pyplot, save
-from experiments._table import text_table
+from experiments._table import percent, text_table
 from experiments.episodes import make_policy, mean_finite, run_episode
 from experiments.sweep.backends import _worker_init
 from uav_nav_env.envs.registration import LATEST
@@ -278,9 +278,10 @@ def format_table(table: Sequence[Cell]) -> str:
         def both(fmt: str, key: str, cells: list[Cell] = pair) -> str:
             return " / ".join(fmt.format(getattr(x, key)) for x in cells)
 
+        success = " / ".join(percent(x.episodes - len(x.failures), x.episodes) for x in pair)
         rows.append((
             c.env.split("-")[0].removeprefix("Uav"), c.setting.label,
-            both("{:.0%}", "success_rate"), both("{:.2f}", "clearance_mean_m"),
+            success, both("{:.2f}", "clearance_mean_m"),
             both("{:.2f}", "clearance_min_m"), both("{:.2f}", "tracking_m"),
             both("{:+.3f}", "tracking_z_m"), both("{}", "collisions"),
         ))  # fmt: skip
@@ -325,6 +326,16 @@ def save_plot(table: Sequence[Cell], path: Path) -> Path | None:
             ax.grid(True, alpha=0.3)
     axes[0, 0].legend(fontsize=7)
     return save(fig, path)
+
+
+def _integral_note(integral: Sequence[bool]) -> str:
+    """What the table's entries are, for the integral settings flown (off, on, or both)."""
+    gain = f"(gain {INTEGRAL_GAIN:g} N/(m s))"
+    if len(integral) > 1:
+        return f"pairs are integral action off / on {gain}"
+    if integral[0]:
+        return f"entries are integral action on {gain}"
+    return "entries are integral action off"
 
 
 def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
@@ -392,8 +403,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     print(format_table(table))
     print(
         f"\n{len(flights)} episodes ({len(args.envs)} envs x {len(points)} settings x "
-        f"{args.seeds} seeds) in {wall:.0f} s on {args.workers} worker(s); pairs are integral "
-        f"action off / on (gain {INTEGRAL_GAIN:g} N/(m s))"
+        f"{args.seeds} seeds) in {wall:.0f} s on {args.workers} worker(s); "
+        + _integral_note(integral)
     )
     if args.json is not None:
         doc = {"wall_s": wall, "workers": args.workers, "cells": [asdict(c) for c in table],

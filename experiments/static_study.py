@@ -48,7 +48,7 @@ from experiments._args import (
     number_in,
 )
 from experiments._plotting import pyplot, save
-from experiments._table import text_table
+from experiments._table import percent, text_table
 from experiments.sweep import BACKENDS, Run, SweepError, sweep
 from uav_nav_env.envs.registration import LATEST
 from uav_nav_env.mapping.base import MAX_RESOLUTION, MIN_RESOLUTION, WINDOW_LEVELS
@@ -127,12 +127,17 @@ def format_table(cells: list[StudyCell]) -> str:
     header = ("density", "step [m]", "res [m]", "success", "time [s]", "path [m]", "collisions",
               "policy [ms]", "rays", "sensing [ms]")  # fmt: skip
     rows = [
-        (c.density, f"{c.step:g}", f"{c.resolution:g}", f"{c.success_rate:.0%}", f"{c.time_s:.1f}",
+        (c.density, f"{c.step:g}", f"{c.resolution:g}", _success(c), f"{c.time_s:.1f}",
          f"{c.path_m:.1f}", str(c.collisions), f"{c.policy_ms:.2f}", str(c.rays),
          f"{c.sensing_ms:.2f}")
         for c in cells
     ]  # fmt: skip
     return text_table(header, rows)
+
+
+def _success(c: StudyCell) -> str:
+    """The cell's success rate as a per cent (100 % only if every episode succeeded)."""
+    return percent(c.episodes - len(c.failures), c.episodes)
 
 
 def save_heatmaps(cells: list[StudyCell], directory: Path) -> list[Path]:
@@ -146,22 +151,25 @@ def save_heatmaps(cells: list[StudyCell], directory: Path) -> list[Path]:
     resolutions = sorted({c.resolution for c in cells})
     written = []
     for key, title, fmt in (
-        ("success_rate", "success rate", "{:.0%}"),
-        ("time_s", "time to target [s]", "{:.1f}"),
+        ("success_rate", "success rate", _success),
+        ("time_s", "time to target [s]", lambda c: f"{c.time_s:.1f}"),
     ):
         fig, axes = plt.subplots(
             1, len(densities), figsize=(4.2 * len(densities), 3.8), squeeze=False
         )
         for ax, d in zip(axes[0], densities, strict=True):
             grid = np.full((len(steps), len(resolutions)), np.nan)
+            texts = np.full(grid.shape, "-", dtype=object)
             for c in cells:
                 if c.density == d:
-                    grid[steps.index(c.step), resolutions.index(c.resolution)] = getattr(c, key)
+                    at = steps.index(c.step), resolutions.index(c.resolution)
+                    grid[at] = getattr(c, key)
+                    texts[at] = "-" if math.isnan(grid[at]) else fmt(c)
             rate = key == "success_rate"
             im = ax.imshow(grid, origin="lower", cmap="viridis" if rate else "magma_r",
                            vmin=0.0 if rate else None, vmax=1.0 if rate else None)  # fmt: skip
             for (i, j), v in np.ndenumerate(grid):
-                ax.text(j, i, "-" if math.isnan(v) else fmt.format(v), ha="center", va="center",
+                ax.text(j, i, texts[i, j], ha="center", va="center",
                         color="w" if key == "success_rate" and v < 0.6 else "k")  # fmt: skip
             ax.set(xticks=range(len(resolutions)), xticklabels=[f"{r:g}" for r in resolutions],
                    yticks=range(len(steps)), yticklabels=[f"{s:g}" for s in steps],

@@ -23,8 +23,9 @@ window, by two estimators:
 And under four tracker conditions: ideal (100 Hz), 2 cm position noise, 50 ms latency, and
 positions updated only every 35 ms (the paper's processing time, about 28.6 Hz). Figures per
 (estimator, condition, window): the largest estimated speed over the largest true speed, the
-mean ratio of estimated to true speed while the obstacle moves (true speed above 0.2 m/s),
-and the RMS error of the velocity vector against the true velocity *now*.
+mean ratio of estimated to true speed while the obstacle moves (true speed above
+:func:`moving_threshold`: 0.2 m/s, or half the cruise speed ``--speed`` where that is less),
+and the RMS error of the velocity vector against the true velocity *now*, while it moves.
 
 Run ``python -m experiments.velocity_window --help`` (or ``uav-nav velocity-window --help``).
 """
@@ -47,7 +48,7 @@ from uav_nav_env.scenarios.dynamic_obstacle import ObstaclePath
 from uav_nav_env.sensors.tracker import ObstacleTracker, TrackerConfig
 from uav_nav_env.sim import SimWorld
 
-__all__ = ["CONDITIONS", "WINDOWS", "WindowResult", "fly", "main", "study"]
+__all__ = ["CONDITIONS", "WINDOWS", "WindowResult", "fly", "main", "moving_threshold", "study"]
 
 WINDOWS = (0.01, 0.02, 0.03, 0.035, 0.04, 0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0)
 """Estimation windows, s."""
@@ -60,7 +61,7 @@ CONDITIONS: dict[str, TrackerConfig] = {
 """Tracker settings compared (160 samples at 100 Hz: 1.6 s, more than the widest window)."""
 ESTIMATORS = ("timestamped", "nominal")
 MOVING = 0.2
-"""Speeds above this count as moving, m/s."""
+"""Speeds above this count as moving, m/s (or above half the cruise speed, if less)."""
 
 
 @dataclass(frozen=True)
@@ -119,13 +120,26 @@ def _nominal(block: np.ndarray, window: float) -> np.ndarray:
     return (rows[0, :3] - rows[older[0], :3]) / window
 
 
+def moving_threshold(speed: float) -> float:
+    """The true speed above which the obstacle counts as moving, m/s, at cruise ``speed``.
+
+    ``MOVING`` (0.2 m/s), or half the cruise speed where that is less: an obstacle cruising
+    at 0.1 m/s never passes 0.2 m/s, and its mean ratio and RMS error would average nothing.
+    """
+    return min(MOVING, 0.5 * speed)
+
+
 def study(speed: float = 1.0) -> list[WindowResult]:
-    """Every estimator, condition and window over one flight per condition."""
+    """Every estimator, condition and window over one flight per condition.
+
+    The mean ratio and the RMS error are taken while the obstacle moves (true speed above
+    :func:`moving_threshold` of ``speed``).
+    """
     results = []
     for condition, config in CONDITIONS.items():
         flight = fly(config, speed)
         true_speed = np.linalg.norm(flight.true_velocity, axis=1)
-        moving = true_speed > MOVING
+        moving = true_speed > moving_threshold(speed)
         for estimator in ESTIMATORS:
             for window in WINDOWS:
                 if estimator == "timestamped":
@@ -192,7 +206,10 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         prog=prog or "python -m experiments.velocity_window",
         description="Estimated against true obstacle speed for velocity windows 0.01-1 s.",
     )
-    parser.add_argument("--speed", type=float, default=1.0, help="obstacle speed, m/s")
+    parser.add_argument("--speed", type=float, default=1.0,
+                        help="obstacle cruise speed in [0.1, 5] m/s (default 1); the mean "
+                        "ratio and RMS error count the times its true speed is above 0.2 "
+                        "m/s, or half this speed if less")  # fmt: skip
     parser.add_argument("--json", type=Path, metavar="OUT")
     parser.add_argument("--plots", type=Path, metavar="DIR", help="write the plot here")
     return parser

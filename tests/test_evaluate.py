@@ -5,13 +5,16 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
+import zipfile
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
-from experiments.episodes import make_policy, run_episode, shortest_safe_path
-from experiments.evaluate import main
+import experiments.evaluate as evaluate_module
+from experiments.episodes import EpisodeResult, make_policy, run_episode, shortest_safe_path
+from experiments.evaluate import evaluate, main
 
 
 def test_shortest_safe_path_is_exact_for_case_1_1():
@@ -279,3 +282,75 @@ def test_map_figure_and_rerun_recording_of_a_static_episode(tmp_path, capsys):
     gaps = [min(abs(np.hypot(*(c[:2] - np.array(cyl[0][:2]))) - cyl[1])
                 for cyl in r.scenario["cylinders"]) for c in final]  # fmt: skip
     assert max(gaps) < 3 * 0.2
+
+
+def _episode(seed: int, success: bool) -> EpisodeResult:
+    """A made-up episode's figures (no flight): the table and summary read nothing else."""
+    return EpisodeResult(
+        label=f"seed {seed}", seed=seed, success=success, time_s=10.0 if success else math.nan,
+        path_m=12.0, shortest_m=11.0, ratio=12.0 / 11.0 if success else math.nan,
+        min_zone_m=2.0, min_separation_m=math.inf, in_zone_s=0.0, collision=False,
+        max_tilt_deg=5.0, policy_ms=0.1, steps=100, end="success" if success else "time limit",
+        scenario={"target": [10.0, 0.0, 2.0], "zones": []}, path=np.zeros((101, 3)),
+    )  # fmt: skip
+
+
+def test_a_case_given_twice_is_refused(capsys):
+    """Flown once and counted twice, it would read 'success 100% of 2'."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--cases", "1.2", "1.3", "1.2"])
+    assert exit_info.value.code == 2
+    assert "--cases: '1.2' given twice; give each case once" in capsys.readouterr().err
+    with pytest.raises(ValueError, match=r"case '1\.2' given twice: each case is flown once"):
+        evaluate("UavRestrictedArea-v1", "baseline", ["1.2", "1.2"])
+
+
+@pytest.mark.parametrize("seeds", [-3, 2.5, True, "3"])
+def test_the_api_refuses_a_seed_count_that_is_no_count(seeds):
+    with pytest.raises(ValueError, match=rf"seeds must be a non-negative int \(a number of "
+                       rf"layouts\), got {re.escape(repr(seeds))}"):  # fmt: skip
+        evaluate("UavRestrictedArea-v1", "baseline", seeds=seeds)
+
+
+def test_the_success_rate_reads_100_only_if_every_episode_succeeded(monkeypatch, capsys):
+    """199 of 200: '99.5%', not the '100%' that '{:.0%}' rounds it to."""
+    results = [_episode(s, s != 7) for s in range(200)]
+    monkeypatch.setattr(evaluate_module, "evaluate", lambda *a, **k: results)
+    assert main(["--seeds", "200"]) == 0
+    out = capsys.readouterr().out
+    assert "\nsuccess 99.5% of 200, intrusions 0" in out and "failed: seed 7 (seed 7)" in out
+    monkeypatch.setattr(evaluate_module, "evaluate", lambda *a, **k: results[8:10])
+    assert main(["--seeds", "2"]) == 0
+    assert "\nsuccess 100% of 2, " in capsys.readouterr().out
+
+
+def test_the_json_records_the_env_kwargs_the_episodes_flew_in(tmp_path, monkeypatch):
+    """A saved model flies its card's env_kwargs with the given ones on top: the JSON keeps
+    the given ones as ``env_kwargs`` and what was flown as ``flown_env_kwargs``."""
+    model = tmp_path / "ppo.zip"
+    with zipfile.ZipFile(model, "w") as zf:
+        zf.writestr("data", "{}")
+    card = {"observation": "learning", "action_mode": "velocity", "max_episode_steps": 20}
+    (tmp_path / "ppo.json").write_text(json.dumps({"env_kwargs": card}))
+    calls = []
+
+    def fake(*args, **kwargs):
+        calls.append(kwargs)
+        return [_episode(0, True)]
+
+    monkeypatch.setattr(evaluate_module, "evaluate", fake)
+    out = tmp_path / "r.json"
+    given = ["--set", "env_kwargs.max_episode_steps=30", "--json", str(out)]
+    assert main(["--policy", f"sb3:{model}", "--seeds", "1", *given]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["env_kwargs"] == {"max_episode_steps": 30}
+    assert doc["flown_env_kwargs"] == {**card, "max_episode_steps": 30}
+    assert calls[-1]["max_episode_steps"] == 30 and "observation" not in calls[-1]
+    # Without a card the episodes fly what was given; under Ray a model's card is read where
+    # the episodes run, so what they flew is not known here.
+    assert main(["--seeds", "1", *given]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["env_kwargs"] == doc["flown_env_kwargs"] == {"max_episode_steps": 30}
+    assert main(["--policy", f"sb3:{model}", "--seeds", "1", "--backend", "ray", *given]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["env_kwargs"] == {"max_episode_steps": 30} and doc["flown_env_kwargs"] is None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -112,3 +113,63 @@ def test_offsets_continue_a_run_where_another_stopped(tmp_path, capsys):
     assert "--offsets must be env steps >= 0, got [0, -1]" in usage_error(
         main, [*argv, "--offsets", "0", "-1"], capsys
     )
+
+
+def test_a_window_longer_than_the_run_is_reported_as_the_one_used(tmp_path, capsys, monkeypatch):
+    """3 episodes and --window 100: the one point averages 3, and says so in print and plot."""
+    _monitor(tmp_path / "monitor/0.monitor.csv", 0.0, [(1, 5, 1.0, True)] * 3)
+    assert training_curve(tmp_path, window=100).window == 3
+    assert training_curve(tmp_path, window=2).window == 2
+    assert main([str(tmp_path), "--window", "100"]) == 0
+    out = capsys.readouterr().out
+    assert "training episodes, mean of 3:" in out and "mean of 100" not in out
+    pytest.importorskip("matplotlib")
+    import experiments.learning_curve as lc
+
+    labels = []
+
+    def keep(fig, path):
+        labels.extend(line.get_label() for line in fig.axes[0].get_lines())
+        return save(fig, path)
+
+    save = lc.save
+    monkeypatch.setattr(lc, "save", keep)
+    assert main([str(tmp_path), "--window", "100", "--plot", str(tmp_path / "c.png")]) == 0
+    assert labels == ["training (mean of 3 episodes)"]
+
+
+@pytest.mark.parametrize(
+    ("header", "columns", "rows", "message"),
+    [
+        ("#not json", "r,l,t", ["1,5,1.0"],
+         r"0\.monitor\.csv' is not a Monitor file: its header is not JSON \(Expecting value"),
+        ('#["t_start"]', "r,l,t", ["1,5,1.0"],
+         r"0\.monitor\.csv' is not a Monitor file: its header holds no t_start time"),
+        ('#{"t_start": 0}', "r,t,is_success", ["1,1.0,True"],
+         r"0\.monitor\.csv' is not a Monitor file: no l column \(its columns are \['r', 't', "
+         r"'is_success'\]; a Monitor file has r, l, t\)"),
+        ('#{"t_start": 0}', "r,l,t", ["1,5,1.0", "2,five,2.0"],
+         r"0\.monitor\.csv', line 4: expected numbers r, l \(an int\) and t, got r='2', "
+         r"l='five', t='2\.0'"),
+    ],
+)  # fmt: skip
+def test_a_malformed_monitor_file_is_named_with_what_is_wrong(
+    tmp_path, capsys, header, columns, rows, message
+):
+    path = tmp_path / "monitor/0.monitor.csv"
+    path.parent.mkdir(parents=True)
+    path.write_text("\n".join([header, columns, *rows]) + "\n")
+    with pytest.raises(ValueError, match=message):
+        training_curve(tmp_path)
+    assert re.search(message, usage_error(main, [str(tmp_path)], capsys))
+
+
+def test_a_malformed_train_json_is_named_with_what_is_wrong(tmp_path, capsys):
+    _monitor(tmp_path / "monitor/0.monitor.csv", 0.0, [(1, 5, 1.0, True)] * 3)
+    record = tmp_path / "train.json"
+    record.write_text('{"algo": "ppo",')
+    err = usage_error(main, [str(tmp_path)], capsys)
+    assert f"the run's record {str(record)!r} is not JSON: Expecting property name" in err
+    record.write_text("[1, 2]")
+    err = usage_error(main, [str(tmp_path)], capsys)
+    assert f"the run's record {str(record)!r} must hold a mapping, got list" in err

@@ -7,7 +7,17 @@ import math
 
 import pytest
 
-from experiments.robustness import Setting, cells, fly, format_table, main, settings, wind_config
+from experiments.robustness import (
+    Cell,
+    Flight,
+    Setting,
+    cells,
+    fly,
+    format_table,
+    main,
+    settings,
+    wind_config,
+)
 
 CASE = ("UavRestrictedArea-v1", "1.1")
 
@@ -98,3 +108,46 @@ def test_bad_study_arguments(argv, message, capsys):
     with pytest.raises(SystemExit):
         main(argv)
     assert message in capsys.readouterr().err
+
+
+def _cell(setting: Setting, successes: int, episodes: int) -> Cell:
+    return Cell(
+        env="UavNavigation-v1", setting=setting, episodes=episodes,
+        success_rate=successes / episodes, clearance_mean_m=1.0, clearance_min_m=0.5,
+        tracking_m=1.0, tracking_z_m=0.0, collisions=0,
+        failures=tuple(range(episodes - successes)),
+    )  # fmt: skip
+
+
+def test_the_success_rate_reads_100_only_if_every_episode_succeeded():
+    table = format_table([_cell(Setting(0.0, 0.0, False), 199, 200),
+                          _cell(Setting(0.0, 0.0, True), 200, 200)])  # fmt: skip
+    assert "99.5% / 100%" in table
+    table = format_table([_cell(Setting(5.0, 0.0, False), 1, 200)])
+    assert " 0.5% " in table
+
+
+@pytest.mark.parametrize(
+    ("integral", "footer"),
+    [
+        ("both", "pairs are integral action off / on (gain 2 N/(m s))"),
+        ("on", "; entries are integral action on (gain 2 N/(m s))"),
+        ("off", "; entries are integral action off\n"),
+    ],
+)
+def test_the_footer_names_the_integral_setting_flown(integral, footer, monkeypatch, capsys):
+    """``--integral on`` or ``off`` shows one value per entry: no 'pairs' of off / on."""
+    import experiments.robustness as robustness
+
+    def fake(envs, points, seeds, workers=1, progress=None):
+        return [Flight(env=e, seed=s, setting=p, success=True, end="success", clearance_m=1.0,
+                       tracking_m=1.0, tracking_z_m=0.0, collision=False)
+                for e in envs for p in points for s in seeds]  # fmt: skip
+
+    monkeypatch.setattr(robustness, "study", fake)
+    argv = ["--envs", "UavRestrictedArea-v1", "--seeds", "1", "--winds", "0", "--masses", "0"]
+    assert main([*argv, "--integral", integral]) == 0
+    out = capsys.readouterr().out
+    assert footer in out
+    assert ("pairs" in out) == (integral == "both")
+    assert ("100% / 100%" in out) == (integral == "both")

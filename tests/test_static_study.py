@@ -13,7 +13,14 @@ import time
 import psutil
 import pytest
 
-from experiments.static_study import cell_from_records, cell_runs, format_table, main, run_cell
+from experiments.static_study import (
+    StudyCell,
+    cell_from_records,
+    cell_runs,
+    format_table,
+    main,
+    run_cell,
+)
 from experiments.sweep import sweep
 
 
@@ -116,3 +123,32 @@ def _wait_for(probe, timeout: float):
         assert time.monotonic() < deadline, f"no {probe} after {timeout} s"
         time.sleep(0.1)
     return value
+
+
+def _cell(successes: int, episodes: int, step: float = 1.0) -> StudyCell:
+    return StudyCell(
+        step=step, resolution=0.2, density="dense", episodes=episodes,
+        success_rate=successes / episodes, time_s=20.0, path_m=15.0, collisions=0,
+        policy_ms=0.5, rays=3750, sensing_ms=2.0,
+        failures=list(range(episodes - successes)),
+    )  # fmt: skip
+
+
+def test_the_success_rate_reads_100_only_if_every_episode_succeeded(tmp_path, monkeypatch):
+    """199 of 200 reads 99.5 % in the table and on the heatmap, not the 100 % '{:.0%}' gives."""
+    cells = [_cell(199, 200), _cell(200, 200, step=2.0), _cell(1, 200, step=0.5)]
+    rates = [row.split()[3] for row in format_table(cells).splitlines()[2:]]
+    assert rates == ["99.5%", "100%", "0.5%"]
+    pytest.importorskip("matplotlib")
+    import experiments.static_study as static_study
+
+    texts = []
+
+    def keep(fig, path):
+        texts.append(sorted(t.get_text() for t in fig.axes[0].texts))
+        return save(fig, path)
+
+    save = static_study.save
+    monkeypatch.setattr(static_study, "save", keep)
+    static_study.save_heatmaps(cells, tmp_path)
+    assert texts == [["0.5%", "100%", "99.5%"], ["20.0", "20.0", "20.0"]]

@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
-from experiments.velocity_window import main, study
+from experiments.velocity_window import (
+    CONDITIONS,
+    ESTIMATORS,
+    WINDOWS,
+    main,
+    moving_threshold,
+    study,
+)
 
 
 @pytest.fixture(scope="module")
@@ -52,3 +61,16 @@ def test_bad_speed_argument(capsys):
     with pytest.raises(SystemExit):
         main(["--speed", "0"])
     assert "--speed must be in" in capsys.readouterr().err
+
+
+def test_a_slow_obstacle_still_gets_every_figure():
+    """At 0.1 m/s (the slowest --speed allowed) the obstacle never passes 0.2 m/s: the moving
+    threshold is half its cruise speed there, so no mean ratio or RMS error is NaN."""
+    assert moving_threshold(1.0) == 0.2 and moving_threshold(5.0) == 0.2  # the README's
+    assert moving_threshold(0.1) == pytest.approx(0.05)
+    slow = study(0.1)
+    assert len(slow) == len(ESTIMATORS) * len(CONDITIONS) * len(WINDOWS)
+    for r in slow:
+        assert all(math.isfinite(v) for v in (r.max_ratio, r.mean_ratio, r.rms_error)), r
+    ideal = {r.window: r for r in slow if (r.estimator, r.condition) == ("timestamped", "ideal")}
+    assert ideal[0.04].mean_ratio == pytest.approx(1.0, abs=0.02) and ideal[0.04].rms_error < 0.01
