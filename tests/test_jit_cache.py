@@ -1,14 +1,17 @@
 """Kernel caches follow the kernels they compile in, not only their own source file.
 
 Numba validates a cached kernel against its own file; a kernel that calls kernels of other
-modules (the flight kernel the controller's) would be served stale after those change. The
-package's kernels are stamped with a digest of every module of it that defines kernels.
+modules (the flight kernel the controller's), or reads constants defined in others (the
+setpoint layout in ``state``), would be served stale after those change. The package's
+kernels are stamped with a digest of every module of it that defines kernels and of every
+package module those import, directly or not.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -33,6 +36,56 @@ def test_a_package_kernel_is_stamped_with_its_file_and_the_kernel_modules():
     assert modules == _jit.package_kernels_digest()
     names = {p.name for p in _jit.kernel_modules()}
     assert {"flight.py", "lee.py", "octree.py", "sensing.py", "rotor_model.py"} <= names
+
+
+def test_the_digest_covers_the_modules_whose_constants_the_kernels_freeze():
+    names = {str(p.relative_to(_jit.PACKAGE_DIR)) for p in _jit.kernel_dependencies()}
+    # The setpoint layout (SP_*) the controller kernel reads, the solid codes (BOX, ...) the
+    # ray caster reads, and the settings the kernels are compiled with.
+    assert {"state.py", "geometry/primitives.py", "_jit.py", "control/lee.py"} <= names
+    assert {p.name for p in _jit.kernel_modules()} <= {Path(n).name for n in names}
+    # Modules no kernel module imports, directly or not, stay out (an edit there recompiles
+    # nothing).
+    assert "envs/base.py" not in names
+    assert _jit.package_kernels_digest() == _jit.sources_digest(_jit.kernel_dependencies())
+
+
+def test_the_imports_read_from_the_text_are_those_python_would_run():
+    """The digest's import scan agrees with a full parse (``test_import_graph``)."""
+    from test_import_graph import import_graph, project_modules
+
+    graph, modules = import_graph(), project_modules()
+    for name, path in modules.items():
+        if not name.startswith("uav_nav_env"):
+            continue
+        parsed = {modules[m].resolve() for m in graph[name] if m.startswith("uav_nav_env")}
+        assert _jit.imported_modules(path.resolve()) == parsed, name
+
+
+def test_an_edit_to_a_module_a_kernel_reads_changes_the_digest(tmp_path, monkeypatch):
+    """On a copy of the package: the setpoint layout and a solid code change the digest, an
+    env's code does not."""
+    copy = tmp_path / "uav_nav_env"
+    shutil.copytree(_jit.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(_jit, "PACKAGE_DIR", copy)
+
+    def digest() -> str:  # computed afresh, not the process's cached one
+        return _jit.package_kernels_digest.__wrapped__()  # type: ignore[attr-defined]
+
+    def edit(name: str, old: str, new: str) -> None:
+        path = copy / name
+        text = path.read_text()
+        assert old in text
+        path.write_text(text.replace(old, new, 1))
+
+    before = digest()
+    edit("envs/base.py", "\n", "\n# an edit no kernel reads\n")
+    assert digest() == before
+    edit("state.py", "SP_YAW = 9", "SP_YAW = 10")
+    after_state = digest()
+    assert after_state != before
+    edit("geometry/primitives.py", "CYLINDER = 1", "CYLINDER = 3")
+    assert digest() != after_state
 
 
 def test_a_kernel_outside_the_package_is_cached_as_numba_caches_it(tmp_path):

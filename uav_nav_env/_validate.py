@@ -29,6 +29,7 @@ __all__ = [
     "number_in",
     "positive_number",
     "positive_triple",
+    "quaternion",
     "scalar",
     "sequence_of",
     "triple_within",
@@ -143,6 +144,34 @@ def finite_triple(name: str, value: object) -> tuple[float, float, float]:
     if not all(math.isfinite(v) for v in triple):
         raise ValueError(f"{name} must be finite, got {triple}")
     return triple
+
+
+def quaternion(name: str, value: object) -> tuple[float, float, float, float]:
+    """``value`` as four finite floats (x, y, z, w) whose norm is not (nearly) zero.
+
+    It need not be a unit quaternion: only one of norm below ``1e-9`` has no rotation.
+    """
+    if isinstance(value, np.ndarray) and value.shape == (4,) and value.dtype.kind in "fiu":
+        q = (float(value[0]), float(value[1]), float(value[2]), float(value[3]))
+    else:
+        items = list(value) if is_sequence(value) else []
+        if len(items) != 4 or not all(is_real(v) for v in items):
+            raise ValueError(
+                f"{name} must be a quaternion of 4 numbers (x, y, z, w), got {value!r}"
+            )
+        q = (
+            _as_float(name, items[0]),
+            _as_float(name, items[1]),
+            _as_float(name, items[2]),
+            _as_float(name, items[3]),
+        )
+    if not all(math.isfinite(v) for v in q):
+        raise ValueError(f"{name} must be finite, got {q}")
+    if math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) < 1e-9:
+        raise ValueError(
+            f"{name} must be a non-zero quaternion (x, y, z, w; norm at least 1e-9), got {q}"
+        )
+    return q
 
 
 def check_non_negative_fields(obj: object, names: Collection[str]) -> None:

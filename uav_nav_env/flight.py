@@ -50,9 +50,8 @@ def _substep_kernel(
     in calm air): the rotors and the airframe meet the air-relative velocity ``v - u``, the
     controller only ever sees ``v``. ``c`` is the airframe's drag (zeros: none).
 
-    Numba's on-disk cache of this kernel is keyed on this file alone: after a change to a
-    kernel it calls (``lee_kernel`` and the others, in their own modules), clear the cache or
-    touch this file, or this path keeps flying the old code.
+    Numba's on-disk cache of this kernel is keyed on this file and on the modules it reads
+    from (``lee_kernel`` and the others, the setpoint layout): see ``uav_nav_env._jit``.
     """
     if control:
         rx, ry, rz = rotate_to_body_kernel(qx, qy, qz, qw, wx, wy, wz)
@@ -205,8 +204,13 @@ class Multirotor:
         else:
             ux, uy, uz = self.last_wind = self.wind.sample()
         cx, cy, cz = self._drag
-        # The one-call path, for the library's own controller under ideal odometry.
-        if type(self.controller) is LeeController and self.odometry.noise.is_zero:
+        # The one-call path, for the library's own controller under the library's own ideal
+        # odometry: a subclass of either (a biased or delayed measure_raw) takes the long way.
+        if (
+            type(self.controller) is LeeController
+            and type(self.odometry) is Odometry
+            and self.odometry.noise.is_zero
+        ):
             control = self._tick % self.control_every == 0
             self._tick += 1
             c, r = self.controller, self.rotors

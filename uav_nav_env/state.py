@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from uav_nav_env._validate import _as_float, is_real, is_sequence
 from uav_nav_env.geometry.rotations import quat_to_rotation_matrix, tilt_angle, yaw_from_quat
 
 __all__ = ["ControlMode", "RotorCommand", "Setpoint", "VehicleState"]
@@ -23,10 +24,14 @@ Quat = tuple[float, float, float, float]
 
 
 def _vector(name: str, value: Sequence[float], size: int) -> tuple[float, ...]:
-    try:
-        out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a sequence of {size} numbers, got {value!r}") from None
+    # The hot path (a setpoint per env step): a tuple or list of floats (NumPy's float64 is
+    # one; a bool or a string is not), converted as before. Anything else is checked in full.
+    if type(value) is tuple or type(value) is list:
+        out = tuple([float(v) for v in value if isinstance(v, float)])
+        if len(out) != len(value):
+            out = _numbers(name, value, size)
+    else:
+        out = _numbers(name, value, size)
     if len(out) != size:
         raise ValueError(f"{name} must have {size} components, got {len(out)}: {value!r}")
     if not all(math.isfinite(v) for v in out):
@@ -34,11 +39,24 @@ def _vector(name: str, value: Sequence[float], size: int) -> tuple[float, ...]:
     return out
 
 
+def _numbers(name: str, value: object, size: int) -> tuple[float, ...]:
+    """``value`` as floats: a list, tuple or 1-d array of real numbers (no strings, no bools)."""
+    if not (
+        is_sequence(value)
+        and not (isinstance(value, np.ndarray) and value.ndim != 1)
+        and all(is_real(v) for v in value)
+    ):
+        raise ValueError(f"{name} must be a sequence of {size} numbers, got {value!r}")
+    return tuple(_as_float(name, v) for v in value)
+
+
 def _scalar(name: str, value: float) -> float:
-    try:
+    if isinstance(value, float):  # the hot path; NumPy's float64 is a float too
         out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    elif is_real(value):
+        out = _as_float(name, value)
+    else:
+        raise ValueError(f"{name} must be a number, got {value!r}")
     if not math.isfinite(out):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from uav_nav_env._validate import _real, finite_triple
 from uav_nav_env.vehicle.params import VehicleParams
 
 __all__ = ["ROTORS_GAINS", "ControllerLimits", "LeeGains", "gains_for"]
@@ -12,21 +13,18 @@ __all__ = ["ROTORS_GAINS", "ControllerLimits", "LeeGains", "gains_for"]
 Vec3 = tuple[float, float, float]
 
 
-def _positive_triple(name: str, value: Vec3) -> Vec3:
-    out = tuple(float(v) for v in value)
-    if len(out) != 3 or not all(math.isfinite(v) and v > 0 for v in out):
+def _positive_triple(name: str, value: object) -> Vec3:
+    out = finite_triple(f"{name} gains", value)
+    if not all(v > 0 for v in out):
         raise ValueError(f"{name} gains must be three positive numbers, got {value!r}")
-    return out[0], out[1], out[2]
+    return out
 
 
-def _non_negative_triple(name: str, value: Vec3) -> Vec3:
-    try:
-        out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        out = ()
-    if len(out) != 3 or not all(math.isfinite(v) and v >= 0 for v in out):
+def _non_negative_triple(name: str, value: object) -> Vec3:
+    out = finite_triple(f"{name} gains", value)
+    if not all(v >= 0 for v in out):
         raise ValueError(f"{name} gains must be three numbers >= 0, got {value!r}")
-    return out[0], out[1], out[2]
+    return out
 
 
 @dataclass(frozen=True)
@@ -142,7 +140,9 @@ class ControllerLimits:
     integral_speed_band: float = 0.5
 
     def __post_init__(self) -> None:
-        if not (0.0 < self.max_tilt < math.radians(80.0)):
+        # Checked, not converted: the values are kept as given.
+        max_tilt = _real("max_tilt", self.max_tilt, "a number of radians in (0, 80 deg)")
+        if not (0.0 < max_tilt < math.radians(80.0)):
             raise ValueError(f"max_tilt must lie in (0, 80 deg) as radians, got {self.max_tilt!r}")
         for name in (
             "max_speed_xy",
@@ -153,7 +153,9 @@ class ControllerLimits:
             "integral_speed_band",
         ):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
+            v = _real(name, value, "a positive finite number")
+            if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-        if not (0.0 < self.thrust_margin <= 1.0):
+        thrust_margin = _real("thrust_margin", self.thrust_margin, "a number in (0, 1]")
+        if not (0.0 < thrust_margin <= 1.0):
             raise ValueError(f"thrust_margin must lie in (0, 1], got {self.thrust_margin!r}")

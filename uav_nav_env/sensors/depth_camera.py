@@ -35,13 +35,20 @@ from typing import Any, Protocol
 import numpy as np
 
 from uav_nav_env._jit import kernel
-from uav_nav_env._validate import finite_number
+from uav_nav_env._validate import finite_number, finite_triple, quaternion
 from uav_nav_env.geometry.primitives import Primitives
 from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
 from uav_nav_env.sensors.pointcloud import PointCloud
 from uav_nav_env.sensors.raycast import cast_depth
 
-__all__ = ["DEPTH_METHODS", "DepthCamera", "DepthCameraConfig", "DepthRenderer", "depth_method"]
+__all__ = [
+    "DEPTH_METHODS",
+    "DepthCamera",
+    "DepthCameraConfig",
+    "DepthRenderer",
+    "check_pose",
+    "depth_method",
+]
 
 DEPTH_METHODS = ("auto", "raycast", "render")
 """How depth is sensed: exact ray casts, the tiny renderer, or the cast where it can."""
@@ -58,6 +65,16 @@ mappers' float32 coordinates up to about a kilometre from the origin."""
 HIT_RANGE_MARGIN = 1e-5
 """A noisy hit is kept at least this fraction of ``max_range`` inside it: mappers measure ray
 lengths in float32, and a hit placed exactly at ``max_range`` could read as beyond it."""
+
+
+def check_pose(position: object, orientation: object) -> None:
+    """A carrier's pose a camera can sense from: 3 finite numbers and a non-zero quaternion.
+
+    Raises:
+        ValueError: Naming ``position`` or ``orientation``, the value and what is allowed.
+    """
+    finite_triple("position", position)
+    quaternion("orientation", orientation)
 
 
 class DepthRenderer(Protocol):
@@ -295,7 +312,13 @@ class DepthCamera:
     def pose(
         self, position: Sequence[float], orientation: Sequence[float]
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Optical centre (3,) and camera-to-world rotation (3, 3) for a body pose."""
+        """Optical centre (3,) and camera-to-world rotation (3, 3) for a body pose.
+
+        Raises:
+            ValueError: ``position`` is not 3 finite numbers, or ``orientation`` not 4 finite
+                numbers of non-zero norm (x, y, z, w).
+        """
+        check_pose(position, orientation)
         rot_wb = quat_to_rotation_matrix(orientation)
         eye = np.asarray(position, dtype=np.float64) + rot_wb @ self._mount
         return eye, rot_wb @ self._rot_bc

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uav_nav_env._validate import is_real
+from uav_nav_env._validate import _as_float, is_real
 
 __all__ = ["PointCloud"]
 
@@ -31,7 +31,7 @@ def _numbers(name: str, value: object, allowed: str) -> np.ndarray:
 
 def check_max_range(value: object) -> float:
     """A ray's maximum range: a positive number of metres, ``inf`` for none."""
-    if not (is_real(value) and float(value) > 0):  # type: ignore[arg-type]
+    if not (is_real(value) and _as_float("max_range", value) > 0):
         raise ValueError(f"max_range must be a positive number of metres (inf for none), got "
                          f"{value!r}")  # fmt: skip
     return float(value)  # type: ignore[arg-type]

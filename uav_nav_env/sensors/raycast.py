@@ -281,12 +281,20 @@ def cast_depth(
         rays: (N, 3) rays in the camera frame, forward component 1.
         near: Near clipping plane, m (depth along the axis).
         reach: Longest range along any ray that matters, m: farther solids are skipped.
+
+    Raises:
+        ValueError: ``eye`` is not 3 finite numbers or ``rot_wc`` not a finite 3 x 3 matrix.
     """
     eye = np.ascontiguousarray(eye, dtype=np.float64)
+    rot = np.ascontiguousarray(rot_wc, dtype=np.float64)
+    if eye.shape != (3,) or not np.isfinite(eye).all():
+        raise ValueError(f"eye must be 3 finite numbers (x, y, z), m, got {eye!r}")
+    if rot.shape != (3, 3) or not np.isfinite(rot).all():
+        raise ValueError(f"rot_wc must be a finite 3 x 3 rotation matrix, got {rot!r}")
     depth = np.empty(rays.shape[0])
     solid = np.empty(rays.shape[0], dtype=np.int64)
     _cast_kernel(
-        eye, np.ascontiguousarray(rot_wc, dtype=np.float64), rays, scene.kinds,
+        eye, rot, rays, scene.kinds,
         scene.centers, scene.rotations, scene.dims, in_range(scene, eye, reach, rot_wc, rays),
         scene.ground, float(near), depth, solid,
     )  # fmt: skip

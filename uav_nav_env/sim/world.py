@@ -137,13 +137,37 @@ class Contact:
 
 
 def _vec(name: str, value: Sequence[float], size: int = 3) -> tuple[float, ...]:
+    # A string or bools would convert (float("1"), True == 1); they are not numbers.
+    if (
+        isinstance(value, str | bytes)
+        or (isinstance(value, np.ndarray) and value.dtype.kind not in "fiu")
+        or (
+            isinstance(value, list | tuple)
+            and any(isinstance(v, str | bytes | bool | np.bool_) for v in value)
+        )
+    ):
+        raise ValueError(f"{name} must be {size} numbers, got {value!r}")
     try:
         out = tuple(float(v) for v in value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be {size} numbers, got {value!r}") from None
+    except OverflowError:
+        raise ValueError(
+            f"{name} must be {size} finite numbers, got an integer beyond a float's range"
+        ) from None
     if len(out) != size or not all(math.isfinite(v) for v in out):
         raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
     return out
+
+
+def _quat(name: str, value: Sequence[float]) -> tuple[float, ...]:
+    """A quaternion (x, y, z, w): 4 finite numbers, its norm not (nearly) zero."""
+    q = _vec(name, value, 4)
+    if math.sqrt(sum(v * v for v in q)) < 1e-9:
+        raise ValueError(
+            f"{name} must be a non-zero quaternion (x, y, z, w; norm at least 1e-9), got {value!r}"
+        )
+    return q
 
 
 def _half_extents(value: Sequence[float]) -> tuple[float, ...]:
@@ -483,7 +507,7 @@ class SimWorld:
         """
         c = self._cid
         pos = _vec("position", position)
-        orn = _vec("orientation", orientation, 4)
+        orn = _quat("orientation", orientation)
         color = _colour(rgba)
         shape = pb.createCollisionShape(
             pb.GEOM_CYLINDER, radius=vehicle.radius, height=vehicle.body_height, physicsClientId=c
@@ -659,7 +683,7 @@ class SimWorld:
         if body not in self._decorations:
             raise ValueError(f"no decoration with id {body!r} in this world")
         pb.resetBasePositionAndOrientation(
-            body, _vec("position", position), _vec("orientation", orientation, 4),
+            body, _vec("position", position), _quat("orientation", orientation),
             physicsClientId=self._cid,
         )  # fmt: skip
 
@@ -696,7 +720,7 @@ class SimWorld:
         c = self._cid
         self._check_body(body)
         pb.resetBasePositionAndOrientation(
-            body, _vec("position", position), _vec("orientation", orientation, 4),
+            body, _vec("position", position), _quat("orientation", orientation),
             physicsClientId=c,
         )  # fmt: skip
         pb.resetBaseVelocity(

@@ -9,9 +9,13 @@ the centre of gravity. Spin directions follow RotorS: +1 is counter-clockwise se
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
+
+from uav_nav_env._validate import _as_float, finite_number, is_real, is_sequence, sequence_of
 
 __all__ = [
     "AIRFRAME_DRAG",
@@ -75,38 +79,48 @@ class VehicleParams:
     _positions: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        # Checked, not converted (but for airframe_drag): the values are kept as given.
         _check_positive(self, "mass", "arm_length", "rotor_radius", "body_height")
         _check_positive(self, "motor_constant", "moment_constant", "max_rotor_speed")
         _check_positive(self, "time_constant_up", "time_constant_down")
         _check_non_negative(self, "rotor_drag_coefficient", "rolling_moment_coefficient")
-        if len(self.inertia) != 3 or not all(math.isfinite(i) and i > 0 for i in self.inertia):
-            raise ValueError(f"inertia must be three positive moments (kg m^2), got {self.inertia}")
+        inertia = self.inertia
+        if not (
+            is_sequence(inertia)
+            and len(inertia) == 3
+            and all(_finite("inertia", i) and i > 0 for i in inertia)
+        ):
+            raise ValueError(f"inertia must be three positive moments (kg m^2), got {inertia!r}")
+        sequence_of("rotor_angles", self.rotor_angles, finite_number, "angles (rad)")
         n = len(self.rotor_angles)
         if n < 4:
             raise ValueError(f"a multirotor needs at least 4 rotors, got {n} rotor_angles")
+        if not is_sequence(self.rotor_directions):
+            raise ValueError(
+                f"rotor_directions must be a list of +1 or -1, one per rotor, "
+                f"got {self.rotor_directions!r}"
+            )
         if len(self.rotor_directions) != n:
             raise ValueError(
                 f"rotor_directions has {len(self.rotor_directions)} entries, rotor_angles has {n}"
             )
-        if any(d not in (-1, 1) for d in self.rotor_directions):
+        if any(not is_real(d) or d not in (-1, 1) for d in self.rotor_directions):
             raise ValueError(f"rotor_directions must be +1 or -1, got {self.rotor_directions}")
         if sum(self.rotor_directions) != 0:
             raise ValueError(
                 f"rotor_directions {self.rotor_directions} do not cancel: the vehicle could not "
                 "hold its yaw"
             )
+        _check_layout(self.rotor_angles, self.rotor_directions)
         drag = tuple(self.airframe_drag) if isinstance(self.airframe_drag, tuple | list) else ()
-        if len(drag) != 3 or not all(
-            isinstance(c, int | float) and not isinstance(c, bool) and math.isfinite(c) and c >= 0
-            for c in drag
-        ):
+        if len(drag) != 3 or not all(_finite("airframe_drag", c) and c >= 0 for c in drag):
             raise ValueError(
                 "airframe_drag must be three finite numbers >= 0 (body x, y, z), N/(m/s)^2, "
                 f"got {self.airframe_drag!r}"
             )
         object.__setattr__(self, "airframe_drag", tuple(float(c) for c in drag))
-        if not math.isfinite(self.rotor_height):
-            raise ValueError(f"rotor_height must be finite, got {self.rotor_height}")
+        if not _finite("rotor_height", self.rotor_height):
+            raise ValueError(f"rotor_height must be a finite number (m), got {self.rotor_height!r}")
         angles = np.asarray(self.rotor_angles, dtype=float)
         pos = np.stack(
             [
@@ -154,18 +168,45 @@ class VehicleParams:
         return replace(self, **changes)  # type: ignore[arg-type]
 
 
+def _finite(name: str, value: object) -> bool:
+    """Whether ``value`` is a finite real number (no string, no bool).
+
+    An integer beyond a float's range is a ``ValueError`` naming ``name``.
+    """
+    return is_real(value) and math.isfinite(_as_float(name, value))
+
+
 def _check_positive(obj: VehicleParams, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if not (_finite(name, value) and value > 0):
             raise ValueError(f"{name} must be a positive finite number, got {value!r}")
 
 
 def _check_non_negative(obj: VehicleParams, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        if not (_finite(name, value) and value >= 0):
             raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
+
+
+def _check_layout(
+    angles: Sequence[Any] | np.ndarray, directions: Sequence[Any] | np.ndarray
+) -> None:
+    """The rotors can make any thrust and body moments: the allocation matrix has rank 4.
+
+    Its rows (roll and pitch moments, yaw torque, thrust) are ``sin(a)``, ``cos(a)``, the spin
+    directions and ones, each scaled by a positive constant that leaves the rank as it is.
+    """
+    a = np.asarray(angles, dtype=float)
+    rows = np.stack([np.sin(a), np.cos(a), np.asarray(directions, dtype=float), np.ones_like(a)])
+    rank = int(np.linalg.matrix_rank(rows))
+    if rank < 4:
+        raise ValueError(
+            f"the rotor layout (rotor_angles {tuple(angles)}, rotor_directions "
+            f"{tuple(directions)}) cannot make independent thrust and roll, pitch and yaw "
+            f"moments: its allocation matrix has rank {rank}, not 4"
+        )
 
 
 _DEG = math.pi / 180.0

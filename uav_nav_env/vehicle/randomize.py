@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env._validate import integer, is_real, is_sequence, number_in
+from uav_nav_env._validate import _as_float, integer, is_real, is_sequence, number_in
 from uav_nav_env.sensors.odometry import OdometryNoise
 from uav_nav_env.vehicle.params import VehicleParams
 
@@ -86,7 +86,7 @@ class VehicleRandomization:
 
     @classmethod
     def of(cls, value: object, name: str = "randomize") -> VehicleRandomization | None:
-        """``None``, or a mapping of half-widths and noise ranges by name, checked.
+        """``None``, or a mapping of half-widths and noise ranges by name (or an instance), checked.
 
         ``RANDOMIZABLE`` names take a relative half-width, ``NOISES`` names a range
         ``(lo, hi)`` of stds.
@@ -100,7 +100,8 @@ class VehicleRandomization:
         if value is None:
             return None
         if isinstance(value, VehicleRandomization):
-            return value
+            # Checked as its mapping: an instance made directly skips the checks below.
+            return cls.of(value.to_dict(), name)
         if not isinstance(value, Mapping):
             raise ValueError(
                 f"{name} must be None or a mapping of {list(RANDOMIZABLE)} to relative "
@@ -115,7 +116,7 @@ class VehicleRandomization:
             if key not in value:
                 continue
             w = value[key]
-            if not (is_real(w) and 0.0 <= float(w) <= MAX_SPREAD):
+            if not (is_real(w) and 0.0 <= _as_float(f"{name}[{key!r}]", w) <= MAX_SPREAD):
                 raise ValueError(
                     f"{name}[{key!r}] must be a relative half-width in [0, {MAX_SPREAD}] "
                     f"(0.1: within +-10 % of nominal), got {w!r}"
@@ -133,7 +134,9 @@ class VehicleRandomization:
             pair = list(bounds) if is_sequence(bounds) else []
             if not (
                 len(pair) == 2
-                and all(is_real(v) and math.isfinite(float(v)) for v in pair)
+                and all(
+                    is_real(v) and math.isfinite(_as_float(f"{name}[{key!r}]", v)) for v in pair
+                )
                 and 0.0 <= float(pair[0]) <= float(pair[1]) <= most
             ):
                 raise ValueError(f"{name}[{key!r}] must be {allowed}, got {bounds!r}")
@@ -187,7 +190,8 @@ def check_factors(value: object, name: str = "vehicle") -> dict[str, Any]:
         v = value[key]
         items = list(v) if key == "inertia" and isinstance(v, list | tuple) else [v]
         if (key == "inertia" and len(items) != 3) or not all(
-            is_real(f) and math.isfinite(float(f)) and lo <= float(f) <= hi for f in items
+            is_real(f) and math.isfinite(_as_float(f"{name}[{key!r}]", f)) and lo <= float(f) <= hi
+            for f in items
         ):
             what = "three factors" if key == "inertia" else "a factor"
             raise ValueError(f"{name}[{key!r}] must be {what} in [{lo}, {hi}], got {v!r}")
