@@ -166,8 +166,9 @@ def save_outputs(rig: str, flight: MappingFlight, directory: Path) -> list[Path]
 
     z = float(np.median(flight.path[:, 2]))
     mb = m.mapped_bounds
-    xs = np.arange(mb.lo[0], mb.hi[0], m.resolution) + m.resolution / 2
-    ys = np.arange(mb.lo[1], mb.hi[1], m.resolution) + m.resolution / 2
+    # One sample at each cell's centre (an arange over the bounds can give one too many).
+    xs = mb.lo[0] + (np.arange(m.shape[0]) + 0.5) * m.resolution
+    ys = mb.lo[1] + (np.arange(m.shape[1]) + 0.5) * m.resolution
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     labels = m.labels_at(np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)]))
     fig, ax = plt.subplots(figsize=(9, 7.5))

@@ -18,6 +18,7 @@ The timelines are ``step`` (the decision index) and ``sim_time``. Open the file 
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -156,7 +157,8 @@ def log_episodes(
         map_every: Log the map's occupied cells every this many steps.
 
     Returns:
-        ``path``.
+        ``path``, written only once every episode is logged: a failure writes nothing there
+        (nor leaves a partial file beside it), and an older recording at ``path`` stays.
 
     Raises:
         RuntimeError: rerun-sdk is missing, or an episode flew differently (it never should).
@@ -168,23 +170,33 @@ def log_episodes(
 
     rec = rr.RecordingStream("uav-nav-env")
     path.parent.mkdir(parents=True, exist_ok=True)
-    rec.save(path)
-    rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    # Written beside ``path`` and moved onto it once whole: a failed run leaves no file, and
+    # an older recording there stays as it was.
+    partial = path.with_name(f".{path.stem}.{os.getpid()}.partial{path.suffix}")
     try:
-        for result, case in episodes:
-            kwargs = flown_env_kwargs(policy_spec, env_kwargs, case)
-            prefix = "episodes/" + rr.escape_entity_path_part(result.label.replace(" ", "_"))
-            env = _Logger(gym.make(env_id, **kwargs), rec, prefix, map_every)
-            try:
-                policy = make_policy(policy_spec, env, result.seed, **(policy_kwargs or {}))
-                again = run_episode(env, policy, result.seed, result.label)
-            finally:
-                env.close()
-            if again.path.shape != result.path.shape or not np.array_equal(again.path, result.path):
-                raise RuntimeError(
-                    f"episode {result.label} (seed {result.seed}) flew differently when logged"
-                )
-    finally:
-        rec.flush()
-        rec.disconnect()
+        try:
+            rec.save(partial)
+            rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+            for result, case in episodes:
+                kwargs = flown_env_kwargs(policy_spec, env_kwargs, case)
+                prefix = "episodes/" + rr.escape_entity_path_part(result.label.replace(" ", "_"))
+                env = _Logger(gym.make(env_id, **kwargs), rec, prefix, map_every)
+                try:
+                    policy = make_policy(policy_spec, env, result.seed, **(policy_kwargs or {}))
+                    again = run_episode(env, policy, result.seed, result.label)
+                finally:
+                    env.close()
+                if again.path.shape != result.path.shape or not np.array_equal(
+                    again.path, result.path
+                ):
+                    raise RuntimeError(
+                        f"episode {result.label} (seed {result.seed}) flew differently when logged"
+                    )
+        finally:
+            rec.flush()
+            rec.disconnect()
+        os.replace(partial, path)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
     return path

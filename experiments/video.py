@@ -10,6 +10,9 @@ flown path is checked against the evaluated one. Writing needs imageio with its 
 
 from __future__ import annotations
 
+import contextlib
+import numbers
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -18,9 +21,17 @@ import gymnasium as gym
 import numpy as np
 
 from experiments.episodes import EpisodeResult, flown_env_kwargs, make_policy, run_episode
-from uav_nav_env.envs.views import VIEWS
+from uav_nav_env._validate import choice, is_sequence
+from uav_nav_env.envs.views import MAX_RENDER_SIZE, MIN_RENDER_SIZE, VIEWS
 
-__all__ = ["VIDEO_SIZE", "VIEWS", "FrameRecorder", "record_video", "video_writer_problem"]
+__all__ = [
+    "VIDEO_SIZE",
+    "VIEWS",
+    "FrameRecorder",
+    "check_video_size",
+    "record_video",
+    "video_writer_problem",
+]
 
 VIDEO_SIZE = (640, 480)
 """The default frame size, pixels (width, height; multiples of 16, as encoders like)."""
@@ -75,17 +86,22 @@ def record_video(
         path: Where the mp4 goes.
         case: The named case it flew (``None``: a random layout of its seed).
         view: One of ``VIEWS``.
-        size: Frame (width, height), pixels, each even.
+        size: Frame (width, height), pixels, each an even int in ``[16, 4096]``.
         env_kwargs: The evaluation's env kwargs (a saved model's card's come first).
         policy_kwargs: The policy's parameters.
 
     Returns:
-        ``path``.
+        ``path``, written only once the whole video is: a failure writes nothing there (nor
+        leaves a partial file beside it), and an older file at ``path`` stays.
 
     Raises:
+        ValueError: ``view`` is not one of ``VIEWS``, or ``size`` is not two even ints in
+            ``[16, 4096]`` (checked before anything is flown).
         RuntimeError: The flight differs from the evaluated one (it never should), or no
             writer is installed.
     """
+    view = choice("view", view, VIEWS)
+    size = check_video_size(size)
     problem = video_writer_problem()
     if problem is not None:
         raise RuntimeError(problem)
@@ -107,9 +123,49 @@ def record_video(
             f"{len(again.path)} against {len(result.path)} positions"
         )
     path.parent.mkdir(parents=True, exist_ok=True)
-    writer: Any = iio.get_writer(path, fps=fps, codec="libx264", quality=7,
-                                 macro_block_size=1, ffmpeg_log_level="error")  # fmt: skip
-    with writer:
-        for frame in frames:
-            writer.append_data(frame)
+    # Written beside ``path`` (with its suffix, which picks the format) and moved onto it once
+    # whole: a failed encoding leaves no file.
+    partial = path.with_name(f".{path.stem}.{os.getpid()}.partial{path.suffix}")
+    try:
+        writer: Any = iio.get_writer(partial, fps=fps, codec="libx264", quality=7,
+                                     macro_block_size=1, ffmpeg_log_level="error")  # fmt: skip
+        try:
+            for frame in frames:
+                writer.append_data(frame)
+        except BaseException:
+            # Stop the encoder now (a writer left open finishes its file when collected).
+            with contextlib.suppress(Exception):
+                writer.close()
+            raise
+        writer.close()
+        os.replace(partial, path)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
     return path
+
+
+def check_video_size(size: object) -> tuple[int, int]:
+    """``size`` as a video's frame ``(width, height)``: two even ints in ``[16, 4096]``.
+
+    The encoder wants even sizes; the bounds are a frame's (``render_size``).
+
+    Raises:
+        ValueError: ``size`` is not two such ints, naming it.
+
+    >>> check_video_size((96, 64))
+    (96, 64)
+    >>> check_video_size((95, 64))
+    Traceback (most recent call last):
+    ...
+    ValueError: size must be two even ints (width, height) in [16, 4096], got (95, 64)
+    """
+    allowed = f"two even ints (width, height) in [{MIN_RENDER_SIZE}, {MAX_RENDER_SIZE}]"
+    pair = tuple(size) if is_sequence(size) else ()
+    if len(pair) != 2 or not all(
+        isinstance(v, numbers.Integral) and not isinstance(v, bool | np.bool_)
+        and MIN_RENDER_SIZE <= int(v) <= MAX_RENDER_SIZE and int(v) % 2 == 0
+        for v in pair
+    ):  # fmt: skip
+        raise ValueError(f"size must be {allowed}, got {size!r}")
+    return (int(pair[0]), int(pair[1]))

@@ -228,3 +228,18 @@ def test_bad_drawing_args_raise() -> None:
         canvas.marker((0, 0), RED, kind="star")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="size_px"):
         canvas.marker((0, 0), RED, size_px=0)
+
+
+def test_a_one_pixel_dot_colours_exactly_its_pixel() -> None:
+    canvas = Canvas(11, 11, bounds=(0.0, 10.0, 0.0, 10.0))
+    canvas.marker((5.0, 5.0), (0, 0, 0), size_px=1, kind="dot")
+    hit = _is(canvas.image, (0, 0, 0))
+    assert int(hit.sum()) == 1 and hit[5, 5]
+    # Off a pixel's centre: the nearest pixel; off the picture: nothing (and no error).
+    canvas.marker((2.3, 7.8), RED, size_px=1, kind="dot")
+    canvas.marker((10.4, -0.4), RED, size_px=1, kind="dot")
+    canvas.marker((-0.6, 5.0), BLUE, size_px=1, kind="dot")
+    canvas.marker((1e300, -1e300), BLUE, size_px=1, kind="dot")
+    rows, cols = np.nonzero(_is(canvas.image, RED))
+    assert sorted(zip(rows.tolist(), cols.tolist(), strict=True)) == [(2, 2), (10, 10)]
+    assert not _is(canvas.image, BLUE).any()

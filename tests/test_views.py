@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import uav_nav_env  # noqa: F401
-from uav_nav_env.envs.views import TRAIL_RGB, Camera
+from uav_nav_env.envs.views import TRAIL_RGB, Camera, overview_camera
+from uav_nav_env.geometry import AABB
 from uav_nav_env.sensors import DepthCamera, DepthCameraConfig
 from uav_nav_env.sim import SimWorld
 
@@ -249,3 +250,177 @@ def test_decoration_input_is_checked():
         body = world.add_decoration("sphere", (0, 0, 0), (1, 0, 0, 1), radius=0.2)
         world.move_decoration(body, (1.0, 2.0, 3.0))
         assert world.decorations == (body,) and body not in world.bodies
+
+
+def test_the_top_view_shows_the_maps_occupied_cells_near_the_uavs_height():
+    """Flying at the wall, the cells the map holds occupied there are dots on the top view."""
+    env = gym.make("UavStaticObstacles-v1", case="wall", render_mode="rgb_array",
+                   render_view="top", render_size=(120, 90))  # fmt: skip
+    try:
+        env.reset(seed=0)
+        for _ in range(12):  # up above 1 m, where the floor's cells are out of the slice
+            env.step(np.array([1.0, 0.0, 1.0], dtype=np.float32))
+        u = env.unwrapped
+        frame = env.render()
+        z = float(u.world.pose(u.uav.body)[0][2])
+        idx, values = u.map.known_cells()
+        cells = u.map.cell_centers(idx[values >= u.map.model.log_occupancy])
+        near = cells[np.abs(cells[:, 2] - z) < 0.5]
+        uv = np.round(u.project(near)).astype(int)
+        wall = u.project([[5.8, 0.0, 0.0], [6.2, 0.0, 0.0]])[:, 0]
+    finally:
+        env.close()
+    assert z > 1.0 and len(near) >= 10 and np.all(np.abs(near[:, 0] - 6.0) < 0.3)  # the wall's
+    dots = np.all(frame == np.array([30, 30, 30], dtype=np.uint8), axis=-1)  # draw_map_slice's
+    drawn = {(int(r), int(c)) for r, c in np.argwhere(dots)}
+    assert drawn == {(int(r), int(c)) for c, r in uv.tolist()}
+    assert len(drawn) >= 5
+    assert all(wall[0] - 1 <= c <= wall[1] + 1 for _, c in drawn)
+
+
+def _noisy_flight(capture_every: int, rng: np.random.Generator | None = None) -> tuple:
+    env = gym.make("UavRestrictedArea-v1", randomize={"depth_noise": (0.01, 0.02)})
+    out, clouds = [], []
+    try:
+        obs, _ = env.reset(seed=0)
+        for n in range(4):
+            if capture_every and n % capture_every == 0:
+                clouds.append(env.unwrapped.capture(rng))
+            obs, reward, *_ = env.step(np.array([0.8, 0.3, 0.6], dtype=np.float32))
+            out += [*(obs[k].tobytes() for k in sorted(obs)), np.float64(reward).tobytes()]
+        out.append(env.unwrapped.map.known_cells()[1].tobytes())
+    finally:
+        env.close()
+    return b"".join(out), clouds
+
+
+def test_capture_with_depth_noise_works_and_leaves_the_episode_as_it_was():
+    plain, _ = _noisy_flight(0)
+    captured, clouds = _noisy_flight(1)
+    assert captured == plain  # the episode's own noise stream is untouched
+    assert len(clouds) == 4 and all(c[0].hit.sum() > 100 for c in clouds)
+    # The same flight captures the same noise; a given rng draws other noise.
+    again, clouds_again = _noisy_flight(1)
+    assert again == plain
+    for a, b in zip(clouds, clouds_again, strict=True):
+        np.testing.assert_array_equal(a[0].points, b[0].points)
+    given, clouds_given = _noisy_flight(2, np.random.default_rng(7))
+    assert given == plain and len(clouds_given) == 2
+    assert not np.array_equal(clouds_given[0][0].points, clouds[0][0].points)
+
+
+def test_capture_refuses_a_bad_rng_and_needs_a_reset():
+    env = gym.make("UavRestrictedArea-v1")
+    try:
+        with pytest.raises(RuntimeError, match=r"call reset\(\) before capture\(\)"):
+            env.unwrapped.capture()
+        env.reset(seed=0)
+        bad_rng = r"rng must be None or a numpy.random.Generator, got 3"
+        with pytest.raises(ValueError, match=bad_rng):
+            env.unwrapped.capture(3)
+        assert env.unwrapped.capture()[0].hit.sum() > 0  # ideal rig: no rng needed
+    finally:
+        env.close()
+
+
+def test_project_takes_only_n_by_3_finite_points_after_a_reset():
+    env = _env("UavRestrictedArea-v1", "top")
+    try:
+        with pytest.raises(RuntimeError, match=r"call reset\(\) before project\(\)"):
+            env.unwrapped.project([[0.0, 0.0, 0.0]], view="top")
+        with pytest.raises(RuntimeError, match=r"call reset\(\) before project\(\)"):
+            env.unwrapped.project([[0.0, 0.0, 0.0]], view="chase")
+        env.reset(seed=0)
+        u = env.unwrapped
+        for view in ("top", "chase"):
+            with pytest.raises(ValueError, match=r"\(N, 3\) array .* got shape \(3, 2\)"):
+                u.project([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]], view=view)
+            with pytest.raises(ValueError, match=r"got shape \(3,\)"):
+                u.project([0.0, 0.0, 0.0], view=view)
+            with pytest.raises(ValueError, match="points must be finite"):
+                u.project([[0.0, 0.0, np.nan]], view=view)
+            assert u.project(np.zeros((0, 3)), view=view).shape == (0, 2)
+        assert u.project([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]], view="top").shape == (2, 2)
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"target": (0.0, -10.0, 0.0)}, r"target must differ from eye, got both \(0\.0, -10"),
+        ({"eye": (0.0, np.nan, 0.0)}, "eye must be finite"),
+        ({"target": (0.0, 0.0)}, r"target must be 3 numbers \(x, y, z\)"),
+        ({"fov_deg": 0.0}, r"fov_deg must be in \(0, 180\) degrees, got 0.0"),
+        ({"fov_deg": 180.0}, r"fov_deg must be in \(0, 180\) degrees, got 180.0"),
+        ({"fov_deg": np.inf}, "fov_deg must be finite"),
+        ({"width": 0}, "width must be a positive int, got 0"),
+        ({"height": 2.5}, "height must be a positive int, got 2.5"),
+        ({"near": 0.0}, "near must be a positive number, got 0.0"),
+        ({"near": 5.0, "far": 1.0}, "far must be > near, got near=5.0 and far=1.0"),
+        ({"far": np.inf}, "far must be a positive number, got inf"),
+    ],
+)
+def test_a_camera_refuses_what_no_pinhole_is(change, message):
+    args = {"eye": (0.0, -10.0, 0.0), "target": (0.0, 0.0, 0.0), "width": 8, "height": 8}
+    with pytest.raises(ValueError, match=message):
+        Camera(**{**args, **change})
+
+
+def test_every_camera_of_the_views_is_a_valid_one():
+    """Straight down is allowed (+y up the picture), and the envs' cameras all construct."""
+    down = Camera(eye=(0.0, 0.0, 10.0), target=(0.0, 0.0, 0.0), width=16, height=16)
+    np.testing.assert_allclose(down.axes()[:, 1], [0.0, 1.0, 0.0], atol=1e-12)
+    env = _env("UavNavigation-v1", "chase")
+    try:
+        env.reset(seed=0)
+        for view in ("chase", "overview"):
+            assert isinstance(env.unwrapped.camera(view), Camera)
+    finally:
+        env.close()
+
+
+def _corners(region: AABB) -> np.ndarray:
+    lo, hi = region.lo, region.hi
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                     for z in (lo[2], hi[2])])  # fmt: skip
+
+
+@pytest.mark.parametrize("size", [(16, 4096), (16, 333), (24, 1000), (4096, 16), (333, 4096)])
+def test_the_overview_frames_the_layout_in_a_narrow_frame(size):
+    env = gym.make("UavNavigation-v1", case=CASE["UavNavigation-v1"], render_mode="rgb_array",
+                   render_view="overview", render_size=size)  # fmt: skip
+    try:
+        env.reset(seed=0)
+        region = env.unwrapped._view_region()
+        uv = env.unwrapped.project(_corners(region))
+    finally:
+        env.close()
+    w, h = size
+    assert np.all(np.isfinite(uv))
+    assert np.all((uv[:, 0] > 0.03 * w) & (uv[:, 0] < 0.97 * w))
+    assert np.all((uv[:, 1] > 0.03 * h) & (uv[:, 1] < 0.97 * h))
+
+
+@pytest.mark.parametrize(
+    ("size", "eye", "far"),
+    [
+        ((480, 480), (-3.1236672013792557, -51.78190628965502, 45.814620346206766),
+         260.2109554884651),
+        ((480, 360), (0.7996325153531707, -40.572478527562374, 36.286606748428014),
+         214.53339698471967),
+    ],
+)  # fmt: skip
+def test_the_overview_camera_of_a_usual_frame_is_as_before(size, eye, far):
+    """The default frame's and the committed figures' overview: the same camera, bit for bit."""
+    region = AABB((-3.0, -16.5, 0.0), (33.0, 16.5, 6.0))  # UavNavigation-v1's zone-wall
+    cam = overview_camera(region, *size)
+    assert tuple(float(v) for v in cam.eye) == eye
+    assert tuple(float(v) for v in cam.target) == (15.0, 0.0, 1.7999999999999998)
+    assert (cam.width, cam.height, cam.fov_deg, cam.near, cam.far) == (*size, 45.0, 0.1, far)
+
+
+def test_the_overview_camera_needs_a_frame_size():
+    region = AABB((-3.0, -16.5, 0.0), (33.0, 16.5, 6.0))
+    with pytest.raises(ValueError, match=r"height must be an int in \[16, 4096\], got 2"):
+        overview_camera(region, 480, 2)

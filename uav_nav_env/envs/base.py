@@ -43,6 +43,7 @@ from uav_nav_env.envs.views import (
     chase_camera,
     compose,
     overview_camera,
+    world_points,
 )
 from uav_nav_env.flight import Multirotor, wind_vehicle
 from uav_nav_env.geometry import AABB, wrap_angle
@@ -601,6 +602,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.rig = SensorRig(rig)
         self._nominal_rig = self.rig
         self._depth_rng: np.random.Generator | None = None
+        self._capture_rng: np.random.Generator | None = None
         self.depth_method = choice("depth_method", depth_method, DEPTH_METHODS)
         self.map_resolution = number_in(
             "map_resolution", map_resolution, MIN_RESOLUTION, MAX_RESOLUTION, "m"
@@ -938,6 +940,12 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             # Noise in the rig's own configs: a generator of the env's (drawn last of all).
             depth_rng = np.random.default_rng(self._stream_seed("depth"))
         self._depth_rng = depth_rng
+        # ``capture()``'s own depth noise: the episode's stream jumped far ahead (``jumped``
+        # leaves the stream itself alone), apart from every draw the sensing makes.
+        self._capture_rng = None
+        if depth_rng is not None:
+            bits: Any = depth_rng.bit_generator  # a PCG64, which jumps
+            self._capture_rng = np.random.Generator(bits.jumped())
         if self._sensor_seeds:
             scenario = {**scenario, SENSOR_SEEDS: dict(self._sensor_seeds)}
         odometry = Odometry(noise, noise_rng)
@@ -1060,19 +1068,32 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     def render_view(self, view: str) -> None:
         self._render_view = choice("render_view", view, RENDER_VIEWS)
 
-    def capture(self) -> list[PointCloud]:
+    def capture(self, rng: np.random.Generator | None = None) -> list[PointCloud]:
         """The rig's point clouds from the UAV's true pose now; it changes nothing.
 
         What a capture would put in the map: the same cameras, exclusions and depth method.
+        A noisy rig's depth noise comes from ``rng``, or without one from a generator of the
+        episode's own for captures, never from the sensing's stream: the episode is the same,
+        bit for bit, with or without captures, and replaying it with the same captures gives
+        the same noise.
+
+        Args:
+            rng: ``None`` or a NumPy ``Generator`` for the depth noise (an ideal rig draws
+                nothing from it).
 
         Raises:
+            ValueError: ``rng`` is neither ``None`` nor a NumPy ``Generator``.
             RuntimeError: Before ``reset()``.
         """
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be None or a numpy.random.Generator, got {rng!r}")
         if self.world is None or self.uav is None:
             raise RuntimeError("call reset() before capture()")
+        if rng is None:
+            rng = self._capture_rng
         pos, orn = self.world.pose(self.uav.body)
         return self.rig.capture(
-            self.world, pos, orn, self._sensor_exclude(), method=self.depth_method
+            self.world, pos, orn, self._sensor_exclude(), rng=rng, method=self.depth_method
         )
 
     def camera(self, view: str | None = None) -> Camera:
@@ -1112,9 +1133,16 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         Args:
             points: (N, 3) world points, m.
             view: Any of ``RENDER_VIEWS``; ``None``: ``render_view``.
+
+        Raises:
+            ValueError: ``points`` is not a finite ``(N, 3)`` array (naming its shape), or
+                ``view`` is not one of ``RENDER_VIEWS``.
+            RuntimeError: Before ``reset()``.
         """
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        p = world_points(points)
         view = self.render_view if view is None else choice("view", view, RENDER_VIEWS)
+        if self.arena is None or self.world is None or self.uav is None:
+            raise RuntimeError("call reset() before project()")
         if view == "top":
             canvas = self._top_canvas(draw=False)
             return np.array([canvas.to_pixel(x, y) for x, y in p[:, :2].tolist()]).reshape(-1, 2)

@@ -366,7 +366,8 @@ class Canvas:
             color: RGB, 3 integers in ``[0, 255]``.
             size_px: Overall marker size, pixels, an int in ``[1, 4096]``.
             kind: ``"asterisk"`` (``-``, ``|`` and both diagonals), ``"cross"`` (an ``x``),
-                ``"plus"`` (a ``+``) or ``"dot"`` (a filled disk).
+                ``"plus"`` (a ``+``) or ``"dot"`` (a filled disk; at size 1, the one pixel
+                whose centre is nearest ``p``).
             width: Stroke width, pixels, an int in ``[1, 64]`` (ignored for ``"dot"``).
 
         Raises:
@@ -379,6 +380,12 @@ class Canvas:
         c, r = self.to_pixel(x, y)
         h = (size - 1) / 2.0
         if kind == "dot":
+            if size == 1:  # Pillow's ellipse of zero size draws nothing: the pixel under p
+                if -1.0 < c < self._width and -1.0 < r < self._height:
+                    col, row = round(c), round(r)
+                    if 0 <= col < self._width and 0 <= row < self._height:
+                        self._draw.point((col, row), fill=rgb)
+                return
             self._draw.ellipse((c - h, r - h, c + h, r + h), fill=rgb)
             return
         strokes = {

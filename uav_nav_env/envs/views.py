@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from PIL import Image, ImageDraw
 
+from uav_nav_env._validate import finite_number, finite_triple, integer, positive_number
 from uav_nav_env.geometry import AABB
 from uav_nav_env.geometry.planar import Rect
 
@@ -38,6 +39,7 @@ __all__ = [
     "chase_camera",
     "compose",
     "overview_camera",
+    "world_points",
 ]
 
 VIEWS = ("chase", "overview", "top")
@@ -59,6 +61,8 @@ ahead of it."""
 OVERVIEW_DIRECTION = (-0.35, -1.0, 0.85)
 """Where the overview camera stands, seen from the middle of the layout (south, a little west,
 about 40 degrees up)."""
+_OVERVIEW_STEPS = 1000
+"""At most this many 5 % steps back for the overview camera (1.05 ** 1000 is about 1e21)."""
 
 
 @dataclass(frozen=True)
@@ -66,13 +70,22 @@ class Camera:
     """A pinhole camera looking from ``eye`` at ``target``, z up.
 
     Attributes:
-        eye: Its centre, m.
-        target: The point it looks at, m (not ``eye``; not straight above or below it).
-        width: Image width, pixels.
-        height: Image height, pixels.
-        fov_deg: Vertical field of view, degrees.
-        near: Near clipping plane, m.
-        far: Far clipping plane, m.
+        eye: Its centre, m (3 finite numbers).
+        target: The point it looks at, m (3 finite numbers, not ``eye``; looking straight
+            down or up, +y is up the picture).
+        width: Image width, pixels, an int >= 1.
+        height: Image height, pixels, an int >= 1.
+        fov_deg: Vertical field of view, degrees, in ``(0, 180)``.
+        near: Near clipping plane, m, ``> 0``.
+        far: Far clipping plane, m, finite and ``> near``.
+
+    Raises:
+        ValueError: A field is out of its range (naming it, its value and what is allowed).
+
+    >>> Camera(eye=(0.0, 0.0, 1.0), target=(0.0, 0.0, 1.0), width=8, height=8)
+    Traceback (most recent call last):
+    ...
+    ValueError: target must differ from eye, got both (0.0, 0.0, 1.0)
     """
 
     eye: tuple[float, float, float]
@@ -82,6 +95,19 @@ class Camera:
     fov_deg: float = 60.0
     near: float = 0.05
     far: float = 200.0
+
+    def __post_init__(self) -> None:
+        eye, target = finite_triple("eye", self.eye), finite_triple("target", self.target)
+        if eye == target:
+            raise ValueError(f"target must differ from eye, got both {eye}")
+        integer("width", self.width, 1)
+        integer("height", self.height, 1)
+        fov = finite_number("fov_deg", self.fov_deg)
+        if not 0.0 < fov < 180.0:
+            raise ValueError(f"fov_deg must be in (0, 180) degrees, got {self.fov_deg!r}")
+        near, far = positive_number("near", self.near), positive_number("far", self.far)
+        if not near < far:
+            raise ValueError(f"far must be > near, got near={self.near!r} and far={self.far!r}")
 
     def axes(self) -> np.ndarray:
         """(3, 3) rotation whose columns are the camera's right, up and forward, world frame."""
@@ -125,8 +151,11 @@ class Camera:
         Pixel ``(c, r)`` of a render shows what lies at ``(c, r)`` here (the tiny renderer
         samples each pixel at this point); a depth <= 0 is behind the camera (its column and
         row are then meaningless).
+
+        Raises:
+            ValueError: ``points`` is not a finite ``(N, 3)`` array.
         """
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 3) - np.asarray(self.eye)
+        p = world_points(points) - np.asarray(self.eye)
         local = p @ self.axes()
         z = local[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -152,6 +181,30 @@ class Camera:
         return out
 
 
+def world_points(points: object) -> np.ndarray:
+    """``points`` as a finite ``(N, 3)`` float64 array of world points, m (N may be 0).
+
+    Raises:
+        ValueError: ``points`` is not a finite ``(N, 3)`` array (an ``(N, 2)`` one is not
+            read as fewer points of 3), naming its shape.
+    """
+    try:
+        p = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"points must be an (N, 3) array of world points x, y, z in m, got {points!r}"
+        ) from None
+    if p.size == 0 and p.ndim == 1:
+        p = p.reshape(0, 3)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(
+            f"points must be an (N, 3) array of world points x, y, z in m, got shape {p.shape}"
+        )
+    if not np.all(np.isfinite(p)):
+        raise ValueError("points must be finite")
+    return p
+
+
 def chase_camera(
     position: Sequence[float], yaw: float, width: int, height: int, far: float = 200.0
 ) -> Camera:
@@ -164,7 +217,17 @@ def chase_camera(
 
 
 def overview_camera(region: AABB, width: int, height: int) -> Camera:
-    """A camera from above the south side of ``region`` that sees all of it."""
+    """A camera from above the south side of ``region`` that sees all of it.
+
+    It stands as near as it can (in 5 % steps) with every corner of ``region`` inside the
+    middle 94 % of the frame, however narrow the frame: the corners close in on the frame's
+    centre as the camera backs away.
+
+    Raises:
+        ValueError: ``width`` or ``height`` is not an int in ``[16, 4096]``.
+    """
+    width = integer("width", width, MIN_RENDER_SIZE, MAX_RENDER_SIZE)
+    height = integer("height", height, MIN_RENDER_SIZE, MAX_RENDER_SIZE)
     lo, hi = np.asarray(region.lo, dtype=np.float64), np.asarray(region.hi, dtype=np.float64)
     centre = (lo + hi) / 2.0
     centre[2] = lo[2] + 0.3 * (hi[2] - lo[2])
@@ -173,7 +236,10 @@ def overview_camera(region: AABB, width: int, height: int) -> Camera:
                         for c in (lo[2], hi[2])])  # fmt: skip
     size = float(np.linalg.norm(hi - lo))
     distance = max(0.3 * size, 1.0)
-    for _ in range(80):  # the nearest distance (5 % steps) that frames every corner
+    # The nearest distance (5 % steps) that frames every corner. The steps needed grow with
+    # the frame's aspect ratio: a square frame needs tens, 16 x 4096 pixels under 200; the
+    # bound only guards against a bug.
+    for _ in range(_OVERVIEW_STEPS):
         eye = centre + direction * distance
         cam = Camera(tuple(eye), tuple(centre), width, height, fov_deg=45.0,
                      near=0.1, far=3.0 * distance + size)  # fmt: skip
@@ -184,7 +250,7 @@ def overview_camera(region: AABB, width: int, height: int) -> Camera:
         ):  # fmt: skip
             return cam
         distance *= 1.05
-    return cam
+    raise RuntimeError(f"no overview camera frames {region} at {width} x {height} pixels")
 
 
 def compose(
