@@ -5,10 +5,12 @@ from __future__ import annotations
 import gc
 import statistics
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from policies import CognitionPolicy
 
@@ -66,20 +68,33 @@ def no_gc() -> Iterator[None]:
 
 
 def time_baseline_flight(
-    env: Any, decisions: int, seed: int = 0, after_step: Callable[[], None] | None = None
-) -> tuple[float, int, dict]:
+    env: Any, decisions: int, seed: int = 0, after_step: Callable[[], None] | None = None,
+    actions: Sequence[np.ndarray] | None = None, record: list[np.ndarray] | None = None,
+) -> tuple[float, int, dict]:  # fmt: skip
     """The baseline flying ``env`` from ``reset(seed=seed)`` for up to ``decisions`` steps.
 
     Returns (wall seconds inside ``env.step`` only, steps flown, the last step's ``info``);
     the policy's time is not counted, nor ``after_step``'s (called after each step), and the
     garbage collector is paused. The caller closes the env.
+
+    ``record``: a list the baseline's actions are appended to. ``actions``: a recorded flight's
+    actions, flown instead of the baseline's (all of them, unless the episode ends first):
+    the same flight in an env that senses differently, whose baseline would fly otherwise.
     """
-    policy = CognitionPolicy.for_env(env, seed=seed)
+    policy = CognitionPolicy.for_env(env, seed=seed) if actions is None else None
     obs, info = env.reset(seed=seed)
     wall, steps = 0.0, 0
+    if actions is not None:
+        decisions = len(actions)
     with no_gc():
-        for _ in range(decisions):
-            action, _ = policy.predict(obs)
+        for n in range(decisions):
+            if policy is None:
+                assert actions is not None
+                action = actions[n]
+            else:
+                action, _ = policy.predict(obs)
+            if record is not None:
+                record.append(np.array(action, copy=True))
             t0 = time.perf_counter()
             obs, _, terminated, truncated, info = env.step(action)
             wall += time.perf_counter() - t0

@@ -8,7 +8,9 @@ only ``env.step`` is timed, the policy is not.
 * ``step_ms_v0``, ``realtime_factor_v0``: ``UavRestrictedArea-v0``, the first version
   (rendered depth, camera and map every second decision).
 * ``step_ms_no_sensor``: physics, control, observation and reward only (a 1-pixel camera), the
-  floor under the two.
+  floor under the two. Each ``_no_sensor`` variant flies the actions the baseline took in the
+  same env at its defaults, so it is the same flight with the sensing left out (a baseline
+  that cannot see the wall would fly into it), and is checked to end where that flight did.
 * ``step_ms_static``, ``realtime_factor_static``: ``UavStaticObstacles-v1`` case ``wall`` with
   its defaults (six cube-map cameras of 25 x 25 pixels and 5 m range, cast, with the map
   update at every decision, 0.2 m map).
@@ -42,6 +44,7 @@ only ``env.step`` is timed, the policy is not.
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import time
 from typing import Any
@@ -62,17 +65,52 @@ _PIXEL = DepthCameraConfig(width=1, height=1)
 """A camera that costs nothing: the floor under a scene's sensing."""
 
 
+def _end(env: gym.Env) -> tuple[float, ...]:
+    """Where a flight ended: the UAV's true position and orientation."""
+    u = env.unwrapped
+    assert isinstance(u, UavNavEnv) and u.world is not None and u.uav is not None
+    pos, orn = u.world.pose(u.uav.body)
+    return (*pos, *orn)
+
+
+@functools.lru_cache(maxsize=64)
+def _sensed_flight(
+    env_id: str, case: str | None, seed: int
+) -> tuple[tuple[np.ndarray, ...], tuple[float, ...]]:
+    """The baseline's actions in ``env_id`` at its defaults, and where that flight ended."""
+    layout: dict[str, Any] = {} if case is None else {"case": case}
+    env = gym.make(env_id, **layout)
+    actions: list[np.ndarray] = []
+    try:
+        time_baseline_flight(env, DECISIONS, seed, record=actions)
+        return tuple(actions), _end(env)
+    finally:
+        env.close()
+
+
 def _time_episode(
     kwargs: dict[str, Any],
     env_id: str = "UavRestrictedArea-v1",
     case: str | None = "1.1",
     seed: int = 0,
+    replay: bool = False,
 ) -> tuple[float, float]:
-    """(wall seconds in env.step, simulated seconds) over one timed run."""
+    """(wall seconds in env.step, simulated seconds) over one timed run.
+
+    ``replay``: fly the actions of the baseline's flight in the env at its defaults instead
+    of the baseline (an env that senses less, whose baseline would fly another way, flies the
+    same flight), and check that it ends where that flight did.
+    """
     layout: dict[str, Any] = {} if case is None else {"case": case}
+    actions, end = _sensed_flight(env_id, case, seed) if replay else (None, None)
     env = gym.make(env_id, **layout, **kwargs)
     try:
-        wall, _, info = time_baseline_flight(env, DECISIONS, seed)
+        wall, _, info = time_baseline_flight(env, DECISIONS, seed, actions=actions)
+        if end is not None and _end(env) != end:
+            raise RuntimeError(
+                f"{env_id} {case or 'random'} with {kwargs} did not fly the flight it replays "
+                f"(it ended at {_end(env)}, not {end})"
+            )
         return wall, float(info["sim_time"])
     finally:
         env.close()
@@ -154,7 +192,7 @@ def bench_env(repeats: int) -> list[Metric]:
         step = Metric(f"step_ms{suffix}", "ms", what)
         rtf = Metric(f"realtime_factor{suffix}", "x", "simulated s per wall s in env.step")
         for _ in range(repeats):
-            wall, simulated = _time_episode(kwargs, env_id)
+            wall, simulated = _time_episode(kwargs, env_id, replay=suffix == "_no_sensor")
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
         metrics += [step, rtf] if suffix != "_no_sensor" else [step]
@@ -174,20 +212,21 @@ def bench_env(repeats: int) -> list[Metric]:
         step = Metric(f"step_ms_{name}", "ms", f"env.step, {env_id} {title}")
         rtf = Metric(f"realtime_factor_{name}", "x", "simulated s per wall s in env.step")
         for n in range(repeats):  # a different random world per repeat
-            wall, simulated = _time_episode(kwargs, env_id, case, seed=n + 1)
+            wall, simulated = _time_episode(
+                kwargs, env_id, case, seed=n + 1, replay=name.endswith("_no_sensor")
+            )
             step.samples.append(wall / (simulated * 10.0) * 1e3)
             rtf.samples.append(simulated / wall)
         metrics += [step] if name.endswith("_no_sensor") else [step, rtf]
     by_name = {m.name: m.samples for m in metrics}
     metrics += _floors(repeats, by_name)
-    floor = float(np.median(by_name["step_ms_no_sensor"]))
     parts = Metric(
         "navigation_over_parts", "x",
         "UavNavigation step over the base step plus what the static and dynamic parts add",
     )  # fmt: skip
-    for nav, static, dynamic in zip(
+    for nav, static, dynamic, floor in zip(
         by_name["step_ms_navigation"], by_name["step_ms_static_random"],
-        by_name["step_ms_dynamic_no_sensor"], strict=True,
+        by_name["step_ms_dynamic_no_sensor"], by_name["step_ms_no_sensor"], strict=True,
     ):  # fmt: skip
         parts.samples.append(nav / (static + dynamic - floor))
     return [*metrics, parts]

@@ -143,9 +143,10 @@ def bench_sensor(repeats: int) -> list[Metric]:
         rig = SensorRig("surround")
         static_rig = SensorRig(surround_rig_for_map(0.2))
         static_clouds = [static_rig.capture(world, p, q, exclude=(uav,)) for p, q in poses]
-        eye, rot = cam.pose(*poses[0])
-        view, proj = cam.matrices(*poses[0])
-        buffer = world.render_depth(view, proj, 64, 48, (uav,))
+        # The render and the conversion of each pose of the tour, as the captures make them.
+        frames = [cam.matrices(p, q) for p, q in poses]
+        eyes = [cam.pose(p, q) for p, q in poses]
+        buffers = [world.render_depth(view, proj, 64, 48, (uav,)) for view, proj in frames]
 
         def run_capture(method: str = "auto") -> None:
             for p, q in poses:
@@ -156,11 +157,11 @@ def bench_sensor(repeats: int) -> list[Metric]:
                 cam.cast(world.primitives((uav,)), p, q)
 
         def run_render() -> None:
-            for _ in poses:
+            for view, proj in frames:
                 world.render_depth(view, proj, 64, 48, (uav,))
 
         def run_convert() -> None:
-            for _ in poses:
+            for buffer, (eye, rot) in zip(buffers, eyes, strict=True):
                 cam.depth_to_cloud(buffer, eye, rot)
 
         def run_rig(method: str = "auto") -> None:
@@ -293,14 +294,14 @@ def bench_mapping(repeats: int) -> list[Metric]:
     return [*metrics, tour_mem, octo_mem, parity, parity_occ, *_bench_big_arena(repeats)]
 
 
-def _walk_steps(cloud: PointCloud, resolution: float) -> int:
+def _walk_steps(cloud: PointCloud, resolution: float, region: AABB) -> int:
     """The cell steps of a scan's free-space walks: per ray, its cells apart along each axis.
 
     A walk moves one cell along one axis per step, so a ray from cell ``o`` to cell ``e``
     takes ``|e - o|`` (the L1 distance of their indices) steps; a point beyond the range is
-    cut to it first, as the map cuts it.
+    cut to it first, and a ray where it leaves the map's ``region``, as the map cuts it.
     """
-    keys = np.floor(walk_ends(cloud).astype(np.float64) / resolution)
+    keys = np.floor(walk_ends(cloud, region).astype(np.float64) / resolution)
     return int(np.abs(keys - np.floor(np.asarray(cloud.origin) / resolution)).sum())
 
 
@@ -376,8 +377,10 @@ def _walk_figures(
     per_step = Metric("insert_ns_per_step_3072", "ns", "insert_ms_3072 over insert_steps_3072")
     walk = Metric("walk_only_ms_3072", "ms", "the same scans' walks with no map, median scan")
     walk_step = Metric("walk_only_ns_per_step_3072", "ns", "walk_only_ms_3072 over the steps")
-    mean_steps = float(np.mean([_walk_steps(c, 0.1) for c in clouds]))
-    scans = [(np.asarray(c.origin, dtype=np.float64), walk_ends(c)) for c in clouds]
+    # Each ray cut where it leaves the map's region, as the map's walk stops there.
+    region = make_map(arena, 0.1).mapped_bounds
+    mean_steps = float(np.mean([_walk_steps(c, 0.1, region) for c in clouds]))
+    scans = [(np.asarray(c.origin, dtype=np.float64), walk_ends(c, region)) for c in clouds]
     walk_only(*scans[0], 0.1)  # compile or load
     for _ in range(repeats):
         times = []

@@ -1,9 +1,9 @@
 """A soak of the envs: ``soak`` section of ``experiments.benchmark``.
 
-Each repeat makes, resets, steps and closes every registered env ``CYCLES`` times, each cycle
-``STEPS`` decisions of random actions, extreme actions (up to 1e6, which the env clips) and
-the corners of the action box, on random layouts (a new seed per cycle). It counts what must
-never happen and measures what must stay flat:
+Each repeat makes, resets, steps and closes the latest version of every registered env
+``CYCLES`` times, each cycle ``STEPS`` decisions of random actions, extreme actions (up to
+1e6, which the env clips) and the corners of the action box, on random layouts (a new seed
+per cycle). It counts what must never happen and measures what must stay flat:
 
 * ``cycles``: env cycles in the repeat (all envs together).
 * ``steps``: env steps in the repeat.
@@ -122,7 +122,7 @@ def bench_soak(repeats: int) -> list[Metric]:
         for name in names:
             value = getattr(counts, name)
             metrics[name].samples.append(float(len(value) if isinstance(value, list) else value))
-        metrics["rss_growth_mb"].samples.append((process.memory_info().rss - before) / 2**20)
+        metrics["rss_growth_mb"].samples.append((process.memory_info().rss - before) / 1e6)
         metrics["cycle_ms"].samples.append(1000.0 * wall / counts.cycles)
         for line in counts.exceptions[:5]:
             print(f"  exception: {line}")

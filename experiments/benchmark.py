@@ -41,18 +41,20 @@ Sections (``python -m experiments.benchmark SECTION``):
     workers, and the speed-up; see ``experiments.bench_env``.
 
 ``world``
-    An env step against the world's size: ``UavStaticObstacles-v0`` with its default sensing,
-    the baseline flying the same lane through a 4 m grid of 25, 100, 400 and 1600 pillars, and
-    ``UavDynamicObstacle-v0`` with 1, 2, 4 and 8 moving obstacles, with each count's ratio to
-    the smallest; see ``experiments.bench_world``.
+    An env step against the world's size: ``UavStaticObstacles-v1`` sensing every third
+    decision by ray casting, the baseline flying the same lane through a 4 m grid of 25, 100,
+    400 and 1600 pillars, and ``UavDynamicObstacle-v1`` with 1, 2, 4 and 8 moving obstacles,
+    with each count's ratio to the smallest; see ``experiments.bench_world``.
 
 ``soak``
-    Thousands of env cycles (make, reset, random and extreme actions, close) over every env,
+    Thousands of env cycles (make, reset, random and extreme actions, close) over the latest
+    version of every env,
     counting non-finite observations, observations outside their space and exceptions, and
     the memory growth; see ``experiments.bench_soak``.
 
 Options: ``--json PATH`` also writes the figures as JSON (medians at the top level, the spread
-under ``details``, the machine under ``machine``); ``--repeats N``; ``--vehicle NAME``.
+under ``details``, the machine under ``machine``); ``--repeats N``; ``--vehicle NAME`` (the
+``flight`` section's vehicle; refused for the others, which fly the envs' own).
 
 Example:
     ``python -m experiments.benchmark flight --json bench.json``
@@ -302,7 +304,8 @@ def to_json(section: str, args: argparse.Namespace, metrics: list[Metric]) -> di
     """The JSON document: medians at the top level, then ``details`` and ``machine``."""
     doc: dict[str, Any] = {m.name: float(m.median) for m in metrics}
     doc["section"] = section
-    doc["vehicle"] = args.vehicle
+    if args.vehicle is not None:  # the flight section's; the others fly the envs' own
+        doc["vehicle"] = args.vehicle
     doc["repeats"] = args.repeats
     doc["details"] = {m.name: m.summary() for m in metrics}
     doc["machine"] = machine_info()
@@ -341,8 +344,9 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument(
         "--vehicle",
         choices=sorted(PRESETS),
-        default="firefly",
-        help="vehicle preset (default: firefly)",
+        default=None,
+        help="vehicle preset of the flight section (default: firefly); the other sections fly "
+        "the envs' own vehicle",
     )
     return parser
 
@@ -362,8 +366,16 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             parser.error(f"--json: {str(args.json)!r} is a directory")
         if not args.json.parent.is_dir():
             parser.error(f"--json: directory {str(args.json.parent)!r} does not exist")
+    if args.vehicle is not None and args.section != "flight":
+        parser.error(
+            f"--vehicle sets the flight section's vehicle; {args.section} flies the envs' own "
+            "(the firefly)"
+        )
+    if args.section == "flight" and args.vehicle is None:
+        args.vehicle = "firefly"
     metrics = SECTIONS[args.section](args)
-    print_table(f"{args.section} ({args.vehicle}, {args.repeats} repeats)", metrics)
+    flown = f"{args.vehicle}, " if args.vehicle is not None else ""
+    print_table(f"{args.section} ({flown}{args.repeats} repeats)", metrics)
     if args.json is not None:
         doc = to_json(args.section, args, metrics)
         text = json.dumps(doc, indent=2, allow_nan=False)
