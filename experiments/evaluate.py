@@ -57,7 +57,13 @@ from experiments.episodes import (
     summary,
 )
 from experiments.sweep import Run, SweepError, sweep
-from experiments.video import VIDEO_SIZE, VIEWS, record_video, video_writer_problem
+from experiments.video import (
+    VIDEO_SIZE,
+    VIEWS,
+    check_video_size,
+    record_video,
+    video_writer_problem,
+)
 from uav_nav_env.envs.registration import CASES, ENVS, LATEST
 
 __all__ = ["evaluate", "format_table", "main", "save_plots"]
@@ -384,8 +390,10 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         problem = video_writer_problem()
         if problem is not None:
             parser.error(f"--video: {problem}")
-        w, h = size
-        if not all(16 <= v <= 4096 and v % 2 == 0 for v in (w, h)):
+        try:
+            check_video_size(size)
+        except ValueError:
+            w, h = size
             parser.error(f"--video-size must be two even ints in [16, 4096], got {w} {h}")
     if args.rerun is not None:
         check_output_file(parser, "--rerun", args.rerun)

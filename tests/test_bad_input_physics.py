@@ -260,3 +260,30 @@ def test_a_randomization_made_directly_is_checked_as_its_mapping():
         gym.make("UavNavigation-v1", randomize=VehicleRandomization((("mass", 5.0),)))
     ok = VehicleRandomization((("mass", 0.1),), (("depth_noise", 0.0, 0.01),))
     assert VehicleRandomization.of(ok) == ok
+
+
+def test_a_bool_is_no_control_mode():
+    from uav_nav_env.state import ControlMode, Setpoint
+
+    with pytest.raises(ValueError, match=r"unknown control mode True"):
+        Setpoint(mode=True)
+    assert Setpoint(mode=ControlMode.VELOCITY).mode is ControlMode.VELOCITY
+
+
+def test_sensing_into_a_map_refuses_a_pose_no_camera_senses_from():
+    from uav_nav_env.mapping import make_map
+    from uav_nav_env.mapping.sensing import sense_into
+    from uav_nav_env.sensors.rig import SensorRig
+    from uav_nav_env.sim import SimWorld
+
+    with SimWorld() as world:
+        world.add_box((5.0, 0.0, 1.0), (0.3, 2.0, 1.0))
+        occupancy = make_map(((-1, -4, -0.5), (8, 4, 3)), resolution=0.2)
+        rig = SensorRig("front")
+        for method in ("raycast", "render"):
+            with pytest.raises(ValueError, match=r"position"):
+                sense_into(occupancy, rig, world, (math.nan, 0, 1), (0, 0, 0, 1), method=method)
+            with pytest.raises(ValueError, match=r"orientation"):
+                rig.capture(world, (0, 0, 1), (0, 0, 0, 0), method=method)
+        sense_into(occupancy, rig, world, (0, 0, 1), (0, 0, 0, 1))
+        assert occupancy.known_cells()[0].size > 0

@@ -153,6 +153,8 @@ class Setpoint:
 
     def __post_init__(self) -> None:
         try:
+            if isinstance(self.mode, bool | np.bool_):  # True would read as mode 1
+                raise ValueError
             mode = ControlMode(self.mode)
         except ValueError:
             raise ValueError(

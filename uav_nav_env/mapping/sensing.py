@@ -45,6 +45,7 @@ from uav_nav_env.sensors.depth_camera import (
     DepthRenderer,
     _end_points,
     _exact_depths,
+    check_pose,
     depth_method,
 )
 from uav_nav_env.sensors.raycast import _candidates, _cast_kernel
@@ -66,7 +67,12 @@ def sense_into(
 
     Returns:
         One ``InsertStats`` per camera, in the rig's order.
+
+    Raises:
+        ValueError: A position that is not 3 finite numbers or an orientation that is not a
+            non-zero quaternion (``DepthCamera.capture``'s checks), naming it.
     """
+    check_pose(position, orientation)
     if isinstance(occupancy, OctreeMap) and depth_method(world, method) == "raycast":
         scene = world.primitives(exclude)  # type: ignore[attr-defined]
         return _fused(occupancy, rig, scene, position, orientation, rng)

@@ -24,6 +24,7 @@ from uav_nav_env.sensors.depth_camera import (
     DepthCamera,
     DepthCameraConfig,
     DepthRenderer,
+    check_pose,
     depth_method,
 )
 from uav_nav_env.sensors.pointcloud import PointCloud
@@ -188,7 +189,11 @@ class SensorRig:
         (``exclude``) and every body beyond the reach of all cameras once for the whole
         capture: the clouds are the same as the cameras' own renders, bit for bit, but the
         renderer skips the far bodies' triangles.
+
+        Raises:
+            ValueError: A pose no camera can sense from (see ``DepthCamera.capture``).
         """
+        check_pose(position, orientation)
         if depth_method(world, method) == "raycast":
             scene = world.primitives(exclude)  # type: ignore[attr-defined]
             return [c.cast(scene, position, orientation, rng) for c in self.cameras]
