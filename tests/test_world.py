@@ -208,3 +208,24 @@ def test_memory_is_flat_over_1000_resets():
     growth_mb = float(out.stdout.strip().splitlines()[-1])
     # Removing bodies one by one leaked ~28 kB per cycle (~28 MB here); resets must not.
     assert growth_mb < 3.0
+
+
+def test_a_pose_read_twice_between_steps_is_read_once_and_moves_with_the_world():
+    with SimWorld() as world:
+        uav = world.add_multirotor(FIREFLY, (0.0, 0.0, 2.0))
+        marker = world.add_decoration("sphere", (1.0, 0.0, 1.0), (1.0, 0.0, 0.0, 1.0))
+        first = world.pose(uav)
+        assert world.pose(uav) is first  # no second read before anything moves
+        world.step()  # it falls
+        after = world.pose(uav)
+        assert after[0][2] < first[0][2]
+        assert after == pybullet.getBasePositionAndOrientation(uav, physicsClientId=world._cid)
+        world.set_pose(uav, (3.0, 4.0, 5.0))
+        assert world.pose(uav)[0] == pytest.approx((3.0, 4.0, 5.0))
+        world.move_decoration(marker, (2.0, 2.0, 2.0))
+        assert world.pose(marker)[0] == pytest.approx((2.0, 2.0, 2.0))
+        world.reset()
+        again = world.add_multirotor(FIREFLY, (7.0, 0.0, 1.0))  # ids restart after a reset
+        assert world.pose(again)[0] == pytest.approx((7.0, 0.0, 1.0))
+    with pytest.raises(RuntimeError, match="closed"):
+        world.pose(uav)

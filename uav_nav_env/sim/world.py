@@ -358,6 +358,10 @@ class SimWorld:
         self._bodies: set[int] = set()
         self._rgba: dict[int, tuple[float, ...]] = {}
         self._hidden: set[int] = set()
+        # The poses read since the last physics step or teleport (``pose``): they cannot have
+        # changed, and a step reads some several times (a vehicle's controller, then its
+        # collision check; a moving obstacle's, then the tracker).
+        self._poses: dict[int, tuple[Vec3, Quat]] = {}
         self._transparent: set[int] = set()  # bodies PyBullet draws transparent (see hidden)
         # Primitive shape of every body but the ground: (kind, dims), see ``primitives``.
         self._shapes: dict[int, tuple[int, tuple[float, float, float]]] = {}
@@ -386,6 +390,7 @@ class SimWorld:
             physicsClientId=c,
         )
         self._bodies.clear()
+        self._poses.clear()
         self._rgba.clear()
         self._hidden.clear()
         self._transparent.clear()
@@ -444,6 +449,7 @@ class SimWorld:
         client, self._client = self._client, None
         # New containers rather than cleared ones: a clone must not empty the original's.
         self._bodies, self._rgba, self._hidden, self._transparent = set(), {}, set(), set()
+        self._poses = {}
         self._shapes, self._moving, self._static_scene = {}, set(), None
         self._boxes, self._grid, self._all_primitives = {}, None, None
         self._decorations = set()
@@ -486,6 +492,7 @@ class SimWorld:
     def step(self) -> None:
         """Advance the physics by one step; applied wrenches are cleared afterwards."""
         pb.stepSimulation(physicsClientId=self._cid)
+        self._poses.clear()
         self._steps += 1
         self._time = self._steps * self.config.dt
 
@@ -682,6 +689,7 @@ class SimWorld:
         """Put a decoration at ``position`` (m) and ``orientation`` (x, y, z, w)."""
         if body not in self._decorations:
             raise ValueError(f"no decoration with id {body!r} in this world")
+        self._poses.pop(body, None)
         pb.resetBasePositionAndOrientation(
             body, _vec("position", position), _quat("orientation", orientation),
             physicsClientId=self._cid,
@@ -694,8 +702,17 @@ class SimWorld:
     # -- state -------------------------------------------------------------------------------
 
     def pose(self, body: int) -> tuple[Vec3, Quat]:
-        """Position (m) and orientation (x, y, z, w) of a body's centre of mass."""
-        return pb.getBasePositionAndOrientation(body, physicsClientId=self._cid)
+        """Position (m) and orientation (x, y, z, w) of a body's centre of mass.
+
+        Read from PyBullet once per physics step (or teleport) and body: the world's own
+        ``step``, ``set_pose``, ``move_decoration`` and ``reset`` are what move bodies (a pose
+        changed through the client id directly, past them, is read after the next step).
+        """
+        pose = self._poses.get(body)
+        if pose is None:
+            pose = pb.getBasePositionAndOrientation(body, physicsClientId=self._cid)
+            self._poses[body] = pose
+        return pose
 
     def velocity(self, body: int) -> tuple[Vec3, Vec3]:
         """Linear (m/s) and angular (rad/s) velocity of a body, both in the world frame."""
@@ -719,6 +736,7 @@ class SimWorld:
         """Teleport a body (for resets and kinematic bodies; never to fly a vehicle)."""
         c = self._cid
         self._check_body(body)
+        self._poses.pop(body, None)
         pb.resetBasePositionAndOrientation(
             body, _vec("position", position), _quat("orientation", orientation),
             physicsClientId=c,
