@@ -229,6 +229,21 @@ class CognitionPolicy:
             )
         blocks = observation_space.spaces
         sizes = _block_sizes(blocks)
+        if seed is not None and not (
+            isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0
+        ):
+            raise ValueError(f"seed must be None or an int >= 0, got {seed!r}")
+        if not (static_avoidance is None or isinstance(static_avoidance, bool | np.bool_)):
+            raise ValueError(
+                f"static_avoidance must be True, False or None, got {static_avoidance!r}"
+            )
+        if not isinstance(dynamic_avoidance, bool | np.bool_):
+            raise ValueError(f"dynamic_avoidance must be True or False, got {dynamic_avoidance!r}")
+        margin_ok = _is_number(obstacle_margin) and math.isfinite(obstacle_margin)
+        if not (margin_ok and obstacle_margin >= 0):
+            raise ValueError(
+                f"obstacle_margin must be a finite number of metres >= 0, got {obstacle_margin!r}"
+            )
         _require_configuration(
             max_offset=max_offset,
             static_avoidance=static_avoidance if "local_map" in blocks else False,
@@ -327,6 +342,11 @@ class CognitionPolicy:
             raise TypeError(
                 "CognitionPolicy.for_env needs a UAV navigation env, as gym.make returns it "
                 f"(for example gym.make('UavRestrictedArea-v1')), got {env!r}"
+            )
+        if base.action_mode == "waypoint" and getattr(base, "anchor", "position") != "position":
+            raise ValueError(
+                "the baseline's waypoints are offsets from the measured position; this env's "
+                f"anchor is {base.anchor!r} (make it with anchor='position')"
             )
         if getattr(base, "map_frame", "world") != "world":
             raise ValueError(
@@ -476,11 +496,15 @@ class CognitionPolicy:
         """
         n = check_observation(observation, self._sizes)
         count = 1 if n is None else n
-        starts = (
-            np.ones(count, dtype=bool)
-            if episode_start is None
-            else np.asarray(episode_start, dtype=bool).reshape(-1)
-        )
+        if episode_start is None:
+            starts = np.ones(count, dtype=bool)
+        else:
+            given = np.asarray(episode_start)
+            if given.dtype.kind not in "bui":  # "no" would read as True
+                raise ValueError(
+                    f"episode_start must be booleans (or 0/1), one per env, got {episode_start!r}"
+                )
+            starts = given.astype(bool).reshape(-1)
         if starts.shape[0] != count:
             raise ValueError(f"episode_start has {starts.shape[0]} entries for {count} envs")
         for i in range(count):

@@ -116,6 +116,11 @@ def _window_shape(
     observation_space: spaces.Dict, window_shape: tuple[int, int, int]
 ) -> tuple[int, ...]:
     """The window's shape, refused unless ``local_map`` holds exactly that many cells."""
+    if "local_map" not in observation_space.spaces:
+        raise ValueError(
+            "these features need an observation space with local_map (the map window), got "
+            f"the keys {sorted(observation_space.spaces)}"
+        )
     shape = tuple(int(v) for v in window_shape)
     size = _size(observation_space["local_map"])
     if len(shape) != 3 or size != int(np.prod(shape)):

@@ -64,7 +64,15 @@ class MapWindow:
                 f"local_map has {arr.size} cells but the window shape {shape} holds "
                 f"{shape[0] * shape[1] * shape[2]}; pass the env's window_shape"
             )
-        return cls(np.rint(arr).astype(np.int8).reshape(shape), np.asarray(position), resolution)
+        labels = np.rint(arr)
+        bad = ~np.isin(labels, (-1.0, 0.0, 1.0))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"local_map holds labels -1 (unknown), 0 (free) and 1 (occupied); cell {i} is "
+                f"{float(arr.reshape(-1)[i])!r}"
+            )
+        return cls(labels.astype(np.int8).reshape(shape), np.asarray(position), resolution)
 
     def blocked(self, lo: np.ndarray, hi: np.ndarray) -> bool:
         """Whether the box [lo, hi] overlaps an occupied or unknown cell (as ``classify_box``).
