@@ -20,11 +20,9 @@ def test_the_baseline_refuses_waypoints_anchored_at_the_setpoint():
             CognitionPolicy.for_env(env)
     finally:
         env.close()
-    env = gym.make("UavRestrictedArea-v1", case="1.2", anchor="setpoint", action_mode="velocity")
-    try:
-        CognitionPolicy.for_env(env)  # no waypoint, no anchor
-    finally:
-        env.close()
+    # An anchor has no waypoint to place in velocity mode: the env refuses it.
+    with pytest.raises(ValueError, match=r"anchor='setpoint' needs action_mode='waypoint'"):
+        gym.make("UavRestrictedArea-v1", anchor="setpoint", action_mode="velocity")
 
 
 @pytest.mark.parametrize(

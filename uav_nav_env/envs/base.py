@@ -478,7 +478,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 task frame, x towards the target as seen from the start).
             anchor: Where a waypoint offset starts, ``"position"`` (the measured position)
                 or ``"setpoint"`` (the last waypoint, so a zero action holds it; the waypoint
-                is kept within ``max_offset`` of the measured position per axis).
+                is kept within ``max_offset`` of the measured position per axis), with
+                ``action_mode="waypoint"``.
             braking: ``None`` (the default: velocity actions are flown as given) or a
                 deceleration, m/s^2, in (0, 20], with ``action_mode="velocity"``: each velocity
                 command is capped, along each of the 34 directions of the map's range
@@ -636,6 +637,11 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self.observation_mode = choice("observation", observation, OBSERVATIONS)
         self.action_frame = choice("action_frame", action_frame, ACTION_FRAMES)
         self.anchor = choice("anchor", anchor, ANCHORS)
+        if self.anchor != "position" and self.action_mode != "waypoint":
+            raise ValueError(
+                f"anchor places waypoint offsets: anchor={self.anchor!r} needs "
+                f"action_mode='waypoint', got action_mode={self.action_mode!r}"
+            )
         self.braking = self._check_braking(braking)
         self.wind_config = WindConfig.of(wind, "wind")
         self.gains = self._check_integral_gain(integral_gain)
