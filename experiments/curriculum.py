@@ -152,9 +152,11 @@ class ReplayFailures(gym.Wrapper[Any, Any, Any, Any]):
     the failed layouts' seeds (drawn uniformly), otherwise a fresh one. An episode on a
     fresh layout that ends (terminated or truncated) without ``info["is_success"]`` puts its
     seed on the list, which keeps the newest ``capacity``; a failed layout leaves the list
-    when it is flown again with success. An explicit seed is flown as given and restarts the
-    wrapper's own draws from it, so a vector env seeded as usual trains the same way every
-    time.
+    when it is flown again with success. In an env with a difficulty (``set_difficulty``, a
+    curriculum's lever) a seed's layout depends on it too: a replay is drawn at the
+    difficulty the failed episode was, and the env's own is restored after it. An explicit
+    seed is flown as given and restarts the wrapper's own draws from it, so a vector env
+    seeded as usual trains the same way every time.
 
     Attributes:
         replays: How many resets flew a failed layout again.
@@ -170,6 +172,14 @@ class ReplayFailures(gym.Wrapper[Any, Any, Any, Any]):
         self._rng = np.random.default_rng()
         self._layout: int | None = None
         self._replaying = False
+        self._drawn_at: float | None = None
+        self._difficulty_of: dict[int, float] = {}
+        """The difficulty each failed layout was drawn at (envs with one)."""
+
+    def _difficulty(self) -> float | None:
+        base = self.env.unwrapped
+        value = getattr(base, "difficulty", None) if hasattr(base, "set_difficulty") else None
+        return None if value is None else float(value)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
         """Reset on a failed layout (with ``probability``), a fresh one, or the one given."""
@@ -184,7 +194,17 @@ class ReplayFailures(gym.Wrapper[Any, Any, Any, Any]):
         else:
             layout = int(self._rng.integers(2**31 - 1))
         self._layout = layout
-        return self.env.reset(seed=layout, options=options)
+        now = self._drawn_at = self._difficulty()
+        then = self._difficulty_of.get(layout) if self._replaying else None
+        if then is None or now is None or then == now:
+            return self.env.reset(seed=layout, options=options)
+        base: Any = self.env.unwrapped
+        base.set_difficulty(then)
+        self._drawn_at = then
+        try:
+            return self.env.reset(seed=layout, options=options)
+        finally:
+            base.set_difficulty(now)
 
     def step(self, action: Any) -> Any:
         """Step; a failure keeps its layout for replays, a replay's success drops it."""
@@ -193,8 +213,14 @@ class ReplayFailures(gym.Wrapper[Any, Any, Any, Any]):
             success = bool(info.get("is_success", False))
             if self._replaying and success and self._layout in self.failed:
                 self.failed.remove(self._layout)
+                if self._layout not in self.failed:
+                    self._difficulty_of.pop(self._layout, None)
             elif not self._replaying and not success:
                 self.failed.append(self._layout)
+                if self._drawn_at is not None:
+                    self._difficulty_of[self._layout] = self._drawn_at
+                for dropped in self.failed[: -self.capacity]:
+                    self._difficulty_of.pop(dropped, None)
                 del self.failed[: -self.capacity]
             self._layout = None
         return obs, reward, terminated, truncated, info

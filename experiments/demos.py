@@ -214,7 +214,7 @@ def record_demos(
     dataset_id = dataset_id or default_dataset_id(env_id, successes_only)
     try:
         parse_dataset_id(dataset_id)
-    except ValueError:
+    except (ValueError, TypeError):  # Minari raises TypeError for an id without a version
         raise ValueError(
             f"dataset id {dataset_id!r} is not (namespace/)name-vN, e.g. "
             f"{default_dataset_id(env_id)!r}"

@@ -203,21 +203,42 @@ def model_card_path(model: str | Path) -> Path:
     return Path(model).with_suffix(".json")
 
 
+def _model_card(spec: str) -> tuple[Path, Any] | None:
+    """``sb3:PATH``'s model card and what it holds, or None (no card, or not a model)."""
+    if not (isinstance(spec, str) and spec.startswith("sb3:")):
+        return None
+    card = model_card_path(spec[4:])
+    if not card.is_file():
+        return None
+    try:
+        return card, json.loads(card.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"cannot read the model card {str(card)!r}: {err}") from None
+
+
+def model_env_id(spec: str) -> str | None:
+    """The env id ``sb3:PATH``'s model card says it was trained in, or None.
+
+    Raises:
+        ValueError: The card exists but cannot be read.
+    """
+    found = _model_card(spec)
+    if found is None or not isinstance(found[1], Mapping):
+        return None
+    env = found[1].get("env")
+    return env if isinstance(env, str) else None
+
+
 def model_env_kwargs(spec: str) -> dict[str, Any]:
     """The ``env_kwargs`` of ``sb3:PATH``'s model card, or ``{}`` (no card, or not a model).
 
     Raises:
         ValueError: The card exists but cannot be read, or its ``env_kwargs`` is no mapping.
     """
-    if not (isinstance(spec, str) and spec.startswith("sb3:")):
+    found = _model_card(spec)
+    if found is None:
         return {}
-    card = model_card_path(spec[4:])
-    if not card.is_file():
-        return {}
-    try:
-        data = json.loads(card.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ValueError(f"cannot read the model card {str(card)!r}: {err}") from None
+    card, data = found
     kwargs = data.get("env_kwargs", {}) if isinstance(data, Mapping) else None
     if not isinstance(kwargs, Mapping):
         raise ValueError(

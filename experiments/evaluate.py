@@ -53,6 +53,7 @@ from experiments.episodes import (
     EpisodeResult,
     check_policy_spec,
     flown_env_kwargs,
+    model_env_id,
     model_env_kwargs,
     summary,
 )
@@ -296,7 +297,10 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
         prog=prog or "python -m experiments.evaluate",
         description="Evaluate a policy on an env over the paper's cases or random seeds.",
     )
-    parser.add_argument("--env", default=LATEST["UavRestrictedArea"], choices=sorted(ENVS))
+    parser.add_argument(
+        "--env", default=None, choices=sorted(ENVS),
+        help=f"the env (default: a saved model's card's, else {LATEST['UavRestrictedArea']})",
+    )  # fmt: skip
     parser.add_argument("--policy", default="baseline", help="baseline, random or sb3:PATH")
     which = parser.add_mutually_exclusive_group()
     which.add_argument(
@@ -343,6 +347,19 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     """Run the evaluation; returns the process exit status."""
     parser = build_parser(prog)
     args = parser.parse_args(argv)
+    try:
+        trained_in = model_env_id(args.policy)
+    except ValueError as err:
+        parser.error(str(err))
+    if args.env is None:
+        # A saved model flies the env its card says it was trained in.
+        args.env = trained_in if trained_in in ENVS else LATEST["UavRestrictedArea"]
+    elif trained_in is not None and trained_in != args.env:
+        print(
+            f"note: the model card says {args.policy} was trained in {trained_in}; flying it "
+            f"in {args.env}",
+            file=sys.stderr,
+        )
     known = CASES.get(args.env, ())
     cases = args.cases if args.cases else ([] if args.seeds else list(known))
     check_count(parser, "--seeds", args.seeds)

@@ -9,8 +9,9 @@ share one figure, a colour each):
   ``is_success``). The workers' episodes are merged in the order they ended, and a step count
   is the sum of the lengths of the episodes ended so far. Training episodes act with the
   policy's exploration noise.
-* ``eval/evaluations.npz``: ``EvalCallback``'s deterministic evaluations (each on the next
-  layouts of the eval env's seeded stream, so every evaluation sees new ones).
+* ``eval/evaluations.npz``: ``EvalCallback``'s deterministic evaluations (each on the same
+  validation layouts, from ``experiments.train.VALIDATION_SEED``, so that the figures
+  compare).
 
 It prints both curves as a table and plots them (two panels: success rate, return), the
 training curve as a moving average over ``--window`` episodes (over all of a run's, and

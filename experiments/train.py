@@ -37,7 +37,11 @@
 * Under ``DIR``: the final model ``<algo>_<env id>.zip``, ``best/best_model.zip``,
   ``checkpoints/``, ``eval/evaluations.npz``, ``monitor/<worker>.monitor.csv`` (every training
   episode's return, length, time and ``is_success``) and ``train.json`` (settings, wall time).
-  ``python -m experiments.learning_curve DIR`` plots them.
+  ``python -m experiments.learning_curve DIR`` plots them. The best model's card records the
+  steps it was saved at. A ``DIR`` that holds a run already is refused (its files would mix
+  with the new run's).
+* ``--init-from`` with SAC or TD3 sets ``learning_starts`` to 0: the started policy flies from
+  the first step (otherwise those steps would act at random).
 
 The same seed gives the same training, bit for bit (torch runs on one CPU thread). Evaluate a
 saved model like the baseline: ``uav-nav evaluate --env ID --policy sb3:DIR/<file>.zip``.
@@ -92,6 +96,8 @@ __all__ = [
 
 ALGOS = ("ppo", "sac", "td3")
 VALIDATION_SEED = 50_000
+RUN_FILES = frozenset({"train.json", "best", "eval", "checkpoints", "monitor", "tb"})
+"""What a training run writes under its folder (beside its ``.zip`` model)."""
 """First seed of the validation layouts the evaluations during training fly (apart from the
 seeds evaluations after training use, 0.. and 1000.., and from the training envs' draws)."""
 HYPERPARAMS = Path(__file__).with_name("hyperparams")
@@ -757,12 +763,27 @@ def train(
     # --init-from that does not fit, is named before anything is written (no empty output
     # folder; an existing run's monitor files would be emptied).
     _check_model(recipe, env_id, n, seed, env_kwargs, init_from)
+    held = sorted(
+        f.name for f in (out.iterdir() if out.is_dir() else ()) if f.name in RUN_FILES
+        or (f.suffix == ".zip" and f.is_file())
+    )  # fmt: skip
+    if held:
+        # Its best model, evaluations, checkpoints and monitor logs would mix with the new
+        # run's: a best model the new run never beat would get the new run's card.
+        raise ValueError(
+            f"out {str(out)!r} holds a training run already ({', '.join(held)}): give a new "
+            "folder, or remove that run first"
+        )
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ValueError(f"cannot make the output directory {str(out)!r}: {err}") from None
 
-    env = _make_vec(env_id, n, seed, env_kwargs, out / "monitor", replay=replay_failures)
+    # A curriculum's first episodes fly its start: the envs are reset before it can set it.
+    training_kwargs = env_kwargs if curriculum is None else {
+        **env_kwargs, "difficulty": curriculum.start
+    }  # fmt: skip
+    env = _make_vec(env_id, n, seed, training_kwargs, out / "monitor", replay=replay_failures)
     interrupted = False
     validation = list(range(VALIDATION_SEED, VALIDATION_SEED + eval_episodes))
     eval_env = _make_vec(env_id, 1, None, env_kwargs, None, validation)
@@ -770,6 +791,10 @@ def train(
         model = recipe.make(env, seed, tensorboard_log=str(out / "tb"))
         if init_from is not None:
             init_from_model(model, init_from)
+            if hasattr(model, "learning_starts"):
+                # An off-policy learner acts at random until ``learning_starts``: a started
+                # policy flies from the first step, and its transitions fill the buffer.
+                model.learning_starts = 0
             if log_std is not None:
                 with torch.no_grad():
                     model.policy.log_std.fill_(float(log_std))
@@ -807,6 +832,15 @@ def train(
                     model_card_path(saved).write_text(text, encoding="utf-8")
                 return True
 
+        class CardNewBest(BaseCallback):
+            """Writes the best model's card when the evaluation saves a new best model."""
+
+            def _on_step(self) -> bool:
+                best = out / "best" / "best_model.zip"
+                text = card(int(self.num_timesteps), best.name, False, False)
+                model_card_path(best).write_text(text, encoding="utf-8")
+                return True
+
         class WallClockBudget(BaseCallback):
             """Stops the training once ``max_minutes`` of wall time have passed."""
 
@@ -828,6 +862,7 @@ def train(
             EvalCallback(
                 eval_env, n_eval_episodes=eval_episodes, eval_freq=every, deterministic=True,
                 best_model_save_path=str(out / "best"), log_path=str(out / "eval"), verbose=0,
+                callback_on_new_best=CardNewBest(),
             ),
             CardedCheckpoints(save_freq=every, save_path=str(out / "checkpoints"),
                               name_prefix=algo),
@@ -848,10 +883,9 @@ def train(
         # worker may be gone, and closing can then wait on it.
         text = card(int(model.num_timesteps), path.name, budget.spent, interrupted)
         (out / "train.json").write_text(text, encoding="utf-8")
-        # Each saved model's card: the env it flies in, read back by the evaluator.
-        for model_file in (path, out / "best" / "best_model.zip"):
-            if model_file.is_file():
-                model_card_path(model_file).write_text(text, encoding="utf-8")
+        # Each saved model's card: the env it flies in, read back by the evaluator (the best
+        # model's was written when it was saved, with the steps it had then).
+        model_card_path(path).write_text(text, encoding="utf-8")
     finally:
         if interrupted:
             _stop_workers(env)

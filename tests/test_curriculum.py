@@ -181,6 +181,50 @@ def test_a_replayed_layout_is_the_failed_world():
         ReplayFailures(OneStepLayouts(lambda s, t: True), probability=1.5)
 
 
+def test_a_replay_at_another_difficulty_is_the_failed_world():
+    """A seed's layout depends on the difficulty too: a replay after a curriculum's change is
+    drawn at the failed episode's difficulty, and the env keeps its own after it."""
+    inner = gym.make("UavRestrictedArea-v1", difficulty=0.0, max_episode_steps=1)
+    env = ReplayFailures(inner, probability=1.0)
+    try:
+        _, info = env.reset(seed=5)
+        env.step(env.action_space.sample())
+        assert env.failed == [5]
+        env.unwrapped.set_difficulty(1.0)
+        _, again = env.reset()
+        assert again["scenario"] == info["scenario"] and env.replays == 1
+        assert env.unwrapped.difficulty == 1.0
+        _, fresh = inner.reset(seed=5)  # the same seed at 1.0 is another world
+        assert fresh["scenario"] != info["scenario"]
+    finally:
+        env.close()
+
+
+def test_a_curriculum_starts_the_training_envs_at_its_start(tmp_path, monkeypatch):
+    """SB3 resets the envs before the callback can set the difficulty: they are made at the
+    curriculum's start, so the first episodes fly it; the evaluation env flies the recipe's."""
+    pytest.importorskip("stable_baselines3")
+    from experiments import train as train_module
+
+    made = []
+    real = train_module._make_vec
+
+    def recording(env_id, n_envs, seed, env_kwargs, *args, **kwargs):
+        made.append(dict(env_kwargs))
+        return real(env_id, n_envs, seed, env_kwargs, *args, **kwargs)
+
+    monkeypatch.setattr(train_module, "_make_vec", recording)
+    config = tmp_path / "ppo.yml"
+    config.write_text(
+        "UavRestrictedArea-v0:\n  policy: MultiInputPolicy\n  n_steps: 64\n  batch_size: 64\n"
+        "  n_epochs: 1\n  policy_kwargs:\n    net_arch: [32]\n"
+    )
+    train_module.train("UavRestrictedArea-v0", "ppo", 64, 1, 0, tmp_path / "run", config,
+                       progress=False, curriculum=DifficultyCurriculum(start=0.3))  # fmt: skip
+    assert made[0]["difficulty"] == 0.3  # the training envs
+    assert "difficulty" not in made[1]  # the evaluation env
+
+
 def test_training_records_its_curriculum_and_validation_layouts(tmp_path):
     pytest.importorskip("stable_baselines3")
     import json

@@ -228,3 +228,10 @@ def test_among_static_obstacles_the_map_is_recorded_too(tmp_path):
     # The map fills in as the rig senses: more cells known at the end than at the start.
     known = (ep.observations["local_map"] != -1).sum(axis=1)
     assert known[-1] > known[0]
+
+
+@pytest.mark.parametrize("dataset_id", ["bad", "uav-nav/bad", "bad-vx"])
+def test_a_dataset_id_without_a_version_is_named(dataset_id, tmp_path):
+    with pytest.raises(ValueError, match=rf"dataset id {dataset_id!r} is not \(namespace/\)"):
+        record_demos(ENV, 1, tmp_path, dataset_id=dataset_id)
+    assert not any(tmp_path.iterdir())

@@ -274,3 +274,70 @@ def test_a_hyperparameter_sb3_refuses_is_named_before_anything_is_written(
         main(["--env", "UavRestrictedArea-v0", "--config", str(path), "--timesteps", "64",
               "--out", str(fresh), "--no-progress"])  # fmt: skip
     assert not fresh.exists()  # a refused run leaves no folder behind
+
+
+def test_an_out_folder_holding_a_run_is_refused(tmp_path, small_config):
+    out = tmp_path / "run"
+    (out / "best").mkdir(parents=True)
+    (out / "best" / "best_model.zip").write_bytes(b"an earlier run's best model")
+    with pytest.raises(ValueError, match=r"holds a training run already \(best\)"):
+        train("UavRestrictedArea-v0", "ppo", 64, 1, 0, out, small_config, progress=False)
+    assert (out / "best" / "best_model.zip").read_bytes() == b"an earlier run's best model"
+    assert not (out / "monitor").exists()  # nothing of the new run was written
+
+
+def test_the_best_models_card_is_its_own(tmp_path, small_config):
+    out = tmp_path / "run"
+    train("UavRestrictedArea-v0", "ppo", 192, 1, 0, out, small_config, eval_freq=64,
+          eval_episodes=1, progress=False)  # fmt: skip
+    final = json.loads((out / "train.json").read_text())
+    best = json.loads((out / "best" / "best_model.json").read_text())
+    evaluated = np.load(out / "eval" / "evaluations.npz")["timesteps"].tolist()
+    assert best["model"] == "best_model.zip" and final["model"] != "best_model.zip"
+    # Saved at an evaluation: its steps are that evaluation's, not the run's last.
+    assert best["timesteps"] in evaluated and best["timesteps"] <= final["timesteps"]
+    assert best["env_kwargs"] == final["env_kwargs"]
+
+
+def test_a_sweeps_interrupted_training_is_trained_afresh(tmp_path, small_config):
+    from experiments.sweep.runs import _train_run
+    from experiments.sweep.spec import Run
+
+    run = Run(env="UavRestrictedArea-v0", seed=0, kind="train", train={"timesteps": 64, "config":
+              str(small_config), "eval_seeds": 1})  # fmt: skip
+    out = tmp_path / run.key
+    (out / "monitor").mkdir(parents=True)
+    (out / "monitor" / "0.monitor.csv").write_text("an interrupted try's log\n")
+    result = _train_run(run, out)
+    assert result["timesteps"] == 64
+    assert "interrupted" not in (out / "monitor" / "0.monitor.csv").read_text()
+
+
+def test_an_off_policy_learner_started_from_a_model_acts_with_it_from_the_first_step(tmp_path):
+    from stable_baselines3 import SAC
+
+    config = tmp_path / "sac.yml"
+    config.write_text(
+        "UavRestrictedArea-v0:\n  policy: MultiInputPolicy\n  learning_starts: 1000\n"
+        "  buffer_size: 1000\n  batch_size: 32\n  policy_kwargs:\n    net_arch: [32]\n"
+    )
+    first = train("UavRestrictedArea-v0", "sac", 64, 1, 0, tmp_path / "a", config,
+                  progress=False)  # fmt: skip
+    assert SAC.load(first).learning_starts == 1000  # a fresh policy explores at random first
+    started = train("UavRestrictedArea-v0", "sac", 64, 1, 0, tmp_path / "b", config,
+                    progress=False, init_from=first)  # fmt: skip
+    # Random actions until learning_starts would have ignored the policy it started from.
+    assert SAC.load(started).learning_starts == 0
+
+
+def test_the_evaluator_flies_a_model_in_its_cards_env(tmp_path, small_config, capsys):
+    path = train("UavRestrictedArea-v0", "ppo", 64, 1, 0, tmp_path / "a", small_config,
+                 progress=False)  # fmt: skip
+    report = tmp_path / "eval.json"
+    assert evaluate_main(["--policy", f"sb3:{path}", "--seeds", "1", "--json", str(report)]) == 0
+    assert json.loads(report.read_text())["env"] == "UavRestrictedArea-v0"  # not the default v1
+    assert evaluate_main(["--env", "UavRestrictedArea-v1", "--policy", f"sb3:{path}",
+                          "--seeds", "1"]) == 0  # fmt: skip
+    assert "was trained in UavRestrictedArea-v0; flying it in UavRestrictedArea-v1" in (
+        capsys.readouterr().err
+    )

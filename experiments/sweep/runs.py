@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -82,8 +83,12 @@ def _episode_run(run: Run) -> tuple[dict[str, Any], Any]:
 
 
 def _train_run(run: Run, out: Path) -> dict[str, Any]:
-    from experiments.train import train  # needs the 'learn' extra
+    from experiments.train import RUN_FILES, train  # needs the 'learn' extra
 
+    if out.is_dir() and any(f.name in RUN_FILES or f.suffix == ".zip" for f in out.iterdir()):
+        # A try of this run that the results do not record (it was interrupted): the run is
+        # trained afresh in its own folder, which the training refuses while that is there.
+        shutil.rmtree(out)
     t = dict(run.train)
     config = t.get("config")
     path = train(
