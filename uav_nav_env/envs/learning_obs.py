@@ -275,8 +275,9 @@ def map_ranges(labels: np.ndarray, distances: np.ndarray) -> np.ndarray:
     ``labels`` are the map's labels at the points of ``map_ray_offsets`` (-1 unknown, 0 free,
     1 occupied), ray by ray. A reading is the distance to a ray's first sample in a cell that
     is not known free (unknown counts as blocked, as for the baseline), over ``MAP_REACH``:
-    1 where the whole ray is free, a small value where the blocked cell is close. The body's
-    own cell is not sampled.
+    1 where the whole ray is free, a small value where the blocked cell is close. The samples
+    start one step out from the body's centre (``map_ray_offsets``), so the first may still
+    lie in the body's own cell, which the flight keeps free.
     """
     return np.clip(free_reach(labels, distances) / MAP_REACH, 0.0, 1.0)
 
