@@ -48,10 +48,13 @@ UavRestrictedArea-v0: &restricted
 # v1 (sensing at every decision) trains with the same settings.
 UavRestrictedArea-v1: *restricted
 
-# Among obstacles, the same env and network (so demonstrations recorded in it pretrain this
-# policy, experiments.demos and experiments.bc). The static env's learning observation keeps
-# local_map (the map is its only view of the obstacles), so it senses at every decision; the
-# moving obstacles are tracked, not mapped, so the dynamic env captures its map once.
+# Among obstacles, the restricted entry's env terms and network (demonstrations recorded in
+# this env pretrain this policy, experiments.demos and experiments.bc). ppo_learning.yml's
+# obstacle entries have since moved on (the static one reads map ranges and brakes, the
+# dynamic one keeps no zone proximity cost), so the two recipes differ there, and a clone of
+# one is refused by the other. The static env's learning observation here keeps local_map
+# (the map is its only view of the obstacles), so it senses at every decision; the moving
+# obstacles are tracked, not mapped, so the dynamic env captures its map once.
 UavStaticObstacles-v1:
   <<: *restricted
   env_kwargs:
