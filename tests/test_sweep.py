@@ -457,3 +457,25 @@ def test_the_local_backend_never_imports_ray():
         "assert 'ray' not in sys.modules, 'ray was imported'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_a_ray_address_nothing_answers_at_is_refused_at_once():
+    pytest.importorskip("ray")
+    import socket
+
+    from experiments.sweep.backends import _check_reachable
+
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    for address in (f"127.0.0.1:{port}", f"ray://127.0.0.1:{port}"):
+        with pytest.raises(SweepError, match=r"no Ray cluster answers at"):
+            _check_reachable(address)
+    with pytest.raises(SweepError, match=r"is not host:port"):
+        _check_reachable("head")
+    with socket.socket() as server:  # one that does answer
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        _check_reachable(f"127.0.0.1:{server.getsockname()[1]}")
+    _check_reachable("auto")
+    _check_reachable(None)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import importlib
 import multiprocessing
 import os
+import socket
 import threading
 import time
 from collections.abc import Iterator, Mapping, Sequence
@@ -86,6 +87,34 @@ def ray_runtime_env(extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
     return env
 
 
+RAY_PROBE_S = 5.0
+"""How long a cluster's address may take to answer before a sweep gives up on it, s."""
+
+
+def _check_reachable(address: str | None) -> None:
+    """Refuse a cluster address nothing answers at (``ray.init`` would retry for minutes).
+
+    ``host:port`` and ``ray://host:port`` are probed with one TCP connection; ``auto``,
+    ``local`` and None (a local Ray) are Ray's to resolve.
+    """
+    if not address or address in ("auto", "local"):
+        return
+    hostport = address.removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        raise SweepError(
+            f"Ray address {address!r} is not host:port or ray://host:port (or auto, local)"
+        )
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=RAY_PROBE_S):
+            pass
+    except OSError as err:
+        raise SweepError(
+            f"no Ray cluster answers at {address!r} ({err}); start one there (ray start "
+            "--head) or give no address for a local Ray"
+        ) from None
+
+
 def run_on_ray(
     runs: Sequence[Run], keep: bool, workdir: str | None, address: str | None,
     runtime_env: Mapping[str, Any] | None,
@@ -103,6 +132,7 @@ def run_on_ray(
     owned = not ray.is_initialized()
     if owned:
         target = address or os.environ.get("RAY_ADDRESS") or None
+        _check_reachable(target)
         ray.init(address=target, runtime_env=ray_runtime_env(runtime_env), log_to_driver=False,
                  include_dashboard=False)  # fmt: skip
     elif address or runtime_env:
