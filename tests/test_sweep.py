@@ -50,15 +50,15 @@ def test_a_grid_expands_in_order_over_seeds():
     spec = {
         "env": "UavStaticObstacles-v0", "seeds": [4, 7], "env_kwargs": {"sensor_every": 3},
         "grid": {"env_kwargs.density": ["sparse", "dense"], "policy_kwargs.step": [0.5, 1.0]},
-        "runs": [{}, {"policy": "random"}],
+        "runs": [{}, {"env_kwargs": {"sensor_every": 1}}],
     }  # fmt: skip
     runs = runs_from_spec(spec)
-    assert len(runs) == 2 * 2 * 2 + 2 * 2 * 2  # the base's grid, then the random policy's
+    assert len(runs) == 2 * 2 * 2 + 2 * 2 * 2  # the base's grid, then the variant's
     first = runs[0]
     assert first.env_kwargs == {"sensor_every": 3, "density": "sparse"}
     assert first.policy_kwargs == {"step": 0.5} and first.seed == 4
     assert [r.seed for r in runs[:2]] == [4, 7]
-    assert runs[8].policy == "random"
+    assert runs[8].env_kwargs == {"sensor_every": 1, "density": "sparse"}
     assert len({r.key for r in runs}) == len(runs)
     # The key is the run's identity: the same fields give the same key in any order.
     again = Run(env="UavStaticObstacles-v0", seed=4, policy_kwargs={"step": 0.5},
@@ -479,3 +479,61 @@ def test_a_ray_address_nothing_answers_at_is_refused_at_once():
         _check_reachable(f"127.0.0.1:{server.getsockname()[1]}")
     _check_reachable("auto")
     _check_reachable(None)
+
+
+def test_what_the_file_sets_run_by_run_the_command_line_cannot_override(tmp_path, capsys):
+    spec = tmp_path / "s.yml"
+    spec.write_text(
+        f"env: {ENV}\nseeds: 1\ngrid:\n  env_kwargs.sensor_every: [1, 2]\n"
+        "runs:\n  - {}\n  - {seeds: 3}\n"
+    )
+    for argv, message in (
+        (["--set", "env_kwargs.sensor_every=3"], "--set env_kwargs.sensor_every: the file's grid"),
+        (["--seeds", "2"], "--seeds: the file's runs set seeds for a run"),
+        (["--cases", "1.1"], "--cases: the file's runs set cases for a run"),
+    ):
+        with pytest.raises(SystemExit):
+            main([str(spec), *argv])
+        assert message in capsys.readouterr().err
+
+
+def test_a_variant_takes_no_grid_and_a_base_mapping_may_be_empty():
+    with pytest.raises(SweepError, match=r"unknown run keys \['grid'\]"):
+        runs_from_spec({"env": ENV, "runs": [{"grid": {"env_kwargs.sensor_every": [1, 2]}}]})
+    runs = runs_from_spec(
+        {"env": ENV, "env_kwargs": None, "grid": {"env_kwargs.sensor_every": [1, 3]}}
+    )
+    assert [r.env_kwargs for r in runs] == [{"sensor_every": 1}, {"sensor_every": 3}]
+    with pytest.raises(SweepError, match=r"'env_kwargs' must be a mapping, got 'abc'"):
+        runs_from_spec({"env": ENV, "env_kwargs": "abc", "runs": [{}]})
+    with pytest.raises(SweepError, match=r"policy 'random' takes no policy_kwargs"):
+        runs_from_spec({"env": ENV, "policy": "random", "policy_kwargs": {"step": 1.0}})
+    with pytest.raises(SweepError, match=r"case names are strings: quote them"):
+        runs_from_spec({"env": ENV, "cases": [1.1]})
+
+
+def test_group_by_needs_the_parameter_in_every_run(tmp_path, capsys):
+    spec = tmp_path / "p.yml"
+    spec.write_text(f"env: {ENV}\nruns:\n  - {{env_kwargs: {{sensor_every: 1}}}}\n  - {{}}\n")
+    out = tmp_path / "p.jsonl"
+    with pytest.raises(SystemExit):
+        main([str(spec), "--out", str(out), "--group-by", "sensor_every", "--no-progress"])
+    assert "cannot group by ['sensor_every']" in capsys.readouterr().err
+    assert not out.exists()  # refused before any run
+
+
+def test_a_whole_json_file_that_is_no_results_file_is_left_alone(tmp_path):
+    from experiments.sweep.store import ResultsFile
+
+    other = tmp_path / "other.json"
+    other.write_text('{"a": 1}')
+    with pytest.raises(SweepError, match=r"line 1 is not a sweep record"):
+        ResultsFile(other).load()
+    assert other.read_text() == '{"a": 1}'
+
+
+def test_runs_are_equal_exactly_when_their_keys_are():
+    a = Run(env=ENV, policy_kwargs={"step": 1})
+    b = Run(env=ENV, policy_kwargs={"step": 1.0})
+    assert a.key != b.key and a != b and len({a, b}) == 2
+    assert Run(env=ENV, policy_kwargs={"step": 1.0}) == b

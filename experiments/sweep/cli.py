@@ -86,12 +86,46 @@ def _spec_from_args(args: argparse.Namespace) -> dict[str, Any]:
         raise SweepError(str(err)) from None
     for head, values in settings.items():
         spec[head] = {**dict(spec.get(head) or {}), **values}
+    _refuse_shadowed(spec, args, settings)
     if args.grid:
         grid = dict(spec.get("grid") or {})
         for name, value in args.grid:
             grid[name] = value if isinstance(value, list) else [value]
         spec["grid"] = grid
     return spec
+
+
+def _refuse_shadowed(
+    spec: dict[str, Any], args: argparse.Namespace, settings: dict[str, dict[str, Any]]
+) -> None:
+    """Refuse a command-line setting that the file's ``runs`` or ``grid`` set run by run.
+
+    They are laid over the file's top level, where the command line writes: the setting
+    would be lost in every run they set it for.
+    """
+    given = [n for n in ("env", "policy", "seeds", "seed_start", "cases")
+             if getattr(args, n) is not None]  # fmt: skip
+    given += [f"{head}.{name}" for head, values in settings.items() for name in values]
+    runs, axes = spec.get("runs"), spec.get("grid")
+    variants: list[Any] = runs if isinstance(runs, list) else []
+    grid: dict[str, Any] = axes if isinstance(axes, dict) else {}
+    for name in given:
+        head, _, sub = name.partition(".")
+        flag = f"--set {name}" if sub else f"--{name.replace('_', '-')}"
+        if name in grid:
+            raise SweepError(f"{flag}: the file's grid sets {name} run by run; change the grid")
+        for v in variants:
+            setting = v.get(head) if isinstance(v, dict) else None
+            shadows = (
+                isinstance(setting, dict) and sub in setting
+                if sub
+                else isinstance(v, dict)
+                and (head in v or (head in ("seeds", "cases") and ("seeds" in v or "cases" in v)))
+            )
+            if shadows:
+                raise SweepError(
+                    f"{flag}: the file's runs set {name} for a run ({v}); change it there"
+                )
 
 
 def _check_models(runs: Sequence[Run]) -> None:
@@ -126,10 +160,11 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         runs = runs_from_spec(_spec_from_args(args))
         if args.backend == "local":  # Ray's workers may see other files than this machine
             _check_models(runs)
-        names = set().union(*(r.params() for r in runs))
+        # A group needs the parameter in every run (the summary groups every record).
+        names = set.intersection(*(set(r.params()) for r in runs)) if runs else set()
         unknown = [g for g in group_by if g not in names]
         if unknown:  # before any run, not after the whole sweep
-            raise SweepError(f"cannot group by {unknown}; the runs have {sorted(names)}")
+            raise SweepError(f"cannot group by {unknown}; every run has {sorted(names)}")
         t0 = time.perf_counter()
         outcomes = sweep(
             runs, backend=args.backend, workers=args.workers, out=args.out,

@@ -91,6 +91,12 @@ class Run:
                 )
             if self.train:
                 raise SweepError("an evaluation run takes no 'train' settings")
+            if self.policy_kwargs and self.policy != "baseline":
+                # Only the baseline has parameters: the run would fail when reached.
+                raise SweepError(
+                    f"policy {self.policy!r} takes no policy_kwargs (the baseline's parameters), "
+                    f"got {dict(self.policy_kwargs)}"
+                )
         else:
             # A training run trains the algorithm on random layouts: what only an evaluation
             # takes would be ignored, so it is refused.
@@ -112,6 +118,11 @@ class Run:
 
     def __hash__(self) -> int:
         return hash(self.key)
+
+    def __eq__(self, other: object) -> bool:
+        # By key, as the hash: {"step": 1} and {"step": 1.0} compare equal as dicts but are
+        # two runs to the results file.
+        return isinstance(other, Run) and self.key == other.key
 
     def to_dict(self) -> dict[str, Any]:
         """The run as plain values (the inverse of :meth:`from_dict`)."""
@@ -180,6 +191,11 @@ def runs_from_spec(spec: Mapping[str, Any]) -> list[Run]:
     if bad:
         raise SweepError(f"unknown sweep keys {bad}; allowed: {list(SPEC_KEYS)}")
     base = {k: v for k, v in spec.items() if k not in ("grid", "runs")}
+    for name in ("env_kwargs", "policy_kwargs", "train"):
+        if name in base and base[name] is None:
+            base[name] = {}  # the key written with nothing after it
+        elif name in base and not isinstance(base[name], Mapping):
+            raise SweepError(f"'{name}' must be a mapping, got {base[name]!r}")
     variants: list[dict[str, Any]] = [{}]
     if spec.get("runs") is not None:
         extra = spec["runs"]
@@ -224,7 +240,8 @@ def runs_from_spec(spec: Mapping[str, Any]) -> list[Run]:
 
 
 def _merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    bad = sorted(set(over) - set(SPEC_KEYS) - {"grid", "runs"})
+    # A variant is one run setting: a grid or runs of its own would be dropped unseen.
+    bad = sorted(set(over) - set(SPEC_KEYS[:-2]))
     if bad:
         raise SweepError(f"unknown run keys {bad}; allowed: {list(SPEC_KEYS[:-2])}")
     out = dict(base)
@@ -290,7 +307,10 @@ def _check_cases(env_id: str, cases: Sequence[Any]) -> None:
     known = CASES.get(env_id, ())
     for c in cases:
         if c not in known:
-            raise SweepError(f"unknown case {c!r} for {env_id}; its cases are {sorted(known)}")
+            hint = " (case names are strings: quote them, '1.1')" if not isinstance(c, str) else ""
+            raise SweepError(
+                f"unknown case {c!r} for {env_id}; its cases are {sorted(known)}{hint}"
+            )
 
 
 def read_spec(path: Path) -> dict[str, Any]:

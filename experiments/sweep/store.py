@@ -43,7 +43,13 @@ class ResultsFile:
                     raise SweepError(
                         f"{str(self.path)!r} is not a sweep results file (line {keep + 1})"
                     )
-                break
+                try:  # whole JSON that is no record is some other file's, not a cut record
+                    whole = json.loads(line)
+                except json.JSONDecodeError:
+                    break
+                if not (isinstance(whole, dict) and "key" in whole and "result" in whole):
+                    raise SweepError(f"{str(self.path)!r} line {keep + 1} is not a sweep record")
+                break  # a record whose newline the kill took: dropped, and run again
             try:
                 record = json.loads(line)
             except json.JSONDecodeError:
