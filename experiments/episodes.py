@@ -205,8 +205,8 @@ def model_card_path(model: str | Path) -> Path:
 
 def _model_card(spec: str) -> tuple[Path, Any] | None:
     """``sb3:PATH``'s model card and what it holds, or None (no card, or not a model)."""
-    if not (isinstance(spec, str) and spec.startswith("sb3:")):
-        return None
+    if not (isinstance(spec, str) and spec.startswith("sb3:") and spec[4:].strip()):
+        return None  # no model (an empty path is check_policy_spec's to name)
     card = model_card_path(spec[4:])
     if not card.is_file():
         return None
