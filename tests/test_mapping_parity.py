@@ -124,3 +124,39 @@ def test_bt_export_round_trips_through_octomap(maps, tmp_path):
     np.testing.assert_array_equal(exported, ours.labels_at(centers))
     ref.export_bt(tmp_path / "ref.bt")
     assert (tmp_path / "ref.bt").stat().st_size > 1000
+
+
+def test_exporting_the_octomap_backend_leaves_its_map_as_it_was(tmp_path):
+    from uav_nav_env.sensors.pointcloud import PointCloud
+
+    scan = PointCloud.from_points((0.05, 0.05, 0.05), [(1.05, 0.05, 0.05)], max_range=5.0)
+    ref = make_map(((-2, -2, -2), (2, 2, 2)), 0.1, backend="octomap")
+    ref.insert(scan)
+    before = ref.log_odds_at([(1.05, 0.05, 0.05), (0.55, 0.05, 0.05)])
+    ref.export_bt(tmp_path / "m.bt")
+    # OctoMap's writeBinary sets the tree it writes to maximum likelihood (3.51 / -2.0).
+    np.testing.assert_array_equal(ref.log_odds_at([(1.05, 0.05, 0.05), (0.55, 0.05, 0.05)]),
+                                  before)  # fmt: skip
+    tree = octomap.OcTree(str(tmp_path / "m.bt").encode())
+    assert tree.isNodeOccupied(tree.search(np.array([1.05, 0.05, 0.05])))
+    assert not tree.isNodeOccupied(tree.search(np.array([0.55, 0.05, 0.05])))
+
+
+def test_the_backends_agree_at_the_range_limit_and_on_float32_keys():
+    from uav_nav_env.mapping import map_size_error
+    from uav_nav_env.sensors.pointcloud import PointCloud
+
+    # |d| is 0.7 in float32 but just above it in double, as OctoMap measures: no hit.
+    edge = PointCloud.from_points((-0.1, 0.2, 0.4), [(-0.3, -0.1, -0.2)], max_range=0.7)
+    # x = 1.3 is cell 12 in float32 (1.29999995), cell 13 in double: one cell with 1.25.
+    keyed = PointCloud.from_points((0.05, 0.05, 0.05), [(1.25, 0.05, 0.05), (1.3, 0.05, 0.05)],
+                                   max_range=5.0)  # fmt: skip
+    for scan, hits, occupied in ((edge, 0, 0), (keyed, 2, 1)):
+        stats = []
+        for backend in ("octree", "octomap"):
+            m = make_map(((-2, -2, -2), (2, 2, 2)), 0.1, backend=backend)
+            s = m.insert(scan)
+            stats.append((s.hits, s.occupied_updates, m.known_cells()[0].shape[0]))
+        assert stats[0] == stats[1] and stats[0][:2] == (hits, occupied), stats
+    message = map_size_error(((960, -5, 0), (990, 5, 3)), 0.03, "octomap")
+    assert message is not None and "16-bit keys" in message

@@ -70,9 +70,9 @@ def map_size_error(
 ) -> str | None:
     """Why ``make_map`` would refuse a map this large, or ``None``; allocates nothing.
 
-    The ``octree`` backend holds any arena whose fixed tables (about 13 bytes per 8 x 8 x 8
+    The ``octree`` backend holds any arena whose fixed tables (about 5 bytes per 8 x 8 x 8
     cells) fit its default memory cap, ``DEFAULT_MAX_MEMORY``; the ``octomap`` backend at most
-    ``MAX_CELLS`` cells.
+    ``MAX_CELLS`` cells, within the reach of OctoMap's 16-bit keys.
 
     >>> map_size_error(((0, 0, 0), (200, 200, 30)), 0.1) is None
     True
@@ -83,7 +83,12 @@ def map_size_error(
         raise ValueError(f"unknown map backend {backend!r}; choose from {sorted(BACKENDS)}")
     box = check_bounds(bounds)
     res = check_resolution(resolution)
-    _, shape = region_keys(box, res)
+    key_lo, shape = region_keys(box, res)
     if backend == "octree":
         return size_error(box, res, shape, DEFAULT_MAX_MEMORY)
-    return cells_error(box, res, shape, backend)
+    too_many = cells_error(box, res, shape, backend)
+    if too_many is not None:
+        return too_many
+    from uav_nav_env.mapping.octomap_backend import key_range_error
+
+    return key_range_error(box, res, key_lo, shape)

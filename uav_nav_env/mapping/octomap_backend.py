@@ -55,6 +55,25 @@ def new_octree(resolution: float, model: SensorModel) -> Any:
     return tree
 
 
+def key_range_error(
+    bounds: AABB, resolution: float, key_lo: Sequence[int] | np.ndarray, shape: Sequence[int]
+) -> str | None:
+    """Why OctoMap's keys cannot reach a region (cells ``key_lo`` on, ``shape`` of them).
+
+    None if they can: its keys are 16 bits, centred on the origin (cells -32768 .. 32767 per
+    axis).
+    """
+    lo, hi = np.asarray(key_lo), np.asarray(key_lo) + np.asarray(shape) - 1
+    if np.any(lo < -_OCTOMAP_KEYS) or np.any(hi >= _OCTOMAP_KEYS):
+        reach = _OCTOMAP_KEYS * resolution
+        return (
+            f"the octomap backend maps within +-{reach:g} m of the origin at "
+            f"{resolution:g} m (OctoMap's 16-bit keys); the arena {bounds} is "
+            f"beyond that: use the default backend, or a coarser resolution"
+        )
+    return None
+
+
 def octree_from_cells(
     centers: np.ndarray, log_odds: np.ndarray, resolution: float, model: SensorModel
 ) -> Any:
@@ -89,15 +108,9 @@ class OctoMapMap(OccupancyMap):
         model: SensorModel | None = None,
     ) -> None:
         super().__init__(bounds, resolution, model)
-        # OctoMap's keys are 16 bits, centred on the origin: cells -32768 .. 32767 per axis.
-        lo, hi = self.key_lo, self.key_lo + np.asarray(self.shape) - 1
-        if np.any(lo < -_OCTOMAP_KEYS) or np.any(hi >= _OCTOMAP_KEYS):
-            reach = _OCTOMAP_KEYS * self.resolution
-            raise ValueError(
-                f"the octomap backend maps within +-{reach:g} m of the origin at "
-                f"{self.resolution:g} m (OctoMap's 16-bit keys); the arena {self.bounds} is "
-                f"beyond that: use the default backend, or a coarser resolution"
-            )
+        problem = key_range_error(self.bounds, self.resolution, self.key_lo, self.shape)
+        if problem is not None:
+            raise ValueError(problem)
         self.tree = new_octree(self.resolution, self.model)
 
     def reset(self) -> None:
@@ -126,9 +139,13 @@ class OctoMapMap(OccupancyMap):
         self.tree.insertPointCloud(
             np.ascontiguousarray(pts), np.ascontiguousarray(cloud.origin), maxrange=maxrange
         )
-        dist = np.linalg.norm(pts - cloud.origin, axis=1)
+        # As OctoMap keys and measures them: float32 points, the float sum of squares rooted
+        # in double (``Vector3::norm``).
+        p32 = pts.astype(np.float32)
+        d32 = p32 - np.asarray(cloud.origin, dtype=np.float32)
+        dist = np.sqrt(np.sum(d32 * d32, axis=1, dtype=np.float32).astype(np.float64))
         hits = hit & (dist <= cloud.max_range)
-        idx = self.cell_index(pts[hits])
+        idx = self.cell_index(p32[hits].astype(np.float64))
         inside = np.all((idx >= 0) & (idx < np.asarray(self.shape)), axis=1)
         return InsertStats(
             rays=len(cloud),
@@ -227,6 +244,13 @@ class OctoMapMap(OccupancyMap):
 
     def known_cells(self) -> tuple[np.ndarray, np.ndarray]:
         """Indices (K, 3) and float32 log-odds (K,) of every known leaf cell in the arena."""
+        return self._leaf_cells(inside_only=True)
+
+    def _leaf_cells(self, inside_only: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The tree's leaves cell by cell (a pruned leaf as all its cells).
+
+        In the arena only, or wherever the tree holds them.
+        """
         r = self.resolution
         cells: list[np.ndarray] = []
         values: list[np.ndarray] = []
@@ -237,7 +261,8 @@ class OctoMapMap(OccupancyMap):
             first = np.floor(lo / r + 0.5).astype(np.int64) - self.key_lo
             axes = [np.arange(first[d], first[d] + n) for d in range(3)]
             block = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-            block = block[self._inside(block)]
+            if inside_only:
+                block = block[self._inside(block)]
             cells.append(block)
             values.append(np.full(block.shape[0], leaf.getValue(), dtype=np.float32))
         if not cells:
@@ -249,6 +274,12 @@ class OctoMapMap(OccupancyMap):
         return int(self.tree.memoryUsage())
 
     def export_bt(self, path: str | os.PathLike[str]) -> None:
-        """Write the tree as an OctoMap binary tree (``.bt``)."""
-        if not self.tree.writeBinary(os.fsencode(path)):
+        """Write the tree as an OctoMap binary tree (``.bt``); the map is left as it was.
+
+        OctoMap's ``writeBinary`` turns the tree it writes to maximum likelihood and prunes
+        it, so a copy of every leaf (outside the arena too) is written, not the map's tree.
+        """
+        idx, values = self._leaf_cells(inside_only=False)
+        copy = octree_from_cells(self.cell_centers(idx), values, self.resolution, self.model)
+        if not copy.writeBinary(os.fsencode(path)):
             raise OSError(f"OctoMap could not write {os.fspath(path)!r}")

@@ -28,7 +28,7 @@ Storage:
 A brick never written, and every node over one only, reads as unknown. Memory is capped
 (``max_memory_bytes``, 2 GiB by default): the fixed tables are checked when the map is made
 and the pool each time it grows, with an error saying what the map holds and how to raise the
-cap. ``memory_bytes`` reports what is allocated: the fixed tables (about 13 bytes per 512
+cap. ``memory_bytes`` reports what is allocated: the fixed tables (about 5 bytes per 512
 cells of the arena) and 2456 bytes per brick the pool holds.
 
 A box query takes every node lying wholly inside the box, and every partial node that is all
@@ -307,7 +307,10 @@ def _insert_kernel(
             ends[p, 0] = np.nan
             continue
         dx, dy, dz = ex - ox, ey - oy, ez - oz
-        length = np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
+        # OctoMap's range test roots the float sum of squares in double (``Vector3::norm``);
+        # the ray's direction divides by that root as a float.
+        norm = math.sqrt(np.float64(dx * dx + dy * dy + dz * dz))
+        length = np.float32(norm)
         ends[p, 0], ends[p, 1], ends[p, 2] = ex, ey, ez
         if not math.isfinite(length):
             # The squares overflow float32: take the direction in float64 and end the free
@@ -324,7 +327,7 @@ def _insert_kernel(
             ends[p, 2] = oz + fz / big * cut
             if hit[p] and big <= max_range:
                 stats[_ST_OUTSIDE] += 1
-        elif length > max_range:
+        elif norm > max_range:
             # OctoMap: origin + direction.normalized() * (float) maxrange, free space only.
             ends[p, 0] = ox + dx / length * f_range
             ends[p, 1] = oy + dy / length * f_range
@@ -1032,7 +1035,7 @@ class OctreeMap(OccupancyMap):
 
     Leaves are stored in 8 x 8 x 8 bricks allocated when a scan first writes into them, so the
     map's memory grows with the volume observed (about 2.4 KB per 512 cells a scan has
-    touched), plus fixed tables of about 13 bytes per 512 cells of the arena: the brick table
+    touched), plus fixed tables of about 5 bytes per 512 cells of the arena: the brick table
     and the coarse levels above the brick, dense over the arena's grid of bricks (see the
     module docstring). A scan that needs more bricks than ``max_memory_bytes`` allows raises
     ``MemoryError`` and leaves the map with the rays it applied before.
