@@ -506,7 +506,7 @@ def test_a_variant_takes_no_grid_and_a_base_mapping_may_be_empty():
     assert [r.env_kwargs for r in runs] == [{"sensor_every": 1}, {"sensor_every": 3}]
     with pytest.raises(SweepError, match=r"'env_kwargs' must be a mapping, got 'abc'"):
         runs_from_spec({"env": ENV, "env_kwargs": "abc", "runs": [{}]})
-    with pytest.raises(SweepError, match=r"policy 'random' takes no policy_kwargs"):
+    with pytest.raises(SweepError, match=r"policy 'random' takes no parameters \(policy_kwargs"):
         runs_from_spec({"env": ENV, "policy": "random", "policy_kwargs": {"step": 1.0}})
     with pytest.raises(SweepError, match=r"case names are strings: quote them"):
         runs_from_spec({"env": ENV, "cases": [1.1]})

@@ -94,8 +94,8 @@ class Run:
             if self.policy_kwargs and self.policy != "baseline":
                 # Only the baseline has parameters: the run would fail when reached.
                 raise SweepError(
-                    f"policy {self.policy!r} takes no policy_kwargs (the baseline's parameters), "
-                    f"got {dict(self.policy_kwargs)}"
+                    f"policy {self.policy!r} takes no parameters (policy_kwargs are the "
+                    f"baseline's), got {dict(self.policy_kwargs)}"
                 )
         else:
             # A training run trains the algorithm on random layouts: what only an evaluation
