@@ -110,22 +110,28 @@ def _refuse_shadowed(
     variants: list[Any] = runs if isinstance(runs, list) else []
     grid: dict[str, Any] = axes if isinstance(axes, dict) else {}
     for name in given:
-        head, _, sub = name.partition(".")
-        flag = f"--set {name}" if sub else f"--{name.replace('_', '-')}"
+        flag = f"--set {name}" if "." in name else f"--{name.replace('_', '-')}"
         if name in grid:
             raise SweepError(f"{flag}: the file's grid sets {name} run by run; change the grid")
         for v in variants:
-            setting = v.get(head) if isinstance(v, dict) else None
-            shadows = (
-                isinstance(setting, dict) and sub in setting
-                if sub
-                else isinstance(v, dict)
-                and (head in v or (head in ("seeds", "cases") and ("seeds" in v or "cases" in v)))
-            )
-            if shadows:
+            if isinstance(v, dict) and _sets(v, name):
                 raise SweepError(
                     f"{flag}: the file's runs set {name} for a run ({v}); change it there"
                 )
+
+
+def _sets(variant: dict[str, Any], name: str) -> bool:
+    """Whether a variant sets ``name``.
+
+    ``head.sub`` inside its mapping; seeds and cases, one choice, set each other.
+    """
+    head, _, sub = name.partition(".")
+    if sub:
+        inner = variant.get(head)
+        return isinstance(inner, dict) and sub in inner
+    if head in ("seeds", "cases"):
+        return "seeds" in variant or "cases" in variant
+    return head in variant
 
 
 def _check_models(runs: Sequence[Run]) -> None:
