@@ -46,8 +46,8 @@ def maps(scene, tour):
 def test_twenty_scans_agree_with_octomap(maps):
     agreement = compare_maps(*maps)
     assert agreement.known_cells > 100_000 and agreement.occupied_cells > 5_000
-    assert agreement.agreement >= 0.99
-    assert agreement.occupied_agreement >= 0.99
+    assert agreement.agreement == 1.0, agreement.confusion
+    assert agreement.occupied_agreement == 1.0
 
 
 def test_queries_agree_with_octomap(maps):
@@ -160,3 +160,22 @@ def test_the_backends_agree_at_the_range_limit_and_on_float32_keys():
         assert stats[0] == stats[1] and stats[0][:2] == (hits, occupied), stats
     message = map_size_error(((960, -5, 0), (990, 5, 3)), 0.03, "octomap")
     assert message is not None and "16-bit keys" in message
+
+
+@pytest.mark.parametrize("eye", [(0.0, 0.0, 1.0), (0.0, 0.0, 0.5), (0.03, 0.017, 1.013), (-0.5, 0.2, 1.5)])
+def test_the_backends_agree_exactly_on_no_return_rays(eye):
+    """An open world, most pixels no-returns, eyes on cell corners too (where the walk's ties
+    turn on the direction's last bit): the same cells in both backends."""
+    from uav_nav_env.sensors import SensorRig
+    from uav_nav_env.sim import SimWorld
+
+    with SimWorld() as world:
+        world.add_box((5.0, 0.0, 1.0), (0.3, 2.0, 1.0))
+        clouds = SensorRig("front").capture(world, eye, (0, 0, 0, 1))
+    maps = [make_map(((-1, -4, -0.5), (8, 4, 3)), RES, backend=b) for b in ("octree", "octomap")]
+    for m in maps:
+        for cloud in clouds:
+            m.insert(cloud)
+    agreement = compare_maps(*maps)
+    assert int((~clouds[0].hit).sum()) > 1000 and agreement.known_cells > 70_000
+    assert agreement.agreement == 1.0, agreement.confusion

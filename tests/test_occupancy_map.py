@@ -391,7 +391,18 @@ def test_a_no_return_short_of_the_range_marks_nothing_occupied(new_map):
     stats = m.insert(cloud)
     labels = m.labels_at([(x, 0.05, 0.05) for x in np.arange(0.05, 1.5, 0.1)])
     assert stats.occupied_updates == 0 and not np.any(labels == Label.OCCUPIED)
-    assert np.all(labels[:5] == Label.FREE)
+    # It clears along its ray up to the range (the cut end cell, 2.0-2.1, excluded).
+    assert np.all(labels[:15] == Label.FREE)
+    assert m.label_at((1.95, 0.05, 0.05)) == Label.FREE
+    assert m.label_at((2.05, 0.05, 0.05)) == Label.UNKNOWN
+
+
+def test_a_no_return_at_the_origin_changes_nothing(new_map):
+    """No direction, so nothing to clear; OctoMap itself would mark the origin occupied."""
+    m = new_map()
+    origin = (0.05, 0.05, 0.05)
+    m.insert(PointCloud(origin, [origin], [False], max_range=2.0))
+    assert m.known_cells()[0].shape[0] == 0
 
 
 def test_the_octomap_backend_refuses_arenas_beyond_its_keys():

@@ -287,8 +287,9 @@ class OccupancyMap(abc.ABC):
         excluded) are updated as free, the end cell of a hit within ``max_range`` as
         occupied; a cell is updated at most once per scan and occupied wins over free. Rays
         longer than ``max_range`` and rays that are not hits are cut at ``max_range`` and
-        clear free space only. Non-finite points are dropped; hits outside the arena mark
-        nothing occupied.
+        clear free space only: a ray that is not a hit clears up to ``max_range`` wherever
+        its point lies along it (one at the origin, with no direction, clears nothing).
+        Non-finite points are dropped; hits outside the arena mark nothing occupied.
         """
         if not isinstance(cloud, PointCloud):
             raise ValueError(f"insert takes a PointCloud, got {type(cloud).__name__}")

@@ -87,6 +87,30 @@ def octree_from_cells(
     return tree
 
 
+def no_return_far_points(
+    origin: np.ndarray, points: np.ndarray, hit: np.ndarray, max_range: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The points with each no-return drawn out past ``max_range``, and which are kept.
+
+    A ray that is not a hit clears free space up to ``max_range`` wherever its point lies,
+    and OctoMap clears only up to a point it cuts at ``maxrange``: so each such point moves
+    along its ray to at least twice the range. The default backend draws its no-returns out
+    with the same arithmetic before cutting them as OctoMap does, so both walk the same
+    cells. A no-return at the origin has no direction and is left out (the ``bool`` mask).
+    """
+    pts = np.array(points, dtype=np.float64)
+    miss = ~np.asarray(hit, dtype=bool)
+    ray = pts[miss] - origin
+    # The sum of squares in the order the default backend's kernel adds them.
+    length = np.sqrt((ray[:, 0] * ray[:, 0] + ray[:, 1] * ray[:, 1]) + ray[:, 2] * ray[:, 2])
+    with np.errstate(divide="ignore"):
+        stretch = np.maximum(2.0, 2.0 * max_range / length)
+    pts[miss] = origin + ray * np.where(length > 0.0, stretch, 1.0)[:, None]
+    keep = np.ones(len(pts), dtype=bool)
+    keep[np.flatnonzero(miss)[length == 0.0]] = False
+    return pts[keep], keep
+
+
 class OctoMapMap(OccupancyMap):
     """OctoMap's ``OcTree`` as an ``OccupancyMap`` (backend ``"octomap"``).
 
@@ -126,15 +150,11 @@ class OctoMapMap(OccupancyMap):
         if not np.all(hit):
             if not math.isfinite(cloud.max_range):
                 raise ValueError("rays that are not hits need a finite max_range for OctoMap")
-            # OctoMap's only way to say "free, no obstacle": a point beyond maxrange, so each
-            # such ray is drawn out past it (it clears free space up to maxrange; one that
-            # ends short of it, outside PointCloud's rule, clears to maxrange here too).
-            pts = pts.copy()
-            ray = pts[~hit] - cloud.origin
-            length = np.linalg.norm(ray, axis=1)
-            with np.errstate(divide="ignore"):
-                stretch = np.maximum(2.0, 2.0 * cloud.max_range / length)
-            pts[~hit] = cloud.origin + ray * np.where(length > 0, stretch, 1.0)[:, None]
+            # OctoMap's only way to say "free, no obstacle": a point beyond maxrange. A ray
+            # with no direction (its point at the origin) clears nothing, as in the default
+            # backend (OctoMap would mark the origin's cell occupied).
+            pts, keep = no_return_far_points(cloud.origin, pts, hit, cloud.max_range)
+            hit = hit[keep]
         maxrange = cloud.max_range if math.isfinite(cloud.max_range) else -1.0
         self.tree.insertPointCloud(
             np.ascontiguousarray(pts), np.ascontiguousarray(cloud.origin), maxrange=maxrange

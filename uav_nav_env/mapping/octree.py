@@ -298,8 +298,18 @@ def _insert_kernel(
     reach = math.sqrt(reach2) + res
     # Pass 1: occupied end cells. Marking them first makes occupied win over free. ``ends``
     # gets the end of each point's free-space ray; NaN marks a dropped point.
+    stretch_misses = math.isfinite(max_range)
     for p in range(start_at if start_pass == 1 else n, n):
         px, py, pz = points[p, 0], points[p, 1], points[p, 2]
+        if stretch_misses and not hit[p]:
+            # A ray that is not a hit clears free space up to ``max_range`` wherever its
+            # point lies: drawn out past the range (``no_return_far_points``), as the octomap
+            # backend hands it to OctoMap, and cut back below, so both cut it to the bit.
+            rx, ry, rz = px - origin[0], py - origin[1], pz - origin[2]
+            length = math.sqrt((rx * rx + ry * ry) + rz * rz)
+            if length > 0.0:
+                s = max(2.0, 2.0 * max_range / length)
+                px, py, pz = origin[0] + rx * s, origin[1] + ry * s, origin[2] + rz * s
         ex, ey, ez = np.float32(px), np.float32(py), np.float32(pz)
         # Beyond float32's range a point is as unusable as NaN (OctoMap stores float32).
         if not (math.isfinite(ex) and math.isfinite(ey) and math.isfinite(ez)):
