@@ -223,3 +223,14 @@ def test_the_difficultys_movers_are_capped_by_what_the_observation_holds():
     finally:
         env.close()
     assert counts == [1, 1, 1]
+
+
+def test_a_crowded_random_layout_is_found_where_fifty_draws_were_not_enough():
+    """Seed 16, dense with 4 movers, needed more than 50 whole-layout draws; the default
+    leaves room for such draws."""
+    layout = random_navigation(np.random.default_rng(16), difficulty=0.5, movers=4, density="dense")
+    assert len(layout.obstacles) == 4 and layout.safe_path(0.55) is not None
+    with pytest.raises(RuntimeError, match="no feasible layout in 50 draws"):
+        random_navigation(
+            np.random.default_rng(16), difficulty=0.5, movers=4, density="dense", max_attempts=50
+        )

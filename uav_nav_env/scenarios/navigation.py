@@ -309,7 +309,7 @@ def random_navigation(
     rng: np.random.Generator, difficulty: float = 0.5, max_zones: int = 4,
     density: str | float | None = None, movers: int | None = None,
     obstacle_speed: float = 1.0, crossing: str | None = None, clearance: float = 0.55,
-    max_attempts: int = 50,
+    max_attempts: int = 500,
 ) -> NavigationScenario:  # fmt: skip
     """A feasible random layout drawn from ``rng``.
 
@@ -318,7 +318,12 @@ def random_navigation(
     difficulty's fraction, see ``navigation_mix``) kept ``ZONE_OBSTACLE_GAP`` from the zones,
     then ``movers`` moving UAVs (the difficulty's number if ``None``; 0 to 4), each on a
     conflict of ``crossing`` kind (any if ``None``) with the UAV flying the proven safe path
-    at its nominal speed. The whole layout is drawn again when the planner finds no safe path.
+    at its nominal speed. The whole layout is drawn again when the planner finds no safe path
+    (or the movers' draws all meet an obstacle), up to ``max_attempts`` times: a dense layout
+    with 4 movers took up to 79 draws over 200 seeds (median 12), so the default leaves room.
+
+    Raises:
+        RuntimeError: No feasible layout in ``max_attempts`` draws.
     """
     fraction, default_movers = navigation_mix(difficulty)
     if density is not None:
@@ -329,7 +334,7 @@ def random_navigation(
         raise ValueError(f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)}")
     check_overtaking(crossing, n_movers)
     speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
-    max_attempts = integer("max_attempts", max_attempts, 1, 1000)
+    max_attempts = integer("max_attempts", max_attempts, 1, 10_000)
     for _ in range(max_attempts):
         layout = random_restricted_area(rng, max_zones, difficulty=difficulty)
         start, target, zones = layout.start, layout.target, layout.zones
