@@ -20,6 +20,7 @@ from experiments.sweep import (
     ResultsFile,
     Run,
     SweepError,
+    execute_run,
     format_summary,
     group_summary,
     main,
@@ -537,3 +538,21 @@ def test_runs_are_equal_exactly_when_their_keys_are():
     b = Run(env=ENV, policy_kwargs={"step": 1.0})
     assert a.key != b.key and a != b and len({a, b}) == 2
     assert Run(env=ENV, policy_kwargs={"step": 1.0}) == b
+
+
+def test_a_training_sweep_needs_its_results_file_and_keeps_its_own_folder(tmp_path):
+    """Its models go beside the results file (never into the working directory), and two
+    results files of one stem do not share the trainings' folder."""
+    run = Run(env=ENV, kind="train", train={"timesteps": 1})
+    with pytest.raises(SweepError, match="give the results file"):
+        sweep([run])
+    with pytest.raises(SweepError, match="give it the workdir"):
+        execute_run(run)
+    from experiments.sweep.engine import _claim_workdir
+
+    first = _claim_workdir(tmp_path / "ppo.jsonl")
+    assert first == (tmp_path / "ppo.runs").resolve() and _claim_workdir(tmp_path / "ppo.jsonl") == first
+    with pytest.raises(SweepError, match="holds the trainings of the results file"):
+        _claim_workdir(tmp_path / "ppo")
+    with pytest.raises(SweepError, match="holds the trainings of the results file"):
+        sweep([run], out=tmp_path / "ppo")

@@ -65,7 +65,14 @@ def sweep(
     }  # fmt: skip
     todo = [r for r in unique if r.key not in outcomes]
     _precheck(todo)
-    workdir = str(Path(out).with_suffix(".runs").resolve()) if out is not None else None
+    workdir = None
+    if any(r.kind == "train" for r in todo):
+        if out is None:
+            raise SweepError(
+                "training runs save their models in a folder beside the results file "
+                "(<results>.runs/): give the results file (out, --out)"
+            )
+        workdir = str(_claim_workdir(Path(out)))
     if backend == "local":
         stream = run_local(todo, workers, keep_episodes, workdir)
     else:
@@ -80,6 +87,36 @@ def sweep(
     finally:
         report.close()
     return [outcomes[r.key] for r in runs]
+
+
+WORKDIR_OWNER = ".results"
+"""The file in a training sweep's model folder naming the results file it belongs to."""
+
+
+def _claim_workdir(out: Path) -> Path:
+    """The training runs' folder of the results file ``out`` (``<out without suffix>.runs``).
+
+    Two results files with the same stem (``ppo`` and ``ppo.jsonl``) would share it, and one
+    sweep would take the other's interrupted trainings for its own: the folder names its
+    results file, and another's is refused.
+    """
+    results = out.resolve()
+    workdir = results.with_suffix(".runs")
+    owner = workdir / WORKDIR_OWNER
+    if owner.is_file():
+        held = owner.read_text(encoding="utf-8").strip()
+        if held != str(results):
+            raise SweepError(
+                f"{str(workdir)!r} holds the trainings of the results file {held!r}, not of "
+                f"{str(results)!r}: give the results file another name"
+            )
+        return workdir
+    try:
+        workdir.mkdir(parents=True, exist_ok=True)
+        owner.write_text(f"{results}\n", encoding="utf-8")
+    except OSError as err:
+        raise SweepError(f"cannot make the trainings' folder {str(workdir)!r}: {err}") from None
+    return workdir
 
 
 def _precheck(runs: Sequence[Run]) -> None:

@@ -46,11 +46,17 @@ class Outcome:
 
 
 def execute_run(run: Run, keep_episode: bool = False, workdir: str | None = None) -> Outcome:
-    """Run one run to its end (in whatever process calls it) and return its figures."""
+    """Run one run to its end (in whatever process calls it) and return its figures.
+
+    A training run saves its model in ``workdir/<its key>/``, so it needs a ``workdir``.
+    """
     t0 = time.perf_counter()
+    if run.kind == "train" and workdir is None:
+        raise SweepError("a training run saves its model in a folder: give it the workdir")
     try:
         if run.kind == "train":
-            result = _train_run(run, Path(workdir or ".") / run.key)
+            assert workdir is not None
+            result = _train_run(run, Path(workdir) / run.key)
             episode = None
         else:
             result, episode = _episode_run(run)
