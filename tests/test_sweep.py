@@ -556,3 +556,11 @@ def test_a_training_sweep_needs_its_results_file_and_keeps_its_own_folder(tmp_pa
         _claim_workdir(tmp_path / "ppo")
     with pytest.raises(SweepError, match="holds the trainings of the results file"):
         sweep([run], out=tmp_path / "ppo")
+
+
+def test_a_window_without_a_display_is_named_before_any_run(monkeypatch):
+    """render_mode='human' needs a display: the env's own message, as a SweepError."""
+    monkeypatch.delenv("DISPLAY", raising=False)
+    run = Run(env=ENV, seed=0, env_kwargs={"render_mode": "human"})
+    with pytest.raises(SweepError, match="no display"):
+        sweep([run])

@@ -135,7 +135,7 @@ def _precheck(runs: Sequence[Run]) -> None:
         seen.add(ident)
         try:
             gym.make(run.env, **kwargs).close()
-        except (ValueError, TypeError) as err:
+        except (ValueError, TypeError, RuntimeError) as err:  # RuntimeError: no display
             raise SweepError(f"run {json.dumps(run.to_dict())} failed: {err}") from None
 
 
