@@ -86,6 +86,13 @@ class DenseReference:
         ends = []
         with np.errstate(over="ignore", invalid="ignore"):
             for p, is_hit in zip(cloud.points, cloud.hit, strict=True):
+                r = [float(p[a]) - float(cloud.origin[a]) for a in range(3)]
+                length64 = math.sqrt((r[0] * r[0] + r[1] * r[1]) + r[2] * r[2])
+                if not is_hit and math.isfinite(cloud.max_range) and length64 > 0.0:
+                    # A no-return clears up to the range wherever its point lies: drawn out
+                    # past it (at least twice as far), then cut as any ray beyond the range.
+                    s = max(2.0, 2.0 * cloud.max_range / length64)
+                    p = [float(cloud.origin[a]) + r[a] * s for a in range(3)]
                 e = [F32(v) for v in p]
                 if not all(math.isfinite(v) for v in e):
                     dropped += 1
@@ -346,8 +353,9 @@ def _clamping_cloud(rng: np.random.Generator, origin, n: int, jitter: float) -> 
     hit = to_wall < length
     length = np.where(hit, to_wall, length)
     points = o + d * length[:, None]
-    # The special rays end a binary-exact offset away, so that from a cell's centre on a
-    # binary-exact grid their boundary distances tie exactly, all the way.
+    # The special rays point along the axes and diagonals, so that from a cell's centre on a
+    # binary-exact grid their boundary distances tie (as no-returns they clear up to the
+    # range, 2.5 m, cut from a point drawn out past it, as every no-return is).
     points[: len(special)] = o + special * 1.25
     hit[: len(special)] = False
     return PointCloud(o, points, hit, 2.5)
@@ -384,7 +392,7 @@ def test_bricks_at_the_free_clamp_are_crossed_without_changing_anything(res, ray
     assert m.insert(cloud).free_updates == ref.insert(cloud)[2]
     np.testing.assert_array_equal(dense_log_odds(m), ref.lo)
     assert m.skipped_runs - before >= 20
-    assert skipped[4] == 0  # five free updates clamp a cell: nothing to skip before that
+    assert skipped[3] == 0  # five free updates clamp a cell: nothing to skip before the fifth scan
     assert skipped[-1] - skipped[-2] > 100  # later scans cross clamped bricks by the hundred
     assert np.sum(ref.lo == ref.l_min) > 2000 and np.sum(ref.lo >= ref.l_occ) > 20
     m.reset()
