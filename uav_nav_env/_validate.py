@@ -44,8 +44,15 @@ def is_real(value: object) -> bool:
 
 
 def is_sequence(value: object) -> TypeGuard[Sequence[Any] | np.ndarray]:
-    """Whether ``value`` is a list, tuple or array: not a string, bytes or a mapping."""
-    return isinstance(value, Sequence | np.ndarray) and not isinstance(value, str | bytes | Mapping)
+    """Whether ``value`` is a list, tuple or array: not a string, bytes or a mapping.
+
+    An array counts only with at least one dimension: a 0-d array (``np.array(5.0)``) is a
+    number, not a sequence (it has no length and cannot be iterated). A 2-d array is a
+    sequence of its rows (a list of zones or of points).
+    """
+    if isinstance(value, np.ndarray):
+        return value.ndim >= 1
+    return isinstance(value, Sequence) and not isinstance(value, str | bytes | Mapping)
 
 
 def _real(name: str, value: object, allowed: str) -> float:

@@ -15,6 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from uav_nav_env._jit import kernel
+from uav_nav_env._validate import (
+    finite_number,
+    integer,
+    is_real,
+    is_sequence,
+    non_negative_number,
+    scalar,
+)
 from uav_nav_env.control.gains import ControllerLimits, LeeGains
 from uav_nav_env.control.lee import LeeController, lee_kernel
 from uav_nav_env.geometry.rotations import quat_from_yaw, rotate_to_body_kernel, tilt_angle
@@ -76,6 +84,18 @@ def _substep_kernel(
     return fx, fy, fz, tx, ty, tz
 
 
+def _same_layout(a: VehicleParams, b: VehicleParams) -> bool:
+    """Whether two vehicles' rotors sit at the same angles (to 1e-9 rad) and spin the same way."""
+    return (
+        a.rotor_directions == b.rotor_directions
+        and len(a.rotor_angles) == len(b.rotor_angles)
+        and all(
+            abs(math.remainder(x - y, 2.0 * math.pi)) <= 1e-9
+            for x, y in zip(a.rotor_angles, b.rotor_angles, strict=True)
+        )
+    )
+
+
 def wind_vehicle(vehicle: VehicleParams, wind: WindConfig) -> VehicleParams:
     """The vehicle as it flies in ``wind``: with the airframe drag the wind config resolves to.
 
@@ -108,6 +128,11 @@ class Multirotor:
             drag and rolling moment and the airframe's drag (``vehicle.airframe_drag``) act
             on the velocity relative to the air; the controller and odometry never see it.
         rgba: Its colour in views, 4 numbers in [0, 1] (default blue); it changes nothing else.
+
+    Raises:
+        ValueError: A value of the wrong kind (a bool or a string for a number), a wind
+            whose step is not the world's, or a controller built for another rotor layout;
+            the message names it.
     """
 
     def __init__(
@@ -123,10 +148,16 @@ class Multirotor:
         rgba: Sequence[float] = (0.2, 0.3, 0.9, 1.0),
     ) -> None:
         self.vehicle = get_vehicle(vehicle)
-        if not (isinstance(control_every, int) and control_every >= 1):
-            raise ValueError(f"control_every must be a positive int, got {control_every!r}")
+        control_every = integer("control_every", control_every, 1)
+        yaw = finite_number("yaw", yaw)
         if wind is not None and not isinstance(wind, Wind):
             raise ValueError(f"wind must be a Wind or None, got {wind!r}")
+        if wind is not None and not math.isclose(wind.dt, world.dt, rel_tol=1e-9):
+            # It is sampled once per physics step: any other step runs it fast or slow.
+            raise ValueError(
+                f"the wind's step dt = {wind.dt:g} s is not the world's physics step "
+                f"{world.dt:g} s: make it Wind(config, seed, world.dt)"
+            )
         self.world = world
         self.controller = (
             controller
@@ -134,10 +165,7 @@ class Multirotor:
             else LeeController(self.vehicle, gravity=world.config.gravity)
         )
         model = self.controller.vehicle
-        if model is not self.vehicle and (
-            model.rotor_angles != self.vehicle.rotor_angles
-            or model.rotor_directions != self.vehicle.rotor_directions
-        ):
+        if model is not self.vehicle and not _same_layout(model, self.vehicle):
             # Its model may differ from the flown vehicle (domain randomisation), but its
             # mixer must drive these rotors.
             raise ValueError(
@@ -183,7 +211,17 @@ class Multirotor:
 
         The controller's state (its integral) is cleared; the wind is not restarted (its own
         ``reset()`` does that).
+
+        Raises:
+            ValueError: A value of the wrong kind or out of range, named in the message.
         """
+        yaw = finite_number("yaw", yaw)
+        if rotor_speed is not None:
+            rotor_speed = scalar(rotor_speed)
+            if not (is_real(rotor_speed) or is_sequence(rotor_speed)):
+                raise ValueError(
+                    f"rotor_speed must be None or a number of rad/s, got {rotor_speed!r}"
+                )
         self.world.set_pose(self.body, position, quat_from_yaw(yaw), velocity=velocity)
         if rotor_speed is None:
             g = self.world.config.gravity
@@ -339,6 +377,7 @@ class FlightSim:
         wind: WindConfig | Mapping[str, object] | None = None,
     ) -> None:
         params = get_vehicle(vehicle)
+        control_every = integer("control_every", control_every, 1)
         wind_config = WindConfig.of(wind)
         if wind_config is not None:
             params = wind_vehicle(params, wind_config)
@@ -348,7 +387,7 @@ class FlightSim:
             air = None
             if wind_config is not None:
                 air = Wind(wind_config, wind_config.seed or 0, self.world.dt)
-            period = self.world.dt * control_every if isinstance(control_every, int) else None
+            period = self.world.dt * control_every
             controller = LeeController(
                 params, gains, limits, self.world.config.gravity, period=period
             )
@@ -393,8 +432,7 @@ class FlightSim:
 
     def run(self, reference: Reference, duration: float) -> FlightLog:
         """Track ``reference`` for ``duration`` seconds and return the log of every step."""
-        if not (math.isfinite(duration) and duration >= 0):
-            raise ValueError(f"duration must be a non-negative number of seconds, got {duration!r}")
+        duration = non_negative_number("duration", scalar(duration))
         world, uav = self.world, self.uav
         n = round(duration / world.dt)
         nr = uav.vehicle.num_rotors

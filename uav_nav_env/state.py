@@ -23,6 +23,13 @@ Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 
 
+_FLOAT_TYPES = frozenset((float, np.float64))
+"""Element types ``VehicleState`` keeps without converting them (PyBullet's and NumPy's)."""
+_UNIT_TOLERANCE = 1e-9
+"""How far a quaternion's squared norm may be from 1 for ``VehicleState`` to keep it as given;
+one farther off is normalised (PyBullet's are unit to about 1e-16)."""
+
+
 def _vector(name: str, value: Sequence[float], size: int) -> tuple[float, ...]:
     # The hot path (a setpoint per env step): a tuple or list of floats (NumPy's float64 is
     # one; a bool or a string is not), converted as before. Anything else is checked in full.
@@ -69,14 +76,50 @@ class VehicleState:
     Attributes:
         position: Centre of gravity in the world (ENU) frame, m.
         velocity: Linear velocity in the world frame, m/s.
-        orientation: Body-to-world rotation as a unit quaternion (x, y, z, w).
+        orientation: Body-to-world rotation as a unit quaternion (x, y, z, w); one that is not
+            unit is normalised, a zero one refused.
         body_rates: Angular velocity in the body (FLU) frame, rad/s.
+
+    Raises:
+        ValueError: A vector of the wrong length, a value that is not a finite number (a
+            string, a bool, NaN), or a zero quaternion; the message names it.
     """
 
     position: Vec3
     velocity: Vec3
     orientation: Quat
     body_rates: Vec3
+
+    def __post_init__(self) -> None:
+        # The hot path (odometry builds one per decision, a FlightSim run one per physics
+        # step): tuples of finite floats (NumPy's float64 is one) of the right lengths and a
+        # unit quaternion are kept as given, after one sum and one norm. Anything else is
+        # checked in full and converted to tuples of floats.
+        p, v, q, w = self.position, self.velocity, self.orientation, self.body_rates
+        if type(p) is tuple and type(v) is tuple and type(q) is tuple and type(w) is tuple:
+            try:
+                (x0, x1, x2), (x3, x4, x5), (qx, qy, qz, qw), (x6, x7, x8) = p, v, q, w
+            except ValueError:  # a wrong length: the full check below says which
+                pass
+            else:
+                if _FLOAT_TYPES.issuperset(map(type, p + v + q + w)):
+                    n2 = qx * qx + qy * qy + qz * qz + qw * qw
+                    total = x0 + x1 + x2 + x3 + x4 + x5 + x6 + x7 + x8 + n2
+                    if math.isfinite(total) and abs(n2 - 1.0) <= _UNIT_TOLERANCE:
+                        return
+        for name in ("position", "velocity", "body_rates"):
+            object.__setattr__(self, name, _vector(name, getattr(self, name), 3))
+        quat = _vector("orientation", self.orientation, 4)
+        n2 = quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3]
+        if abs(n2 - 1.0) > _UNIT_TOLERANCE:
+            norm = math.hypot(*quat)  # no overflow for huge components
+            if norm < 1e-9:
+                raise ValueError(
+                    f"orientation must be a non-zero quaternion (x, y, z, w; norm at least "
+                    f"1e-9), got {self.orientation!r}"
+                )
+            quat = tuple(c / norm for c in quat)
+        object.__setattr__(self, "orientation", quat)
 
     @property
     def rotation(self) -> np.ndarray:

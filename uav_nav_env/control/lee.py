@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from uav_nav_env._jit import kernel
+from uav_nav_env._validate import boolean, is_real, positive_number, scalar
 from uav_nav_env.control.allocation import allocation_pseudo_inverse
 from uav_nav_env.control.gains import ControllerLimits, LeeGains, gains_for
 from uav_nav_env.geometry.rotations import rotation_matrix_kernel
@@ -39,7 +40,7 @@ from uav_nav_env.state import (
     Setpoint,
     VehicleState,
 )
-from uav_nav_env.vehicle.params import GRAVITY, VehicleParams
+from uav_nav_env.vehicle.params import GRAVITY, VehicleParams, get_vehicle
 
 __all__ = ["LeeController"]
 
@@ -272,11 +273,19 @@ def lee_kernel(
     return thrust, mx, my, mz
 
 
+def _is_positive(value: object) -> bool:
+    """Whether ``value`` is a positive finite real number (no string, no bool)."""
+    try:
+        return is_real(value) and math.isfinite(value) and value > 0  # type: ignore[arg-type,operator]
+    except OverflowError:  # an int beyond a float's range
+        return False
+
+
 class LeeController:
     """Geometric SE(3) tracking controller for one vehicle.
 
     Args:
-        vehicle: Vehicle parameters (mass, inertia, rotor geometry).
+        vehicle: Vehicle parameters (mass, inertia, rotor geometry) or a preset name.
         gains: Controller gains; defaults to RotorS's gains for the preset.
         limits: Saturation limits; see ``ControllerLimits``.
         gravity: Gravity the controller compensates, m/s^2.
@@ -285,7 +294,13 @@ class LeeController:
             and the yaw drag torque at the reference yaw rate. Beyond RotorS (which has no such
             term); it only acts while the reference moves, so hover and steps are unchanged.
         period: Control period, s: how far apart the updates are (the physics step times the
-            control rate's divisor). Needed, and only read, with integral action.
+            control rate's divisor). Needed, and only read, with integral action; ``None`` or
+            a positive number otherwise.
+
+    Raises:
+        ValueError: A value of the wrong kind (a string or a bool for a number, gains that
+            are not ``LeeGains``), out of range, or a vehicle that cannot hover; the message
+            names it.
 
     Integral action (``gains.integral`` above zero, off by default): the desired specific
     force gains ``-k_i integral / m`` with ``integral`` the position error summed over the
@@ -316,19 +331,31 @@ class LeeController:
 
     def __init__(
         self,
-        vehicle: VehicleParams,
+        vehicle: VehicleParams | str,
         gains: LeeGains | None = None,
         limits: ControllerLimits | None = None,
         gravity: float = GRAVITY,
         rotor_drag_feedforward: bool = True,
         period: float | None = None,
     ) -> None:
+        vehicle = get_vehicle(vehicle)
+        if gains is not None and not isinstance(gains, LeeGains):
+            raise ValueError(f"gains must be LeeGains or None (RotorS's), got {gains!r}")
+        if limits is not None and not isinstance(limits, ControllerLimits):
+            raise ValueError(f"limits must be ControllerLimits or None, got {limits!r}")
+        gravity = scalar(gravity)
+        if not _is_positive(gravity):
+            raise ValueError(f"gravity must be a positive number of m/s^2, got {gravity!r}")
+        period = scalar(period)
+        if period is not None and not _is_positive(period):
+            raise ValueError(
+                f"period must be None or a positive number of seconds (the control period), "
+                f"got {period!r}"
+            )
         self.vehicle = vehicle
         self.gains = gains if gains is not None else gains_for(vehicle)
         self.limits = limits if limits is not None else ControllerLimits()
-        if not (math.isfinite(gravity) and gravity > 0):
-            raise ValueError(f"gravity must be a positive number of m/s^2, got {gravity!r}")
-        self.gravity = float(gravity)
+        self.gravity = positive_number("gravity", gravity)
         g, lim = self.gains, self.limits
         f_max = lim.thrust_margin * vehicle.max_thrust / vehicle.mass
         if f_max <= lim.min_vertical_accel or f_max <= self.gravity:
@@ -350,7 +377,7 @@ class LeeController:
         prm[_P_EXY_MAX] = lim.max_speed_xy * min(g.velocity[:2]) / max(g.position[:2])
         prm[_P_EZ_MAX] = lim.max_speed_z * g.velocity[2] / g.position[2]
         prm[_P_MAX_SPEED] = vehicle.max_rotor_speed
-        self.rotor_drag_feedforward = bool(rotor_drag_feedforward)
+        self.rotor_drag_feedforward = boolean("rotor_drag_feedforward", rotor_drag_feedforward)
         if self.rotor_drag_feedforward:
             w_hover = math.sqrt(vehicle.mass * self.gravity / vehicle.max_thrust) * (
                 vehicle.max_rotor_speed

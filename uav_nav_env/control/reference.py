@@ -12,10 +12,16 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from uav_nav_env._validate import finite_number, finite_triple, positive_number, scalar
 from uav_nav_env.geometry.rotations import wrap_angle
 from uav_nav_env.state import Setpoint
 
 __all__ = ["CircleReference", "MinimumJerkMove", "minimum_jerk_profile"]
+
+
+def _positive(name: str, value: object) -> float:
+    """``value`` as a positive finite float (no string, no bool; a 0-d array is its number)."""
+    return positive_number(name, scalar(value))
 
 
 def minimum_jerk_profile(t: float, duration: float) -> tuple[float, float, float]:
@@ -48,6 +54,10 @@ class MinimumJerkMove:
         start_yaw: Start heading, rad.
         goal_yaw: Goal heading, rad.
         t0: Time the move starts, s.
+
+    Raises:
+        ValueError: A value that is not a finite number (a string, a bool, NaN), a position
+            that is not 3 of them, or a duration that is not positive; the message names it.
     """
 
     start: Sequence[float]
@@ -58,13 +68,11 @@ class MinimumJerkMove:
     t0: float = 0.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.duration) and self.duration > 0):
-            raise ValueError(f"duration must be a positive number of seconds, got {self.duration}")
+        object.__setattr__(self, "duration", _positive("duration", self.duration))
         for name in ("start", "goal"):
-            value = tuple(float(v) for v in getattr(self, name))
-            if len(value) != 3 or not all(math.isfinite(v) for v in value):
-                raise ValueError(f"{name} must be 3 finite numbers, got {getattr(self, name)!r}")
-            object.__setattr__(self, name, value)
+            object.__setattr__(self, name, finite_triple(name, getattr(self, name)))
+        for name in ("start_yaw", "goal_yaw", "t0"):
+            object.__setattr__(self, name, finite_number(name, scalar(getattr(self, name))))
 
     def __call__(self, t: float) -> Setpoint:
         """The setpoint at time ``t``, s."""
@@ -93,6 +101,10 @@ class CircleReference:
         speed: Speed along the circle, m/s.
         center: Centre of the circle (its z is the altitude), m.
         yaw: Constant heading, rad.
+
+    Raises:
+        ValueError: A value that is not a finite number (a string, a bool, NaN), a centre
+            that is not 3 of them, or a radius or speed that is not positive.
     """
 
     radius: float
@@ -102,9 +114,9 @@ class CircleReference:
 
     def __post_init__(self) -> None:
         for name in ("radius", "speed"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+        object.__setattr__(self, "center", finite_triple("center", self.center))
+        object.__setattr__(self, "yaw", finite_number("yaw", scalar(self.yaw)))
 
     @property
     def period(self) -> float:

@@ -34,7 +34,7 @@ from typing import NoReturn
 import numpy as np
 import pybullet as pb
 
-from uav_nav_env._validate import boolean, integer, number_in
+from uav_nav_env._validate import boolean, integer, is_real, is_sequence, number_in, scalar
 from uav_nav_env.geometry.primitives import BOX, CYLINDER, SPHERE, Primitives
 from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
 from uav_nav_env.vehicle.params import GRAVITY, VehicleParams
@@ -179,10 +179,70 @@ def _half_extents(value: Sequence[float]) -> tuple[float, ...]:
 
 
 def _positive(name: str, value: float) -> float:
-    v = float(value)
+    # A string or a bool would convert (float("0.5"), True == 1); they are not numbers.
+    number = scalar(value)
+    v = math.nan
+    if is_real(number):
+        try:
+            v = float(number)
+        except OverflowError:  # an int beyond a float's range
+            v = math.inf
     if not (math.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
     return v
+
+
+def _rays(name: str, value: object) -> np.ndarray:
+    """Ray end points as an (N, 3) float array: N rows of 3 finite numbers (one row: (3,))."""
+    try:
+        array = np.asarray(value)
+    except ValueError:  # rows of different lengths
+        array = np.empty(0, dtype=object)
+    if array.dtype.kind not in "fiu" or not (
+        (array.ndim == 2 and array.shape[1] == 3) or array.shape == (3,)
+    ):
+        shape = f"a {array.shape} array of {array.dtype}"
+        raise ValueError(f"{name} must be an (N, 3) array of ray points, m, got {shape}")
+    array = array.astype(np.float64).reshape(-1, 3)
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return array
+
+
+def _matrix(name: str, value: object) -> tuple[float, ...]:
+    """An OpenGL 4 x 4 matrix as 16 finite numbers (column-major)."""
+    if isinstance(value, np.ndarray) and value.shape == (4, 4):
+        raise ValueError(f"{name} must be 16 numbers (column-major), not a 4 x 4 array")
+    return _vec(name, value, 16)  # type: ignore[arg-type]  # _vec checks what it is
+
+
+def _camera(
+    width: object, height: object, view: object, projection: object
+) -> tuple[int, int, tuple[float, ...], tuple[float, ...]]:
+    """A render's image size (positive ints) and its view and projection matrices, checked."""
+    if not (
+        isinstance(width, int | np.integer)
+        and isinstance(height, int | np.integer)
+        and not isinstance(width, bool | np.bool_)
+        and not isinstance(height, bool | np.bool_)
+        and width > 0
+        and height > 0
+    ):
+        raise ValueError(f"image size must be positive ints, got {width!r} x {height!r}")
+    return (
+        int(width),
+        int(height),
+        _matrix("view_matrix", view),
+        _matrix("projection_matrix", projection),
+    )
+
+
+def _ids(ids: Iterable[int]) -> str:
+    """Body ids for an error message: all of a few, the count and the range of many."""
+    listed = sorted(ids)
+    if len(listed) <= 12:
+        return str(listed)
+    return f"[{listed[0]}, ..., {listed[-1]}] ({len(listed)} of them)"
 
 
 def display_problem() -> str | None:
@@ -213,11 +273,10 @@ def display_problem() -> str | None:
 
 
 def _colour(value: Sequence[float]) -> tuple[float, float, float, float]:
-    """A colour as 4 numbers in [0, 1] (red, green, blue, opacity)."""
-    try:
+    """A colour as 4 numbers in [0, 1] (red, green, blue, opacity); no strings, no bools."""
+    out: tuple[float, ...] = ()
+    if is_sequence(value) and len(value) == 4 and all(is_real(v) for v in value):
         out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        out = ()
     if len(out) != 4 or not all(0.0 <= v <= 1.0 for v in out):
         raise ValueError(
             f"rgba must be 4 numbers in [0, 1] (red, green, blue, opacity), got {value!r}"
@@ -697,7 +756,9 @@ class SimWorld:
 
     def _check_body(self, body: int) -> None:
         if body not in self._bodies:
-            raise ValueError(f"no body with id {body!r} in this world")
+            raise ValueError(
+                f"no body with id {body!r} in this world; it has bodies {_ids(self._bodies)}"
+            )
 
     # -- state -------------------------------------------------------------------------------
 
@@ -710,13 +771,31 @@ class SimWorld:
         """
         pose = self._poses.get(body)
         if pose is None:
-            pose = pb.getBasePositionAndOrientation(body, physicsClientId=self._cid)
+            # The per-physics-step path: an unknown body (or a closed world, whose client is
+            # None) is PyBullet's error, turned into ours at no cost on the normal path.
+            try:
+                pose = pb.getBasePositionAndOrientation(body, physicsClientId=self._client)
+            except (pb.error, TypeError):
+                self._no_such_body(body)
             self._poses[body] = pose
         return pose
 
     def velocity(self, body: int) -> tuple[Vec3, Vec3]:
         """Linear (m/s) and angular (rad/s) velocity of a body, both in the world frame."""
-        return pb.getBaseVelocity(body, physicsClientId=self._cid)
+        try:
+            return pb.getBaseVelocity(body, physicsClientId=self._client)  # as in ``pose``
+        except (pb.error, TypeError):
+            self._no_such_body(body)
+
+    def _no_such_body(self, body: object) -> NoReturn:
+        self._check_open()  # a closed world says so first
+        decorations = ""
+        if self._decorations:
+            decorations = f" and decorations {_ids(self._decorations)}"
+        raise ValueError(
+            f"no body with id {body!r} in this world; it has bodies {_ids(self._bodies)}"
+            f"{decorations}"
+        ) from None
 
     def kinematics(self, body: int) -> BodyKinematics:
         """Ground-truth pose and velocities of a body."""
@@ -759,10 +838,45 @@ class SimWorld:
         """Apply a force (N) and a torque (N m), both in the body frame, at the centre of mass.
 
         The wrench acts during the next ``step()`` only.
+
+        Raises:
+            ValueError: ``body`` is not one of this world's bodies, or the force or the
+                torque is not 3 finite numbers.
         """
-        c = self._cid
-        pb.applyExternalForce(body, -1, force, (0.0, 0.0, 0.0), pb.LINK_FRAME, physicsClientId=c)
-        pb.applyExternalTorque(body, -1, torque, pb.LINK_FRAME, physicsClientId=c)
+        # The per-physics-step path of ``Multirotor.act``: one set lookup and one sum check
+        # the body and the finiteness (a string fails the sum, a wrong length PyBullet);
+        # anything they catch is checked in full, for the message. A closed world has no
+        # bodies (and a client of None): the full check says it is closed.
+        c = self._client
+        try:
+            ok = body in self._bodies and math.isfinite(
+                force[0] + force[1] + force[2] + torque[0] + torque[1] + torque[2]
+            )
+        except (TypeError, IndexError, KeyError):
+            ok = False
+        if not ok:
+            force, torque = self._checked_wrench(body, force, torque)
+        try:
+            pb.applyExternalForce(
+                body, -1, force, (0.0, 0.0, 0.0), pb.LINK_FRAME, physicsClientId=c
+            )
+            pb.applyExternalTorque(body, -1, torque, pb.LINK_FRAME, physicsClientId=c)
+        except (pb.error, TypeError, SystemError):
+            self._checked_wrench(body, force, torque)
+            raise
+
+    def _checked_wrench(
+        self, body: object, force: object, torque: object
+    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The body (one of this world's) and the wrench (3 finite numbers each), checked."""
+        self._check_open()
+        try:
+            known = body in self._bodies
+        except TypeError:  # unhashable
+            known = False
+        if not known or isinstance(body, bool | np.bool_):
+            self._no_such_body(body)
+        return _vec("force", force), _vec("torque", torque)  # type: ignore[arg-type]
 
     def contacts(self, body: int) -> list[Contact]:
         """Contact points of a body with anything else, from the last step."""
@@ -938,8 +1052,9 @@ class SimWorld:
             1 where no surface lies in front of the far plane.
         """
         c = self._cid
-        if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
-            raise ValueError(f"image size must be positive ints, got {width!r} x {height!r}")
+        width, height, view_matrix, projection_matrix = _camera(
+            width, height, view_matrix, projection_matrix
+        )
         with self.hidden([*exclude, *self._decorations]):
             self._sync_colours()
             image = pb.getCameraImage(
@@ -979,8 +1094,9 @@ class SimWorld:
             drawn) and the ``(height, width)`` float32 depth buffer in [0, 1] (1: nothing).
         """
         c = self._cid
-        if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
-            raise ValueError(f"image size must be positive ints, got {width!r} x {height!r}")
+        width, height, view_matrix, projection_matrix = _camera(
+            width, height, view_matrix, projection_matrix
+        )
         with self.hidden(exclude):
             self._sync_colours()
             image = pb.getCameraImage(
@@ -1057,11 +1173,12 @@ class SimWorld:
             ``(fraction, body)``: (N,) fraction of each segment travelled to the first hit
             (1 where nothing was hit) and (N,) id of the body hit (-1 for none).
         """
-        a = np.asarray(starts, dtype=np.float64).reshape(-1, 3)
-        b = np.asarray(ends, dtype=np.float64).reshape(-1, 3)
-        if a.shape != b.shape or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        a = _rays("starts", starts)
+        b = _rays("ends", ends)
+        if a.shape != b.shape:
             raise ValueError(
-                f"starts and ends must be finite (N, 3) arrays, got {a.shape}, {b.shape}"
+                f"starts and ends must be as many rays, got {a.shape[0]} starts and "
+                f"{b.shape[0]} ends"
             )
         fraction = np.ones(a.shape[0])
         body = np.full(a.shape[0], -1, dtype=np.int64)
@@ -1085,6 +1202,11 @@ class SimWorld:
         """
         c = self._cid
         self._check_body(body)
+        number = scalar(max_distance)
+        if not (is_real(number) and number >= 0 and not math.isnan(number)):
+            raise ValueError(
+                f"max_distance must be a number >= 0 (m; inf for no limit), got {max_distance!r}"
+            )
         skip = {body, self.ground_id, *ignore}
         best = math.inf
         # Bodies that move are asked one by one; static ones only near the body, nearest

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import numpy as np
 
@@ -79,7 +78,9 @@ class VehicleParams:
     _positions: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        # Checked, not converted (but for airframe_drag): the values are kept as given.
+        # Checked, not converted (but for the rotor layout and airframe_drag): the values are
+        # kept as given. The layout is stored as tuples of floats (the directions of ints), so
+        # that two vehicles of one layout compare equal whether given as lists, tuples or arrays.
         _check_positive(self, "mass", "arm_length", "rotor_radius", "body_height")
         _check_positive(self, "motor_constant", "moment_constant", "max_rotor_speed")
         _check_positive(self, "time_constant_up", "time_constant_down")
@@ -91,8 +92,10 @@ class VehicleParams:
             and all(_finite("inertia", i) and i > 0 for i in inertia)
         ):
             raise ValueError(f"inertia must be three positive moments (kg m^2), got {inertia!r}")
-        sequence_of("rotor_angles", self.rotor_angles, finite_number, "angles (rad)")
-        n = len(self.rotor_angles)
+        angles = tuple(
+            sequence_of("rotor_angles", self.rotor_angles, finite_number, "angles (rad)")
+        )
+        n = len(angles)
         if n < 4:
             raise ValueError(f"a multirotor needs at least 4 rotors, got {n} rotor_angles")
         if not is_sequence(self.rotor_directions):
@@ -106,12 +109,14 @@ class VehicleParams:
             )
         if any(not is_real(d) or d not in (-1, 1) for d in self.rotor_directions):
             raise ValueError(f"rotor_directions must be +1 or -1, got {self.rotor_directions}")
-        if sum(self.rotor_directions) != 0:
+        directions = tuple(int(d) for d in self.rotor_directions)
+        if sum(directions) != 0:
             raise ValueError(
-                f"rotor_directions {self.rotor_directions} do not cancel: the vehicle could not "
-                "hold its yaw"
+                f"rotor_directions {directions} do not cancel: the vehicle could not hold its yaw"
             )
-        _check_layout(self.rotor_angles, self.rotor_directions)
+        _check_layout(angles, directions)
+        object.__setattr__(self, "rotor_angles", angles)
+        object.__setattr__(self, "rotor_directions", directions)
         drag = tuple(self.airframe_drag) if isinstance(self.airframe_drag, tuple | list) else ()
         if len(drag) != 3 or not all(_finite("airframe_drag", c) and c >= 0 for c in drag):
             raise ValueError(
@@ -121,11 +126,11 @@ class VehicleParams:
         object.__setattr__(self, "airframe_drag", tuple(float(c) for c in drag))
         if not _finite("rotor_height", self.rotor_height):
             raise ValueError(f"rotor_height must be a finite number (m), got {self.rotor_height!r}")
-        angles = np.asarray(self.rotor_angles, dtype=float)
+        a = np.asarray(angles, dtype=float)
         pos = np.stack(
             [
-                self.arm_length * np.cos(angles),
-                self.arm_length * np.sin(angles),
+                self.arm_length * np.cos(a),
+                self.arm_length * np.sin(a),
                 np.full(n, self.rotor_height),
             ],
             axis=1,
@@ -190,22 +195,41 @@ def _check_non_negative(obj: VehicleParams, *names: str) -> None:
             raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
 
 
-def _check_layout(
-    angles: Sequence[Any] | np.ndarray, directions: Sequence[Any] | np.ndarray
-) -> None:
-    """The rotors can make any thrust and body moments: the allocation matrix has rank 4.
+def _check_layout(angles: Sequence[float], directions: Sequence[int]) -> None:
+    """The rotors can hover and control the attitude about it.
 
-    Its rows (roll and pitch moments, yaw torque, thrust) are ``sin(a)``, ``cos(a)``, the spin
-    directions and ones, each scaled by a positive constant that leaves the rank as it is.
+    Two conditions on the allocation matrix, whose rows (roll and pitch moments, yaw torque,
+    thrust) are ``sin(a)``, ``cos(a)``, the spin directions and ones, each scaled by a
+    constant (the arm length, ``k_f``, ``k_m``) that changes neither:
+
+    * it has rank 4: thrust and the three body moments can be changed independently near
+      hover (not that any thrust and moments can be made: the squared speeds are >= 0 and
+      bounded);
+    * its pseudo-inverse (the controller's mixer) applied to the hover wrench, no moments and
+      the weight as thrust, gives every rotor a positive squared speed: otherwise the mixer
+      asks some rotor for a negative one, which is clipped to zero, and the vehicle cannot
+      even hold level (it flips). The shares do not depend on the mass or the constants.
     """
     a = np.asarray(angles, dtype=float)
     rows = np.stack([np.sin(a), np.cos(a), np.asarray(directions, dtype=float), np.ones_like(a)])
+    layout = (
+        f"the rotor layout (rotor_angles {tuple(angles)}, rotor_directions {tuple(directions)})"
+    )
     rank = int(np.linalg.matrix_rank(rows))
     if rank < 4:
         raise ValueError(
-            f"the rotor layout (rotor_angles {tuple(angles)}, rotor_directions "
-            f"{tuple(directions)}) cannot make independent thrust and roll, pitch and yaw "
-            f"moments: its allocation matrix has rank {rank}, not 4"
+            f"{layout} cannot make independent thrust and roll, pitch and yaw moments: its "
+            f"allocation matrix has rank {rank}, not 4"
+        )
+    # Each rotor's share of the hover thrust (they sum to 1); a symmetric layout gives 1 / n.
+    shares = np.linalg.pinv(rows) @ np.array([0.0, 0.0, 0.0, 1.0])
+    if not np.all(shares > 1e-9):
+        listed = ", ".join(f"{s:.3g}" for s in shares)
+        raise ValueError(
+            f"{layout} cannot hover: its allocation gives the rotors the shares ({listed}) of "
+            "the hover thrust at zero moments, and a share <= 0 asks a rotor for a squared "
+            "speed <= 0 (the vehicle would flip); spread the rotors around the centre of "
+            "gravity"
         )
 
 

@@ -25,7 +25,15 @@ from typing import Any
 
 import numpy as np
 
-from uav_nav_env._validate import _as_float, integer, is_real, is_sequence, number_in
+from uav_nav_env._validate import (
+    _as_float,
+    integer,
+    is_real,
+    is_sequence,
+    number_in,
+    positive_number,
+    scalar,
+)
 from uav_nav_env.sensors.odometry import OdometryNoise
 from uav_nav_env.vehicle.params import VehicleParams
 
@@ -76,13 +84,49 @@ _ALLOWED = (*RANDOMIZABLE, *NOISES)
 class VehicleRandomization:
     """Relative half-widths of the vehicle parameters drawn per episode.
 
+    Made directly it is checked as ``of`` checks a mapping (and kept in ``RANDOMIZABLE``'s
+    and ``NOISES``' order, as ``of`` keeps it).
+
     Attributes:
-        spreads: Parameter name (one of ``RANDOMIZABLE``) -> half-width in [0, 0.5].
-        noises: Noise name (one of ``NOISES``) -> the range (lo, hi) its std is drawn in.
+        spreads: Pairs (name, half-width): a name of ``RANDOMIZABLE``, a half-width in
+            [0, 0.5].
+        noises: Triples (name, lo, hi): a name of ``NOISES``, the range its std is drawn in.
+
+    Raises:
+        ValueError: A pair or triple of the wrong form, a name given twice, or what ``of``
+            refuses; the message names it and what is allowed.
     """
 
     spreads: tuple[tuple[str, float], ...]
     noises: tuple[tuple[str, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        mapping: dict[object, object] = {}
+        for field_name, size, form in (
+            ("spreads", 2, "(name, half-width)"),
+            ("noises", 3, "(name, lo, hi)"),
+        ):
+            items = getattr(self, field_name)
+            if not is_sequence(items):
+                raise ValueError(
+                    f"randomize {field_name} must be a tuple of {form} entries, got {items!r}"
+                )
+            for item in items:
+                if not (is_sequence(item) and len(item) == size and isinstance(item[0], str)):
+                    raise ValueError(
+                        f"randomize {field_name} entries must be {form} with a name of "
+                        f"{list(RANDOMIZABLE if size == 2 else NOISES)}, got {item!r}"
+                    )
+                key = item[0]
+                if key in mapping:
+                    raise ValueError(f"randomize names {key!r} twice")
+                if (size == 2 and key in NOISES) or (size == 3 and key in RANDOMIZABLE):
+                    allowed = f"{list(RANDOMIZABLE)} in spreads, {list(NOISES)} in noises"
+                    raise ValueError(f"randomize {field_name} cannot hold {key!r}: {allowed}")
+                mapping[key] = item[1] if size == 2 else tuple(item[1:])
+        spreads, noises = _checked(mapping, "randomize")
+        object.__setattr__(self, "spreads", spreads)
+        object.__setattr__(self, "noises", noises)
 
     @classmethod
     def of(cls, value: object, name: str = "randomize") -> VehicleRandomization | None:
@@ -100,48 +144,8 @@ class VehicleRandomization:
         if value is None:
             return None
         if isinstance(value, VehicleRandomization):
-            # Checked as its mapping: an instance made directly skips the checks below.
-            return cls.of(value.to_dict(), name)
-        if not isinstance(value, Mapping):
-            raise ValueError(
-                f"{name} must be None or a mapping of {list(RANDOMIZABLE)} to relative "
-                f"half-widths in [0, {MAX_SPREAD}] and of {list(NOISES)} to ranges (lo, hi) "
-                f"of noise stds, got {value!r}"
-            )
-        unknown = sorted(str(k) for k in value if k not in _ALLOWED)
-        if unknown:
-            raise ValueError(f"unknown {name} parameter(s) {unknown}; allowed: {list(_ALLOWED)}")
-        spreads = []
-        for key in RANDOMIZABLE:  # a fixed order: the draws do not depend on the mapping's
-            if key not in value:
-                continue
-            w = value[key]
-            if not (is_real(w) and 0.0 <= _as_float(f"{name}[{key!r}]", w) <= MAX_SPREAD):
-                raise ValueError(
-                    f"{name}[{key!r}] must be a relative half-width in [0, {MAX_SPREAD}] "
-                    f"(0.1: within +-10 % of nominal), got {w!r}"
-                )
-            spreads.append((key, float(w)))
-        noises = []
-        for key, (most, unit) in NOISES.items():
-            if key not in value:
-                continue
-            bounds = value[key]
-            allowed = (
-                f"a range (lo, hi) of stds in {unit} with 0 <= lo <= hi <= {most:g} (the std "
-                f"drawn uniform in it per episode; (0.01, 0.01) for a fixed one)"
-            )
-            pair = list(bounds) if is_sequence(bounds) else []
-            if not (
-                len(pair) == 2
-                and all(
-                    is_real(v) and math.isfinite(_as_float(f"{name}[{key!r}]", v)) for v in pair
-                )
-                and 0.0 <= float(pair[0]) <= float(pair[1]) <= most
-            ):
-                raise ValueError(f"{name}[{key!r}] must be {allowed}, got {bounds!r}")
-            noises.append((key, float(pair[0]), float(pair[1])))
-        return cls(tuple(spreads), tuple(noises))
+            return value  # checked when it was made
+        return cls(*_checked(value, name))
 
     def draw(self, rng: np.random.Generator) -> dict[str, Any]:
         """The episode's factors, each uniform in ``[1 - w, 1 + w]`` (the inertia's per axis).
@@ -163,6 +167,53 @@ class VehicleRandomization:
     def to_dict(self) -> dict[str, Any]:
         """The half-widths and the noise ranges by name."""
         return {**dict(self.spreads), **{k: (lo, hi) for k, lo, hi in self.noises}}
+
+
+def _checked(
+    value: object, name: str
+) -> tuple[tuple[tuple[str, float], ...], tuple[tuple[str, float, float], ...]]:
+    """A mapping of half-widths and noise ranges by name as ``VehicleRandomization`` fields.
+
+    See ``VehicleRandomization.of`` for what is allowed.
+    """
+    if not isinstance(value, Mapping):
+        raise ValueError(
+            f"{name} must be None or a mapping of {list(RANDOMIZABLE)} to relative "
+            f"half-widths in [0, {MAX_SPREAD}] and of {list(NOISES)} to ranges (lo, hi) "
+            f"of noise stds, got {value!r}"
+        )
+    unknown = sorted(str(k) for k in value if k not in _ALLOWED)
+    if unknown:
+        raise ValueError(f"unknown {name} parameter(s) {unknown}; allowed: {list(_ALLOWED)}")
+    spreads = []
+    for key in RANDOMIZABLE:  # a fixed order: the draws do not depend on the mapping's
+        if key not in value:
+            continue
+        w = scalar(value[key])
+        if not (is_real(w) and 0.0 <= _as_float(f"{name}[{key!r}]", w) <= MAX_SPREAD):
+            raise ValueError(
+                f"{name}[{key!r}] must be a relative half-width in [0, {MAX_SPREAD}] "
+                f"(0.1: within +-10 % of nominal), got {value[key]!r}"
+            )
+        spreads.append((key, float(w)))
+    noises = []
+    for key, (most, unit) in NOISES.items():
+        if key not in value:
+            continue
+        bounds = value[key]
+        allowed = (
+            f"a range (lo, hi) of stds in {unit} with 0 <= lo <= hi <= {most:g} (the std "
+            f"drawn uniform in it per episode; (0.01, 0.01) for a fixed one)"
+        )
+        pair = list(bounds) if is_sequence(bounds) else []
+        if not (
+            len(pair) == 2
+            and all(is_real(v) and math.isfinite(_as_float(f"{name}[{key!r}]", v)) for v in pair)
+            and 0.0 <= float(pair[0]) <= float(pair[1]) <= most
+        ):
+            raise ValueError(f"{name}[{key!r}] must be {allowed}, got {bounds!r}")
+        noises.append((key, float(pair[0]), float(pair[1])))
+    return tuple(spreads), tuple(noises)
 
 
 def check_factors(value: object, name: str = "vehicle") -> dict[str, Any]:
@@ -232,7 +283,32 @@ def odometry_noise(base: OdometryNoise | None, factors: Mapping[str, Any]) -> Od
 
 
 def apply_factors(vehicle: VehicleParams, factors: Mapping[str, Any]) -> VehicleParams:
-    """The vehicle with its parameters scaled by ``factors`` (see ``check_factors``)."""
+    """The vehicle with its parameters scaled by ``factors`` (see ``check_factors``).
+
+    The noise stds and ``noise_seed`` a draw holds beside the factors are passed over.
+
+    Raises:
+        ValueError: ``factors`` is not a mapping, has an unknown name, or a factor that is not
+            a positive finite number (three of them for the inertia).
+    """
+    if not isinstance(factors, Mapping):
+        raise ValueError(f"factors must be a mapping of {list(RANDOMIZABLE)} to factors, got "
+                         f"{factors!r}")  # fmt: skip
+    allowed = [*_ALLOWED, NOISE_SEED]
+    unknown = sorted(str(k) for k in factors if k not in allowed)
+    if unknown:
+        raise ValueError(f"unknown factors {unknown}; allowed: {allowed}")
+    for key in RANDOMIZABLE:
+        if key == "inertia" and key in factors:
+            v = factors[key]
+            if not (is_sequence(v) and len(v) == 3):
+                raise ValueError(
+                    f"factors['inertia'] must be three positive factors (Ixx, Iyy, Izz), got {v!r}"
+                )
+            for i, f in enumerate(v):
+                positive_number(f"factors['inertia'][{i}]", f)
+        elif key in factors:
+            positive_number(f"factors[{key!r}]", factors[key])
     changes: dict[str, Any] = {}
     if "mass" in factors:
         changes["mass"] = vehicle.mass * factors["mass"]

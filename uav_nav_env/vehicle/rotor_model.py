@@ -24,10 +24,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from uav_nav_env._jit import kernel
+from uav_nav_env._validate import _as_float, is_real, is_sequence, positive_number, scalar
 from uav_nav_env.geometry.rotations import rotate_to_body_kernel
-from uav_nav_env.vehicle.params import VehicleParams
+from uav_nav_env.vehicle.params import VehicleParams, get_vehicle
 
 __all__ = ["RotorModel", "Wrench"]
+
+_FLOAT64 = np.dtype(np.float64)
 
 Wrench = tuple[float, float, float, float, float, float]
 """(fx, fy, fz, tx, ty, tz): force (N) and torque (N m) about the centre of gravity, body frame."""
@@ -105,8 +108,8 @@ class RotorModel:
     """Motor states of one vehicle and the wrench its rotors produce.
 
     Args:
-        vehicle: Vehicle parameters (rotor geometry, constants, limits).
-        dt: Physics step the model is advanced by, s.
+        vehicle: Vehicle parameters (rotor geometry, constants, limits) or a preset name.
+        dt: Physics step the model is advanced by, s (a positive number).
 
     >>> from uav_nav_env.vehicle import FIREFLY
     >>> rotors = RotorModel(FIREFLY, dt=1 / 240)
@@ -116,11 +119,10 @@ class RotorModel:
     1.0
     """
 
-    def __init__(self, vehicle: VehicleParams, dt: float) -> None:
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+    def __init__(self, vehicle: VehicleParams | str, dt: float) -> None:
+        vehicle = get_vehicle(vehicle)
+        self.dt = positive_number("dt", dt)  # seconds; no bool (True is not 1 s), no string
         self.vehicle = vehicle
-        self.dt = float(dt)
         self.alpha_up = math.exp(-self.dt / vehicle.time_constant_up)
         self.alpha_down = math.exp(-self.dt / vehicle.time_constant_down)
         self._positions = np.ascontiguousarray(vehicle.rotor_positions, dtype=float)
@@ -139,15 +141,59 @@ class RotorModel:
 
     def reset(self, speeds: float | Sequence[float] = 0.0) -> None:
         """Set every rotor's speed (one value for all, or one per rotor), rad/s."""
-        values = np.broadcast_to(np.asarray(speeds, dtype=float), self._speeds.shape)
-        if not np.all(np.isfinite(values)) or np.any(values < 0) or np.any(values > self._max):
+        n = self._speeds.shape[0]
+        speeds = scalar(speeds)  # a 0-d array is its number
+        if is_real(speeds):
+            values = np.full(n, _as_float("rotor speeds", speeds))
+        elif is_sequence(speeds) and len(speeds) == n and all(is_real(v) for v in speeds):
+            values = np.array([_as_float("rotor speeds", v) for v in speeds])
+        else:
             raise ValueError(
-                f"rotor speeds must lie in [0, {self._max}] rad/s, got {np.asarray(speeds)}"
+                f"rotor speeds must be a number or {n} numbers (one per rotor), rad/s, got "
+                f"{speeds!r}"
             )
+        if not np.all(np.isfinite(values)) or np.any(values < 0) or np.any(values > self._max):
+            raise ValueError(f"rotor speeds must lie in [0, {self._max}] rad/s, got {speeds!r}")
         self._speeds[:] = values
 
+    def _refs(self, refs: object) -> np.ndarray:
+        """``refs`` as the (num_rotors,) float64 array the kernel reads, checked.
+
+        Negative or too fast references are allowed (the model clamps them), NaN and
+        infinities are not. A float64 array of the right shape costs one dot product to check
+        (its squares' sum is finite; one too large to be is checked in full).
+        """
+        n = self._speeds.shape[0]
+        if (
+            type(refs) is np.ndarray
+            and refs.dtype is _FLOAT64
+            and refs.shape == self._speeds.shape
+            and math.isfinite(refs.dot(refs))
+        ):
+            return refs
+        allowed = f"{n} finite rotor speed references (rad/s), one per rotor"
+        if isinstance(refs, np.ndarray):
+            array = refs
+        elif is_sequence(refs) and all(is_real(v) for v in refs):
+            array = np.array([float(v) for v in refs])
+        else:
+            raise ValueError(f"refs must be {allowed}, got {refs!r}")
+        if array.dtype.kind not in "fiu" or array.shape != (n,):
+            raise ValueError(
+                f"refs must be {allowed}, got {array.shape} array of {array.dtype}: {refs!r}"
+            )
+        array = np.ascontiguousarray(array, dtype=np.float64)
+        if not np.all(np.isfinite(array)):
+            raise ValueError(f"refs must be {allowed}, got {refs!r}")
+        return array
+
     def advance(self, refs: np.ndarray) -> None:
-        """Advance the motors one step toward the reference speeds ``refs`` (rad/s)."""
+        """Advance the motors one step toward the reference speeds ``refs`` (rad/s).
+
+        Raises:
+            ValueError: ``refs`` is not one finite number per rotor.
+        """
+        refs = self._refs(refs)
         motor_lag_kernel(self._speeds, refs, self.alpha_up, self.alpha_down, self._max)
 
     def wrench(
@@ -175,6 +221,11 @@ class RotorModel:
         velocity: Sequence[float],
         angular_velocity: Sequence[float],
     ) -> Wrench:
-        """Advance the motors toward ``refs`` and return the wrench at the new speeds."""
+        """Advance the motors toward ``refs`` and return the wrench at the new speeds.
+
+        Raises:
+            ValueError: ``refs`` is not one finite number per rotor.
+        """
+        refs = self._refs(refs)
         motor_lag_kernel(self._speeds, refs, self.alpha_up, self.alpha_down, self._max)
         return self.wrench(orientation, velocity, angular_velocity)
