@@ -6,7 +6,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from uav_nav_env._validate import finite_triple
+from uav_nav_env._validate import finite_number, finite_triple, is_real, is_sequence
 
 __all__ = ["AABB"]
 
@@ -85,12 +85,20 @@ class AABB:
         return all(a <= float(p) <= b for a, p, b in zip(self.lo, point, self.hi, strict=True))
 
     def inflate(self, margin: float | Sequence[float]) -> AABB:
-        """The box grown by ``margin`` metres on each side (per axis if a sequence)."""
-        m = (
-            (float(margin),) * 3
-            if isinstance(margin, int | float)
-            else finite_triple("margin", margin)
-        )
+        """The box grown by ``margin`` metres on each side (per axis if a sequence).
+
+        Raises:
+            ValueError: ``margin`` is neither a finite number nor 3 of them, or it shrinks
+                the box to nothing.
+        """
+        if is_real(margin):
+            m = (finite_number("margin", margin),) * 3
+        elif is_sequence(margin):
+            m = finite_triple("margin", margin)
+        else:
+            raise ValueError(
+                f"margin must be a finite number or 3 numbers (x, y, z), m, got {margin!r}"
+            )
         return AABB(
             (self.lo[0] - m[0], self.lo[1] - m[1], self.lo[2] - m[2]),
             (self.hi[0] + m[0], self.hi[1] + m[1], self.hi[2] + m[2]),

@@ -14,6 +14,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from uav_nav_env._validate import finite_number, is_real
+
 __all__ = [
     "SIDES",
     "Crossing",
@@ -40,11 +42,43 @@ def _check_side(side: str) -> None:
         raise ValueError(f"side must be one of {SIDES}, got {side!r}")
 
 
+def _check_eps(eps: object) -> float:
+    """``eps`` as a float, finite and >= 0 (a plain float passes at the cost of one test)."""
+    if type(eps) is float and 0.0 <= eps < math.inf:
+        return eps
+    try:
+        if is_real(eps) and 0.0 <= float(eps) < math.inf:  # type: ignore[arg-type]
+            return float(eps)  # type: ignore[arg-type]
+    except OverflowError:  # an int beyond a float
+        pass
+    raise ValueError(f"eps must be finite and >= 0, got {eps!r}")
+
+
+def _end(name: str, value: Sequence[float]) -> Point:
+    """A segment's end as 2 finite floats (plain floats pass at the cost of a few tests)."""
+    try:
+        x, y = value
+        ok = (
+            (type(x) is float or is_real(x))
+            and (type(y) is float or is_real(y))
+            and math.isfinite(x)
+            and math.isfinite(y)
+        )
+    except (TypeError, ValueError, OverflowError):  # not a pair; an int beyond a float
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be 2 finite numbers (x, y), got {value!r}")
+    return float(x), float(y)
+
+
 def _point(name: str, value: Sequence[float]) -> Point:
     try:
-        x, y = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 2 numbers, got {value!r}") from None
+        items = tuple(value)
+        x, y = (float(v) if is_real(v) else None for v in items)  # never strings or bools
+    except (TypeError, ValueError, OverflowError):
+        x = y = None
+    if x is None or y is None:
+        raise ValueError(f"{name} must be 2 numbers, got {value!r}")
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ValueError(f"{name} must be finite, got {(x, y)}")
     return (x, y)
@@ -71,15 +105,15 @@ class Rect:
     ymax: float
 
     def __post_init__(self) -> None:
+        given = f"xmin={self.xmin!r} xmax={self.xmax!r} ymin={self.ymin!r} ymax={self.ymax!r}"
+        values = (self.xmin, self.xmax, self.ymin, self.ymax)
+        # Never strings, None or bools (the type tests spare plain numbers the ABC check).
+        if not all(type(v) is float or type(v) is int or is_real(v) for v in values):
+            raise ValueError(f"Rect bounds must be numbers, got {given}")
         try:
-            xmin, xmax, ymin, ymax = (
-                float(v) for v in (self.xmin, self.xmax, self.ymin, self.ymax)
-            )
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"Rect bounds must be numbers, got xmin={self.xmin!r} xmax={self.xmax!r} "
-                f"ymin={self.ymin!r} ymax={self.ymax!r}"
-            ) from None
+            xmin, xmax, ymin, ymax = (float(v) for v in values)
+        except OverflowError:  # an int beyond a float
+            raise ValueError(f"Rect bounds must be finite, got {given}") from None
         bounds = f"xmin={xmin} xmax={xmax} ymin={ymin} ymax={ymax}"
         if not all(math.isfinite(v) for v in (xmin, xmax, ymin, ymax)):
             raise ValueError(f"Rect bounds must be finite, got {bounds}")
@@ -114,11 +148,10 @@ class Rect:
             The grown rectangle.
 
         Raises:
-            ValueError: If ``margin`` is not finite or shrinks the rectangle to nothing.
+            ValueError: If ``margin`` is not a finite number or shrinks the rectangle to
+                nothing.
         """
-        m = float(margin)
-        if not math.isfinite(m):
-            raise ValueError(f"margin must be finite, got {margin!r}")
+        m = finite_number("margin", margin)
         return Rect(self.xmin - m, self.xmax + m, self.ymin - m, self.ymax + m)
 
     def contains(self, x: float, y: float, strict: bool = False) -> bool:
@@ -239,12 +272,20 @@ def segment_rect_crossing(
         The crossing, or None if the segment misses the interior.
 
     Raises:
-        ValueError: If ``eps`` is negative or not finite.
+        ValueError: If ``p`` or ``q`` is not 2 finite numbers, or ``eps`` is negative or not
+            finite.
     """
-    if not (0.0 <= eps < math.inf):
-        raise ValueError(f"eps must be finite and >= 0, got {eps!r}")
-    px, py = p
-    qx, qy = q
+    px, py = _end("p", p)
+    qx, qy = _end("q", q)
+    if not isinstance(rect, Rect):
+        raise ValueError(f"rect must be a Rect, got {rect!r}")
+    return _crossing(px, py, qx, qy, rect, _check_eps(eps))
+
+
+def _crossing(
+    px: float, py: float, qx: float, qy: float, rect: Rect, eps: float
+) -> Crossing | None:
+    """``segment_rect_crossing`` of checked coordinates and ``eps``."""
     dx, dy = qx - px, qy - py
     xmin, xmax, ymin, ymax = rect.xmin, rect.xmax, rect.ymin, rect.ymax
 
@@ -282,7 +323,11 @@ def segment_rect_crossing(
 
 
 def segment_intersects_rect(p: Sequence[float], q: Sequence[float], rect: Rect) -> bool:
-    """Whether the segment p -> q passes through the open interior of ``rect``."""
+    """Whether the segment p -> q passes through the open interior of ``rect``.
+
+    Raises:
+        ValueError: If ``p`` or ``q`` is not 2 finite numbers.
+    """
     return segment_rect_crossing(p, q, rect) is not None
 
 
@@ -330,7 +375,7 @@ def _leg_is_clear(a: Point, b: Point, rects: Sequence[Rect], eps: float) -> bool
         # diagonal is rejected even if rounding ever made the clip miss it.
         if rect.signed_distance(mx, my) < -eps:
             return False
-        if segment_rect_crossing(a, b, rect, eps) is not None:
+        if _crossing(a[0], a[1], b[0], b[1], rect, eps) is not None:
             return False
     return True
 
@@ -362,8 +407,10 @@ def shortest_path_around(
         goal cannot be reached.
 
     Raises:
-        ValueError: If start or goal is malformed or lies strictly inside a rectangle.
+        ValueError: If ``eps`` is negative or not finite (as in `segment_rect_crossing`), or
+            start or goal is malformed or lies strictly inside a rectangle.
     """
+    eps = _check_eps(eps)
     s = _point("start", start)
     g = _point("goal", goal)
     zones = tuple(rects)

@@ -62,12 +62,34 @@ def rotate_to_body_kernel(
     )
 
 
+def _rescaled(x: float, y: float, z: float, w: float) -> tuple[float, float, float, float, float]:
+    """A finite non-zero quaternion whose squared norm over- or underflows, scaled to about 1.
+
+    Returns the scaled components and their squared norm.
+
+    Raises:
+        ValueError: The quaternion has a component that is not finite, or is zero.
+    """
+    q = (x, y, z, w)
+    if not all(math.isfinite(v) for v in q):
+        raise ValueError(f"quaternion must be finite, got {q}")
+    big = max(abs(v) for v in q)
+    if big == 0.0:
+        raise ValueError(f"quaternion must be non-zero, got {q}")
+    x, y, z, w = x / big, y / big, z / big, w / big
+    return x, y, z, w, x * x + y * y + z * z + w * w
+
+
 def quat_to_rotation_matrix(q: Sequence[float]) -> np.ndarray:
-    """Rotation matrix (body to world) of the quaternion (x, y, z, w); it need not be unit."""
+    """Rotation matrix (body to world) of the quaternion (x, y, z, w); it need not be unit.
+
+    Raises:
+        ValueError: The quaternion is not finite or is zero (no rotation).
+    """
     x, y, z, w = (float(v) for v in q)
     n = x * x + y * y + z * z + w * w
-    if not (n > 0.0 and math.isfinite(n)):
-        raise ValueError(f"quaternion must be finite and non-zero, got {tuple(q)}")
+    if not (n > 0.0 and math.isfinite(n)):  # also a finite one whose square overflows
+        x, y, z, w, n = _rescaled(x, y, z, w)
     s = 2.0 / n
     return np.array(
         [
@@ -114,16 +136,43 @@ def quat_from_yaw(yaw: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
 
 
+UNIT_TOLERANCE = 1e-12
+"""A quaternion whose squared norm is within this of 1 is taken as a unit one."""
+
+
 def yaw_from_quat(q: Sequence[float]) -> float:
-    """Heading of the body x axis in the world x-y plane, rad in (-pi, pi]."""
+    """Heading of the body x axis in the world x-y plane, rad in (-pi, pi].
+
+    The quaternion need not be unit: the heading is that of its rotation matrix.
+
+    Raises:
+        ValueError: The quaternion is not finite or is zero (no rotation).
+    """
     x, y, z, w = (float(v) for v in q)
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    n = x * x + y * y + z * z + w * w
+    if abs(n - 1.0) <= UNIT_TOLERANCE:  # a unit quaternion: the unit formula, as always
+        return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    if not (n > 0.0 and math.isfinite(n)):
+        x, y, z, w, n = _rescaled(x, y, z, w)
+    # Free of the norm: both arguments are the unit formula's times |q|^2.
+    return math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
 
 
 def tilt_angle(q: Sequence[float]) -> float:
-    """Angle between the body z axis and the world z axis, rad in [0, pi]."""
+    """Angle between the body z axis and the world z axis, rad in [0, pi].
+
+    The quaternion need not be unit. One with a component that is not finite (a state that
+    blew up) has no tilt: NaN, so that a NaN attitude never reads as upright.
+
+    Raises:
+        ValueError: The quaternion is zero (no rotation).
+    """
     x, y, z, w = (float(v) for v in q)
     n = x * x + y * y + z * z + w * w
+    if not (n > 0.0 and math.isfinite(n)):
+        if not all(math.isfinite(v) for v in (x, y, z, w)):
+            return math.nan
+        x, y, z, w, n = _rescaled(x, y, z, w)
     cos_tilt = 1.0 - 2.0 * (x * x + y * y) / n
     return math.acos(max(-1.0, min(1.0, cos_tilt)))
 

@@ -16,6 +16,7 @@ clouds inserted one by one, so ``sense_into`` is the one call for every combinat
 from __future__ import annotations
 
 import math
+import threading
 import weakref
 from collections.abc import Sequence
 
@@ -45,6 +46,7 @@ from uav_nav_env.sensors.depth_camera import (
     DepthRenderer,
     _end_points,
     _exact_depths,
+    _rng_message,
     check_pose,
     depth_method,
 )
@@ -65,13 +67,28 @@ def sense_into(
     exclude, rng, method)]``, and as fast as one compiled call when the depths are cast and
     the map is an ``OctreeMap``.
 
+    Threads: one rig may sense in several threads at once (the fused call releases the GIL),
+    each thread into its own map, with its own ``rng``: each thread keeps its own scratch
+    buffers per rig, so the maps come out as the same captures made one after another would
+    leave them. One map must not be written by two threads at once.
+
     Returns:
         One ``InsertStats`` per camera, in the rig's order.
 
     Raises:
-        ValueError: A position that is not 3 finite numbers or an orientation that is not a
-            non-zero quaternion (``DepthCamera.capture``'s checks), naming it.
+        ValueError: ``occupancy`` is not an ``OccupancyMap``, ``rig`` not a ``SensorRig``
+            (``SensorRig("front")`` builds a preset), ``rng`` neither ``None`` nor a numpy
+            ``Generator``, a position that is not 3 finite numbers or an orientation that is
+            not a non-zero quaternion (``DepthCamera.capture``'s checks), naming it.
     """
+    if not isinstance(occupancy, OccupancyMap):
+        raise ValueError(f"occupancy must be an OccupancyMap, got {occupancy!r:.200}")
+    if not isinstance(rig, SensorRig):
+        raise ValueError(
+            f"rig must be a SensorRig, got {rig!r:.200} (SensorRig(name) builds a preset)"
+        )
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        raise ValueError(_rng_message(rng))
     check_pose(position, orientation)
     if isinstance(occupancy, OctreeMap) and depth_method(world, method) == "raycast":
         scene = world.primitives(exclude)  # type: ignore[attr-defined]
@@ -81,7 +98,11 @@ def sense_into(
 
 
 class _RigArrays:
-    """A rig's cameras as flat arrays for the fused kernel (built once per rig, kept on it)."""
+    """A rig's cameras as flat arrays for the fused kernel (built once per rig, kept on it).
+
+    The arrays here are only read; the kernel's scratch buffers are each thread's own
+    (``scratch``).
+    """
 
     def __init__(self, rig: SensorRig) -> None:
         cams = rig.cameras
@@ -98,14 +119,28 @@ class _RigArrays:
         self.reach = max(
             float(np.linalg.norm(c.config.mount_position)) + c.config.max_range for c in cams
         )
-        n = int(self.offsets[-1])
+        self._local = threading.local()
+
+    def scratch(self) -> _Scratch:
+        """The calling thread's scratch buffers for this rig (made on its first capture)."""
+        try:
+            return self._local.scratch
+        except AttributeError:
+            scratch = self._local.scratch = _Scratch(int(self.offsets[-1]), len(self.noisy))
+            return scratch
+
+
+class _Scratch:
+    """What the fused kernel writes during one capture: one set per rig and thread."""
+
+    def __init__(self, n: int, cameras: int) -> None:
         self.depth = np.empty(n)
         self.solid = np.empty(n, dtype=np.int64)
         self.is_hit = np.empty(n, dtype=np.bool_)
         self.points = np.empty((n, 3))
         self.hit = np.empty(n, dtype=np.bool_)
         self.ends = np.empty((n, 3), dtype=np.float32)
-        self.stats = np.zeros((len(cams), _N_STATS), dtype=np.int64)
+        self.stats = np.zeros((cameras, _N_STATS), dtype=np.int64)
 
 
 def _camera_params(camera: DepthCamera) -> tuple[float, ...]:
@@ -115,8 +150,8 @@ def _camera_params(camera: DepthCamera) -> tuple[float, ...]:
 
 
 _RIG_ARRAYS: weakref.WeakKeyDictionary[SensorRig, _RigArrays] = weakref.WeakKeyDictionary()
-"""Each rig's flat arrays and scratch buffers, for as long as the rig lives (so one rig is
-not for captures running at the same time in several threads)."""
+"""Each rig's flat arrays, for as long as the rig lives; each thread's scratch buffers hang
+on them (``_RigArrays.scratch``), so captures with one rig may run in several threads."""
 
 
 def _rig_arrays(rig: SensorRig) -> _RigArrays:
@@ -131,6 +166,7 @@ def _fused(
     orientation: Sequence[float], rng: np.random.Generator | None,
 ) -> list[InsertStats]:  # fmt: skip
     a = _rig_arrays(rig)
+    b = a.scratch()
     cams = rig.cameras
     k = len(cams)
     # Each camera's pose exactly as DepthCamera.pose computes it, so the rays are the same.
@@ -152,7 +188,7 @@ def _fused(
     if rows is None:
         rows = np.arange(len(scene), dtype=np.int64)
     chosen = np.empty(len(rows), dtype=np.int64)
-    a.stats.fill(0)
+    b.stats.fill(0)
     first, resume_pass, resume_at = 0, 0, 0
     m = occupancy
     l_hit, l_miss, l_min, l_max, l_occ = m._consts
@@ -160,10 +196,10 @@ def _fused(
         stop = _fused_kernel(
             eyes, rots, a.rays, a.ray_norm, a.offsets, a.params, noise, a.any_noisy,
             scene.kinds, scene.centers, scene.rotations, scene.dims, scene.radii, rows,
-            scene.ground, chosen, a.depth, a.solid, a.is_hit, a.points, a.hit, a.ends,
+            scene.ground, chosen, b.depth, b.solid, b.is_hit, b.points, b.hit, b.ends,
             m.resolution, m.key_lo, m._table, m._owner, m._stamp, m._leaves, m._bcounts,
             m._seen, m._touched, m._meta, l_hit, l_miss, l_min, l_max, l_occ, m._dims,
-            m._bdims, m._counts, m._offsets, a.stats, first, resume_pass, resume_at,
+            m._bdims, m._counts, m._offsets, b.stats, first, resume_pass, resume_at,
         )  # fmt: skip
         if stop < 0:
             break
@@ -178,15 +214,15 @@ def _fused(
             m.scans += stop  # the scans before it are complete
             raise
     m.scans += k
-    m.skipped_runs += int(a.stats[:k, _ST_SKIPPED].sum())
+    m.skipped_runs += int(b.stats[:k, _ST_SKIPPED].sum())
     return [
         InsertStats(
             rays=int(a.offsets[i + 1] - a.offsets[i]),
-            hits=int(a.stats[i, _ST_HITS]),
-            occupied_updates=int(a.stats[i, _ST_OCC]),
-            free_updates=int(a.stats[i, _ST_FREE]),
-            dropped_nonfinite=int(a.stats[i, _ST_NONFINITE]),
-            out_of_arena=int(a.stats[i, _ST_OUTSIDE]),
+            hits=int(b.stats[i, _ST_HITS]),
+            occupied_updates=int(b.stats[i, _ST_OCC]),
+            free_updates=int(b.stats[i, _ST_FREE]),
+            dropped_nonfinite=int(b.stats[i, _ST_NONFINITE]),
+            out_of_arena=int(b.stats[i, _ST_OUTSIDE]),
         )
         for i in range(k)
     ]

@@ -35,11 +35,11 @@ from typing import Any, Protocol
 import numpy as np
 
 from uav_nav_env._jit import kernel
-from uav_nav_env._validate import finite_number, finite_triple, quaternion
+from uav_nav_env._validate import finite_number, finite_triple, integer, quaternion
 from uav_nav_env.geometry.primitives import Primitives
 from uav_nav_env.geometry.rotations import quat_to_rotation_matrix
 from uav_nav_env.sensors.pointcloud import PointCloud
-from uav_nav_env.sensors.raycast import cast_depth
+from uav_nav_env.sensors.raycast import _cast, check_camera_pose
 
 __all__ = [
     "DEPTH_METHODS",
@@ -55,6 +55,9 @@ DEPTH_METHODS = ("auto", "raycast", "render")
 
 FAR_TOLERANCE = 1e-4
 """Depths within this fraction of the far plane are no-returns (the cleared buffer's value)."""
+BUFFER_SLACK = 1e-6
+"""How far above 1 a depth buffer value may lie: the tiny renderer's float32 buffer holds
+``1 + 2**-23`` in places where nothing was drawn (a no-return, as 1 is)."""
 SURFACE_DEPTH = 1e-4
 """How far beyond the surface an exact cast places its hit along the ray, m: just inside the
 solid, so that a face lying on a map cell boundary (a grid-aligned box, the ground) marks
@@ -140,8 +143,10 @@ class DepthCameraConfig:
     def __post_init__(self) -> None:
         for n in ("width", "height"):
             v = getattr(self, n)
-            if not (isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= 4096):
-                raise ValueError(f"{n} must be an int in [1, 4096] pixels, got {v!r}")
+            try:  # any integer, NumPy's too, kept as a Python int
+                object.__setattr__(self, n, integer(n, v, 1, 4096))
+            except ValueError:
+                raise ValueError(f"{n} must be an int in [1, 4096] pixels, got {v!r}") from None
         hfov = finite_number("hfov_deg", self.hfov_deg)
         if not 0.0 < hfov < 170.0:
             raise ValueError(f"hfov_deg must lie in (0, 170) deg, got {self.hfov_deg!r}")
@@ -153,10 +158,9 @@ class DepthCameraConfig:
             raise ValueError(
                 f"need 0 < min_range < max_range, got min_range={near!r} max_range={far!r}"
             )
-        mount = tuple(finite_number("mount_position", v) for v in self.mount_position)
-        if len(mount) != 3:
-            raise ValueError(f"mount_position must be 3 numbers, got {self.mount_position!r}")
-        object.__setattr__(self, "mount_position", mount)
+        object.__setattr__(
+            self, "mount_position", finite_triple("mount_position", self.mount_position)
+        )
         finite_number("azimuth_deg", self.azimuth_deg)
         if not -90.0 <= finite_number("elevation_deg", self.elevation_deg) <= 90.0:
             raise ValueError(f"elevation_deg must lie in [-90, 90], got {self.elevation_deg!r}")
@@ -264,11 +268,13 @@ def _exact_depths(
     """The same for exact depths (inf: no surface), by the buffer's rules.
 
     A hit is then placed ``SURFACE_DEPTH`` beyond the surface along its ray (within the range).
+    The buffer's far-plane tolerance (``FAR_TOLERANCE``) is the renderer's, not the cast's: a
+    surface cast just inside the range is a hit (``far`` is unused, kept for the same
+    signature as ``_buffer_depths``).
     """
-    far_cut = far * (1.0 - FAR_TOLERANCE)
     for n in range(exact.shape[0]):
         z = exact[n]
-        hit = near <= z < far_cut and z * ray_norm[n] <= max_range
+        hit = near <= z and z * ray_norm[n] <= max_range
         if hit:
             z = min(
                 z + SURFACE_DEPTH / ray_norm[n], max_range * (1.0 - HIT_RANGE_MARGIN) / ray_norm[n]
@@ -287,7 +293,7 @@ class DepthCamera:
     >>> with SimWorld() as world:
     ...     wall = world.add_box((5.1, 0.0, 1.0), (0.1, 3.0, 1.0))
     ...     cloud = DepthCamera().capture(world, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))
-    >>> centre = 24 * 64 + 32  # the pixel on the optical axis
+    >>> centre = 23 * 64 + 32  # the pixel whose ray is the optical axis, (1, 0, 0)
     >>> len(cloud), bool(cloud.hit[centre]), round(float(cloud.points[centre, 0]), 3)
     (3072, True, 5.0)
     """
@@ -333,6 +339,8 @@ class DepthCamera:
     def _noise(self, rng: np.random.Generator | None) -> np.ndarray:
         """One standard normal draw per pixel for a noisy camera, none for an ideal one."""
         cfg = self.config
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise ValueError(_rng_message(rng))
         if cfg.noise_std > 0 or cfg.noise_quadratic > 0:
             if rng is None:
                 raise ValueError("a noisy camera needs an rng (numpy Generator)")
@@ -346,11 +354,34 @@ class DepthCamera:
         rot_wc: np.ndarray,
         rng: np.random.Generator | None = None,
     ) -> PointCloud:
-        """Convert an OpenGL depth buffer rendered from ``(eye, rot_wc)`` into a point cloud."""
+        """Convert an OpenGL depth buffer rendered from ``(eye, rot_wc)`` into a point cloud.
+
+        Args:
+            depth_buffer: The ``(height, width)`` buffer ``DepthRenderer.render_depth``
+                gives, or its ``height * width`` pixels row by row; values in [0, 1]
+                (up to ``BUFFER_SLACK`` above 1, float32 rounding of the cleared value).
+            eye: (3,) optical centre, m.
+            rot_wc: (3, 3) camera-to-world rotation (``pose``): orthonormal, determinant +1.
+            rng: Random generator for the depth noise (required when the noise is on).
+
+        Raises:
+            ValueError: Naming the argument that is not as above and its value.
+        """
+        eye, rot_wc = check_camera_pose(eye, rot_wc)
+        b = np.asarray(depth_buffer)
+        if b.dtype.kind not in "fiu":
+            raise ValueError(f"depth buffer must be an array of numbers, got {b.dtype} values")
         cfg = self.config
-        b = np.asarray(depth_buffer, dtype=np.float64).reshape(-1)
-        if b.shape[0] != cfg.num_pixels:
-            raise ValueError(f"depth buffer has {b.shape[0]} pixels, expected {cfg.num_pixels}")
+        if b.shape not in ((cfg.height, cfg.width), (cfg.num_pixels,)):
+            raise ValueError(
+                f"depth buffer must have shape (height, width) = ({cfg.height}, {cfg.width}) "
+                f"or ({cfg.num_pixels},), got shape {b.shape}"
+            )
+        b = b.astype(np.float64, copy=False).reshape(-1)
+        top = 1.0 + BUFFER_SLACK
+        if not (b.min() >= 0.0 and b.max() <= top):  # NaN fails both
+            bad = float(b[~((b >= 0.0) & (b <= top))][0])
+            raise ValueError(f"depth buffer values must lie in [0, 1], got {bad!r}")
         return self._cloud(_buffer_depths, b, eye, rot_wc, rng)
 
     def _cloud(
@@ -386,7 +417,7 @@ class DepthCamera:
         """
         eye, rot_wc = self.pose(position, orientation)
         cfg = self.config
-        depth, _ = cast_depth(scene, eye, rot_wc, self._rays, cfg.min_range, cfg.max_range)
+        depth, _ = _cast(scene, eye, rot_wc, self._rays, cfg.min_range, cfg.max_range)
         return self._cloud(_exact_depths, depth, eye, rot_wc, rng)
 
     def capture(
@@ -417,7 +448,19 @@ class DepthCamera:
         buffer = world.render_depth(
             _view_matrix(eye, rot_wc), self._proj, cfg.width, cfg.height, exclude
         )
-        return self.depth_to_cloud(buffer, eye, rot_wc, rng)
+        # The camera's own pose and the world's buffer: depth_to_cloud without its checks of
+        # values the camera made (the renderer's buffer may hold 1 + 2**-23 for 1).
+        b = np.asarray(buffer, dtype=np.float64).reshape(-1)
+        if b.shape[0] != cfg.num_pixels:
+            raise ValueError(
+                f"the world rendered a depth buffer of {b.shape[0]} pixels, "
+                f"expected {cfg.num_pixels}"
+            )
+        return self._cloud(_buffer_depths, b, eye, rot_wc, rng)
+
+
+def _rng_message(rng: object) -> str:
+    return f"rng must be a numpy Generator (or None for cameras without noise), got {rng!r}"
 
 
 def depth_method(world: object, method: str) -> str:

@@ -33,9 +33,10 @@ import weakref
 import numpy as np
 
 from uav_nav_env._jit import inline_kernel, kernel
+from uav_nav_env._validate import _as_float, finite_triple, is_real, positive_number
 from uav_nav_env.geometry.primitives import BOX, CYLINDER, Primitives
 
-__all__ = ["GROUND", "NOTHING", "cast_depth", "in_range"]
+__all__ = ["GROUND", "NOTHING", "ORTHONORMAL_TOL", "cast_depth", "check_camera_pose", "in_range"]
 
 GROUND = -1
 """``cast_depth``'s solid for a ray that met the ground plane."""
@@ -204,8 +205,9 @@ class _SolidGrid:
         beat a pass over all the solids.
         """
         ex, ey = float(eye[0]), float(eye[1])
-        if self._last[0] == (ex, ey, reach):  # a rig's cameras share their eye
-            return self._last[1]
+        cached = self._last  # one read: another thread may replace it meanwhile
+        if cached[0] == (ex, ey, reach):  # a rig's cameras share their eye
+            return cached[1]
         pad = reach + self.radius + 1e-3
         if not math.isfinite(pad) or pad > 32 * self.cell:
             return None
@@ -264,6 +266,76 @@ def in_range(
     return (found if rows is None else rows[found]).astype(np.int64)
 
 
+ORTHONORMAL_TOL = 1e-6
+"""How far from orthonormal (largest entry of ``R^T R - I``) a camera rotation may be."""
+_IDENTITY = np.eye(3)
+
+
+def check_camera_pose(eye: object, rot_wc: object) -> tuple[np.ndarray, np.ndarray]:
+    """``eye`` and ``rot_wc`` as a float64 (3,) point and a C-contiguous (3, 3) rotation.
+
+    Raises:
+        ValueError: ``eye`` is not 3 finite numbers, or ``rot_wc`` not a finite 3 x 3 matrix
+            of numbers that is a rotation: orthonormal within ``ORTHONORMAL_TOL`` with
+            determinant +1 (a scaled or sheared matrix would move every depth).
+    """
+    try:
+        point = np.array(finite_triple("eye", eye), dtype=np.float64)
+    except ValueError:
+        raise ValueError(f"eye must be 3 finite numbers (x, y, z), m, got {eye!r}") from None
+    r = np.asarray(rot_wc)
+    allowed = "rot_wc must be a finite 3 x 3 rotation matrix"
+    if r.dtype.kind not in "fiu":
+        raise ValueError(f"{allowed}, got {r.dtype} values {rot_wc!r:.200}")
+    if r.shape != (3, 3):
+        raise ValueError(f"{allowed}, got shape {r.shape}")
+    rot = np.ascontiguousarray(r, dtype=np.float64)
+    if not np.isfinite(rot).all():
+        raise ValueError(f"{allowed}, got {rot.tolist()}")
+    off = float(np.abs(rot.T @ rot - _IDENTITY).max())
+    if not off <= ORTHONORMAL_TOL:
+        raise ValueError(
+            f"rot_wc must be a rotation matrix (orthonormal within {ORTHONORMAL_TOL:g}, "
+            f"determinant +1), got one {off:.3g} from orthonormal: {rot.tolist()}"
+        )
+    det = float(np.linalg.det(rot))
+    if det < 0.0:
+        raise ValueError(
+            f"rot_wc must be a rotation matrix (orthonormal within {ORTHONORMAL_TOL:g}, "
+            f"determinant +1), got a reflection, determinant {det:.3g}: {rot.tolist()}"
+        )
+    return point, rot
+
+
+def _check_rays(rays: object) -> np.ndarray:
+    allowed = "an (N, 3) array of numbers (camera frame, forward component 1)"
+    a = np.asarray(rays)
+    if a.dtype.kind not in "fiu":
+        raise ValueError(f"rays must be {allowed}, got {a.dtype} values {rays!r:.200}")
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"rays must be {allowed}, got shape {a.shape}")
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+    if bad.size:
+        raise ValueError(f"rays must be finite, got row {bad[0]} {a[bad[0]].tolist()}")
+    off = np.flatnonzero(a[:, 0] != 1.0)
+    if off.size:
+        raise ValueError(
+            f"rays must have forward component 1, got {float(a[off[0], 0])!r} (row {off[0]})"
+        )
+    return a
+
+
+def _check_range(near: object, reach: object) -> tuple[float, float]:
+    lo = positive_number("near", near)
+    if not is_real(reach) or math.isnan(_as_float("reach", reach)):
+        raise ValueError(f"reach must be a number above near (m) or inf, got {reach!r}")
+    hi = float(reach)  # type: ignore[arg-type]
+    if not lo < hi:
+        raise ValueError(f"need 0 < near < reach, got near={near!r} reach={reach!r}")
+    return lo, hi
+
+
 def cast_depth(
     scene: Primitives, eye: np.ndarray, rot_wc: np.ndarray, rays: np.ndarray, near: float,
     reach: float,
@@ -277,25 +349,32 @@ def cast_depth(
     Args:
         scene: The solids and the ground.
         eye: (3,) optical centre, m.
-        rot_wc: (3, 3) camera-to-world rotation (x along the optical axis).
-        rays: (N, 3) rays in the camera frame, forward component 1.
-        near: Near clipping plane, m (depth along the axis).
+        rot_wc: (3, 3) camera-to-world rotation (x along the optical axis): orthonormal
+            within ``ORTHONORMAL_TOL``, determinant +1.
+        rays: (N, 3) finite rays in the camera frame, forward component exactly 1 (the
+            frustum cull reads the others as slopes).
+        near: Near clipping plane, m (depth along the axis): a finite number above 0.
         reach: Longest range along any ray that matters, m: farther solids are skipped.
+            Above ``near``; ``inf`` skips none.
 
     Raises:
-        ValueError: ``eye`` is not 3 finite numbers or ``rot_wc`` not a finite 3 x 3 matrix.
+        ValueError: Any argument outside what is allowed above, naming it and the value.
     """
-    eye = np.ascontiguousarray(eye, dtype=np.float64)
-    rot = np.ascontiguousarray(rot_wc, dtype=np.float64)
-    if eye.shape != (3,) or not np.isfinite(eye).all():
-        raise ValueError(f"eye must be 3 finite numbers (x, y, z), m, got {eye!r}")
-    if rot.shape != (3, 3) or not np.isfinite(rot).all():
-        raise ValueError(f"rot_wc must be a finite 3 x 3 rotation matrix, got {rot!r}")
+    eye, rot = check_camera_pose(eye, rot_wc)
+    lo, hi = _check_range(near, reach)
+    return _cast(scene, eye, rot, _check_rays(rays), lo, hi)
+
+
+def _cast(
+    scene: Primitives, eye: np.ndarray, rot: np.ndarray, rays: np.ndarray, near: float,
+    reach: float,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """``cast_depth`` on arguments already checked (a camera's own pose and rays)."""
     depth = np.empty(rays.shape[0])
     solid = np.empty(rays.shape[0], dtype=np.int64)
     _cast_kernel(
         eye, rot, rays, scene.kinds,
-        scene.centers, scene.rotations, scene.dims, in_range(scene, eye, reach, rot_wc, rays),
+        scene.centers, scene.rotations, scene.dims, in_range(scene, eye, reach, rot, rays),
         scene.ground, float(near), depth, solid,
     )  # fmt: skip
     return depth, solid

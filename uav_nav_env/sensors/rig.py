@@ -19,7 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from uav_nav_env._validate import positive_number
+from uav_nav_env._validate import integer, positive_number
 from uav_nav_env.sensors.depth_camera import (
     DepthCamera,
     DepthCameraConfig,
@@ -47,10 +47,13 @@ def surround_rig(face_pixels: int = 48, max_range: float = 10.0) -> tuple[DepthC
     Args:
         face_pixels: Width and height of each face, pixels.
         max_range: Maximum range of every face, m.
+
+    Raises:
+        ValueError: ``face_pixels`` is not an int in [1, 4096] (NumPy's count), or
+            ``max_range`` not a valid camera range (``DepthCameraConfig``).
     """
-    face = DepthCameraConfig(
-        width=face_pixels, height=face_pixels, hfov_deg=90.0, max_range=max_range
-    )
+    pixels = integer("face_pixels", face_pixels, 1, 4096)
+    face = DepthCameraConfig(width=pixels, height=pixels, hfov_deg=90.0, max_range=max_range)
     return tuple(
         face.with_changes(name=name, azimuth_deg=az, elevation_deg=el) for name, az, el in _FACES
     )

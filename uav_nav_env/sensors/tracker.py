@@ -195,14 +195,16 @@ class ObstacleTracker:
 def _positions(positions: Sequence[Sequence[float]], count: int) -> np.ndarray:
     """``positions`` as a ``(count, 3)`` float array, or a ``ValueError`` saying what is wrong."""
     try:
-        p = np.asarray(positions, dtype=np.float64)
-    except (TypeError, ValueError):
+        p = np.asarray(positions)
+    except (TypeError, ValueError):  # ragged
         p = None
-    if p is None or p.shape not in ((count, 3), (count * 3,)):
+    if p is not None and p.dtype.kind in "iu":
+        p = p.astype(np.float64)
+    if p is None or p.dtype.kind != "f" or p.shape not in ((count, 3), (count * 3,)):
         raise ValueError(
             f"positions must be {count} rows of 3 numbers (x, y, z), one per obstacle, "
             f"got {positions!r}"
         )
     if not np.all(np.isfinite(p)):
         raise ValueError(f"positions must be finite, got {p.tolist()}")
-    return p.reshape(count, 3)
+    return p.astype(np.float64, copy=False).reshape(count, 3)
