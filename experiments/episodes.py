@@ -396,8 +396,9 @@ def run_episode(
         min_zone = min(min_zone, info["zone_distance"])
         min_sep = min(min_sep, info.get("obstacle_distance", math.inf))
         min_clear = min(min_clear, info.get("min_clearance", math.inf))
-        tracking.append(info["tracking_error"])
-        tracking_z.append(info["tracking_error_z"])
+        # No waypoint is tracked in velocity mode: the env reports no tracking error there.
+        tracking.append(info.get("tracking_error", math.nan))
+        tracking_z.append(info.get("tracking_error_z", math.nan))
         if movers:
             movers.append(info["obstacle_positions"])
         in_zone += dt if info["intrusion"] else 0.0

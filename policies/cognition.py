@@ -46,6 +46,10 @@ _PARAMETERS = frozenset(
 """The constructor's parameters that ``for_env`` passes through."""
 
 
+DEFAULT_STEP = 1.0
+"""The next-waypoint step, m (``for_env``: at most the env's ``max_offset``)."""
+
+
 def _is_number(v: object) -> bool:
     return isinstance(v, int | float | np.integer | np.floating) and not isinstance(v, bool)
 
@@ -136,6 +140,30 @@ def _any_of(tests: Sequence[Callable[[np.ndarray], bool]]) -> Callable[[np.ndarr
     return lambda offset: any(t(offset) for t in tests)
 
 
+def _check_window_reach(policy: CognitionPolicy, env: Any) -> None:
+    """Refuse an env's map window too small for the static avoidance's checked boxes.
+
+    The box of a full step reaches ``step + obstacle_margin`` from the UAV on every axis (up
+    and down too), and any part of it beyond the window counts as blocked: in a smaller
+    window every move is blocked and the UAV never takes off.
+    """
+    assert policy.static_avoidance is not None
+    need = policy.step + policy.static_avoidance.margin
+    # The window holds n // 2 cells on each side of the UAV's cell, wherever in it the UAV is.
+    reach = tuple(n // 2 * policy.map_resolution for n in policy.window_shape)
+    if min(reach) < need - 1e-9:
+        given = getattr(env, "map_window", None)
+        half = "" if given is None else f" (map_window={tuple(given)!r})"
+        raise ValueError(
+            f"the env's map window{half} reaches {tuple(round(r, 6) for r in reach)} m from "
+            f"the UAV ({policy.window_shape} cells of {policy.map_resolution:g} m); the "
+            f"baseline's checked boxes need at least step + obstacle_margin = "
+            f"{policy.step:g} + {policy.static_avoidance.margin:g} = {need:g} m on every axis: "
+            f"make the env with map_window=({need:g}, {need:g}, {need:g}) or larger (or give "
+            "a smaller step or obstacle_margin)"
+        )
+
+
 class CognitionPolicy:
     """The paper's rule-based cognition: space awareness and obstacle avoidance.
 
@@ -198,7 +226,7 @@ class CognitionPolicy:
         observation_space: spaces.Space[Any],
         action_space: spaces.Space[Any],
         seed: int | None = None,
-        step: float = 1.0,
+        step: float = DEFAULT_STEP,
         max_offset: float | None = None,
         margin: float = 2.0,
         check_distance: float = 5.0,
@@ -335,7 +363,13 @@ class CognitionPolicy:
             env: A UAV navigation env, as ``gym.make`` returns it (wrapped or not).
             seed: Seed of the random tie-breaks.
             **params: Any of the constructor's parameters, to override what the env gives
-                (``step``, ``margin``, ``obstacle_margin``, say).
+                (``step``, ``margin``, ``obstacle_margin``, say). ``step`` defaults to the
+                constructor's 1 m, or the env's ``max_offset`` where that is less.
+
+        Raises:
+            ValueError: With static avoidance, if the env's map window reaches less than
+                ``step + obstacle_margin`` from the UAV on an axis (the checked box of a
+                full step would always be blocked), naming ``map_window`` and that minimum.
         """
         base = getattr(env, "unwrapped", env)
         if not all(hasattr(base, a) for a in ("observation_space", "action_space", "rig")):
@@ -359,6 +393,8 @@ class CognitionPolicy:
                 f"unknown CognitionPolicy parameters {unknown}; allowed: {sorted(_PARAMETERS)}"
             )
         defaults: dict[str, Any] = {
+            # The constructor's step, unless the env's actions reach less far.
+            "step": min(DEFAULT_STEP, float(base.max_offset)),
             "max_offset": base.max_offset,
             "map_resolution": base.window_cell,
             "window_shape": base.window_shape,
@@ -370,7 +406,10 @@ class CognitionPolicy:
             "max_speed": base.max_speed,
         }
         defaults.update(params)
-        return cls(env.observation_space, env.action_space, seed=seed, **defaults)
+        policy = cls(env.observation_space, env.action_space, seed=seed, **defaults)
+        if policy.static_avoidance is not None:
+            _check_window_reach(policy, base)
+        return policy
 
     def _reset_env(self, i: int) -> None:
         while len(self._static_memories) <= i:

@@ -32,6 +32,9 @@ BOUNDARY = 0.02
 """Legs are tested against the box shrunk by this much, m, so one from its boundary is free."""
 CORNER_REACHED = 0.3
 """Within this distance of a corner the UAV is at it, m, and heads for a neighbour."""
+ESCAPE_GAIN = 0.01
+"""From inside a box, a leg must end at least this much farther from the obstacle's predicted
+path than the UAV is, m (``conflict_test``), so that rounding never lets one along it pass."""
 
 
 @dataclass(frozen=True)
@@ -151,19 +154,34 @@ class DynamicAvoidance:
         return next((leg for leg in options if not any(hits(leg))), options[0])
 
     def conflict_test(self, tracks: np.ndarray) -> Callable[[np.ndarray], bool] | None:
-        """A test of waypoint legs against the obstacles' predicted boxes, as ``choose`` tests.
+        """A test of waypoint legs against the obstacles' predicted boxes.
 
         ``None`` when no obstacle is tracked. The composed policy hands it to the static
-        avoidance, so a way round a box never leads into a moving obstacle's path.
+        avoidance, so a way round a box never leads into a moving obstacle's path. A leg
+        conflicts with a box the UAV is outside of when it meets its interior, as ``choose``
+        tests. Once the UAV is inside a box every leg meets it, so there (beyond ``choose``)
+        a leg conflicts only when it does not take the UAV farther from the obstacle's
+        predicted path (the segment from its position now to ``horizon`` ahead): the ways
+        out stay open, the ways deeper in or along the path are refused.
         """
         origin = np.zeros(3)
-        boxes = [self.box(e) for e in estimate_obstacles(tracks, self.window)]
-        if not boxes:
+        estimates = estimate_obstacles(tracks, self.window)
+        if not estimates:
             return None
+        paths = [(e.position, e.position + e.velocity * self.horizon) for e in estimates]
+        boxes = [self.box(e) for e in estimates]
         inner = [(lo + BOUNDARY, hi - BOUNDARY) for lo, hi in boxes]
+        inside = [bool(np.all(lo < origin) and np.all(origin < hi)) for lo, hi in inner]
+        start = [_segment_distance(origin, a, b) for a, b in paths]
 
         def conflicts(leg: np.ndarray) -> bool:
-            return any(segment_hits_box(origin, leg, lo, hi) for lo, hi in inner)
+            for (lo, hi), (a, b), within, d in zip(inner, paths, inside, start, strict=True):
+                if within:
+                    if _segment_distance(np.asarray(leg, dtype=np.float64), a, b) < d + ESCAPE_GAIN:
+                        return True
+                elif segment_hits_box(origin, leg, lo, hi):
+                    return True
+            return False
 
         return conflicts
 
@@ -216,6 +234,14 @@ class DynamicAvoidance:
             xy = c if n <= step else c * (step / n)
             legs.append(np.array([xy[0], xy[1], z]))
         return legs
+
+
+def _segment_distance(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """The distance from the point ``x`` to the segment ``a -> b``."""
+    d = b - a
+    length2 = float(d @ d)
+    t = 0.0 if length2 < 1e-12 else min(1.0, max(0.0, float((x - a) @ d) / length2))
+    return float(np.linalg.norm(x - (a + t * d)))
 
 
 def _facing(corners: list[np.ndarray], lo: np.ndarray, hi: np.ndarray) -> list[int]:

@@ -30,7 +30,11 @@ from uav_nav_env.geometry.planar import (
     side_corners,
 )
 
-__all__ = ["SpaceAwareness", "SpaceAwarenessMemory"]
+__all__ = ["KEY_TOLERANCE", "SpaceAwareness", "SpaceAwarenessMemory"]
+
+KEY_TOLERANCE = 0.01
+"""Zones whose edges all lie this close, m, are one zone to the memory (see
+``SpaceAwarenessMemory.key``)."""
 
 
 @dataclass
@@ -48,6 +52,23 @@ class SpaceAwarenessMemory:
     sides: dict[tuple[float, float, float, float], int] = field(default_factory=dict)
     turns: dict[tuple[float, float, float, float], int] = field(default_factory=dict)
     reached: dict[tuple[float, float, float, float], set[int]] = field(default_factory=dict)
+    zones: list[tuple[float, float, float, float]] = field(default_factory=list)
+    """The zones seen so far, each by its edges when first seen: the keys of the dicts."""
+
+    def key(self, zone: Rect) -> tuple[float, float, float, float]:
+        """The zone's key: the first zone seen whose edges all lie within ``KEY_TOLERANCE``.
+
+        Observations are float32 and relative to the UAV, so the absolute edges a zone
+        decodes to wobble in their last bits from step to step (about 1e-6 m); matched within
+        a centimetre, a zone keeps its key wherever its edges lie (rounding them would flip
+        between two keys at an edge such as x.xx5).
+        """
+        edges = (float(zone.xmin), float(zone.xmax), float(zone.ymin), float(zone.ymax))
+        for known in self.zones:
+            if all(abs(a - b) <= KEY_TOLERANCE for a, b in zip(edges, known, strict=True)):
+                return known
+        self.zones.append(edges)
+        return edges
 
 
 @dataclass(frozen=True)
@@ -137,7 +158,7 @@ class SpaceAwareness:
     ) -> tuple[float, float]:
         """The paper's exit corner for a path that crosses ``box``."""
         assert crossing.enter_side is not None
-        key = _zone_key(zone)
+        key = memory.key(zone)
         if crossing.kind == "adjacent":
             assert crossing.exit_side is not None
             corner = shared_corner(crossing.enter_side, crossing.exit_side, box)
@@ -176,15 +197,6 @@ class SpaceAwareness:
             if k not in reached:
                 return ring[k]
         return goal  # every corner reached: nothing left to go round
-
-
-def _zone_key(zone: Rect) -> tuple[float, float, float, float]:
-    """A zone's identity across steps, rounded to centimetres.
-
-    Observations are float32 and relative to the UAV, so the absolute corners a zone decodes
-    to wobble in their last bits from step to step.
-    """
-    return (round(zone.xmin, 2), round(zone.xmax, 2), round(zone.ymin, 2), round(zone.ymax, 2))
 
 
 def _same_side(box: Rect, p: tuple[float, float], q: tuple[float, float]) -> bool:

@@ -751,6 +751,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 f"{cells:.3g} cells, more than the {MAX_WINDOW_CELLS} a local_map window may "
                 f"have (MAX_WINDOW_CELLS); give {remedy}"
             )
+        self.map_window = tuple(float(v) for v in half)
+        """The window's half extents, m, as given (or the default)."""
         self.window_level = level
         self.window_cell = cell
         self.window_shape = shape
@@ -1346,7 +1348,16 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         except (TypeError, ValueError):  # a ragged list
             a = np.asarray(None)
         if a.dtype.kind == "O" and a.shape == (3,) and all(is_real(v) for v in a):
-            a = a.astype(np.float64)  # Python ints beyond int64, say
+            for i, v in enumerate(a):  # Python ints beyond int64, say
+                try:
+                    float(v)
+                except OverflowError:
+                    raise ValueError(
+                        f"action must be finite, got an integer of {int(v).bit_length()} bits "
+                        f"at action[{i}], beyond a float's range (action: 3 finite real "
+                        "numbers, shape (3,))"
+                    ) from None
+            a = a.astype(np.float64)
         if a.dtype.kind not in "fiu":
             # Strings, None, objects, bools and complex numbers are not real numbers: numpy
             # would parse "0.5" and drop an imaginary part with only a warning.
@@ -1577,7 +1588,14 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         }
 
     def _tracking_errors(self, position: Sequence[float]) -> dict[str, float]:
-        """``tracking_error`` and ``tracking_error_z`` of the last step (NaN: no waypoint)."""
+        """``tracking_error`` and ``tracking_error_z`` of the last step (NaN: no waypoint yet).
+
+        In velocity mode there are no waypoints: the keys are left out (a NaN at every step
+        would make two equal steps' infos unequal, NaN != NaN, as gymnasium's ``check_env``
+        compares them).
+        """
+        if self.action_mode != "waypoint":
+            return {}
         if self._tracked is None:
             return {"tracking_error": math.nan, "tracking_error_z": math.nan}
         return {

@@ -83,10 +83,10 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
     medium density, one moving UAV), each part settable on its own: ``density`` (a name of
     ``DENSITIES`` or a footprint fraction), ``num_obstacles`` (moving UAVs, 0 to
     ``min(max_obstacles, 4)``), ``obstacle_speed`` (m/s) and ``crossing`` (one of
-    ``CROSSING_KINDS``, or None for any). Every random layout is proven feasible by the
-    ground-truth planner: a path that keeps the vehicle's radius plus 0.25 m from every
-    obstacle and the ground, and 2 m more than that from every zone (the airframe with its
-    0.25 m keeps the paper's 2 m). ``reset(options={"scenario":
+    ``CROSSING_KINDS``, or None for any; refused with ``num_obstacles=0``). Every random
+    layout is proven feasible by the ground-truth planner: a path that keeps the vehicle's
+    radius plus 0.25 m from every obstacle and the ground, and 2 m more than that from every
+    zone (the airframe with its 0.25 m keeps the paper's 2 m). ``reset(options={"scenario":
     info["scenario"]})`` replays an episode; a replayed layout passes the same checks.
     The tracker's ``track_hz``, ``track_noise``, ``track_latency`` and ``obstacle_vehicle``
     are the dynamic env's; ``rig`` (the static env's cube map sized to the map),
@@ -180,6 +180,12 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
         if crossing is not None and not (isinstance(crossing, str) and crossing in CROSSING_KINDS):
             raise ValueError(
                 f"unknown crossing {crossing!r}; choose from {list(CROSSING_KINDS)} or None"
+            )
+        if crossing is not None and self.movers == 0:
+            raise ValueError(
+                f"crossing={crossing!r} sets the moving UAVs' conflicts; with num_obstacles=0 "
+                "there are none: give crossing with num_obstacles of 1 or more (or None: the "
+                "difficulty's number), or leave it out"
             )
         self.crossing = crossing
         if self.movers is not None:
