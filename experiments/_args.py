@@ -8,8 +8,11 @@ from the first write, after the work is done).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import math
 import os
+import tempfile
 from collections.abc import Callable, Collection, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
@@ -183,27 +186,87 @@ def _first_existing(path: Path) -> Path:
     return Path(".")
 
 
-def check_output_file(parser: argparse.ArgumentParser, option: str, path: Path | None) -> None:
-    """``path`` can be written as a file: its directory exists and it is not a directory."""
+def _probe_file(parser: argparse.ArgumentParser, option: str, path: Path) -> None:
+    """Open ``path`` for writing for real, or refuse it by name.
+
+    ``os.access`` says yes to root everywhere, and ``/proc`` or ``/sys`` refuse only the write
+    itself (after the work is done). An existing file is opened for append (nothing is
+    truncated or written); a new one is created and removed again.
+    """
+    try:
+        if path.exists():
+            # O_NONBLOCK: a FIFO without a reader fails (ENXIO) instead of hanging.
+            fd = os.open(path, os.O_WRONLY | os.O_APPEND | getattr(os, "O_NONBLOCK", 0))
+            os.close(fd)
+            return
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+    except FileExistsError:  # a dangling symlink: the write will follow it
+        return
+    except OSError as err:
+        if err.errno == errno.ENXIO:  # a FIFO with no reader yet
+            return
+        what = "cannot write it" if path.exists() else (
+            f"cannot create a file in directory {str(path.parent)!r}")  # fmt: skip
+        parser.error(f"{option} {str(path)!r}: {what} ({err.strerror or err})")
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        path.unlink()
+
+
+def check_output_file(
+    parser: argparse.ArgumentParser, option: str, path: Path | None, *, make_parent: bool = False
+) -> None:
+    """``path`` can be written as a file: its directory exists and it is not a directory.
+
+    With ``make_parent`` its directory may be missing, as long as it can be made (the command
+    makes it before it writes). The write is tried for real (see :func:`_probe_file`).
+    """
     if path is None:
         return
     if path.is_dir():
         parser.error(f"{option} {str(path)!r} is a directory; give a file name")
     parent = path.parent
     if not parent.is_dir():
+        found = _first_existing(parent)
+        if make_parent and found.is_dir():
+            _probe_dir(parser, option, path, found)
+            return
+        if make_parent and found != parent:
+            parser.error(f"{option} {str(path)!r}: directory {str(parent)!r} lies under "
+                         f"{str(found)!r}, a file")  # fmt: skip
         what = "is a file" if parent.exists() else "does not exist"
         parser.error(f"{option} {str(path)!r}: directory {str(parent)!r} {what}")
     if not os.access(parent, os.W_OK):
         parser.error(f"{option} {str(path)!r}: directory {str(parent)!r} is not writable")
+    _probe_file(parser, option, path)
+
+
+def _probe_dir(parser: argparse.ArgumentParser, option: str, shown: Path, found: Path) -> None:
+    """Make a directory in ``found`` and remove it, or refuse ``shown`` by name.
+
+    ``os.access`` says yes to root everywhere, and ``/proc`` or ``/sys`` refuse only the write
+    itself.
+    """
+    if not os.access(found, os.W_OK):
+        parser.error(f"{option} {str(shown)!r}: directory {str(found)!r} is not writable")
+    try:
+        probe = tempfile.mkdtemp(prefix=".uav-nav-probe-", dir=found)
+    except OSError as err:
+        parser.error(f"{option} {str(shown)!r}: cannot write in directory {str(found)!r} "
+                     f"({err.strerror or err})")  # fmt: skip
+    with contextlib.suppress(OSError):
+        os.rmdir(probe)
 
 
 def check_output_dir(parser: argparse.ArgumentParser, option: str, path: Path | None) -> None:
-    """``path`` is a directory or can be made one: no file stands on it or on its way."""
+    """``path`` is a directory or can be made one: no file stands on it or on its way.
+
+    The nearest existing directory is tried for real (see :func:`_probe_dir`).
+    """
     if path is None:
         return
     found = _first_existing(path)
     if not found.is_dir():
         where = "is a file" if found == path else f"lies under {str(found)!r}, a file"
         parser.error(f"{option} {str(path)!r} {where}; give a directory")
-    if not os.access(found, os.W_OK):
-        parser.error(f"{option} {str(path)!r}: directory {str(found)!r} is not writable")
+    _probe_dir(parser, option, path, found)

@@ -6,7 +6,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["pyplot", "save"]
+__all__ = ["FORMATS", "plot_format_problem", "pyplot", "save"]
+
+FORMATS = (".png", ".pdf", ".svg")
+"""The figure files a ``--plot FILE`` may name (matplotlib writes each without extras)."""
 
 
 def pyplot(who: str | None = None) -> Any:
@@ -30,11 +33,29 @@ def pyplot(who: str | None = None) -> Any:
 
 
 def save(fig: Any, path: Path, tight: bool = True) -> Path:
-    """Lay out ``fig``, write it to ``path`` (PNG at 110 dpi) and close it; returns ``path``."""
+    """Lay out ``fig``, write it to ``path`` (110 dpi) and close it; returns the path written.
+
+    The format is the suffix's (see ``FORMATS``); a path without one gets ``.png`` added, as
+    matplotlib would add it, and the returned path says so.
+    """
     import matplotlib.pyplot as plt
 
+    path = Path(path)
+    if not path.suffix:
+        path = path.with_name(path.name.rstrip(".") + ".png")
     if tight:
         fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
     return path
+
+
+def plot_format_problem(path: Path) -> str | None:
+    """Why matplotlib would not write a figure to ``path`` (its suffix), or ``None``."""
+    suffix = Path(path).suffix.lower()
+    if suffix in FORMATS:
+        return None
+    got = f"the suffix {suffix!r}" if suffix else "no suffix"
+    return f"must name a {', '.join(FORMATS[:-1])} or {FORMATS[-1]} file, got {got}"

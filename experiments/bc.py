@@ -29,7 +29,8 @@
   values, a start for the fine-tuning's critic). The actor is not touched by that fit.
 * The model is saved as an SB3 zip (``uav-nav evaluate --policy sb3:MODEL.zip`` loads it)
   with its card ``MODEL.json`` (the env kwargs the evaluator flies it in, the dataset, the
-  loss history and the action errors). The same arguments fit the same weights.
+  loss history and the action errors); its directory is made if missing, and a model or card
+  already there is refused, never overwritten. The same arguments fit the same weights.
 """
 
 from __future__ import annotations
@@ -162,9 +163,13 @@ def behaviour_clone(
 ) -> BCResult:  # fmt: skip
     """Fit the recipe's policy to the dataset and save it (see the module docstring).
 
+    ``out``'s directory is made if it is missing; an ``out`` (or its card) that exists is
+    refused, not overwritten.
+
     Raises:
-        ValueError: An unknown env or algo, a bad count or fraction, a dataset that cannot be
-            found or does not fit the env, or anything wrong in the hyperparameter file.
+        ValueError: An unknown env or algo, a bad count or fraction, an ``out`` or card that
+            exists, a dataset that cannot be found, holds no episodes or does not fit the env,
+            or anything wrong in the hyperparameter file.
     """
     import gymnasium as gym
     import torch
@@ -184,10 +189,18 @@ def behaviour_clone(
     seed = integer("seed", seed, 0, 2**32 - 1)
     if keep not in KEEP:
         raise ValueError(f"keep must be one of {list(KEEP)}, got {keep!r}")
+    existing = _existing_output(out)
+    if existing is not None:
+        raise ValueError(f"out {str(out)!r}: {existing}")
     config = config if config is not None else HYPERPARAMS / f"{algo}_learning.yml"
     recipe = load_recipe(env_id, algo, config)
     recipe.complete()
     data = load_demos(dataset)
+    if data.total_episodes == 0:
+        raise ValueError(
+            f"the dataset at {str(dataset)!r} ({data.spec.dataset_id}) holds no episodes: "
+            "record it again with uav-nav demos"
+        )
     probe = gym.make(env_id, **recipe.env_kwargs)
     try:
         _check_dataset(data, env_id, probe, recipe.env_kwargs, str(dataset))
@@ -302,6 +315,10 @@ def behaviour_clone(
                       kept_epoch=kept, value_history=value_history, action_mae_start=mae_start,
                       action_mae_train=mae(train_idx), action_mae_val=mae(val_idx))  # fmt: skip
     out = Path(out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"cannot make the directory of out {str(out)!r}: {err}") from None
     model.save(out)
     recording = data.storage.metadata.get("recording") or {}
     result.card = {
@@ -327,6 +344,20 @@ def behaviour_clone(
     text = json.dumps(result.card, indent=2, default=float) + "\n"
     model_card_path(out).write_text(text, encoding="utf-8")
     return result
+
+
+def _existing_output(out: str | Path) -> str | None:
+    """Why ``out`` may not be written (the model or its card exists already), or ``None``."""
+    model, card = Path(out), model_card_path(out)
+    has_model, has_card = (p.exists() or p.is_symlink() for p in (model, card))
+    if not (has_model or has_card):
+        return None
+    what = (
+        f"the model and its card {str(card)!r} exist" if has_model and has_card
+        else "the model exists" if has_model else f"its card {str(card)!r} exists"
+    )  # fmt: skip
+    them = "them" if has_model and has_card else "it"
+    return f"{what} already: give a new name, or remove {them} first"
 
 
 def _fit_values(
@@ -389,7 +420,10 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
                         help="keep the epoch of the lowest validation loss (default) or the "
                         "last")  # fmt: skip
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, required=True, metavar="MODEL.zip")
+    parser.add_argument("--out", type=Path, required=True, metavar="MODEL.zip",
+                        help="where the model goes (its card beside it, MODEL.json); its "
+                        "directory is made if missing, an existing model is not "
+                        "overwritten")  # fmt: skip
     parser.add_argument("--progress", action="store_true", help="print each epoch's losses")
     return parser
 
@@ -412,7 +446,10 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         parser.error(f"--val-fraction must be in [0, 0.9], got {args.val_fraction}")
     if args.out.suffix != ".zip":
         parser.error(f"--out {str(args.out)!r} must name a .zip file (SB3 saves one)")
-    check_output_file(parser, "--out", args.out)
+    check_output_file(parser, "--out", args.out, make_parent=True)
+    existing = _existing_output(args.out)
+    if existing is not None:
+        parser.error(f"--out {str(args.out)!r}: {existing}")
     try:
         import stable_baselines3  # noqa: F401
     except ImportError:

@@ -18,7 +18,8 @@ experiments.demos ...``; needs the ``learn`` extra, which brings Minari):
   ``uav-nav evaluate --seeds N --seed-start S`` flies them, so the same arguments record the
   same arrays and the evaluator's figures describe the dataset. All episodes are kept;
   ``--successes-only`` keeps only those that reach the target and flies further seeds until N
-  are kept (at most ``2 N + 10`` seeds).
+  are kept (at most ``2 N + 10`` seeds). Every seed flown must fit in an int64 (Minari's), so
+  ``S`` is bounded up front; a write that fails leaves no half-written dataset behind.
 * The dataset is Minari's (HDF5): per episode ``observations`` (a dict of the learner's keys,
   one more than the steps), ``actions``, ``rewards``, ``terminations``, ``truncations`` and
   ``infos`` (``INFO_KEYS``, at the reset and after each step), with the episode's seed. Its id
@@ -37,6 +38,7 @@ import argparse
 import contextlib
 import dataclasses
 import os
+import shutil
 import time
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
@@ -67,6 +69,18 @@ INFO_KEYS = ("is_success", "collision", "intrusion", "out_of_arena", "crash",
 NAMESPACE = "uav-nav"
 ALGORITHM = "CognitionPolicy (the paper's rule-based baseline, policies.cognition)"
 AUTHOR = "uav-nav-env developers"
+MAX_SEED = 2**63 - 1
+"""The largest seed an episode may fly: Minari stores each episode's seed as an int64."""
+
+
+def seed_limit(episodes: int, successes_only: bool = False) -> int:
+    """How many seeds a recording of ``episodes`` may fly (``2 N + 10`` for successes only)."""
+    return 2 * episodes + 10 if successes_only else episodes
+
+
+def max_seed_start(episodes: int, successes_only: bool = False) -> int:
+    """The largest ``seed_start`` whose seeds all fit (see ``MAX_SEED``)."""
+    return MAX_SEED - (seed_limit(episodes, successes_only) - 1)
 
 
 def learner_env_kwargs(
@@ -209,7 +223,8 @@ def record_demos(
     if env_id not in ENVS:
         raise ValueError(f"unknown env {env_id!r}; choose from {sorted(ENVS)}")
     episodes = integer("episodes", episodes, 1)
-    seed_start = integer("seed_start", seed_start, 0)
+    # Every seed flown is stored as an int64: a larger one fails only at the write.
+    seed_start = integer("seed_start", seed_start, 0, max_seed_start(episodes, successes_only))
     kwargs = learner_env_kwargs(env_id, algo, config, env_kwargs)
     dataset_id = dataset_id or default_dataset_id(env_id, successes_only)
     try:
@@ -226,6 +241,8 @@ def record_demos(
         learner = gym.make(env_id, **kwargs)
     except TypeError as err:  # an unknown keyword
         raise ValueError(f"env_kwargs {kwargs} do not fit {env_id}: {err}") from None
+    except RuntimeError as err:  # e.g. render_mode="human" without a display
+        raise ValueError(f"{env_id}: {err}") from None
     try:
         spec = learner.spec
         observation_space, action_space = learner.observation_space, learner.action_space
@@ -239,7 +256,7 @@ def record_demos(
     skipped: list[int] = []
     buffers: list[Any] = []
     successes, steps = 0, 0
-    limit = 2 * episodes + 10 if successes_only else episodes
+    limit = seed_limit(episodes, successes_only)
     t0 = time.perf_counter()
     for seed in range(seed_start, seed_start + limit):
         if len(buffers) == episodes:
@@ -274,23 +291,41 @@ def record_demos(
         f"{kwargs.get('action_mode', 'waypoint')} actions). "
         + ("Successful episodes only." if successes_only else "Every episode flown.")
     )
-    with datasets_root(out), warnings.catch_warnings():
-        # No code permalink or e-mail is recorded (the recording block names the code's
-        # settings); the learner's env is the evaluation env.
-        warnings.filterwarnings("ignore", "`code_permalink` is set to None")
-        warnings.filterwarnings("ignore", "`author_email` is set to None")
-        dataset = minari.create_dataset_from_buffers(
-            dataset_id, buffers, env=spec, eval_env=spec, algorithm_name=ALGORITHM, author=AUTHOR,
-            description=description, observation_space=observation_space,
-            action_space=action_space, data_format="hdf5", jpeg_encoding=False,
-            requirements=["uav-nav-env"],
-        )  # fmt: skip
-        dataset.storage.update_metadata({"recording": recording})
+    # What the write makes: removed again if it fails, so that a half-written dataset (no
+    # episodes) neither blocks a rerun nor loads as one.
+    made = _first_missing(out / dataset_id)
+    try:
+        with datasets_root(out), warnings.catch_warnings():
+            # No code permalink or e-mail is recorded (the recording block names the code's
+            # settings); the learner's env is the evaluation env.
+            warnings.filterwarnings("ignore", "`code_permalink` is set to None")
+            warnings.filterwarnings("ignore", "`author_email` is set to None")
+            dataset = minari.create_dataset_from_buffers(
+                dataset_id, buffers, env=spec, eval_env=spec, algorithm_name=ALGORITHM,
+                author=AUTHOR, description=description, observation_space=observation_space,
+                action_space=action_space, data_format="hdf5", jpeg_encoding=False,
+                requirements=["uav-nav-env"],
+            )  # fmt: skip
+            dataset.storage.update_metadata({"recording": recording})
+    except BaseException:
+        if made is not None:
+            shutil.rmtree(made, ignore_errors=True)
+        raise
     return DemoRecord(
         dataset_id=dataset_id, path=out / dataset_id, episodes=len(buffers), steps=steps,
         seeds=seeds, skipped=skipped, successes=int(successes),
         wall_s=time.perf_counter() - t0,
     )  # fmt: skip
+
+
+def _first_missing(path: Path) -> Path | None:
+    """The outermost of ``path`` and its parents that does not exist (``None``: it exists)."""
+    missing = None
+    for p in (path, *path.parents):
+        if p.exists():
+            break
+        missing = p
+    return missing
 
 
 def _dataset_dirs(root: Path) -> list[Path]:
@@ -371,6 +406,12 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     check_count(parser, "--episodes", args.episodes)
     if args.seed_start < 0:
         parser.error(f"--seed-start must be an int >= 0, got {args.seed_start}")
+    most = max_seed_start(args.episodes, args.successes_only)
+    if args.seed_start > most:
+        last = seed_limit(args.episodes, args.successes_only) - 1
+        flown = f"seeds S to S + {last} may be flown" if last else "seed S is flown"
+        parser.error(f"--seed-start must be an int in [0, {most}] ({flown}, and Minari stores "
+                     f"each seed as an int64), got {args.seed_start}")  # fmt: skip
     check_output_dir(parser, "--out", args.out)
     try:
         settings = nested_settings(args.set, ("env_kwargs", "policy_kwargs"))

@@ -393,8 +393,13 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
                          f"{args.policy!r}: {err}")  # fmt: skip
     check_output_file(parser, "--json", args.json)
     check_output_file(parser, "--csv", args.csv)
-    if args.json is not None and args.csv is not None and args.json.resolve() == args.csv.resolve():
-        parser.error(f"--json and --csv name the same file {str(args.json)!r}: give two")
+    outputs = [(o, getattr(args, o[2:])) for o in ("--json", "--csv", "--rerun")]
+    outputs = [(o, p) for o, p in outputs if p is not None]
+    for i, (option, path) in enumerate(outputs):
+        for other, earlier in outputs[:i]:
+            if path.resolve() == earlier.resolve():
+                parser.error(f"{other} and {option} name the same file {str(path)!r}: give "
+                             "each its own file")  # fmt: skip
     if args.video is None:
         named = [f"--video-{n}" for n in ("view", "size") if getattr(args, f"video_{n}")]
         if named:
@@ -426,7 +431,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
             workers=args.workers, backend=args.backend, policy_kwargs=policy_kwargs,
             **env_kwargs,
         )  # fmt: skip
-    except ValueError as err:
+    except (ValueError, RuntimeError) as err:  # RuntimeError: render_mode="human", no display
         parser.error(str(err))
     if cases:
         title = "table_I" if args.env.startswith("UavRestrictedArea-") else "cases"

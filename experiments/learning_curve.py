@@ -19,8 +19,10 @@ labelled so, where it has fewer). ``--offsets`` adds env steps to each run's, so
 started with ``--init-from`` another's final model continues that one's curve.
 
 A run file that cannot be read (a monitor file without its JSON header or its ``r``, ``l``
-and ``t`` columns, a row that is not numbers, a ``train.json`` that is not a JSON mapping)
-stops the command with an error naming the file and what is wrong.
+and ``t`` columns, a row that is not numbers, a ``train.json`` that is not a JSON mapping, an
+``evaluations.npz`` that is not ``EvalCallback``'s) stops the command with an error naming the
+file and what is wrong, before anything is printed. ``--plot`` names a ``.png``, ``.pdf`` or
+``.svg`` file.
 """
 
 from __future__ import annotations
@@ -30,13 +32,14 @@ import csv
 import dataclasses
 import json
 import math
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from experiments._args import check_count, check_output_file
-from experiments._plotting import pyplot, save
+from experiments._plotting import plot_format_problem, pyplot, save
 
 __all__ = ["Curve", "eval_curve", "main", "training_curve"]
 
@@ -134,17 +137,56 @@ def _monitor_episodes(path: Path) -> list[tuple[float, int, float, bool]]:
 
 
 def eval_curve(directory: Path) -> Curve | None:
-    """The deterministic evaluations, or ``None`` where there were none."""
+    """The deterministic evaluations, or ``None`` where there were none.
+
+    Raises:
+        ValueError: ``eval/evaluations.npz`` is not ``EvalCallback``'s file (not an npz
+            archive, or without its ``timesteps`` and ``results``), naming it and why.
+    """
     path = Path(directory) / "eval" / "evaluations.npz"
     if not path.exists():
         return None
-    data = np.load(path)
+    where = f"{str(path)!r} is not EvalCallback's evaluations"
+    try:
+        data = np.load(path)  # no pickles: an object array or a pickle is refused
+    except ValueError:  # numpy reads anything that is neither npz nor npy as a pickle
+        raise ValueError(f"{where}: not an npz archive") from None
+    except (OSError, EOFError, zipfile.BadZipFile) as err:
+        raise ValueError(f"{where}: {err or type(err).__name__}") from None
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise ValueError(f"{where}: it holds one array, not an npz archive")
+    arrays = {}
+    with data:
+        for key in ("timesteps", "results", "successes"):
+            if key not in data:
+                continue
+            try:
+                arrays[key] = data[key]
+            except ValueError:  # allow_pickle=False
+                raise ValueError(
+                    f"{where}: its {key} array holds Python objects, not numbers"
+                ) from None
+            except (OSError, EOFError, zipfile.BadZipFile) as err:
+                raise ValueError(f"{where}: {key}: {err or type(err).__name__}") from None
+    missing = [k for k in ("timesteps", "results") if k not in arrays]
+    if missing:
+        raise ValueError(f"{where}: no {' or '.join(missing)} array")
+    steps, results = arrays["timesteps"], arrays["results"]
+    if steps.ndim != 1 or results.ndim != 2 or len(results) != len(steps):
+        raise ValueError(
+            f"{where}: expected timesteps of shape (N,) and results of shape (N, episodes), "
+            f"got {steps.shape} and {results.shape}"
+        )
+    if not (np.issubdtype(steps.dtype, np.number) and np.issubdtype(results.dtype, np.number)):
+        raise ValueError(f"{where}: timesteps and results must be numbers, got "
+                         f"{steps.dtype} and {results.dtype}")  # fmt: skip
+    successes = arrays.get("successes")
     success = (
-        data["successes"].mean(axis=1)
-        if "successes" in data and data["successes"].size
-        else np.full(len(data["timesteps"]), math.nan)
+        successes.mean(axis=1)
+        if successes is not None and successes.size and successes.shape == results.shape
+        else np.full(len(steps), math.nan)
     )
-    return Curve(data["timesteps"], success, data["results"].mean(axis=1))
+    return Curve(steps, success, results.mean(axis=1))
 
 
 def plot(runs: list[tuple[str, Curve, Curve | None]], path: Path, title: str) -> Path | None:
@@ -211,7 +253,8 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     parser.add_argument(
         "directories", type=Path, nargs="+", metavar="DIR", help="training runs' --out directories"
     )
-    parser.add_argument("--plot", type=Path, metavar="PNG", help="write the figure here")
+    parser.add_argument("--plot", type=Path, metavar="PNG",
+                        help="write the figure here (a .png, .pdf or .svg file)")  # fmt: skip
     parser.add_argument(
         "--labels", nargs="+", metavar="NAME",
         help="a name per run, in the order of the directories (default: each run's algorithm)",
@@ -230,6 +273,10 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         if not directory.is_dir():
             what = "is a file" if directory.exists() else "does not exist"
             parser.error(f"directory {str(directory)!r} {what}; give a training run's --out")
+    if args.plot is not None:
+        problem = None if args.plot.is_dir() else plot_format_problem(args.plot)
+        if problem is not None:
+            parser.error(f"--plot {str(args.plot)!r} {problem}")
     check_output_file(parser, "--plot", args.plot)
     if args.labels is not None and len(args.labels) != len(args.directories):
         parser.error(
@@ -244,14 +291,17 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
         )
     if any(o < 0 for o in offsets):
         parser.error(f"--offsets must be env steps >= 0, got {offsets}")
-    runs = []
-    for n, directory in enumerate(args.directories):
+    read = []
+    for directory in args.directories:  # every run is read before any is printed
         try:
-            train = training_curve(directory, args.window)
-            algo, env = _label(directory)
+            read.append((training_curve(directory, args.window), *_label(directory),
+                         eval_curve(directory)))  # fmt: skip
         except ValueError as err:
             parser.error(str(err))
-        evals = eval_curve(directory)
+    runs = []
+    for n, (directory, (train, algo, env, evals)) in enumerate(
+        zip(args.directories, read, strict=True)
+    ):
         if offsets[n]:
             train = dataclasses.replace(train, steps=train.steps + offsets[n])
             if evals is not None:

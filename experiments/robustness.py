@@ -36,6 +36,7 @@ import json
 import math
 import multiprocessing
 import os
+import re
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -379,10 +380,39 @@ def _env_id(text: str) -> str:
     return text
 
 
+_NEGATIVE = re.compile(r"-\.?\d")
+"""The start of a negative number (``-30,0,30``, ``-.5``), not of an option."""
+
+
+def _join_negative_values(argv: Sequence[str], option: str = "--masses") -> list[str]:
+    """``option VALUE`` as ``option=VALUE`` where VALUE starts with a negative number.
+
+    argparse reads ``--masses -30,0,30`` as ``--masses`` without a value followed by an
+    option ``-30,0,30`` (it takes only a plain negative number as a value). ``option`` may be
+    abbreviated as argparse allows (``--mass``); a ``--`` ends the options.
+    """
+    out: list[str] = []
+    args = list(argv)
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        if arg == "--":
+            out += args[i:]
+            break
+        if (len(arg) > 2 and option.startswith(arg) and i + 1 < len(args)
+                and _NEGATIVE.match(args[i + 1])):  # fmt: skip
+            out.append(f"{arg}={args[i + 1]}")
+            i += 2
+            continue
+        out.append(arg)
+        i += 1
+    return out
+
+
 def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     """Run the study; returns the process exit status."""
     parser = build_parser(prog)
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else argv))
     check_count(parser, "--seeds", args.seeds)
     check_count(parser, "--workers", args.workers)
     if args.seed_start < 0:

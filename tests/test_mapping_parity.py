@@ -162,7 +162,9 @@ def test_the_backends_agree_at_the_range_limit_and_on_float32_keys():
     assert message is not None and "16-bit keys" in message
 
 
-@pytest.mark.parametrize("eye", [(0.0, 0.0, 1.0), (0.0, 0.0, 0.5), (0.03, 0.017, 1.013), (-0.5, 0.2, 1.5)])
+@pytest.mark.parametrize(
+    "eye", [(0.0, 0.0, 1.0), (0.0, 0.0, 0.5), (0.03, 0.017, 1.013), (-0.5, 0.2, 1.5)]
+)
 def test_the_backends_agree_exactly_on_no_return_rays(eye):
     """An open world, most pixels no-returns, eyes on cell corners too (where the walk's ties
     turn on the direction's last bit): the same cells in both backends."""

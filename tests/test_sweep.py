@@ -551,7 +551,10 @@ def test_a_training_sweep_needs_its_results_file_and_keeps_its_own_folder(tmp_pa
     from experiments.sweep.engine import _claim_workdir
 
     first = _claim_workdir(tmp_path / "ppo.jsonl")
-    assert first == (tmp_path / "ppo.runs").resolve() and _claim_workdir(tmp_path / "ppo.jsonl") == first
+    assert (
+        first == (tmp_path / "ppo.runs").resolve()
+        and _claim_workdir(tmp_path / "ppo.jsonl") == first
+    )
     with pytest.raises(SweepError, match="holds the trainings of the results file"):
         _claim_workdir(tmp_path / "ppo")
     with pytest.raises(SweepError, match="holds the trainings of the results file"):

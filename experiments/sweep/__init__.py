@@ -30,9 +30,10 @@ taken over every variant. ``experiments/sweeps/`` holds examples, among them the
 A training run has ``kind: train`` and a ``train`` mapping (``algo``, ``timesteps``,
 ``n_envs``, ``config``, ``eval_seeds``): it trains with ``experiments.train`` into
 ``<results>.runs/<key>/`` (so a training sweep needs a results file; that folder names its
-own in ``.results``, and another results file of the same stem is refused) and evaluates the final model deterministically on ``eval_seeds``
-layouts (seeds 10000, 10001, ...), in the env it was trained in (the hyperparameter file's
-``env_kwargs``) with the run's own ``env_kwargs`` on top.
+own in ``.results``, and another results file of the same stem is refused) and evaluates
+the final model deterministically on ``eval_seeds`` layouts (seeds 10000, 10001, ...), in
+the env it was trained in (the hyperparameter file's ``env_kwargs``) with the run's own
+``env_kwargs`` on top.
 
 Backends:
 
