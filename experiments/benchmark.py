@@ -76,6 +76,7 @@ from typing import Any
 
 import numpy as np
 
+from experiments._args import check_output_file
 from experiments.bench_common import MIN_REPEATS, Metric, no_gc, time_call
 from experiments.bench_env import bench_env, bench_sweep, bench_vector
 from experiments.bench_perception import bench_mapping, bench_sensor
@@ -361,11 +362,7 @@ def main(argv: list[str] | None = None, *, prog: str | None = None) -> int:
     parser = build_parser(prog)
     args = parser.parse_args(argv)
     # Refuse an unwritable destination before spending the run, not after.
-    if args.json is not None:
-        if args.json.is_dir():
-            parser.error(f"--json: {str(args.json)!r} is a directory")
-        if not args.json.parent.is_dir():
-            parser.error(f"--json: directory {str(args.json.parent)!r} does not exist")
+    check_output_file(parser, "--json", args.json)
     if args.vehicle is not None and args.section != "flight":
         parser.error(
             f"--vehicle sets the flight section's vehicle; {args.section} flies the envs' own "

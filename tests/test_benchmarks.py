@@ -46,3 +46,12 @@ def test_the_vehicle_option_is_the_flight_sections_alone(capsys):
     with pytest.raises(SystemExit):
         benchmark.main(["env", "--vehicle", "hummingbird"])
     assert "--vehicle sets the flight section's vehicle" in capsys.readouterr().err
+
+
+def test_an_unwritable_json_is_refused_before_the_run(capsys, monkeypatch):
+    """/proc takes no new file, even from root: refused up front, not after the section."""
+    ran = []
+    monkeypatch.setitem(benchmark.SECTIONS, "flight", lambda args: ran.append(1) or [])
+    with pytest.raises(SystemExit):
+        benchmark.main(["flight", "--json", "/proc/bench.json"])
+    assert "cannot create a file in directory '/proc'" in capsys.readouterr().err and not ran

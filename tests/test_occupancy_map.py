@@ -498,3 +498,25 @@ def test_an_arena_too_large_says_how_large():
     with pytest.raises(ValueError, match=r"2\.063e\+08 cells, more than the 64000000 \(MAX_CELLS\) "
                        "the octomap backend maps"):  # fmt: skip
         make_map(((-1, -1, 0), (451, 451, 8)), 0.2, backend="octomap")
+
+
+def test_label_at_takes_one_point(new_map):
+    m = new_map()
+    m.insert_points((0.05, 0.05, 0.05), [(0.55, 0.05, 0.05)])
+    assert m.label_at([[0.55, 0.05, 0.05]]) == Label.OCCUPIED
+    with pytest.raises(ValueError, match="point must be one point .* got 2 points"):
+        m.label_at([[0.55, 0.05, 0.05], [0.25, 0.05, 0.05]])
+
+
+def test_map_size_error_names_what_make_map_refuses_far_out():
+    from uav_nav_env.mapping import map_size_error
+
+    for bounds, res in (
+        (((1e15, 0, 0), (1e15 + 1, 1, 1)), 0.1),
+        (((-1e308, 0, 0), (1e308, 1, 1)), 0.01),
+    ):
+        reason = map_size_error(bounds, res)
+        assert reason is not None
+        with pytest.raises(ValueError) as refused:
+            make_map(bounds, res)
+        assert str(refused.value).split(" m ")[1] == reason.split(" m ")[1]

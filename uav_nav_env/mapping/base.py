@@ -199,6 +199,16 @@ def check_window_shape(shape: Sequence[int]) -> tuple[int, int, int]:
     return (s[0], s[1], s[2])
 
 
+def far_error(bounds: AABB, resolution: float, key_lo: Sequence[int]) -> str | None:
+    """Why an arena whose region starts at cell ``key_lo`` lies too far out for cell keys."""
+    if all(abs(k) <= _FAR_KEY for k in key_lo):
+        return None
+    return (
+        f"arena {bounds.lo} to {bounds.hi} m lies too far from the origin for cell keys at "
+        f"{resolution} m; move it towards the origin"
+    )
+
+
 class OccupancyMap(abc.ABC):
     """A probabilistic occupancy map over a box-shaped arena, written only by sensor scans.
 
@@ -230,11 +240,9 @@ class OccupancyMap(abc.ABC):
             raise ValueError(f"model must be a SensorModel, got {model!r}")
         lo, shape = region_keys(self.bounds, self.resolution)
         self._check_size(shape)
-        if not all(abs(k) <= _FAR_KEY for k in lo):
-            raise ValueError(
-                f"arena {self.bounds.lo} to {self.bounds.hi} m lies too far from the origin for "
-                f"cell keys at {self.resolution} m; move it towards the origin"
-            )
+        far = far_error(self.bounds, self.resolution, lo)
+        if far is not None:
+            raise ValueError(far)
         self.key_lo = np.array(lo, dtype=np.int64)
         self._key_lo = lo
         self.shape = shape
@@ -288,7 +296,9 @@ class OccupancyMap(abc.ABC):
         occupied; a cell is updated at most once per scan and occupied wins over free. Rays
         longer than ``max_range`` and rays that are not hits are cut at ``max_range`` and
         clear free space only: a ray that is not a hit clears up to ``max_range`` wherever
-        its point lies along it (one at the origin, with no direction, clears nothing).
+        its point lies along it (one at the origin, with no direction, clears nothing). With
+        an infinite ``max_range`` it clears up to its point; the ``octomap`` backend refuses
+        that (OctoMap says "free" only by a point beyond a finite range).
         Non-finite points are dropped; hits outside the arena mark nothing occupied.
         """
         if not isinstance(cloud, PointCloud):
@@ -320,8 +330,11 @@ class OccupancyMap(abc.ABC):
         """(N,) int8 labels (see ``Label``) of the cells holding the points."""
 
     def label_at(self, point: Point) -> Label:
-        """The label of the cell holding a point."""
-        return Label(int(self.labels_at(as_points(point, "point"))[0]))
+        """The label of the cell holding a point (``labels_at`` takes several)."""
+        pts = as_points(point, "point")
+        if pts.shape[0] != 1:
+            raise ValueError(f"point must be one point (x, y, z), got {pts.shape[0]} points")
+        return Label(int(self.labels_at(pts)[0]))
 
     @abc.abstractmethod
     def log_odds_at(self, points: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:

@@ -10,6 +10,7 @@ from uav_nav_env.mapping.base import (
     cells_error,
     check_bounds,
     check_resolution,
+    far_error,
     region_keys,
 )
 from uav_nav_env.mapping.model import SensorModel
@@ -83,9 +84,12 @@ def map_size_error(
         raise ValueError(f"unknown map backend {backend!r}; choose from {sorted(BACKENDS)}")
     box = check_bounds(bounds)
     res = check_resolution(resolution)
-    key_lo, shape = region_keys(box, res)
+    try:
+        key_lo, shape = region_keys(box, res)
+    except ValueError as err:  # too many cells to count
+        return str(err)
     if backend == "octree":
-        return size_error(box, res, shape, DEFAULT_MAX_MEMORY)
+        return size_error(box, res, shape, DEFAULT_MAX_MEMORY) or far_error(box, res, key_lo)
     too_many = cells_error(box, res, shape, backend)
     if too_many is not None:
         return too_many
