@@ -504,7 +504,7 @@ def test_label_at_takes_one_point(new_map):
     m = new_map()
     m.insert_points((0.05, 0.05, 0.05), [(0.55, 0.05, 0.05)])
     assert m.label_at([[0.55, 0.05, 0.05]]) == Label.OCCUPIED
-    with pytest.raises(ValueError, match="point must be one point .* got 2 points"):
+    with pytest.raises(ValueError, match=r"point must be one point .* got 2 points"):
         m.label_at([[0.55, 0.05, 0.05], [0.25, 0.05, 0.05]])
 
 
