@@ -125,9 +125,16 @@ _M_USED, _M_CAP, _M_SCAN, _M_STOP_PASS, _M_STOP_AT, _M_TOUCHED = range(6)
 # are read leaf by leaf (measured faster than the tree walk for them).
 _DIRECT_CELLS = 4096
 _SCAN_LEVEL = 2
-# A ray from a sensor outside the region is walked in cell by cell (as OctoMap walks it) when
-# it enters within this many cells, and started at its entry cell when farther.
-_WALK_IN = 1024
+# A ray from a sensor outside the region: it is clipped to the region grown by this many cells
+# on every side (the walk itself decides which cells inside it are reached: the clip only has
+# to keep every ray that enters), and its end cell is known to the walk in when it lies within
+# this many cells of the region plus four.
+_CLIP_PAD = 2
+# Such a ray's boundary distances are carried, axis by axis, to just before the grown region
+# exactly as the walk adds them up, when it enters within this many cells (more than any two
+# of OctoMap's 16-bit keys lie apart); from farther it starts at its entry cell with distances
+# measured afresh, which can break a tie another way than a walk from the origin would.
+_FAST_FORWARD = 1 << 17
 # The end cell of a ray that ends outside the region: no cell the walk can reach.
 _NO_CELL = -(1 << 62)
 _INITIAL_BRICKS = 1024
@@ -419,6 +426,11 @@ def _insert_kernel(
     n_free = 0
     o_inside = _in_region(ox, oy, oz, inv, k_lo, n_region)
     cells_across = nx + ny + nz
+    pad = _CLIP_PAD * res
+    clip_lo = (box_lo[0] - pad, box_lo[1] - pad, box_lo[2] - pad)
+    clip_hi = (box_hi[0] + pad, box_hi[1] + pad, box_hi[2] + pad)
+    near_lo = (kx0 - _CLIP_PAD - 4, ky0 - _CLIP_PAD - 4, kz0 - _CLIP_PAD - 4)
+    near_n = (nx + 2 * _CLIP_PAD + 8, ny + 2 * _CLIP_PAD + 8, nz + 2 * _CLIP_PAD + 8)
     for p in range(start_at if start_pass == 2 else 0, n):
         if math.isnan(ends[p, 0]):
             continue
@@ -427,12 +439,14 @@ def _insert_kernel(
         dy = ey - oy
         dz = ez - oz
         e_inside = _in_region(ex, ey, ez, inv, k_lo, n_region)
-        # A ray with an end outside the mapped region is clipped to it first: one that misses
-        # it updates nothing, and no walk runs through the space outside it for long. (The
-        # region is convex: a ray with both ends in it stays in it.)
+        # A ray with an end outside the mapped region is clipped first, to the region grown by
+        # ``_CLIP_PAD`` cells: one that misses it updates nothing, and no walk runs through the
+        # space outside it for long. (The region is convex: a ray with both ends in it stays
+        # in it.) The walk's direction is rounded to float32, so a ray that ends just inside
+        # a face of the exact region may miss it: the grown region keeps it.
         u_in = 0.0
         if not (o_inside and e_inside):
-            u_in = _segment_entry(ox, oy, oz, dx, dy, dz, box_lo, box_hi)
+            u_in = _segment_entry(ox, oy, oz, dx, dy, dz, clip_lo, clip_hi)
             if u_in > 1.0:
                 continue
         if o_inside and e_inside:
@@ -455,9 +469,16 @@ def _insert_kernel(
                 ei = math.floor(inv * ex) - kx0
                 ej = math.floor(inv * ey) - ky0
                 ek = math.floor(inv * ez) - kz0
+        # The end cell for the walk in from outside: there it may lie outside the region (a
+        # ray ending on a face, walked from beyond it, stops in the cell outside).
+        wi, wj, wk = ei, ej, ek
+        if not o_inside and not e_inside and _in_region(ex, ey, ez, inv, near_lo, near_n):
+            wi = math.floor(inv * ex) - kx0
+            wj = math.floor(inv * ey) - ky0
+            wk = math.floor(inv * ez) - kz0
         length = np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
         d0, d1, d2 = dx / length, dy / length, dz / length
-        if o_inside or u_in * length * inv <= _WALK_IN:
+        if o_inside:
             o_key0 = math.floor(inv * ox)
             o_key1 = math.floor(inv * oy)
             o_key2 = math.floor(inv * oz)
@@ -466,10 +487,44 @@ def _insert_kernel(
             s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
             # Indices relative to the mapped region from here on.
             i, j, k = o_key0 - kx0, o_key1 - ky0, o_key2 - kz0
-            budget += int(u_in * length * inv) * 3
+        elif u_in * length * inv <= _FAST_FORWARD:
+            # From outside: the walk from the origin's cell, carried forward axis by axis.
+            # The walk takes its steps in the order of their boundary distances, each axis's
+            # summed one step at a time; so after all the steps at distances below ``t_stop``
+            # every axis has taken exactly those of its own below it, whatever the ties,
+            # and each distance is the same sum. Below ``t_stop`` (three cells before the
+            # grown region) no cell is in the region and none is the end cell.
+            o_key0 = math.floor(inv * ox)
+            o_key1 = math.floor(inv * oy)
+            o_key2 = math.floor(inv * oz)
+            s0, tm0, td0 = _axis_setup(o_key0, ox, d0, res, half)
+            s1, tm1, td1 = _axis_setup(o_key1, oy, d1, res, half)
+            s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
+            i, j, k = o_key0 - kx0, o_key1 - ky0, o_key2 - kz0
+            t_stop = u_in * np.float64(length) - 3.0 * res
+            moved = False
+            if s0 != 0:
+                while tm0 < t_stop:
+                    tm0 += td0
+                    i += s0
+                    moved = True
+            if s1 != 0:
+                while tm1 < t_stop:
+                    tm1 += td1
+                    j += s1
+                    moved = True
+            if s2 != 0:
+                while tm2 < t_stop:
+                    tm2 += td2
+                    k += s2
+                    moved = True
+            # The walk's test after its last step (every earlier one passed: t_stop < length).
+            if moved and min(tm0, tm1, tm2) > length:
+                continue
         else:
-            # From far outside: start at the cell where the ray enters, with each axis's
-            # next boundary measured from the origin as the walk would have found it.
+            # From farther than OctoMap's keys reach: start at the cell where the ray enters,
+            # with each axis's next boundary measured afresh from the origin (not summed step
+            # by step as the walk would: a tie may go another way).
             t_in = u_in * np.float64(length)
             i = _entry_index(ox, d0, t_in, inv, kx0, nx)
             j = _entry_index(oy, d1, t_in, inv, ky0, ny)
@@ -477,19 +532,26 @@ def _insert_kernel(
             s0, tm0, td0 = _axis_setup(i + kx0, ox, d0, res, half)
             s1, tm1, td1 = _axis_setup(j + ky0, oy, d1, res, half)
             s2, tm2, td2 = _axis_setup(k + kz0, oz, d2, res, half)
-        # A ray from just outside the arena (rare: the sensor left it) is walked without
-        # updates until it enters; the walk is the same, only the first cells are skipped.
+        # A ray from outside the arena (rare: the sensor left it) is walked without updates
+        # until it enters; the walk is the same, only the first cells are skipped. It stops
+        # at its end cell, inside the region or not, past its length, or once an axis has
+        # gone past the region (the walk never turns back along an axis).
         live = True
         while not (0 <= i < nx and 0 <= j < ny and 0 <= k < nz):
-            budget -= 1
+            if _past(i, s0, nx) or _past(j, s1, ny) or _past(k, s2, nz):
+                live = False
+                break
             i, j, k, tm0, tm1, tm2 = _ray_step(
                 i, j, k, tm0, tm1, tm2, s0, s1, s2, td0, td1, td2
             )  # fmt: skip
-            if budget <= 0 or (i == ei and j == ej and k == ek) or min(tm0, tm1, tm2) > length:
+            if (i == wi and j == wj and k == wk) or min(tm0, tm1, tm2) > length:
                 live = False
                 break
         if not live:
             continue
+        if not o_inside:
+            # In the region a walk takes at most one step per cell across it.
+            budget = cells_across + 3
         # Inside the arena every step moves one axis, so only that axis can leave it; the arena
         # is convex, so a ray that left it never comes back. The walk goes brick by brick: the
         # outer loop finds (or allocates) the brick, the inner one walks the ray's cells in
@@ -766,6 +828,12 @@ def _ray_step(
     if tm1 < tm2:
         return i, j + s1, k, tm0, tm1 + td1, tm2
     return i, j, k + s2, tm0, tm1, tm2 + td2
+
+
+@inline_kernel
+def _past(i: int, s: int, n: int) -> bool:
+    """Whether a walk at index ``i``, stepping by ``s`` along an axis, never gets into [0, n)."""
+    return (s >= 0 and i >= n) or (s <= 0 and i < 0)
 
 
 @inline_kernel
@@ -1048,7 +1116,12 @@ class OctreeMap(OccupancyMap):
     touched), plus fixed tables of about 5 bytes per 512 cells of the arena: the brick table
     and the coarse levels above the brick, dense over the arena's grid of bricks (see the
     module docstring). A scan that needs more bricks than ``max_memory_bytes`` allows raises
-    ``MemoryError`` and leaves the map with the rays it applied before.
+    ``MemoryError`` and leaves the map with what the scan applied before: a scan marks its
+    occupied end cells first, then the free cells along its rays, so a scan that runs out
+    while marking the occupied cells leaves those of the points before the one that needed a
+    brick and none of its free cells, and one that runs out while clearing free space leaves
+    all its occupied cells, the free cells of the rays before the one that needed a brick and
+    that ray's free cells in the bricks it had already walked.
 
     Args:
         bounds: The arena, an ``AABB`` or ``(lo, hi)``.
@@ -1153,13 +1226,23 @@ class OctreeMap(OccupancyMap):
         if new <= capacity:
             used = int(self._meta[_M_USED])
             held = self.memory_bytes() / 2**20
+            if int(self._meta[_M_STOP_PASS]) == 1:
+                kept = (
+                    "it ran out marking the scan's occupied end cells, so the map keeps those of "
+                    "the points before the one that needed it and none of the scan's free cells"
+                )
+            else:
+                kept = (
+                    "it ran out clearing free space, so the map keeps all the scan's occupied "
+                    "cells, the free cells of the rays before the one that needed it and that "
+                    "ray's free cells in the bricks it had walked"
+                )
             raise MemoryError(
                 f"the map's storage would outgrow max_memory_bytes={self.max_memory_bytes} "
                 f"({self.max_memory_bytes / 2**20:.4g} MiB): it holds {used} bricks of 8 x 8 x 8 "
                 f"cells (of the {self._n_bricks} its arena spans), {held:.4g} MiB with its "
-                "fixed tables, and the scan needs more; the scan is applied up to the ray that "
-                "needed it. Raise the cap (OctreeMap(..., max_memory_bytes=...)) or use a "
-                "coarser resolution"
+                f"fixed tables, and the scan needs another brick; {kept}. Raise the cap "
+                "(OctreeMap(..., max_memory_bytes=...)) or use a coarser resolution"
             )
         self._alloc_pool(new)
 
