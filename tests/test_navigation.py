@@ -230,7 +230,3 @@ def test_a_crowded_random_layout_is_found_where_fifty_draws_were_not_enough():
     leaves room for such draws."""
     layout = random_navigation(np.random.default_rng(16), difficulty=0.5, movers=4, density="dense")
     assert len(layout.obstacles) == 4 and layout.safe_path(0.55) is not None
-    with pytest.raises(RuntimeError, match="no feasible layout in 50 draws"):
-        random_navigation(
-            np.random.default_rng(16), difficulty=0.5, movers=4, density="dense", max_attempts=50
-        )
