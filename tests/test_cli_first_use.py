@@ -80,33 +80,35 @@ class _StopError(Exception):
     pass
 
 
-@pytest.mark.parametrize("option", ["--masses", "--mass"])
-def test_robustness_takes_a_negative_mass_list_after_the_option(option, monkeypatch):
-    seen = {}
+@pytest.fixture
+def masses_studied(monkeypatch):
+    """The masses the robustness study is handed: filled in when it is called, which stops
+    the command there."""
+    seen: dict[str, list[float]] = {}
 
     def study(envs, points, seeds, workers, progress=None):
         seen["masses"] = sorted({p.mass_error for p in points})
         raise _StopError
 
     monkeypatch.setattr(robustness, "study", study)
-    with pytest.raises(_StopError):
-        robustness.main(["--envs", ENV, "--seeds", "1", "--winds", "0", option, "-30,0,30"])
-    assert seen["masses"] == [-30.0, 0.0, 30.0]
+    return seen
 
 
-def test_the_uav_nav_command_forwards_a_negative_mass_list(monkeypatch):
+def _uav_nav_robustness(argv):
     from experiments.cli import main as cli_main
 
-    seen = {}
+    return cli_main(["robustness", *argv])
 
-    def study(envs, points, seeds, workers, progress=None):
-        seen["masses"] = sorted({p.mass_error for p in points})
-        raise _StopError
 
-    monkeypatch.setattr(robustness, "study", study)
+@pytest.mark.parametrize(
+    ("main", "option"),
+    [(robustness.main, "--masses"), (robustness.main, "--mass"), (_uav_nav_robustness, "--masses")],
+    ids=["robustness --masses", "robustness --mass", "uav-nav robustness --masses"],
+)
+def test_robustness_takes_a_negative_mass_list_after_the_option(main, option, masses_studied):
     with pytest.raises(_StopError):
-        cli_main(["robustness", "--masses", "-30,0,30", "--envs", ENV, "--seeds", "1"])
-    assert seen["masses"] == [-30.0, 0.0, 30.0]
+        main([option, "-30,0,30", "--envs", ENV, "--seeds", "1", "--winds", "0"])
+    assert masses_studied["masses"] == [-30.0, 0.0, 30.0]
 
 
 def test_robustness_masses_without_a_value_is_still_refused(capsys):

@@ -4,20 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from obstacle_tracks import tracks
 
 import uav_nav_env  # noqa: F401
 from policies.dynamic_avoidance import DynamicAvoidance, estimate_obstacles, segment_hits_box
 from uav_nav_env.scenarios.dynamic_obstacle import TABLE_III
-
-
-def tracks(position, velocity, rate=100.0, history=51, slots=2):
-    """An obstacle block: one obstacle at ``position`` now (relative), moving at ``velocity``."""
-    out = np.zeros((slots, history, 4))
-    for k in range(history):
-        age = k / rate
-        out[0, k, :3] = np.asarray(position) - np.asarray(velocity) * age
-        out[0, k, 3] = age
-    return out
 
 
 def test_velocity_from_the_displacement_over_the_window():

@@ -18,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from obstacle_tracks import tracks
 
 import uav_nav_env  # noqa: F401  (registers the envs)
 from policies.cognition import CognitionPolicy
@@ -61,20 +62,10 @@ def test_the_baseline_dodges_a_head_on_mover_in_the_dynamic_and_the_combined_env
     assert steps < 200  # the dynamic env's flight: 145 steps
 
 
-def tracks_of(position, velocity, rate=100.0, history=51, slots=2):
-    """An obstacle block: one obstacle at ``position`` now (relative), moving at ``velocity``."""
-    out = np.zeros((slots, history, 4))
-    for k in range(history):
-        age = k / rate
-        out[0, k, :3] = np.asarray(position) - np.asarray(velocity) * age
-        out[0, k, 3] = age
-    return out
-
-
 def test_inside_a_movers_box_only_the_legs_that_do_not_lead_away_from_its_path_conflict():
     # Head-on, 2 m away, closing at 2 m/s: the UAV (the origin) is inside the predicted box,
     # 0.3 m from the mover's predicted path (x from 2 to -2 m, y = 0.3 m).
-    test = DynamicAvoidance().conflict_test(tracks_of((2.0, 0.3, 0.0), (-2.0, 0.0, 0.0)))
+    test = DynamicAvoidance().conflict_test(tracks((2.0, 0.3, 0.0), (-2.0, 0.0, 0.0)))
     assert test is not None
     assert not test(np.array([0.0, -1.0, 0.0]))  # aside, away from the path
     assert not test(np.array([0.0, 0.0, 1.0]))  # up
@@ -86,7 +77,7 @@ def test_inside_a_movers_box_only_the_legs_that_do_not_lead_away_from_its_path_c
 
 def test_outside_a_movers_box_a_leg_conflicts_when_it_meets_the_box():
     # The same mover 3.5 m away at 1 m/s: the box begins 0.37 m ahead; a step ahead meets it.
-    test = DynamicAvoidance().conflict_test(tracks_of((3.5, 0.0, 0.0), (-1.0, 0.0, 0.0)))
+    test = DynamicAvoidance().conflict_test(tracks((3.5, 0.0, 0.0), (-1.0, 0.0, 0.0)))
     assert test is not None
     assert test(np.array([1.0, 0.0, 0.0]))
     assert not test(np.array([-1.0, 0.0, 0.0]))

@@ -502,24 +502,11 @@ def _insert_kernel(
             s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
             i, j, k = o_key0 - kx0, o_key1 - ky0, o_key2 - kz0
             t_stop = u_in * np.float64(length) - 3.0 * res
-            moved = False
-            if s0 != 0:
-                while tm0 < t_stop:
-                    tm0 += td0
-                    i += s0
-                    moved = True
-            if s1 != 0:
-                while tm1 < t_stop:
-                    tm1 += td1
-                    j += s1
-                    moved = True
-            if s2 != 0:
-                while tm2 < t_stop:
-                    tm2 += td2
-                    k += s2
-                    moved = True
+            i, tm0, moved0 = _carry_forward(i, tm0, s0, td0, t_stop)
+            j, tm1, moved1 = _carry_forward(j, tm1, s1, td1, t_stop)
+            k, tm2, moved2 = _carry_forward(k, tm2, s2, td2, t_stop)
             # The walk's test after its last step (every earlier one passed: t_stop < length).
-            if moved and min(tm0, tm1, tm2) > length:
+            if (moved0 or moved1 or moved2) and min(tm0, tm1, tm2) > length:
                 continue
         else:
             # From farther than OctoMap's keys reach: start at the cell where the ray enters,
@@ -865,6 +852,24 @@ def _entry_index(o: np.float32, d: np.float32, t: float, inv: float, key_lo: int
     """Index along one axis of the cell at distance ``t`` along the ray, clamped into [0, n)."""
     key = math.floor(inv * (np.float64(o) + np.float64(d) * t)) - key_lo
     return min(max(key, 0), n - 1)
+
+
+@inline_kernel
+def _carry_forward(
+    index: int, t_max: float, step: int, t_delta: float, t_stop: float
+) -> tuple[int, float, bool]:
+    """One axis's steps of the walk at boundary distances below ``t_stop``.
+
+    The distances are summed one step at a time, as the walk sums them. Returns the cell
+    index, the next boundary distance, and whether the axis moved.
+    """
+    moved = False
+    if step != 0:
+        while t_max < t_stop:
+            t_max += t_delta
+            index += step
+            moved = True
+    return index, t_max, moved
 
 
 @inline_kernel
