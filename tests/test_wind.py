@@ -17,6 +17,8 @@ import uav_nav_env  # noqa: F401
 from uav_nav_env.control import LeeController
 from uav_nav_env.control.gains import gains_for
 from uav_nav_env.flight import FlightSim
+from uav_nav_env.sensors import RIG_PRESETS
+from uav_nav_env.sensors.odometry import OdometryNoise
 from uav_nav_env.sim.wind import Wind, WindConfig, dryden_scales
 from uav_nav_env.state import Setpoint
 from uav_nav_env.vehicle import AIRFRAME_DRAG, FIREFLY, GRAVITY, RotorModel, airframe_drag
@@ -357,6 +359,49 @@ def test_env_wind_off_is_bit_identical_and_wind_on_replays(env_id):
     assert other != recorded["seed"]
 
 
+def test_the_sensors_noise_and_the_vehicle_factors_are_the_same_with_and_without_wind():
+    # The streams are drawn in a fixed order (odometry, depth, wind, factors): turning the
+    # wind on changed the depth noise's seed and the randomised vehicle, as the wind's seed
+    # was drawn before them.
+    rig = [c.with_changes(noise_std=0.01) for c in RIG_PRESETS["front"]]
+    common = {"case": "1.2", "rig": rig, "odometry_noise": OdometryNoise(position=0.01),
+              "randomize": {"mass": 0.3}}  # fmt: skip
+    scenarios = []
+    for wind in (None, WIND):
+        env = gym.make("UavRestrictedArea-v1", wind=wind, **common)
+        try:
+            scenarios.append(env.reset(seed=3)[1]["scenario"])
+        finally:
+            env.close()
+    calm, windy = scenarios
+    assert set(calm["sensor_seeds"]) == {"odometry", "depth"}
+    assert windy["sensor_seeds"] == calm["sensor_seeds"]
+    assert windy["vehicle"] == calm["vehicle"]
+    assert calm["vehicle"]["mass"] != 1.0
+
+
+def test_a_steady_wind_slower_than_the_filters_take_is_turbulent_at_their_slowest():
+    slow = WindConfig.of({"steady": [1e-300, 0.0, 0.0], "turbulence": {"w20": 5.0}})
+    assert slow.turbulence_airspeed == 0.1
+    floor = WindConfig.of({"steady": [1e-300, 0.0, 0.0],
+                           "turbulence": {"w20": 5.0, "airspeed": 0.1}})  # fmt: skip
+    samples = Wind(slow, 3, DT).samples(240)
+    assert np.isfinite(samples).all()
+    np.testing.assert_array_equal(samples, Wind(floor, 3, DT).samples(240))
+
+
+def test_hovering_starts_at_the_constructors_yaw():
+    sim = FlightSim.hovering("firefly", HOVER, yaw=math.pi / 2)
+    try:
+        np.testing.assert_allclose(sim.uav.true_state().orientation, YAW_90, atol=1e-12)
+        log = sim.run(Setpoint.hold_position(HOVER, yaw=math.pi / 2), duration=1.0)
+        # Started at its heading, the hover holds still (turning 90 degrees it drifted).
+        assert np.abs(log.position - np.array(HOVER)).max() < 0.01
+        np.testing.assert_allclose(log.orientation[-1], YAW_90, atol=1e-3)
+    finally:
+        sim.close()
+
+
 def test_env_integral_gain_changes_the_flight_and_is_on_the_controller():
     env = gym.make("UavRestrictedArea-v1", case="1.2", integral_gain=(2.0, 2.0, 1.0))
     try:
@@ -410,7 +455,12 @@ ROWS = [
         r"wind turbulence height must be a number in \[1, 300\] m, got 0.5"),
     Bad("wind-turbulence-airspeed-bool",
         f"make({R!r}, wind={{'turbulence': {{'w20': 5, 'airspeed': True}}}})",
-        r"wind turbulence airspeed must be a number in \(0, 50\] m/s, got True"),
+        r"wind turbulence airspeed must be a number in \[0.1, 50\] m/s, got True"),
+    # Slower, the filters' time constants overflow their states (a reset raised
+    # ZeroDivisionError deep in the filters' set-up).
+    Bad("wind-turbulence-airspeed-tiny",
+        f"make({R!r}, wind={{'turbulence': {{'w20': 5, 'airspeed': 1e-120}}}})",
+        r"wind turbulence airspeed must be a number in \[0.1, 50\] m/s, got 1e-120"),
     Bad("wind-drag-negative", f"make({R!r}, wind={{'airframe_drag': [0.01, -0.01, 0]}})",
         r"wind airframe_drag must be 3 numbers in \[0, 1\] N/\(m/s\)\^2"),
     Bad("wind-seed-negative", f"make({R!r}, wind={{'seed': -1}})",

@@ -414,10 +414,10 @@ class FlightSim:
     ) -> FlightSim:
         """A sim whose vehicle starts level at ``position`` with its rotors at hover speed.
 
-        Keyword arguments go to the constructor.
+        Keyword arguments go to the constructor; its ``yaw`` is the heading it starts at.
         """
         sim = cls(vehicle, start=position, **kwargs)  # type: ignore[arg-type]
-        sim.uav.reset(position, rotor_speed=None)
+        sim.uav.reset(position, yaw=kwargs.get("yaw", 0.0), rotor_speed=None)  # type: ignore[arg-type]
         return sim
 
     @property

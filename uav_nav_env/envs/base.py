@@ -502,7 +502,8 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 turbulence), ``airframe_drag`` ([cx, cy, cz] N/(m/s)^2; default: the
                 vehicle's, else the preset's estimate in ``AIRFRAME_DRAG``) and ``seed`` (an
                 int >= 0; default: drawn from the env's generator at each reset, after
-                everything else it draws, so a layout is the same with and without wind). See
+                everything else it draws, so a layout, its vehicle and its sensor noise are
+                the same with and without wind). See
                 ``uav_nav_env.sim.wind``. The rotors and the airframe meet the air-relative
                 velocity; the controller is never told the wind. The config, with the seed
                 and the drag it used, is ``info["scenario"]["wind"]``, and a replayed
@@ -514,22 +515,23 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
                 ``position gain * velocity gain / mass`` (18 for the firefly, 12 for the
                 hummingbird): see ``LeeController``. 2 removes a 5 m/s wind's offset within
                 about 4 s (firefly).
-            randomize: ``None`` (the default: the nominal vehicle) or domain randomisation of
-                the flown vehicle: a mapping of ``uav_nav_env.vehicle.randomize.RANDOMIZABLE``
-                names (``mass``, ``inertia``, ``motor_constant``, ``moment_constant``,
-                ``motor_time_constant``) to relative half-widths in [0, 0.5]; each episode
-                draws factors uniform in ``[1 - w, 1 + w]`` (drawn last, so a layout and its
-                wind are the same without it) and flies the scaled vehicle while the
-                controller keeps the nominal model. It may also draw the sensors' noise
+            randomize: ``None`` (the default: the nominal vehicle) or domain randomisation of the
+                flown vehicle: a mapping of ``uav_nav_env.vehicle.randomize.RANDOMIZABLE`` names
+                (``mass``, ``inertia``, ``motor_constant``, ``moment_constant``,
+                ``motor_time_constant``) to relative half-widths in [0, 0.5]; each episode draws
+                factors uniform in ``[1 - w, 1 + w]`` (drawn after the layout and the odometry
+                noise's stream, which are the same without it, and before the depth noise's stream
+                and the wind's seed) and flies the scaled vehicle while the controller keeps the
+                nominal model. It may also draw the sensors' noise
                 (``uav_nav_env.vehicle.randomize.NOISES``): ``depth_noise`` (m, at most 0.5),
-                ``position_noise`` (m, 1), ``velocity_noise`` (m/s, 1), ``attitude_noise``
-                (rad, 0.1) and ``body_rate_noise`` (rad/s, 1), each a range ``(lo, hi)`` the
-                episode's std is drawn uniform in. The drawn ``depth_noise`` is every camera's
-                ``noise_std`` (its ``noise_quadratic`` kept); the drawn odometry stds replace
-                ``odometry_noise``'s (the others kept), and the odometry noise is in what the
-                controller and the observation see, never in the physics. The factors, the
-                stds and the noise's seed (``noise_seed``) are
-                ``info["scenario"]["vehicle"]``; a replayed scenario's are flown instead.
+                ``position_noise`` (m, 1), ``velocity_noise`` (m/s, 1), ``attitude_noise`` (rad,
+                0.1) and ``body_rate_noise`` (rad/s, 1), each a range ``(lo, hi)`` the episode's std
+                is drawn uniform in. The drawn ``depth_noise`` is every camera's ``noise_std`` (its
+                ``noise_quadratic`` kept); the drawn odometry stds replace ``odometry_noise``'s (the
+                others kept), and the odometry noise is in what the controller and the observation
+                see, never in the physics. The factors, the stds and the noise's seed
+                (``noise_seed``) are ``info["scenario"]["vehicle"]``; a replayed scenario's are
+                flown instead.
             render_mode: ``None``, ``"rgb_array"`` (``render()`` returns a frame, headless) or
                 ``"human"`` (PyBullet's GUI window shows the world, with the target, the zones
                 as translucent volumes and the trail, following ``render_view``; it needs a
@@ -917,36 +919,40 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         feet = np.asarray(start, dtype=np.float64)
         cog = feet + np.array([0.0, 0.0, self.vehicle.rest_height])
         yaw = math.atan2(self.target[1] - cog[1], self.target[0] - cog[0])
+        # The episode's streams, each drawn after the ones before it, so that a later one
+        # never changes an earlier one: the odometry noise, the vehicle's factors, the depth
+        # noise, the wind (a layout, its vehicle and its sensor noise are the same with and
+        # without wind).
         noise_rng = None
         if self.odometry_noise is not None:
             noise_rng = np.random.default_rng(self._stream_seed("odometry"))
+        factors = replayed_factors
+        if factors is None and self.randomization is not None:
+            factors = self.randomization.draw(self.np_random)
+        noise, rig, depth_rng = self.odometry_noise, self._nominal_rig, None
+        if factors is not None and any(k in factors for k in NOISES):
+            # The sensors' noise from the recorded seed, so a replay senses the same.
+            depth_rng, odometry_rng = noise_generators(factors)
+            noise = odometry_noise(noise, factors)
+            if noise is not self.odometry_noise:  # some odometry std drawn
+                noise_rng = odometry_rng
+            if "depth_noise" in factors:
+                rig = self._noisy_rig(factors["depth_noise"])
+        self.rig = rig
+        if depth_rng is None and self._rig_noisy(rig):
+            # Noise in the rig's own configs: a generator of the env's.
+            depth_rng = np.random.default_rng(self._stream_seed("depth"))
         wind_config = replayed_wind if replay_has_wind else self.wind_config
         vehicle, wind = self.vehicle, None
         if wind_config is not None:
-            # Drawn last, so the layout and the noise are the ones without wind.
-            wind_config, vehicle = self._resolve_wind(wind_config)
+            wind_config, vehicle = self._resolve_wind(wind_config)  # drawn last of all
             assert wind_config.seed is not None
             wind = Wind(wind_config, wind_config.seed, self.sim_config.dt)
             scenario = {**scenario, "wind": wind_config.to_dict()}
-        factors = replayed_factors
-        if factors is None and self.randomization is not None:
-            factors = self.randomization.draw(self.np_random)  # drawn last of all
-        flown, noise, rig, depth_rng = vehicle, self.odometry_noise, self._nominal_rig, None
+        flown = vehicle
         if factors is not None:
             flown = apply_factors(vehicle, factors)
             scenario = {**scenario, "vehicle": factors}
-            if any(k in factors for k in NOISES):
-                # The sensors' noise from the recorded seed, so a replay senses the same.
-                depth_rng, odometry_rng = noise_generators(factors)
-                noise = odometry_noise(noise, factors)
-                if noise is not self.odometry_noise:  # some odometry std drawn
-                    noise_rng = odometry_rng
-                if "depth_noise" in factors:
-                    rig = self._noisy_rig(factors["depth_noise"])
-        self.rig = rig
-        if depth_rng is None and self._rig_noisy():
-            # Noise in the rig's own configs: a generator of the env's (drawn last of all).
-            depth_rng = np.random.default_rng(self._stream_seed("depth"))
         self._depth_rng = depth_rng
         # ``capture()``'s own depth noise: the episode's stream jumped far ahead (``jumped``
         # leaves the stream itself alone), apart from every draw the sensing makes.
@@ -1456,9 +1462,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             rng=self._depth_rng, method=self.depth_method,
         )  # fmt: skip
 
-    def _rig_noisy(self) -> bool:
-        """Whether any camera of this episode's rig adds depth noise."""
-        return any(c.noise_std > 0 or c.noise_quadratic > 0 for c in self.rig.configs)
+    @staticmethod
+    def _rig_noisy(rig: SensorRig) -> bool:
+        """Whether any camera of ``rig`` adds depth noise."""
+        return any(c.noise_std > 0 or c.noise_quadratic > 0 for c in rig.configs)
 
     def _noisy_rig(self, std: float) -> SensorRig:
         """The nominal rig with every camera's ``noise_std`` at ``std`` (kept while it is)."""

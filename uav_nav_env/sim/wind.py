@@ -95,6 +95,12 @@ def dryden_scales(w20: float, height: float) -> tuple[Triple, Triple]:
     return (sigma_u, sigma_u, sigma_w), (length_u, length_u, height)
 
 
+MIN_AIRSPEED = 0.1
+"""The slowest airspeed the turbulence filters take, m/s. Their time constants ``L / V`` are then
+minutes to an hour (the turbulence barely changes over an episode); slower, the filters' states
+overflow."""
+
+
 def _number(name: str, value: object, lo: float, hi: float, unit: str, open_lo: bool) -> float:
     return number_in(name, scalar(value), lo, hi, unit, open_lo=open_lo)
 
@@ -129,9 +135,10 @@ class TurbulenceConfig:
         height: Height the length scales and intensities are taken at, m, in [1, 300] (the
             low-altitude form holds up to 1000 ft); fixed for the episode. 2 m by default,
             the height the scenarios fly at.
-        airspeed: Speed at which the air moves past the vehicle, m/s, in (0, 50]: the filters'
-            time constants are ``L / airspeed``. ``None``: the steady wind's speed, or ``w20``
-            when there is no steady wind.
+        airspeed: Speed at which the air moves past the vehicle, m/s, in
+            [``MIN_AIRSPEED``, 50]: the filters' time constants are ``L / airspeed``.
+            ``None``: the steady wind's speed (at least ``MIN_AIRSPEED``), or ``w20`` when
+            there is no steady wind.
     """
 
     w20: float
@@ -144,7 +151,7 @@ class TurbulenceConfig:
         object.__setattr__(self, "w20", w20)
         object.__setattr__(self, "height", height)
         if self.airspeed is not None:
-            v = _number("wind turbulence airspeed", self.airspeed, 0.0, 50.0, "m/s", True)
+            v = _number("wind turbulence airspeed", self.airspeed, MIN_AIRSPEED, 50.0, "m/s", False)
             object.__setattr__(self, "airspeed", v)
 
 
@@ -250,7 +257,7 @@ class WindConfig:
         if t.airspeed is not None:
             return t.airspeed
         speed = math.hypot(*self.steady)
-        return speed if speed > 0.0 else t.w20
+        return max(speed, MIN_AIRSPEED) if speed > 0.0 else t.w20
 
     @property
     def turbulence_axes(self) -> tuple[float, float]:
