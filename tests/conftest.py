@@ -42,23 +42,7 @@ def display_if_any() -> Iterator[str | None]:
             pytest.fail(f"{NO_XVFB}; {REQUIRE_EXTRAS}=1 needs it (.ci/run installs it)")
         yield None
         return
-    number = next(
-        n for n in range(99, 1000)
-        if not os.path.exists(f"/tmp/.X11-unix/X{n}") and not os.path.exists(f"/tmp/.X{n}-lock")
-    )  # fmt: skip
-    display = f":{number}"
-    server = subprocess.Popen(
-        [binary, display, "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
-    socket = f"/tmp/.X11-unix/X{number}"
-    for _ in range(200):  # until the server listens (it exits at once on failure)
-        if os.path.exists(socket) or server.poll() is not None:
-            break
-        time.sleep(0.05)
-    if not os.path.exists(socket):
-        server.kill()
-        pytest.fail(f"Xvfb {display} did not start (exit status {server.poll()})")
+    server, display = _start_xvfb(binary)
     before = os.environ.get("DISPLAY")
     os.environ["DISPLAY"] = display
     try:
@@ -70,6 +54,34 @@ def display_if_any() -> Iterator[str | None]:
             os.environ["DISPLAY"] = before
         server.terminate()
         server.wait(timeout=10)
+
+
+def _start_xvfb(binary: str) -> tuple[subprocess.Popen[bytes], str]:
+    """Start Xvfb on the first free display from 99 on: the server and its ``DISPLAY``.
+
+    Test processes running side by side (``pytest -n``) may pick the same free number; the
+    loser's server exits at once (the lock is taken), and it moves on to the next number.
+    """
+    exit_codes = []
+    for number in range(99, 1000):
+        socket = f"/tmp/.X11-unix/X{number}"
+        if os.path.exists(socket) or os.path.exists(f"/tmp/.X{number}-lock"):
+            continue
+        server = subprocess.Popen(
+            [binary, f":{number}", "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        for _ in range(200):  # until the server listens (it exits at once on failure)
+            if server.poll() is not None:
+                break
+            if os.path.exists(socket):
+                return server, f":{number}"
+            time.sleep(0.05)
+        server.kill()
+        exit_codes.append(server.wait(timeout=10))
+        if len(exit_codes) == 5:
+            break
+    pytest.fail(f"Xvfb did not start on a free display (exit statuses {exit_codes})")
 
 
 @pytest.fixture

@@ -79,3 +79,22 @@ def test_without_a_display_human_mode_fails_clearly(monkeypatch, display, messag
     ):
         gym.make("UavRestrictedArea-v1", render_mode="human")
     gym.make("UavRestrictedArea-v1", render_mode="rgb_array").close()  # needs no display
+
+
+def test_the_windows_picture_is_from_the_camera_last_set(virtual_display):
+    # The window takes a camera in its own thread, tens of milliseconds later; the picture
+    # was taken from the camera before it (44 of 50 reads at once were stale).
+    from uav_nav_env.sim.world import SimWorld
+
+    world = SimWorld(gui=True, window_size=(160, 120))
+    try:
+        world.add_box((10.0, 0.0, 1.0), (1.0, 1.0, 1.0), rgba=(1.0, 0.0, 0.0, 1.0))
+        for k in range(6):
+            at_box = k % 2 == 0
+            world.set_gui_camera((10.0, 0.0, 1.0) if at_box else (-10.0, 0.0, 1.0),
+                                 4.0, 90.0 * k, -20.0)  # fmt: skip
+            r, g, b = world.gui_image(80, 60)[25:35, 35:45].astype(int).transpose(2, 0, 1)
+            red = ((r > 150) & (g < 80) & (b < 80)).mean()
+            assert red > 0.9 if at_box else red < 0.1, (k, red)
+    finally:
+        world.close()

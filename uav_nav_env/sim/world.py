@@ -27,9 +27,10 @@ import contextlib
 import math
 import os
 import sys
+import time
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import NoReturn
+from typing import Any, NoReturn
 
 import numpy as np
 import pybullet as pb
@@ -388,6 +389,9 @@ class SimWorld:
         self.config = config if config is not None else SimConfig()
         self.gui = boolean("gui", gui)
         self._client: int | None = None
+        # The GUI camera last asked for (distance, yaw, pitch, target): the window takes it
+        # in its own thread, some tens of milliseconds later.
+        self._gui_camera: tuple[float, float, float, tuple[float, ...]] | None = None
         if self.gui:
             problem = display_problem()
             if problem is not None:
@@ -1123,9 +1127,11 @@ class SimWorld:
         (PyBullet's convention).
         """
         if self.gui:
+            aim = _vec("target", target)
             pb.resetDebugVisualizerCamera(
-                distance, yaw_deg, pitch_deg, _vec("target", target), physicsClientId=self._cid
-            )
+                distance, yaw_deg, pitch_deg, aim, physicsClientId=self._cid
+            )  # fmt: skip
+            self._gui_camera = (float(distance), float(yaw_deg), float(pitch_deg), tuple(aim))
 
     def gui_line(
         self, start: Sequence[float], end: Sequence[float], rgb: Sequence[float], width: float = 2.0
@@ -1149,7 +1155,7 @@ class SimWorld:
         if not self.gui:
             raise RuntimeError("gui_image needs a world made with gui=True")
         c = self._cid
-        cam = pb.getDebugVisualizerCamera(physicsClientId=c)
+        cam = self._settled_gui_camera()
         image = pb.getCameraImage(
             width, height, viewMatrix=cam[2], projectionMatrix=cam[3],
             renderer=pb.ER_BULLET_HARDWARE_OPENGL, flags=pb.ER_NO_SEGMENTATION_MASK,
@@ -1157,6 +1163,28 @@ class SimWorld:
         )  # fmt: skip
         rgb = np.asarray(image[2], dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
         return np.ascontiguousarray(rgb)
+
+    def _settled_gui_camera(self, timeout: float = 10.0) -> tuple[Any, ...]:
+        """``getDebugVisualizerCamera`` once the window has taken the camera last asked for.
+
+        The window applies a camera in its own thread, some tens of milliseconds after the
+        call (more on a loaded machine); read at once, it is the one before.
+        """
+        cam = pb.getDebugVisualizerCamera(physicsClientId=self._cid)
+        if self._gui_camera is None:
+            return cam
+        distance, yaw, pitch, target = self._gui_camera
+        deadline = time.monotonic() + timeout
+        while not _same_gui_camera(cam, distance, yaw, pitch, target):
+            if time.monotonic() > deadline:
+                raise RuntimeError(
+                    f"PyBullet's window did not take its camera within {timeout} s (asked: "
+                    f"distance {distance}, yaw {yaw}, pitch {pitch}, target {target}; it "
+                    f"shows distance {cam[10]}, yaw {cam[8]}, pitch {cam[9]}, target {cam[11]})"
+                )
+            time.sleep(0.002)
+            cam = pb.getDebugVisualizerCamera(physicsClientId=self._cid)
+        return cam
 
     def ray_test(
         self,
@@ -1257,3 +1285,22 @@ class SimWorld:
         if self._grid is None:
             self._grid = _StaticGrid(self._boxes)
         return self._grid
+
+
+def _same_gui_camera(
+    cam: tuple[Any, ...], distance: float, yaw: float, pitch: float, target: Sequence[float]
+) -> bool:
+    """Whether ``getDebugVisualizerCamera``'s answer is that camera (to float32 precision)."""
+
+    def angle_off(a: float, b: float) -> float:
+        return abs((a - b + 180.0) % 360.0 - 180.0)
+
+    shown_target = [float(v) for v in cam[11]]
+    return (
+        angle_off(float(cam[8]), yaw) < 1e-3
+        and angle_off(float(cam[9]), pitch) < 1e-3
+        and abs(float(cam[10]) - distance) < 1e-4 * max(1.0, distance)
+        and all(
+            abs(a - b) < 1e-4 * max(1.0, abs(b)) for a, b in zip(shown_target, target, strict=True)
+        )
+    )
