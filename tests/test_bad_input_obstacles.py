@@ -233,18 +233,21 @@ STATIC_ROWS = [
         static(obstacles="[((4, 0, 0), (0.5, 0.5, 0.5))]", target="(8, 0, 2)"), error=None),
     Bad("s-target-at-the-edge-of-the-world", static(obstacles="[]", target="(500, 0, 2)"),
         error=None),
+    # Fast without a clock: a named case is proven once and for all, so a make and a reset
+    # run no search; its replay (a layout from outside) searches once per process.
     Bad("s-named-cases-are-fast-and-replay",
-        "import time\n"
         "from uav_nav_env.scenarios.static_obstacles import _infeasibility\n"
         "for case in ('wall', 'pillars', 'overhang', 'corridor'):\n"
-        "    t = time.perf_counter()\n"
+        "    before = _infeasibility.cache_info()\n"
         f"    env = gym.make({S!r}, case=case)\n"
-        "    made = time.perf_counter() - t\n"
-        "    assert made < 1.0, (case, made)\n"
         "    _, info = env.reset(seed=0)\n"
-        "    _, again = env.reset(seed=1, options={'scenario': info['scenario']})\n"
+        "    assert _infeasibility.cache_info() == before, (case, before)\n"
+        "    for seed in (1, 2):\n"
+        "        _, again = env.reset(seed=seed, options={'scenario': info['scenario']})\n"
+        "        assert again['scenario'] == info['scenario']\n"
         "    env.close()\n"
-        "    assert again['scenario'] == info['scenario']\n",
+        "    after = _infeasibility.cache_info()\n"
+        "    assert (after.misses, after.hits) == (before.misses + 1, before.hits + 1), after\n",
         error=None),
     Bad("s-custom-layout-checked-once",
         "from uav_nav_env.scenarios.static_obstacles import _infeasibility\n"
