@@ -18,9 +18,12 @@
   recorded as ``interrupted`` in the card). ``--init-from
   MODEL.zip`` starts from a saved model's policy instead of a random one (e.g. behaviour
   cloning's, ``experiments.bc``, built from the same file): every policy parameter is copied,
-  for PPO the value net and the log-std too. ``--replay-failures P`` makes each training env
-  fly the layouts of its failed episodes again, with probability P per reset, until they
-  succeed (``experiments.curriculum.ReplayFailures``).
+  for PPO the value net and the log-std too, for SAC the learned entropy coefficient.
+  ``--replay-failures P`` makes each training env fly the layouts of its failed episodes
+  again, with probability P per reset, until they succeed
+  (``experiments.curriculum.ReplayFailures``). An off-policy learner's replay buffer is
+  estimated before it is built and refused, by name, if it cannot fit in the memory
+  available; every number in the file must be finite.
 * The envs are vectorised: ``SubprocVecEnv`` with the forkserver start method for K > 1,
   ``DummyVecEnv`` for K = 1, each wrapped in ``Monitor`` so episode returns and
   ``is_success`` reach the logs.
@@ -91,6 +94,7 @@ __all__ = [
     "load_recipe",
     "main",
     "parse_policy_kwargs",
+    "replay_buffer_bytes",
     "train",
 ]
 
@@ -198,6 +202,7 @@ def check_hyperparams(cls: Any, hyper: Mapping[str, Any], where: str) -> None:
     params = inspect.signature(cls.__init__).parameters
     allowed = sorted(set(params) - TRAINER_PASSES - {"action_noise"})
     for key, value in hyper.items():
+        _refuse_non_finite(where, key, value)
         if key in TRAINER_PASSES:
             raise ValueError(
                 f"{where}: {key!r} is set by experiments.train itself (--seed, --out and the "
@@ -241,6 +246,23 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
 """Where a number hyperparameter makes sense, (low, high, whether low itself is allowed):
 what SB3 checks only when training, or never (a discount of 7 would train without a word).
 A learning rate of 0 is allowed: it trains nothing, as a test of a start may want."""
+
+
+def _refuse_non_finite(where: str, key: str, value: Any) -> None:
+    """A number that is inf or NaN, anywhere in ``value`` (lists and mappings too), by name.
+
+    No hyperparameter is meaningful at inf or NaN, and the range checks pass them (``inf >
+    inf`` and every comparison with NaN are false): SB3 would start the training and fail in
+    torch with the run's folder written.
+    """
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _refuse_non_finite(where, f"{key}.{k}", v)
+    elif isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            _refuse_non_finite(where, f"{key}[{i}]", v)
+    elif is_real(value) and not math.isfinite(value):
+        raise ValueError(f"{where}: {key} must be a finite number, got {value!r}")
 
 
 def _looks_like_a_float(text: str) -> bool:
@@ -603,12 +625,17 @@ def load_recipe(env_id: str, algo: str, config: Path | None = None) -> Recipe:
         _refuse_zoo_only(hyper)
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None
+    if isinstance(hyper.get("train_freq"), list):
+        # rl-zoo3 turns YAML's list ([8, "step"]) into the tuple SB3 takes; so does this.
+        hyper["train_freq"] = tuple(hyper["train_freq"])
     check_hyperparams(cls, hyper, where)
     _check_policy(cls, zoo.get("policy", "MultiInputPolicy"), where)
     try:
         policy_kwargs = parse_policy_kwargs(zoo.get("policy_kwargs"))
     except ValueError as err:
         raise ValueError(f"{where}: {err}") from None
+    for key, value in policy_kwargs.items():
+        _refuse_non_finite(where, f"policy_kwargs.{key}", value)
     _check_policy_kwargs(cls, policy_kwargs, where, UavFeatures)
     _check_noise(zoo.get("noise_type"), zoo.get("noise_std"), where)
     # The file's counts are checked even where the arguments override them.
@@ -624,24 +651,89 @@ def load_recipe(env_id: str, algo: str, config: Path | None = None) -> Recipe:
     )  # fmt: skip
 
 
+def replay_buffer_bytes(
+    cls: Any, hyper: Mapping[str, Any], observation_space: Any, action_space: Any, n_envs: int
+) -> int | None:
+    """What an off-policy learner's replay buffer takes, bytes; ``None`` for one without.
+
+    As SB3's ``ReplayBuffer`` and ``DictReplayBuffer`` lay it out: ``buffer_size`` transitions
+    (``buffer_size // n_envs`` per env), each the observation (every key in its dtype) twice,
+    the observation and the next one (once with ``optimize_memory_usage``), the action
+    (float64 stored as float32) and the reward, done and timeout (float32 each).
+    """
+    import numpy as np
+
+    params = inspect.signature(cls.__init__).parameters
+    if "buffer_size" not in params:
+        return None
+    size = int(hyper.get("buffer_size", params["buffer_size"].default))
+    spaces = getattr(observation_space, "spaces", None)
+    parts = list(spaces.values()) if isinstance(spaces, Mapping) else [observation_space]
+    observation = sum(int(np.prod(s.shape)) * np.dtype(s.dtype).itemsize for s in parts)
+    action_dtype = np.dtype(action_space.dtype)
+    if action_dtype == np.float64:
+        action_dtype = np.dtype(np.float32)
+    action = int(np.prod(action_space.shape or (1,))) * action_dtype.itemsize
+    copies = 1 if hyper.get("optimize_memory_usage") else 2
+    transitions = max(size // n_envs, 1) * n_envs
+    return transitions * (copies * observation + action + 3 * 4)
+
+
+def _check_replay_buffer(recipe: Recipe, probe: Any, n_envs: int) -> None:
+    """Refuse a replay buffer larger than the memory this machine has available, by name.
+
+    numpy would refuse the allocation with a raw ``MemoryError`` (or, where it succeeds
+    lazily, the machine would swap or the process be killed once the buffer fills).
+    """
+    import psutil
+
+    need = replay_buffer_bytes(
+        recipe.cls, recipe.hyper, probe.observation_space, probe.action_space, n_envs
+    )
+    if need is None:
+        return
+    available = psutil.virtual_memory().available
+    if need > available:
+        size = recipe.hyper.get(
+            "buffer_size", inspect.signature(recipe.cls.__init__).parameters["buffer_size"].default
+        )
+        raise ValueError(
+            f"{recipe.where}: buffer_size {size} needs a replay buffer of about "
+            f"{need / 2**30:.1f} GiB (each observation stored twice, the observation and the "
+            f"next), more than the {available / 2**30:.1f} GiB this machine has available; give "
+            "a smaller buffer_size or a smaller observation (e.g. env_kwargs learning_map: "
+            "ranges in place of the local_map window)"
+        )
+
+
 def _check_model(
     recipe: Recipe, env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any],
     init_from: Path | str | None,
 ) -> None:  # fmt: skip
     """Make the recipe's model on ``n_envs`` plain envs (and start it from ``init_from``).
 
+    An off-policy learner's replay buffer is estimated first and refused if it cannot fit in
+    the memory available (see :func:`replay_buffer_bytes`).
+
     Raises:
-        ValueError: SB3 refuses the recipe's hyperparameters (naming the file's entry), or
-            ``init_from`` does not fit.
+        ValueError: SB3 refuses the recipe's hyperparameters (naming the file's entry), the
+            replay buffer does not fit in memory, or ``init_from`` does not fit.
     """
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     probe = DummyVecEnv([lambda: gym.make(f"uav_nav_env:{env_id}", **env_kwargs)] * n_envs)
     try:
+        _check_replay_buffer(recipe, probe, n_envs)
         try:
             model = recipe.make(probe, seed)
         except (AssertionError, TypeError, RuntimeError, ValueError) as err:
             raise ValueError(f"{recipe.where}: SB3 cannot build {recipe.algo}: {err}") from None
+        except MemoryError as err:
+            raise ValueError(
+                f"{recipe.where}: SB3 cannot build {recipe.algo}: out of memory "
+                f"({err or type(err).__name__}); give a smaller buffer_size or a smaller "
+                "observation"
+            ) from None
         if init_from is not None:
             init_from_model(model, init_from)
     finally:
@@ -652,7 +744,10 @@ def init_from_model(model: Any, path: Path | str) -> None:
     """Start ``model`` from the policy of the saved model at ``path`` (behaviour cloning's).
 
     Every policy parameter is copied: the actor and, for PPO, the value net (which behaviour
-    cloning may have warmed up on the demonstrations' returns) and the action's log-std.
+    cloning may have warmed up on the demonstrations' returns) and the action's log-std. So is
+    SAC's learned entropy coefficient (``log_ent_coef`` and its optimizer's state, which live
+    outside the policy), where both models learn one: otherwise it would restart at the
+    file's initial value.
 
     Raises:
         ValueError: ``path`` is no saved model of the same algorithm, or its policy does not
@@ -680,6 +775,16 @@ def init_from_model(model: Any, path: Path | str) -> None:
             "with the same hyperparameter file"
         )
     model.policy.load_state_dict(have)
+    learned = getattr(source, "log_ent_coef", None)
+    if learned is not None and getattr(model, "log_ent_coef", None) is not None:
+        import torch
+
+        with torch.no_grad():
+            model.log_ent_coef.copy_(learned.detach().reshape(model.log_ent_coef.shape))
+        mine = getattr(model, "ent_coef_optimizer", None)
+        theirs = getattr(source, "ent_coef_optimizer", None)
+        if mine is not None and theirs is not None:
+            mine.load_state_dict(theirs.state_dict())
 
 
 def train(
@@ -759,10 +864,25 @@ def train(
     if curriculum is not None and not recipe.graded:
         raise ValueError(f"{env_id} has no difficulty to raise: train it without a curriculum")
     hyper = recipe.hyper
-    # The model is made once on plain envs first: a hyperparameter SB3 refuses, or an
+    # A curriculum's first episodes fly its start: the envs are reset before it can set it.
+    training_kwargs = env_kwargs if curriculum is None else {
+        **env_kwargs, "difficulty": curriculum.start
+    }  # fmt: skip
+    if curriculum is not None:
+        # The training envs are made here first, in this process: kwargs the difficulty
+        # clashes with (a density, a case) are named, not a worker's traceback.
+        try:
+            gym.make(f"uav_nav_env:{env_id}", **training_kwargs).close()
+        except (TypeError, ValueError) as err:
+            raise ValueError(
+                f"{recipe.where}: env_kwargs {env_kwargs} with --curriculum's difficulty "
+                f"{curriculum.start} do not fit {env_id}: {err}"
+            ) from None
+    # The model is made once on plain envs (the training envs' kwargs) first: a
+    # hyperparameter SB3 refuses, a replay buffer too large for the memory, or an
     # --init-from that does not fit, is named before anything is written (no empty output
     # folder; an existing run's monitor files would be emptied).
-    _check_model(recipe, env_id, n, seed, env_kwargs, init_from)
+    _check_model(recipe, env_id, n, seed, training_kwargs, init_from)
     held = sorted(
         f.name for f in (out.iterdir() if out.is_dir() else ()) if f.name in RUN_FILES
         or (f.suffix == ".zip" and f.is_file())
@@ -779,10 +899,6 @@ def train(
     except OSError as err:
         raise ValueError(f"cannot make the output directory {str(out)!r}: {err}") from None
 
-    # A curriculum's first episodes fly its start: the envs are reset before it can set it.
-    training_kwargs = env_kwargs if curriculum is None else {
-        **env_kwargs, "difficulty": curriculum.start
-    }  # fmt: skip
     env = _make_vec(env_id, n, seed, training_kwargs, out / "monitor", replay=replay_failures)
     interrupted = False
     validation = list(range(VALIDATION_SEED, VALIDATION_SEED + eval_episodes))
@@ -808,7 +924,8 @@ def train(
                 "n_envs": n, "seed": seed, "wall_s": wall, "steps_per_s": done / wall,
                 "max_minutes": max_minutes, "stopped_on_budget": spent,
                 "interrupted": stopped, "hyperparameters": {
-                    k: v for k, v in hyper.items() if isinstance(v, int | float | str | bool)
+                    k: list(v) if isinstance(v, tuple) else v for k, v in hyper.items()
+                    if isinstance(v, int | float | str | bool) or k == "train_freq"
                 }, "env_kwargs": env_kwargs, "model": model_name,
                 "validation_seeds": validation,
                 "init_from": None if init_from is None else str(init_from),

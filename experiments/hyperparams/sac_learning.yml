@@ -10,7 +10,9 @@
 # reached a target. Four gradient steps per 16 transitions (train_freq 8 on 2 envs): a step
 # of the [128, 128] networks costs about 7 ms on one CPU thread, the run's largest cost.
 # The features are 67 floats, so a transition is small: a million of them (each observation
-# twice) take about 0.55 GB.
+# twice, the observation and the next) take about 0.56 GB; the static env's 101 (with the
+# map's range readings, below) about 0.83 GB. experiments.train estimates the replay buffer
+# before building it and refuses one the machine's available memory cannot hold.
 UavRestrictedArea-v0: &restricted
   n_envs: 2
   n_timesteps: 1000000
@@ -50,15 +52,19 @@ UavRestrictedArea-v1: *restricted
 
 # Among obstacles, the restricted entry's env terms and network (demonstrations recorded in
 # this env pretrain this policy, experiments.demos and experiments.bc). ppo_learning.yml's
-# obstacle entries have since moved on (the static one reads map ranges and brakes, the
+# obstacle entries have since moved on (the static one brakes and keeps no zone terms, the
 # dynamic one keeps no zone proximity cost), so the two recipes differ there, and a clone of
-# one is refused by the other. The static env's learning observation here keeps local_map
-# (the map is its only view of the obstacles), so it senses at every decision; the moving
-# obstacles are tracked, not mapped, so the dynamic env captures its map once.
+# one is refused by the other. The map is the static env's only view of the obstacles, so it
+# senses at every decision, and the agent reads the map through its range readings in the
+# task frame (learning_map: ranges, 34 floats, as ppo_learning.yml's static entry): the
+# local_map window (9261 cells) would make each of the buffer's observation arrays 34.5 GiB
+# at a million transitions, which no machine here holds. The moving obstacles are tracked,
+# not mapped, so the dynamic env captures its map once.
 UavStaticObstacles-v1:
   <<: *restricted
   env_kwargs:
     <<: *learning_env
+    learning_map: ranges
     sensor_every: 1
 UavDynamicObstacle-v1:
   <<: *restricted

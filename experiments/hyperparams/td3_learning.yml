@@ -9,7 +9,10 @@
 # action noise (std 0.1 of the unit action range, TD3's usual), its actor updated every
 # second critic step (SB3's default policy_delay). Unlike the PPO and SAC recipes, this one
 # has not been trained to a result yet: it is the entry the cloning and fine-tuning commands
-# need, checked to build, clone and train a few hundred steps (tests/test_review_experiments.py).
+# need. A million transitions of the features (67 floats; the static env's 101, with the
+# map's range readings) take about 0.56 GB (0.83 GB), each observation stored twice;
+# tests/test_learning_review.py checks that every entry's replay buffer is that small and
+# that the static entry builds.
 UavRestrictedArea-v0: &restricted
   n_envs: 2
   n_timesteps: 1000000
@@ -48,12 +51,15 @@ UavRestrictedArea-v0: &restricted
 UavRestrictedArea-v1: *restricted
 
 # Among obstacles, sac_learning.yml's entries: the restricted entry's env terms and network,
-# the static env sensing at every decision (its learning observation keeps local_map, the
-# map being its only view of the obstacles), the dynamic env capturing its map once.
+# the static env sensing at every decision and reading the map (its only view of the
+# obstacles) through its range readings (learning_map: ranges; the local_map window would
+# need 34.5 GiB per observation array of the replay buffer), the dynamic env capturing its
+# map once.
 UavStaticObstacles-v1:
   <<: *restricted
   env_kwargs:
     <<: *learning_env
+    learning_map: ranges
     sensor_every: 1
 UavDynamicObstacle-v1:
   <<: *restricted

@@ -17,7 +17,7 @@ from tqdm import tqdm
 import uav_nav_env  # noqa: F401  (registers the envs)
 from experiments.episodes import flown_env_kwargs
 from experiments.sweep.backends import BACKENDS, run_local, run_on_ray
-from experiments.sweep.runs import Outcome
+from experiments.sweep.runs import Outcome, trained_env_kwargs
 from experiments.sweep.spec import Run, SweepError
 from experiments.sweep.store import ResultsFile
 
@@ -120,16 +120,23 @@ def _claim_workdir(out: Path) -> Path:
 
 
 def _precheck(runs: Sequence[Run]) -> None:
-    """Make each distinct env of the evaluation runs once, so a bad kwarg fails before any run.
+    """Make each distinct env of the runs once, so a bad kwarg fails before any run.
 
-    A saved model's env is its card's kwargs with the run's on top, as the run makes it.
+    A saved model's env is its card's kwargs with the run's on top, as the run makes it. A
+    training run's model is evaluated, after its training, in its recipe's env_kwargs with
+    the run's on top: that env is made here too, so that a bad run kwarg is named before
+    hours of training, not after them.
     """
     seen: set[str] = set()
     for run in runs:
-        if run.kind != "evaluate":
-            continue
-        kwargs = flown_env_kwargs(run.policy, run.env_kwargs, run.case)
-        ident = json.dumps([run.env, kwargs], sort_keys=True)
+        if run.kind == "train":
+            try:
+                kwargs = trained_env_kwargs(run)
+            except ValueError as err:  # its hyperparameter file
+                raise SweepError(f"run {json.dumps(run.to_dict())} failed: {err}") from None
+        else:
+            kwargs = flown_env_kwargs(run.policy, run.env_kwargs, run.case)
+        ident = json.dumps([run.env, kwargs], sort_keys=True, default=repr)
         if ident in seen:
             continue
         seen.add(ident)

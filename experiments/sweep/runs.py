@@ -29,7 +29,7 @@ from experiments.episodes import (
 )
 from experiments.sweep.spec import Run, SweepError
 
-__all__ = ["EVAL_SEED", "TIMING_FIELDS", "Outcome", "execute_run"]
+__all__ = ["EVAL_SEED", "TIMING_FIELDS", "Outcome", "execute_run", "trained_env_kwargs"]
 
 TIMING_FIELDS = frozenset({"policy_ms", "sensing_ms", "wall_s", "steps_per_s"})
 """Result fields that measure the machine; every other field is the same on any backend."""
@@ -88,6 +88,29 @@ def _episode_run(run: Run) -> tuple[dict[str, Any], Any]:
     return row, episode
 
 
+def trained_env_kwargs(run: Run, recorded: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The env kwargs a training run's model is evaluated in: its recipe's, the run's on top.
+
+    ``recorded`` is the recipe's ``env_kwargs`` as the training's ``train.json`` records them;
+    without it they are read from the run's hyperparameter file (``train.config``, else the
+    algorithm's own), as before a training, to check them.
+
+    Raises:
+        ValueError: The hyperparameter file is missing or has no such entry, or its
+            ``env_kwargs`` is not a mapping.
+    """
+    if recorded is None:
+        from experiments.train import load_hyperparams
+
+        t = dict(run.train)
+        config = t.get("config")
+        entry = load_hyperparams(t.get("algo", "ppo"), run.env, Path(config) if config else None)
+        recorded = entry.get("env_kwargs") or {}
+        if not isinstance(recorded, Mapping):
+            raise ValueError(f"the recipe's env_kwargs must be a mapping, got {recorded!r}")
+    return {**dict(recorded), **run.env_kwargs}
+
+
 def _train_run(run: Run, out: Path) -> dict[str, Any]:
     from experiments.train import RUN_FILES, train  # needs the 'learn' extra
 
@@ -106,7 +129,7 @@ def _train_run(run: Run, out: Path) -> dict[str, Any]:
     # The model flies the env it was trained in (the hyperparameter file's env_kwargs, as
     # train.json records them; another observation or action space would not fit it), with
     # the run's own env_kwargs on top.
-    env_kwargs = {**dict(record.get("env_kwargs") or {}), **run.env_kwargs}
+    env_kwargs = trained_env_kwargs(run, record.get("env_kwargs") or {})
     episodes = run_episodes(
         run.env, f"sb3:{path}", range(EVAL_SEED, EVAL_SEED + n), env_kwargs=env_kwargs
     )
