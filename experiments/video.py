@@ -3,9 +3,10 @@
 Rendering never changes an episode (the same seed gives the same flight, bit for bit, with and
 without frames), so the evaluator runs its episodes as usual, wherever its sweep runs them, and
 this module flies each one again here with ``render_mode="rgb_array"``, writing a frame at the
-reset and after every step (at the env's decision rate: the video plays in real time). The
-flown path is checked against the evaluated one. Writing needs imageio with its ffmpeg plugin
-(the ``viz`` extra).
+reset and after every step (at the env's decision rate: the video plays in real time). Each
+frame goes to the encoder as it is rendered (none is kept: an episode's length does not
+bound its memory). The flown path is checked against the evaluated one. Writing needs imageio
+with its ffmpeg plugin (the ``viz`` extra).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 import contextlib
 import numbers
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -38,28 +39,40 @@ VIDEO_SIZE = (640, 480)
 
 
 class FrameRecorder(gym.Wrapper[Any, Any, Any, Any]):
-    """Keeps ``render()``'s frame after ``reset()`` and after every ``step()``."""
+    """Hands ``render()``'s frame after ``reset()`` and after every ``step()`` to ``sink``.
 
-    def __init__(self, env: gym.Env[Any, Any]) -> None:
+    Each frame goes to ``sink`` as soon as it is rendered, and none is kept here, so memory
+    stays that of one frame however long the episode.
+
+    Attributes:
+        sink: Called with each frame, an ``(H, W, 3)`` uint8 array (a video writer's
+            ``append_data``, say).
+        count: Frames handed to ``sink`` since the last ``reset()`` (its frame included).
+    """
+
+    def __init__(self, env: gym.Env[Any, Any], sink: Callable[[np.ndarray], object]) -> None:
         super().__init__(env)
-        self.frames: list[np.ndarray] = []
+        self.sink = sink
+        self.count = 0
 
     def reset(self, **kwargs: Any) -> Any:
-        """Reset the env and keep its first frame."""
+        """Reset the env and hand on its first frame."""
         out = self.env.reset(**kwargs)
-        self.frames = [self._frame()]
+        self.count = 0
+        self._frame()
         return out
 
     def step(self, action: Any) -> Any:
-        """Step the env and keep the frame after it."""
+        """Step the env and hand on the frame after it."""
         out = self.env.step(action)
-        self.frames.append(self._frame())
+        self._frame()
         return out
 
-    def _frame(self) -> np.ndarray:
+    def _frame(self) -> None:
         frame = self.env.render()
         assert isinstance(frame, np.ndarray)
-        return frame
+        self.sink(frame)
+        self.count += 1
 
 
 def video_writer_problem() -> str | None:
@@ -92,7 +105,8 @@ def record_video(
 
     Returns:
         ``path``, written only once the whole video is: a failure writes nothing there (nor
-        leaves a partial file beside it), and an older file at ``path`` stays.
+        leaves a partial file beside it, nor a folder it made), and an older file at ``path``
+        stays. The frames are encoded as they are rendered, none kept in memory.
 
     Raises:
         ValueError: ``view`` is not one of ``VIEWS``, or ``size`` is not two even ints in
@@ -109,38 +123,41 @@ def record_video(
 
     kwargs = flown_env_kwargs(policy_spec, env_kwargs, case)
     kwargs.update(render_mode="rgb_array", render_view=view, render_size=size)
-    env = FrameRecorder(gym.make(env_id, **kwargs))
-    try:
-        policy = make_policy(policy_spec, env, result.seed, **(policy_kwargs or {}))
-        again = run_episode(env, policy, result.seed, result.label)
-        frames = env.frames
-        fps = float(env.unwrapped.decision_hz)  # type: ignore[attr-defined]
-    finally:
-        env.close()
-    if again.path.shape != result.path.shape or not np.array_equal(again.path, result.path):
-        raise RuntimeError(
-            f"episode {result.label} (seed {result.seed}) flew differently when rendered: "
-            f"{len(again.path)} against {len(result.path)} positions"
-        )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # Written beside ``path`` (with its suffix, which picks the format) and moved onto it once
-    # whole: a failed encoding leaves no file.
+    # Written beside ``path`` (with its suffix, which picks the format) frame by frame as the
+    # episode flies, and moved onto it once whole and checked: a failure leaves no file (nor
+    # a folder made for it).
+    made = [d for d in (path.parent, *path.parent.parents) if not d.exists()]
     partial = path.with_name(f".{path.stem}.{os.getpid()}.partial{path.suffix}")
     try:
-        writer: Any = iio.get_writer(partial, fps=fps, codec="libx264", quality=7,
-                                     macro_block_size=1, ffmpeg_log_level="error")  # fmt: skip
+        path.parent.mkdir(parents=True, exist_ok=True)
+        env = gym.make(env_id, **kwargs)
         try:
-            for frame in frames:
-                writer.append_data(frame)
-        except BaseException:
-            # Stop the encoder now (a writer left open finishes its file when collected).
-            with contextlib.suppress(Exception):
-                writer.close()
-            raise
-        writer.close()
+            fps = float(env.unwrapped.decision_hz)  # type: ignore[attr-defined]
+            writer: Any = iio.get_writer(partial, fps=fps, codec="libx264", quality=7,
+                                         macro_block_size=1, ffmpeg_log_level="error")  # fmt: skip
+            try:
+                recorder = FrameRecorder(env, writer.append_data)
+                policy = make_policy(policy_spec, recorder, result.seed, **(policy_kwargs or {}))
+                again = run_episode(recorder, policy, result.seed, result.label)
+            except BaseException:
+                # Stop the encoder now (a writer left open finishes its file when collected).
+                with contextlib.suppress(Exception):
+                    writer.close()
+                raise
+            writer.close()
+        finally:
+            env.close()
+        if again.path.shape != result.path.shape or not np.array_equal(again.path, result.path):
+            raise RuntimeError(
+                f"episode {result.label} (seed {result.seed}) flew differently when rendered: "
+                f"{len(again.path)} against {len(result.path)} positions"
+            )
         os.replace(partial, path)
     except BaseException:
         partial.unlink(missing_ok=True)
+        for folder in made:  # the deepest first; only if still empty
+            with contextlib.suppress(OSError):
+                folder.rmdir()
         raise
     return path
 

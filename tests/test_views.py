@@ -412,8 +412,8 @@ def test_the_overview_frames_the_layout_in_a_narrow_frame(size):
     ],
 )  # fmt: skip
 def test_the_overview_camera_of_a_usual_frame_is_as_before(size, eye, far):
-    """The default frame's and the committed figures' overview: the same camera, bit for bit."""
-    region = AABB((-3.0, -16.5, 0.0), (33.0, 16.5, 6.0))  # UavNavigation-v1's zone-wall
+    """``overview_camera`` of a fixed region: the same camera as before, bit for bit."""
+    region = AABB((-3.0, -16.5, 0.0), (33.0, 16.5, 6.0))  # UavNavigation-v1's old zone-wall
     cam = overview_camera(region, *size)
     assert tuple(float(v) for v in cam.eye) == eye
     assert tuple(float(v) for v in cam.target) == (15.0, 0.0, 1.7999999999999998)

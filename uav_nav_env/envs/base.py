@@ -176,8 +176,6 @@ TARGET_RGBA = (1.0, 0.75, 0.05, 1.0)
 """The target marker's colour in the 3-D views (gold)."""
 ZONE_RGBA = (0.86, 0.12, 0.12, 0.25)
 """The zones' volumes in the GUI window (translucent red)."""
-VIEW_MARGIN = 3.0
-"""How far the overview's region reaches beyond the start, target, zones and obstacles, m."""
 
 
 @dataclass(frozen=True)
@@ -1134,7 +1132,10 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             pos, orn = self.world.pose(self.uav.body)
             heading = quat_to_rotation_matrix(orn)[:, 0]
             yaw = math.atan2(heading[1], heading[0])
-            return chase_camera(pos, yaw, w, h, far=far)
+            # Nearer where a solid stands between the UAV and the chase eye.
+            return chase_camera(
+                pos, yaw, w, h, far=far, world=self.world, exclude=[self.uav.body]
+            )  # fmt: skip
         return overview_camera(self._view_region(), w, h)
 
     def project(self, points: Sequence[Sequence[float]] | np.ndarray,
@@ -1186,7 +1187,7 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         return float(self.arena.hi[2])
 
     def _view_points(self) -> list[Sequence[float]]:
-        """Points the overview must show besides the zones and static obstacles, m."""
+        """Points the overview must show besides the arena, the zones and static obstacles, m."""
         target = self.target.tolist()
         return [self._trail[0] if self._trail else target, target]
 
@@ -1195,22 +1196,25 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         return []
 
     def _view_region(self) -> AABB:
-        """What the overview frames.
+        """What the overview frames: the arena, from the ground to its ceiling.
 
-        The start, target, zones, static obstacles and the scenario's points, grown by
-        ``VIEW_MARGIN``, within the arena.
+        The arena is where the episode flies (leaving it ends the episode), so the UAV stays
+        in view for the whole episode, and the box is the same all episode long: the camera
+        stands still (the top view maps the same box). It is grown, if need be, to the
+        start, target, zones, static obstacles and the scenario's points (``_view_points``);
+        they lie inside the arena in every registered env.
         """
         assert self.arena is not None and self.world is not None
-        pts = [np.asarray(p, dtype=np.float64) for p in self._view_points()]
+        pts = [np.asarray(self.arena.lo, dtype=np.float64), np.asarray(self.arena.hi)]
+        pts += [np.asarray(p, dtype=np.float64) for p in self._view_points()]
         for z in self._zone_rects():
             pts += [np.array([z.xmin, z.ymin, 0.0]), np.array([z.xmax, z.ymax, 0.0])]
         solids = self.world.solid_bounds()
         if solids is not None:
             pts += [np.asarray(solids[0]), np.asarray(solids[1])]
         p = np.stack(pts)
-        lo = np.maximum(p.min(axis=0) - VIEW_MARGIN, self.arena.lo)
-        hi = np.minimum(p.max(axis=0) + VIEW_MARGIN, self.arena.hi)
-        lo[2] = 0.0
+        lo, hi = p.min(axis=0), p.max(axis=0)
+        lo[2] = 0.0  # the ground: the UAV never flies below it
         hi[2] = max(float(hi[2]), 2.0)
         return AABB(tuple(lo.tolist()), tuple(hi.tolist()))
 

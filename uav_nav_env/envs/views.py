@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from PIL import Image, ImageDraw
@@ -29,6 +30,8 @@ from uav_nav_env.geometry import AABB
 from uav_nav_env.geometry.planar import Rect
 
 __all__ = [
+    "CHASE_CLEARANCE",
+    "CHASE_MIN",
     "MAX_RENDER_SIZE",
     "MIN_RENDER_SIZE",
     "SKY",
@@ -36,6 +39,7 @@ __all__ = [
     "VIEWS",
     "ZONE_RGB",
     "Camera",
+    "RayWorld",
     "chase_camera",
     "compose",
     "overview_camera",
@@ -58,6 +62,9 @@ SKY = ((120, 165, 225), (205, 222, 240))
 CHASE_BACK, CHASE_UP, CHASE_AHEAD = 4.0, 1.6, 2.0
 """The chase camera: this far behind the UAV and above it, m, looking at a point this far
 ahead of it."""
+CHASE_CLEARANCE, CHASE_MIN = 0.25, 1.0
+"""A solid between the UAV and the chase camera's eye brings the eye in front of it, this far
+short of it along the line of sight, m, but never nearer the UAV than the second, m."""
 OVERVIEW_DIRECTION = (-0.35, -1.0, 0.85)
 """Where the overview camera stands, seen from the middle of the layout (south, a little west,
 about 40 degrees up)."""
@@ -205,15 +212,65 @@ def world_points(points: object) -> np.ndarray:
     return p
 
 
+class RayWorld(Protocol):
+    """What the chase camera's line of sight is tested against (``SimWorld`` is one)."""
+
+    def ray_test(
+        self, starts: Sequence[Sequence[float]], ends: Sequence[Sequence[float]]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(fraction, body)`` of each segment's first hit (1 and -1 where none)."""
+        ...
+
+
 def chase_camera(
-    position: Sequence[float], yaw: float, width: int, height: int, far: float = 200.0
-) -> Camera:
-    """The camera behind and above a vehicle at ``position`` heading ``yaw`` (rad)."""
+    position: Sequence[float], yaw: float, width: int, height: int, far: float = 200.0, *,
+    world: RayWorld | None = None, exclude: Sequence[int] = (),
+) -> Camera:  # fmt: skip
+    """The camera behind and above a vehicle at ``position`` heading ``yaw`` (rad).
+
+    Its eye stands ``CHASE_BACK`` behind and ``CHASE_UP`` above the vehicle (at least 0.3 m
+    above the ground). With ``world``, the line from the vehicle to that eye is ray-tested
+    against the world's solids (PyBullet's ray test: decorations are not met, and the bodies
+    in ``exclude``, the vehicle's own, are passed through): at a hit the eye comes in front
+    of it, ``CHASE_CLEARANCE`` short of it, but no nearer the vehicle than ``CHASE_MIN``, so
+    no obstacle behind the vehicle hides it. Ray tests read the world and change nothing in
+    it.
+    """
     c, s = math.cos(yaw), math.sin(yaw)
     x, y, z = (float(v) for v in position)
     eye = (x - CHASE_BACK * c, y - CHASE_BACK * s, max(z + CHASE_UP, 0.3))
     target = (x + CHASE_AHEAD * c, y + CHASE_AHEAD * s, z)
+    if world is not None:
+        eye = _unblocked_eye((x, y, z), eye, world, frozenset(int(b) for b in exclude))
     return Camera(eye, target, width, height, fov_deg=60.0, near=0.05, far=far)
+
+
+def _unblocked_eye(
+    position: tuple[float, float, float], eye: tuple[float, float, float],
+    world: RayWorld, exclude: frozenset[int],
+) -> tuple[float, float, float]:  # fmt: skip
+    """``eye``, or the point on the line from ``position`` to it in front of the first solid."""
+    p, e = np.asarray(position, dtype=np.float64), np.asarray(eye, dtype=np.float64)
+    length = float(np.linalg.norm(e - p))
+    if length <= CHASE_MIN:
+        return eye
+    unit = (e - p) / length
+    start = 0.0  # along the line, m: past the excluded bodies met so far
+    for _ in range(8):  # an excluded body is crossed at most a few times
+        fraction, body = world.ray_test([(p + unit * start).tolist()], [e.tolist()])
+        if int(body[0]) < 0:
+            return eye
+        hit = start + float(fraction[0]) * (length - start)
+        if int(body[0]) not in exclude:
+            keep = max(hit - CHASE_CLEARANCE, CHASE_MIN)
+            if keep >= length:
+                return eye
+            x, y, z = (float(v) for v in p + unit * keep)
+            return (x, y, z)
+        start = hit + 1e-3
+        if start >= length:
+            return eye
+    return eye
 
 
 def overview_camera(region: AABB, width: int, height: int) -> Camera:
@@ -402,8 +459,10 @@ def _draw_lines(
         # Runs of visible samples become strokes.
         edges = np.diff(np.concatenate([[0], visible.astype(np.int8), [0]]))
         starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
+        # Drawn through the samples' pixels, those their depth was tested at (Pillow would
+        # truncate fractional coordinates, up to a pixel off where ``project()`` puts them).
         for a, e in zip(starts.tolist(), ends.tolist(), strict=True):
-            pts = list(zip(col[a:e].tolist(), row[a:e].tolist(), strict=True))
+            pts = list(zip(ic[a:e].tolist(), ir[a:e].tolist(), strict=True))
             if len(pts) == 1:
                 pts = pts * 2
             draw.line(pts, fill=colour, width=width)
