@@ -131,3 +131,44 @@ def test_the_readme_video_example_records_every_frame(tmp_path, monkeypatch):
     exec(compile(code, str(README), "exec"), {"__name__": "readme_video"})
     frames = iio.imread(tmp_path / "videos" / "overview-episode-0.mp4", plugin="FFMPEG")
     assert frames.shape == (6, 48, 64, 3)  # the reset and 5 steps
+
+
+def _parts_table() -> list[tuple[str, list[str]]]:
+    """The README's "Parts" table: each module and the names it says the module holds."""
+    text = README.read_text()
+    section = text[text.index("### Parts") :]
+    section = section[: section.index("\n### ", 1)]
+    rows = []
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 2 or not cells[0].startswith("`uav_nav_env"):
+            continue
+        # Class and constant names (CamelCase, UPPER_CASE) and dotted paths; not the prose.
+        names = re.findall(r"`([A-Za-z_][\w.]*)`", cells[1])
+        names = [n for n in names if re.match(r"[A-Z]", n) or "." in n]
+        rows.append((cells[0].strip("`"), names))
+    return rows
+
+
+def test_every_name_of_the_parts_table_is_in_its_module():
+    # Five were in submodules only (MinimumJerkMove, Wind, WindConfig, NavigationScenario,
+    # NAVIGATION_CASES): ``from uav_nav_env.sim import Wind`` raised ImportError.
+    import importlib
+
+    rows = _parts_table()
+    assert len(rows) >= 8
+    missing = []
+    for module_name, names in rows:
+        module = importlib.import_module(module_name)
+        for name in names:
+            target: object = module
+            for part in name.split("."):
+                if not hasattr(target, part):  # a submodule not imported by the package
+                    try:
+                        target = importlib.import_module(f"{target.__name__}.{part}")  # type: ignore[attr-defined]
+                        continue
+                    except (ImportError, AttributeError):
+                        missing.append(f"{module_name}: {name}")
+                        break
+                target = getattr(target, part)
+    assert not missing, missing

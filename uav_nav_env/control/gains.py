@@ -106,8 +106,9 @@ class ControllerLimits:
     3. Then tilt: the horizontal part is scaled down, keeping its direction, to at most
        ``f_z tan(max_tilt)`` and to what is left of the thrust budget after ``f_z``.
 
-    So a far or impossible setpoint tilts the vehicle to at most ``max_tilt`` and never trades
-    altitude for horizontal acceleration.
+    So a far or impossible setpoint commands a tilt of at most ``max_tilt`` (the attitude loop
+    overshoots it by about a degree in flight) and never trades altitude for horizontal
+    acceleration.
 
     The integral action (``LeeGains.integral``) has its own anti-windup: its force is clamped
     to ``max_integral_accel`` times the mass per axis, it does not integrate while any of the

@@ -7,6 +7,11 @@ from uav_nav_env.scenarios.dynamic_obstacle import (
     ObstaclePath,
     random_crossing,
 )
+from uav_nav_env.scenarios.navigation import (
+    NAVIGATION_CASES,
+    NavigationScenario,
+    random_navigation,
+)
 from uav_nav_env.scenarios.restricted_area import (
     TABLE_I,
     RestrictedAreaScenario,
@@ -25,17 +30,20 @@ from uav_nav_env.scenarios.static_obstacles import (
 __all__ = [
     "CROSSING_KINDS",
     "DENSITIES",
+    "NAVIGATION_CASES",
     "STATIC_CASES",
     "TABLE_I",
     "TABLE_III",
     "BoxObstacle",
     "CylinderObstacle",
     "DynamicObstacleScenario",
+    "NavigationScenario",
     "ObstaclePath",
     "RestrictedAreaScenario",
     "StaticObstacleScenario",
     "Zone",
     "random_crossing",
+    "random_navigation",
     "random_restricted_area",
     "random_static_obstacles",
 ]
