@@ -182,6 +182,9 @@ STATIC_ROWS = [
     # -- replayed scenarios and from_dict --
     Bad("s-replay-boxes-int", replay(S, static_scene(boxes="5")),
         r"scenario boxes must be a list of boxes"),
+    # Named as the option it came in, as the restricted-area and navigation envs do.
+    Bad("s-replay-none", replay(S, "None"),
+        r"^options\['scenario'\]: a scenario is a mapping, got NoneType"),
     Bad("s-replay-target-none", replay(S, static_scene(target="None")),
         r"target must be 3 numbers \(x, y, z\), got None"),
     Bad("s-replay-sealed-target",
@@ -362,6 +365,8 @@ DYNAMIC_ROWS = [
     Bad("d-history-huge", dynamic(obstacle_history="10**9"),
         r"obstacle_history must be an int in \[1, 1000\], got 1000000000", isolated=True),
     # -- replayed scenarios --
+    Bad("d-replay-none", replay(D, "None"),
+        r"^options\['scenario'\]: a scenario is a mapping, got NoneType"),
     Bad("d-replay-obstacles-int", replay(D, dynamic_scene(obstacles="5")),
         r"scenario obstacles must be a list of obstacle paths"),
     Bad("d-replay-target-none", replay(D, dynamic_scene(target="None")),

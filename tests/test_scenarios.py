@@ -87,3 +87,23 @@ def test_zone_geometry():
 def test_bad_scenarios_raise(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+@pytest.mark.parametrize("margin", [-5.0, "2", 1e6, float("nan")])
+def test_random_restricted_area_names_a_bad_margin(margin):
+    # -5 raised Rect's own error without naming the margin, "2" a TypeError, 1e6 spun for
+    # 1000 draws and said no layout could be drawn.
+    with pytest.raises(ValueError, match=r"^margin must be a number in \[0, 5\] m, got "):
+        random_restricted_area(np.random.default_rng(0), margin=margin)
+
+
+def test_at_difficulty_zero_the_targets_kept_are_nine_to_fifteen_metres_away():
+    # The docs said 8-15 m: below about 9 m no zone keeps its clearance from both ends.
+    distances = [
+        float(
+            np.hypot(*random_restricted_area(np.random.default_rng(s), difficulty=0.0).target[:2])
+        )
+        for s in range(150)
+    ]
+    assert 9.0 < min(distances) < 9.6
+    assert max(distances) <= 15.0

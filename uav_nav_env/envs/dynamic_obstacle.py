@@ -160,7 +160,8 @@ class UavDynamicObstacleEnv(UavNavEnv):
     Terminated: within ``goal_radius`` of the target; a collision: any contact, or the centres
     of the UAV and an obstacle closer than the sum of their radii; a crash; leaving the arena
     (every start and target plus 6 m around, 3 m above the highest). Truncated: the time limit
-    (``max_episode_steps`` = 600, 60 s).
+    (``max_episode_steps`` = 600 decisions, 60 s at 10 Hz; with another ``decision_hz``
+    pass ``max_episode_steps=round(60 * decision_hz)`` to ``gym.make`` for the same time).
 
     ## Arguments
     ``case`` (``"4.1"`` to ``"4.5"``, the paper's Table III), or ``target`` (and ``start``,
@@ -331,7 +332,10 @@ class UavDynamicObstacleEnv(UavNavEnv):
         self, world: SimWorld, options: dict[str, Any] | None
     ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
         if options and "scenario" in options:
-            scenario = DynamicObstacleScenario.from_dict(options["scenario"])
+            try:
+                scenario = DynamicObstacleScenario.from_dict(options["scenario"])
+            except ValueError as err:
+                raise ValueError(f"options['scenario']: {err}") from None
             self._check_layout(scenario, "replayed scenario")
         elif self.fixed is not None:
             scenario = self.fixed

@@ -70,7 +70,9 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
     Terminated: within ``goal_radius`` of the target; an intrusion (with
     ``terminate_on_intrusion``, the default); a collision with an obstacle, a moving UAV or the
     ground after take-off; a crash; leaving the arena (everything plus 6 m around, 3 m above
-    the highest point). Truncated: the time limit (``max_episode_steps`` = 1200, 120 s).
+    the highest point). Truncated: the time limit (``max_episode_steps`` = 1200 decisions,
+    120 s at 10 Hz; with another ``decision_hz`` pass
+    ``max_episode_steps=round(120 * decision_hz)`` to ``gym.make``).
 
     ## Arguments
     ``case`` (``"zone-wall"``: Table I's case 1.1 with a wall across the detour;

@@ -134,14 +134,15 @@ class UavRestrictedAreaEnv(UavNavEnv):
     leaving the arena (the box around start, target and zones plus 10 m on each side, from
     0.5 m below the ground to 6 m above the higher of start and target: the ceiling ends an
     episode like a wall). Truncated: the time limit only
-    (``max_episode_steps`` = 1200, 120 s).
+    (``max_episode_steps`` = 1200 decisions, 120 s at 10 Hz; with another ``decision_hz``
+    pass ``max_episode_steps=round(120 * decision_hz)`` to ``gym.make`` for the same time).
 
     ## Arguments
     ``case`` ("1.1" to "1.4", the paper's Table I), or ``target=(x, y, z)`` with
     ``zones=[(xmin, xmax, ymin, ymax), ...]`` (up to ``max_zones``, default 4; an empty list is
     allowed) and ``start`` (default (0, 0, 0)); with none of them, every reset draws a layout
     from ``np_random`` (1 to ``max_zones`` zones across the straight path, the target 15-40 m
-    away, always feasible), at ``difficulty`` in [0, 1] (default 1; 0: the target 8-15 m away
+    away, always feasible), at ``difficulty`` in [0, 1] (default 1; 0: the target 9-15 m away
     behind one 3 m zone; ``set_difficulty`` changes it for the next resets, a curriculum's
     lever). ``reset(options={"scenario": info["scenario"]})`` replays an episode.
 
@@ -230,7 +231,7 @@ class UavRestrictedAreaEnv(UavNavEnv):
         """Draw the next random layouts at ``difficulty`` in [0, 1] (a curriculum's lever).
 
         1 is the default and the paper-like distribution: targets 15-40 m away behind up to
-        ``max_zones`` zones of 3-12 m; 0 is a target 8-15 m away behind one 3 m zone (see
+        ``max_zones`` zones of 3-12 m; 0 is a target 9-15 m away behind one 3 m zone (see
         ``scenarios.restricted_area.difficulty_ranges``). Vector envs reach it with
         ``env_method("set_difficulty", d)`` (SB3) or ``call("set_difficulty", d)``.
         """

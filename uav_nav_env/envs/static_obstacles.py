@@ -92,7 +92,9 @@ class UavStaticObstaclesEnv(UavNavEnv):
     ## Episode End
     Terminated: within ``goal_radius`` of the target; a collision with an obstacle or the ground
     after take-off; a crash; leaving the arena (everything plus 4 m around, 3 m above the
-    highest obstacle or the target). Truncated: the time limit (``max_episode_steps`` = 1200).
+    highest obstacle or the target). Truncated: the time limit (``max_episode_steps`` = 1200
+    decisions, 120 s at 10 Hz; with another ``decision_hz`` pass
+    ``max_episode_steps=round(120 * decision_hz)`` to ``gym.make``).
 
     ## Arguments
     ``case`` (``"wall"``, ``"pillars"``, ``"overhang"``, ``"corridor"``), or ``obstacles=[((cx,
@@ -227,7 +229,10 @@ class UavStaticObstaclesEnv(UavNavEnv):
         self, world: SimWorld, options: dict[str, Any] | None
     ) -> tuple[tuple[float, float, float], tuple[float, float, float], AABB, dict[str, Any]]:
         if options and "scenario" in options:
-            scenario = StaticObstacleScenario.from_dict(options["scenario"])
+            try:
+                scenario = StaticObstacleScenario.from_dict(options["scenario"])
+            except ValueError as err:
+                raise ValueError(f"options['scenario']: {err}") from None
             self._check_layout(scenario, "replayed scenario")
         elif self.fixed is not None:
             scenario = self.fixed

@@ -162,7 +162,9 @@ def difficulty_ranges(
 
     At 1 (the hardest, and the default) the target is 15-40 m away with up to ``max_zones``
     zones of 3-12 m sides; at 0 it is 8-15 m away behind one zone of 3 m sides. The ranges
-    grow linearly in between.
+    grow linearly in between. These are the ranges drawn from: ``random_restricted_area``
+    redraws a layout whose zone cannot keep its clearance from both ends while crossing the
+    path, so at 0 no target nearer than about 9 m is kept (9.1-15 m over 400 seeds).
     """
     d = number_in("difficulty", difficulty, 0.0, 1.0)
     distance = (8.0 + 7.0 * d, 15.0 + 25.0 * d)
@@ -184,9 +186,10 @@ def random_restricted_area(
     least one. Lower difficulties draw nearer targets and fewer, smaller zones
     (``difficulty_ranges``). Start and target keep more than the safety margin (plus 1 m)
     from every zone, and the zones' inflated boxes stay at least 1 m apart, so a path that
-    keeps the margin always exists.
+    keeps the margin always exists. ``margin`` is in [0, 5] m (the paper's 2 m by default).
     """
     max_zones = integer("max_zones", max_zones, 1)
+    margin = number_in("margin", margin, 0.0, 5.0, "m")
     distances, most_zones, sides = difficulty_ranges(difficulty, max_zones)
     clearance = margin + 1.0
     for _ in range(1000):

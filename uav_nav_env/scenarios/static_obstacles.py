@@ -66,7 +66,11 @@ FEASIBILITY_RESOLUTION = 0.25
 """Cell edge of the ground-truth grid that proves a world feasible, m."""
 
 DENSITIES: dict[str, float] = {"sparse": 0.03, "medium": 0.07, "dense": 0.14}
-"""Named densities: the fraction of the arena's ground area that obstacle footprints cover."""
+"""Named densities: the footprint fraction a random world is drawn to, of the ground area of
+the box around start and target grown by 3 m (not the arena's, which is larger). Obstacles are
+drawn until the sum of their footprints (an overhang's counted half, overlaps twice) reaches
+it, so the last one may overshoot: measured over 40 worlds each, the union of the footprints
+covers a median 0.041, 0.088 and 0.154 of that box (sparse, medium, dense)."""
 
 MAX_DENSITY = 0.5
 """Largest footprint fraction a random world may be asked for (a number in (0, 0.5])."""
