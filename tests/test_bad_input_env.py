@@ -114,7 +114,18 @@ LAYOUT = [
 ]  # fmt: skip
 
 # -- where start and target may lie --------------------------------------------------------------
+RING = "[(8, 22, -7, -5), (8, 22, 5, 7), (8, 10, -5, 5), (20, 22, -5, 5)]"
+"""Four zones that wall the point (15, 0) in."""
+
 PLACES = [
+    # Refused at make: accepted before, the target could not be reached without intrusion.
+    row("target-walled-in-by-zones", f"gym.make(R, target=(15, 0, 2), zones={RING})",
+        r"layout has no path from the start \(0\.0, 0\.0, 0\.0\) to the target \(15\.0, 0\.0, "
+        r"2\.0\) that keeps the airframe out of the zones: grown by 0\.365 m"),
+    # A gap the airframe passes (0.8 m against its 0.73 m grown width) is no wall.
+    row("target-behind-a-gap-the-airframe-passes",
+        "gym.make(R, target=(15, 0, 2), zones=[(8, 22, -7, -5), (8, 22, 5, 7), "
+        "(8, 10, -5, -0.4), (8, 10, 0.4, 5), (20, 22, -5, 5)], max_zones=5)", error=None),
     row("target-0.1-m-outside-a-zone",
         "gym.make(R, target=(9.9, 0, 2), zones=[(10, 15, -4, 4)])",
         rf"layout target \(9\.9, 0\.0, 2\.0\) is 0\.1 m from zones\[0\].*{AIRFRAME} target"),

@@ -11,7 +11,7 @@ import numpy as np
 from uav_nav_env._validate import scalar
 from uav_nav_env.envs.base import POSITION_BOUND, UavNavEnv, named_or_custom
 from uav_nav_env.geometry import AABB
-from uav_nav_env.geometry.planar import Rect
+from uav_nav_env.geometry.planar import Rect, shortest_path_around
 from uav_nav_env.mapping import map_size_error
 from uav_nav_env.scenarios.restricted_area import (
     SAFETY_MARGIN,
@@ -147,15 +147,15 @@ class UavRestrictedAreaEnv(UavNavEnv):
     lever). ``reset(options={"scenario": info["scenario"]})`` replays an episode.
 
     A custom or replayed layout is refused (``ValueError``, at ``gym.make`` for a custom one)
-    when the start or the target lies within the airframe radius plus ``ZONE_CLEARANCE``
-    (0.315 + 0.05 m for the firefly) of a zone, the target within ``goal_radius`` of the
-    start, a coordinate or the arena (the layout plus 10 m) beyond the observation bound of
-    +-1000 m, or the arena's map would not fit (``map_size_error``: the default backend's
-    fixed tables within its memory cap, the ``octomap`` backend's 64 M cells). Random layouts
-    span up to about 80 x 80 x 10.5 m: at a ``map_resolution`` and ``map_backend`` that no
-    random layout fits ``gym.make`` refuses, and a drawn layout that does not fit is refused
-    by ``reset()``. ``sensor_every`` (default 1: the map
-    is updated at every decision, 10 Hz) is how many decisions pass between captures. The
+    when the start or the target lies within the airframe radius plus ``ZONE_CLEARANCE`` (0.315
+    + 0.05 m for the firefly) of a zone, zones so grown wall the start or the target in (no way
+    round them), the target within ``goal_radius`` of the start, a coordinate or the arena (the
+    layout plus 10 m) beyond the observation bound of +-1000 m, or the arena's map would not fit
+    (``map_size_error``: the default backend's fixed tables within its memory cap, the
+    ``octomap`` backend's 64 M cells). Random layouts span up to about 80 x 80 x 10.5 m: at a
+    ``map_resolution`` and ``map_backend`` that no random layout fits ``gym.make`` refuses, and
+    a drawn layout that does not fit is refused by ``reset()``. ``sensor_every`` (default 1:
+    the map is updated at every decision, 10 Hz) is how many decisions pass between captures. The
     base arguments (``vehicle``, ``action_mode``, ``yaw_mode``, ``max_offset``,
     ``max_speed``, ``max_yaw_rate``, ``decision_hz``, ``physics_hz``, ``rig``,
     ``depth_method``, ``map_resolution``, ``map_backend``, ``map_window``,
@@ -299,8 +299,10 @@ def check_zones(
 ) -> None:  # fmt: skip
     """Refuse zones an env cannot observe, or that leave the airframe no room at the ends.
 
-    At most ``max_zones``, every edge within the observation bound, and start and target more
-    than ``radius + ZONE_CLEARANCE`` from every zone; ``what`` names the layout in messages.
+    At most ``max_zones``, every edge within the observation bound, start and target more
+    than ``radius + ZONE_CLEARANCE`` from every zone, and a way round the zones grown by that
+    much from one to the other (no ring of zones walls either in); ``what`` names the layout
+    in messages.
     """
     if len(zones) > max_zones:
         raise ValueError(
@@ -323,6 +325,16 @@ def check_zones(
                     f"airframe (radius {radius:g} m) would be in the zone there; keep {name} "
                     f"more than {need:g} m (radius + ZONE_CLEARANCE) from every zone"
                 )
+    # Zones are prisms to the ceiling: a ring of them that closes the target (or the start) in
+    # leaves no way round that keeps the airframe out of them.
+    grown = [zone.inflate(need) for zone in zones]
+    length, _ = shortest_path_around(start[:2], target[:2], grown)
+    if not math.isfinite(length):
+        raise ValueError(
+            f"{what} has no path from the start {tuple(start)} to the target {tuple(target)} "
+            f"that keeps the airframe out of the zones: grown by {need:g} m (radius + "
+            "ZONE_CLEARANCE), they close one end in; leave a gap between them"
+        )
 
 
 def zone_observation(zones: Sequence[Rect], max_zones: int, position: np.ndarray) -> np.ndarray:
