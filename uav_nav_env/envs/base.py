@@ -373,6 +373,15 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
     (the class keeps the default rate, 10). ``reset(options=...)`` takes only the keys in
     ``reset_options`` and refuses any other by name.
 
+    Events, from ground truth: collisions are checked after every physics substep; intrusion
+    into a restricted zone and leaving the arena (or a non-finite pose) at the end of every
+    step and, when a step is longer than 0.1 s (``decision_hz`` below 10), also after every
+    0.1 s of flight within it (in whole physics steps), so that a slow decision rate cannot
+    carry the UAV through a zone or out and back in unseen; ``info["zone_distance"]`` is then
+    the smallest over the step's checks. Success (``goal_radius``) is the pose at the end of
+    the step alone. A step always flies its whole decision period: what happened within it
+    ends the episode at that step's end.
+
     Copies: before the first ``reset()`` and after ``close()`` an env copies and pickles like
     any object, and a copy is independent. In between it holds a live PyBullet client, which
     no copy can share, so ``copy.deepcopy`` and ``pickle`` raise ``TypeError``; make a new env
@@ -432,7 +441,9 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
             max_speed: Velocity per unit action, m/s, in (0, 50] (the observation's bound).
             max_yaw_rate: Fastest heading change, rad/s, in (0, 50].
             decision_hz: Steps per simulated second, Hz, in [0.1, physics_hz], dividing
-                ``physics_hz`` (10 Hz: 24 physics steps per decision at 240 Hz).
+                ``physics_hz`` (10 Hz: 24 physics steps per decision at 240 Hz). Below 10 Hz
+                the zones and the arena are checked every 0.1 s within a step too (see the
+                class docstring).
             physics_hz: Physics rate, Hz, in [10, 10000] (see ``SimConfig``).
             rig: A rig preset name (``"front"``, ``"surround"``) or a list of
                 ``DepthCameraConfig``.
@@ -1010,18 +1021,25 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         self._tracked = setpoint.position if self.action_mode == "waypoint" else None
         collision = False
         world, uav, body = self.world, self.uav, self.uav.body
-        for _ in range(self.substeps):
+        n = self.substeps
+        # Below 10 Hz decisions the zones and the arena are also checked every ``every``
+        # substeps within the step (0: the end of the step only, as at the default rate).
+        every = self._check_every(world.dt)
+        checks: tuple[float, bool, bool] | None = None
+        for i in range(1, n + 1):
             uav.act(setpoint)
             self._advance_scene(world.dt)
             world.step()
             self._observe_scene()
             collision = collision or self._collided(body)
+            if every and i % every == 0 and i < n:  # the end of the step is checked below
+                checks = self._check_pose(body, checks)
         self._state = state = uav.state()
         pos, orn = world.pose(body)
         self._steps += 1
         if self._steps % self.sensor_every == 0:
             self._sense(pos, orn)
-        events = self._events(pos, orn, collision)
+        events = self._events(pos, orn, collision, checks)
         self._trail.append(events.position)
         terms = self._reward_terms(events, act)
         reward = float(sum(terms.values()))
@@ -1485,8 +1503,52 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         ground = self.world.ground_id
         return any(o != ground or self._airborne for o in self.world.touching_ids(body))
 
-    def _events(self, pos: Sequence[float], orn: Sequence[float], collision: bool) -> StepEvents:
-        """What the step did, from the true pose after it."""
+    _CHECK_PERIOD: ClassVar[float] = 0.1
+    """Longest flight within a step between two checks of the zones and the arena, s."""
+
+    def _check_every(self, dt: float) -> int:
+        """Substeps between the checks of the zones and the arena within a step (0: none).
+
+        Every ``_CHECK_PERIOD`` (0.1 s) of flight, in whole physics steps (at least 1), when
+        a step holds more substeps than that (decisions below 10 Hz); otherwise 0: a step is
+        checked once, at its end (the default 10 Hz: 24 substeps at 240 Hz, one check).
+        """
+        every = max(1, round(self._CHECK_PERIOD / dt))
+        return every if self.substeps > every else 0
+
+    def _check_pose(
+        self, body: int, checks: tuple[float, bool, bool] | None
+    ) -> tuple[float, bool, bool]:
+        """``checks`` with the true pose after this physics step added (mid-step).
+
+        ``checks``: ``None`` (no check yet), or the smallest zone distance so far, whether
+        the body was ever outside the arena, and whether its pose was ever non-finite.
+        """
+        assert self.arena is not None and self.world is not None
+        pos, orn = self.world.pose(body)
+        p = np.asarray(pos, dtype=np.float64)
+        finite = bool(np.all(np.isfinite(p))) and all(math.isfinite(v) for v in orn)
+        zone = self._zone_distance(p) if finite else math.inf
+        left = not (finite and self.arena.contains(pos))
+        if checks is None:
+            return zone, left, not finite
+        return min(checks[0], zone), checks[1] or left, checks[2] or not finite
+
+    def _events(
+        self,
+        pos: Sequence[float],
+        orn: Sequence[float],
+        collision: bool,
+        checks: tuple[float, bool, bool] | None = None,
+    ) -> StepEvents:
+        """What the step did, from the true pose after it (and ``checks`` within it).
+
+        ``checks``: what the step's checks within it found (``_check_pose``; ``step()`` makes
+        them below 10 Hz decisions), or ``None``: none. Intrusion and leaving the arena then
+        count at any check, ``zone_distance`` is the smallest over the checks and the end, and
+        a non-finite pose at any check is a crash (and out of the arena, as at the end).
+        Success, the distance, the tilt and the clearance are the end's alone.
+        """
         p = np.asarray(pos, dtype=np.float64)
         distance = float(np.linalg.norm(self.target - p))
         finite = bool(np.all(np.isfinite(p))) and all(math.isfinite(v) for v in orn)
@@ -1494,11 +1556,17 @@ class UavNavEnv(gym.Env[dict[str, np.ndarray], np.ndarray]):
         crash = not finite or tilt > CRASH_TILT
         zone_distance = self._zone_distance(p)
         assert self.arena is not None and self.world is not None and self.uav is not None
+        out_of_arena = not (finite and self.arena.contains(tuple(p.tolist())))
+        if checks is not None:
+            if checks[0] < zone_distance:
+                zone_distance = checks[0]
+            out_of_arena = out_of_arena or checks[1]
+            crash = crash or checks[2]
         return StepEvents(
             success=finite and distance <= self.goal_radius,
             collision=collision,
             crash=crash,
-            out_of_arena=not (finite and self.arena.contains(tuple(p.tolist()))),
+            out_of_arena=out_of_arena,
             intrusion=zone_distance < 0.0,
             distance=distance if finite else math.inf,
             zone_distance=zone_distance,
