@@ -59,6 +59,9 @@ UavDynamicObstacle-v0: &dynamic
 UavRestrictedArea-v1: *restricted
 UavStaticObstacles-v1: *static
 UavDynamicObstacle-v1: *dynamic
+# v2 (timed climbs from below, movers kept apart) trains with the same settings.
+UavDynamicObstacle-v2: *dynamic
 
 # The combined env observes like the static env (the same map window).
 UavNavigation-v1: *static
+UavNavigation-v2: *static

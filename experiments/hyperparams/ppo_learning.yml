@@ -90,3 +90,6 @@ UavStaticObstacles-v1: &static
       smoothness: 0.01
       shaping_gamma: 0.995
       potential: log
+
+# v2 (timed climbs from below, movers kept apart) on the same recipe.
+UavDynamicObstacle-v2: *dynamic

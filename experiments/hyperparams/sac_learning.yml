@@ -66,8 +66,10 @@ UavStaticObstacles-v1:
     <<: *learning_env
     learning_map: ranges
     sensor_every: 1
-UavDynamicObstacle-v1:
+UavDynamicObstacle-v1: &dynamic
   <<: *restricted
   env_kwargs:
     <<: *learning_env
     sensor_every: 600
+# v2 (timed climbs from below, movers kept apart) on the same recipe.
+UavDynamicObstacle-v2: *dynamic

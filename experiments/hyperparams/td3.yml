@@ -34,6 +34,8 @@ UavDynamicObstacle-v0: *default
 UavRestrictedArea-v1: *default
 UavStaticObstacles-v1: *static
 UavDynamicObstacle-v1: *default
+UavDynamicObstacle-v2: *default
 
 # The combined env observes like the static env (the same map window).
 UavNavigation-v1: *static
+UavNavigation-v2: *static

@@ -1,4 +1,4 @@
-"""``UavDynamicObstacle-v1``: reach a target while other multirotors cross the UAV's way."""
+"""``UavDynamicObstacle-v2``: reach a target while other multirotors cross the UAV's way."""
 
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ from uav_nav_env.scenarios.dynamic_obstacle import (
     DynamicObstacleScenario,
     ObstaclePath,
     check_overtaking,
+    crossing_rules_of,
     obstacle_speed_of,
     paths_of,
     random_crossing,
@@ -169,6 +170,13 @@ class UavDynamicObstacleEnv(UavNavEnv):
     ``max_obstacles``), or neither: each reset draws a conflict from ``np_random``
     (``crossing``: one of ``CROSSING_KINDS`` or ``None`` for any; ``num_obstacles`` of them,
     1 to ``min(max_obstacles, 4)``, default 1; both only for random conflicts).
+    ``crossing_rules``: the version of the rules random conflicts are drawn by, 1 or 2
+    (default 2; ``scenarios.dynamic_obstacle.CROSSING_RULES``): 1 is the v1 generator; 2 times
+    "from below" climbs as every other kind (a shallower climb where needed, so the obstacle
+    meets the UAV instead of arriving early and hovering about 3 m off its path) and keeps the
+    obstacles apart (a layout is drawn again when two of them, flying their straight paths at
+    ``obstacle_speed`` from the start and then hovering, would come within 1.13 m, their radii
+    plus 0.5 m). Named and custom layouts ignore it (so an id's pinned value fits them all).
     ``obstacle_speed``: the obstacles' speed limit, in [0.1, 2] m/s (1 m/s; they fly
     waypoints 1 m apart and cruise at about 0.9 m/s at the default, never above 1.25 m/s for
     the firefly, whatever the limit). ``obstacle_vehicle`` (firefly).
@@ -191,17 +199,24 @@ class UavDynamicObstacleEnv(UavNavEnv):
     an episode. The base arguments are documented in the Args of ``UavNavEnv.__init__``.
 
     ## Version History
+    * v2: random conflicts by crossing rules 2 (``crossing_rules=2``; v0 and v1 pin 1): "from
+      below" obstacles fly their timed run-up on a shallower climb where needed (under rule
+      1 they reached the conflict point seconds early and hovered, a median 3 m from the UAV
+      flown straight, so the conflict was never there to avoid), and no two obstacles of a
+      layout fly or hover within 1.13 m of each other (under rule 1, 24 of 300 layouts with
+      two obstacles, 60 with three and 65 with four sent two obstacles through each other).
+      Table III, custom layouts, spaces and rewards are v1's.
     * v1: the camera and the map at every decision (``sensor_every=1``, 10 Hz, was 3), and
       depth cast exactly (``depth_method="auto"``, was the renderer). Spaces and rewards are
       v0's; the paper's Table III is the same to the digit.
     * v0: first release (``gym.make("UavDynamicObstacle-v0")`` still makes it: sensing every
       third decision, through PyBullet's renderer).
-    * Both versions, later additions: ``wind`` (a steady wind, gusts and Dryden turbulence on
+    * Every version, later additions: ``wind`` (a steady wind, gusts and Dryden turbulence on
       the UAV through drag on its air-relative velocity, recorded in and replayed from
       ``info["scenario"]["wind"]``) and ``integral_gain`` (the controller's integral action),
       both documented in the Args of ``UavNavEnv.__init__`` and off by default (the same
       episodes bit for bit). The obstacles fly in calm air: only the UAV meets the wind.
-    * Both versions, two fixes. In a step that ends in a collision, the obstacles' controllers
+    * Every version, two fixes. In a step that ends in a collision, the obstacles' controllers
       and the tracker read their positions to the step's end (they were frozen from the
       substep of the contact on). And the tracker samples after each physics step, so an
       observation holds the sample due at its decision (it arrived a step later: at 100 Hz the
@@ -210,7 +225,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
-    >>> env = gym.make("UavDynamicObstacle-v1", case="4.1")
+    >>> env = gym.make("UavDynamicObstacle-v2", case="4.1")
     >>> obs, info = env.reset(seed=0)
     >>> round(info["obstacle_distance"], 2)  # obstacle at (-6, 0, 2), UAV at (0, -6, 2)
     8.49
@@ -237,6 +252,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         sensor_every: int = 1,
         yaw_mode: str = "fixed",
         rig: Any = None,
+        crossing_rules: int = 2,
         **kwargs: Any,
     ) -> None:
         if rig is None:
@@ -270,6 +286,7 @@ class UavDynamicObstacleEnv(UavNavEnv):
         self.crossing, self.num_obstacles = crossing, 1 if num_obstacles is None else num_obstacles
         check_overtaking(self.crossing, self.num_obstacles)
         self.obstacle_speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
+        self.crossing_rules = crossing_rules_of("crossing_rules", scalar(crossing_rules))
         self.obstacle_vehicle = get_vehicle(obstacle_vehicle)
         # The env's names for the tracker's settings; the config checks the same ranges.
         physics = self.sim_config.physics_hz
@@ -341,8 +358,9 @@ class UavDynamicObstacleEnv(UavNavEnv):
             scenario = self.fixed
         else:
             scenario = random_crossing(
-                self.np_random, self.crossing, self.num_obstacles, self.obstacle_speed
-            )
+                self.np_random, self.crossing, self.num_obstacles, self.obstacle_speed,
+                self.crossing_rules,
+            )  # fmt: skip
         self.scenario = scenario
         self._start_movers(world, scenario.obstacles)
         # In the air, the UAV starts hovering with its centre of gravity at the start.

@@ -1,4 +1,4 @@
-"""``UavNavigation-v1``: restricted areas, unseen static obstacles and moving UAVs in one world."""
+"""``UavNavigation-v2``: restricted areas, unseen static obstacles and moving UAVs in one world."""
 
 from __future__ import annotations
 
@@ -85,7 +85,12 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
     medium density, one moving UAV), each part settable on its own: ``density`` (a name of
     ``DENSITIES`` or a footprint fraction), ``num_obstacles`` (moving UAVs, 0 to
     ``min(max_obstacles, 4)``), ``obstacle_speed`` (m/s) and ``crossing`` (one of
-    ``CROSSING_KINDS``, or None for any; refused with ``num_obstacles=0``). Every random
+    ``CROSSING_KINDS``, or None for any; refused with ``num_obstacles=0``), and
+    ``crossing_rules`` (1 or 2, default 2; the dynamic env's): 1 is the v1 generator; 2 times
+    "from below" movers' climbs as every other kind's and keeps the movers apart (the movers
+    are drawn again when two of them, flying their straight paths at ``obstacle_speed`` from
+    the start and then hovering, would come within 1.13 m, their radii plus 0.5 m); named
+    and custom layouts ignore it. Every random
     layout is proven feasible by the ground-truth planner: a path that keeps the vehicle's
     radius plus 0.25 m from every obstacle and the ground, and 2 m more than that from every
     zone (the airframe with its 0.25 m keeps the paper's 2 m). ``reset(options={"scenario":
@@ -97,6 +102,12 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
     ``obstacle_distance`` and ``obstacle_positions`` (metrics and plots only).
 
     ## Version History
+    * v2: random layouts' movers by crossing rules 2 (``crossing_rules=2``; v1 pins 1), as
+      ``UavDynamicObstacle-v2``'s: "from below" movers fly their timed run-up (under rule 1
+      they arrived early and hovered off the UAV's path), and no two movers fly or hover
+      within 1.13 m of each other (under rule 1, 1 of 60 layouts at difficulty 1 sent its
+      two movers through each other). Layouts without movers (difficulty 0), the named cases,
+      custom layouts, spaces and rewards are v1's.
     * v1: first release (numbered with the other envs' current versions: sensing at every
       decision, depth cast exactly). Two fixes since, as in ``UavDynamicObstacle``: in a step
       that ends in a collision the obstacles fly and are tracked on fresh positions to its
@@ -105,7 +116,7 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
 
     >>> import gymnasium as gym
     >>> import uav_nav_env
-    >>> env = gym.make("UavNavigation-v1", case="corridor-crossing")
+    >>> env = gym.make("UavNavigation-v2", case="corridor-crossing")
     >>> obs, info = env.reset(seed=0)
     >>> len(info["scenario"]["boxes"]), len(info["scenario"]["obstacles"])
     (4, 1)
@@ -133,13 +144,14 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
         map_resolution: float = 0.2,
         map_window: tuple[float, float, float] = (2.0, 2.0, 2.0),
         yaw_mode: str = "fixed",
+        crossing_rules: int = 2,
         **kwargs: Any,
     ) -> None:
         map_resolution = scalar(map_resolution)
         super().__init__(
             obstacle_speed=obstacle_speed, rig=map_sized_rig(rig, map_resolution),
             sensor_every=sensor_every, map_resolution=map_resolution, map_window=map_window,
-            yaw_mode=yaw_mode, **kwargs,
+            yaw_mode=yaw_mode, crossing_rules=crossing_rules, **kwargs,
         )  # fmt: skip
         randoms = {
             "difficulty": difficulty, "density": density, "num_obstacles": num_obstacles,
@@ -235,6 +247,7 @@ class UavNavigationEnv(UavDynamicObstacleEnv):
             layout = random_navigation(
                 self.np_random, self.difficulty, self.max_zones, self.density, movers,
                 self.obstacle_speed, self.crossing, self.clearance,
+                crossing_rules=self.crossing_rules,
             )  # fmt: skip
             self._check_navigation(layout, "random layout")
         self.layout = layout

@@ -22,24 +22,32 @@ ENVS: dict[str, tuple[str, int]] = {
     "UavStaticObstacles-v1": (_STATIC, 1200),
     "UavDynamicObstacle-v1": (_DYNAMIC, 600),
     "UavNavigation-v1": (_NAVIGATION, 1200),
+    "UavDynamicObstacle-v2": (_DYNAMIC, 600),
+    "UavNavigation-v2": (_NAVIGATION, 1200),
 }
 """Env id -> (entry point, max_episode_steps at 10 Hz decisions)."""
 
 ENV_KWARGS: dict[str, dict[str, object]] = {
     "UavRestrictedArea-v0": {"sensor_every": 2, "depth_method": "render"},
     "UavStaticObstacles-v0": {"sensor_every": 3, "depth_method": "render"},
-    "UavDynamicObstacle-v0": {"sensor_every": 3, "depth_method": "render"},
-}
+    "UavDynamicObstacle-v0": {
+        "sensor_every": 3, "depth_method": "render", "crossing_rules": 1,
+    },
+    "UavDynamicObstacle-v1": {"crossing_rules": 1},
+    "UavNavigation-v1": {"crossing_rules": 1},
+}  # fmt: skip
 """Env id -> the keyword arguments its registration pins (an id without an entry takes the
 classes' defaults, which are the latest version's). v0 sensed every second (restricted area)
 or third decision through PyBullet's renderer; v1 senses at every decision (10 Hz) with the
-exact ray cast (see each env's version history)."""
+exact ray cast; the moving obstacles' v2 draws random conflicts by crossing rules 2 (timed
+"from below" climbs, obstacles kept apart), v0 and v1 by rules 1 (see each env's version
+history)."""
 
 LATEST: dict[str, str] = {
     "UavRestrictedArea": "UavRestrictedArea-v1",
     "UavStaticObstacles": "UavStaticObstacles-v1",
-    "UavDynamicObstacle": "UavDynamicObstacle-v1",
-    "UavNavigation": "UavNavigation-v1",
+    "UavDynamicObstacle": "UavDynamicObstacle-v2",
+    "UavNavigation": "UavNavigation-v2",
 }
 """Env name -> its latest id: what the commands use by default."""
 

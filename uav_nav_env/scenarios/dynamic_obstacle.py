@@ -5,6 +5,11 @@ geometric controller (``uav_nav_env.envs.dynamic_obstacle`` flies it); the scena
 data: the UAV's start and target and one path per obstacle. The paper's Table III is
 ``TABLE_III``; ``random_crossing`` draws a conflict of a given kind (head-on, crossing,
 overtaking, from above, from below) timed so that, flown straight, the two would meet.
+
+Random conflicts follow one of the ``CROSSING_RULES``: 1, the first generator, and 2 (the
+default), whose "from below" obstacles climb along a timed run-up as every other kind does
+(rule 1 cut their run-up short, so they reached the conflict point early and hovered about
+3 m from the UAV's path) and whose obstacles keep apart from each other (``mover_gap``).
 """
 
 from __future__ import annotations
@@ -22,21 +27,37 @@ from uav_nav_env.scenarios.static_obstacles import world_point
 
 __all__ = [
     "CROSSING_KINDS",
+    "CROSSING_RULES",
     "MAX_OBSTACLE_SPEED",
     "MAX_OVERTAKEN",
     "MAX_RANDOM_OBSTACLES",
     "MIN_FLIGHT_HEIGHT",
     "MIN_OBSTACLE_SPEED",
     "MIN_PATH_LENGTH",
+    "MOVER_RADIUS",
+    "MOVER_SEPARATION",
     "TABLE_III",
     "DynamicObstacleScenario",
     "ObstaclePath",
     "check_overtaking",
+    "crossing_rules_of",
+    "mover_gap",
     "random_crossing",
 ]
 
 CROSSING_KINDS = ("head-on", "crossing", "overtaking", "from above", "from below")
 """The kinds of conflict ``random_crossing`` draws."""
+
+CROSSING_RULES = (1, 2)
+"""The versions of the random-conflict rules (``crossing_rules``), the last the default.
+
+1: the first generator (``UavDynamicObstacle-v0``/``-v1``, ``UavNavigation-v1``). 2: a "from
+below" obstacle starts its timed run-up (its speed times the time to meet) as every other kind
+does, on a climb made shallower where needed to start no lower than 0.6 m (rule 1 kept the
+drawn climb and cut the run-up short, so the obstacle reached the conflict point seconds early
+and hovered about 3 m from the UAV's path); and a layout is drawn again when two of its
+obstacles would come within ``MOVER_SEPARATION`` of each other (``mover_gap``). Rule 2 draws
+the same random numbers as rule 1 for every draw it keeps."""
 
 Point = tuple[float, float, float]
 """A point in the world frame, m."""
@@ -49,6 +70,13 @@ RANDOM_TARGET_CLEARANCE = 3.0
 
 UAV_NOMINAL_SPEED = 1.3
 """The baseline's typical ground speed, m/s: random conflicts are timed with it."""
+
+MOVER_RADIUS = 0.315
+"""The obstacles' airframe radius random layouts keep them apart with, m: the firefly's (the
+default ``obstacle_vehicle`` and the larger preset; the hummingbird's is 0.27 m)."""
+MOVER_SEPARATION = 2 * MOVER_RADIUS + 0.5
+"""Least distance between two obstacles of a random layout under crossing rule 2, m (1.13):
+the sum of their radii plus a 0.5 m margin for their tracking and timing (see ``mover_gap``)."""
 
 MIN_FLIGHT_HEIGHT = 0.5
 """Lowest a vehicle in the air may start or end, m (its centre of gravity): every obstacle's
@@ -226,26 +254,42 @@ def random_crossing(
     kind: str | None = None,
     obstacles: int = 1,
     obstacle_speed: float = 1.0,
+    crossing_rules: int = 2,
 ) -> DynamicObstacleScenario:
     """A conflict drawn from ``rng``: flown straight, the UAV and each obstacle would meet.
 
     The UAV hovers at 1.5-3 m and flies 12-20 m on a random heading. Each obstacle's path
-    passes through a conflict point on the UAV's straight path (35-65 % of the way), in the
-    direction its kind gives, and starts where, at ``obstacle_speed``, it reaches that point
-    when the UAV would at its nominal speed (1.3 m/s). Every obstacle ends (and hovers) at
-    least 3 m from the UAV's target, so every crossing can be flown.
+    passes through a conflict point on the UAV's straight path (35-65 % of the way; with
+    several, evenly spaced), in the direction its kind gives, and starts where, at
+    ``obstacle_speed``, it reaches that point when the UAV would at its nominal speed
+    (1.3 m/s). Every obstacle ends (and hovers) at least 3 m from the UAV's target, so every
+    crossing can be flown.
+
+    Under ``crossing_rules`` 2 (the default; see ``CROSSING_RULES``) a "from below" obstacle
+    flies its whole timed run-up on a climb made shallower where the drawn one would start it
+    below 0.6 m (rule 1 cut the run-up short instead: it arrived early and hovered about 3 m
+    from the UAV's path), and the layout is drawn again when two obstacles, each flying its
+    straight path at ``obstacle_speed`` from the start of the episode and then hovering at
+    its target (as the env flies them), would come within ``MOVER_SEPARATION`` (their radii
+    plus 0.5 m) of each other, hovering included (``mover_gap``). Rule 1 is the first
+    generator, bit for bit.
 
     Args:
         rng: The env's ``np_random``.
         kind: One of ``CROSSING_KINDS``, or ``None`` to draw one per obstacle.
         obstacles: Number of obstacles (1-4).
         obstacle_speed: Obstacles' cruise speed, in [0.1, 2] m/s.
+        crossing_rules: 1 or 2, the generator's version (``CROSSING_RULES``).
+
+    Raises:
+        ValueError: A bad argument, naming it.
     """
     if kind is not None and not (isinstance(kind, str) and kind in CROSSING_KINDS):
         raise ValueError(f"unknown crossing kind {kind!r}; choose from {list(CROSSING_KINDS)}")
     obstacles = integer("obstacles", obstacles, 1, MAX_RANDOM_OBSTACLES)
     check_overtaking(kind, obstacles)
     speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
+    rules = crossing_rules_of("crossing_rules", crossing_rules)
     for _ in range(100):
         heading = rng.uniform(-math.pi, math.pi)
         u = np.array([math.cos(heading), math.sin(heading), 0.0])
@@ -257,9 +301,11 @@ def random_crossing(
             k = kind if kind is not None else CROSSING_KINDS[int(rng.integers(len(CROSSING_KINDS)))]
             fraction = rng.uniform(0.35, 0.65) if obstacles == 1 else (n + 1) / (obstacles + 1)
             meet = start + (target - start) * fraction
-            paths.append(_conflict(rng, k, u, meet, math.dist(start, meet), speed))
+            paths.append(_conflict(rng, k, u, meet, math.dist(start, meet), speed, rules))
         if any(math.dist(p.target, target) < RANDOM_TARGET_CLEARANCE for p in paths):
             continue  # an obstacle would end up hovering at the UAV's target: draw again
+        if rules >= 2 and mover_gap(paths, speed) < MOVER_SEPARATION:
+            continue  # two obstacles would fly (or hover) into each other: draw again
         try:
             return DynamicObstacleScenario(
                 tuple(start), tuple(target), tuple(paths), kind or "random"
@@ -289,11 +335,52 @@ def obstacle_speed_of(name: str, value: object) -> float:
     return number_in(name, value, MIN_OBSTACLE_SPEED, MAX_OBSTACLE_SPEED, "m/s")
 
 
+def crossing_rules_of(name: str, value: object) -> int:
+    """A version of the random-conflict rules: an int in ``CROSSING_RULES`` (1 or 2)."""
+    return integer(name, value, CROSSING_RULES[0], CROSSING_RULES[-1])
+
+
+def mover_gap(paths: Sequence[ObstaclePath], speed: float) -> float:
+    """Least distance between any two of ``paths`` flown at once, m (inf with fewer than two).
+
+    Each obstacle flies its straight path at ``speed`` from t = 0, as the env sets them all
+    off at the start of an episode, and then hovers at its target, so the distance includes
+    the one between their hover targets. Exact: the distance between two such motions is
+    smallest at a time that solves a quadratic on each stretch between their arrivals.
+    """
+    best = math.inf
+    for i, a in enumerate(paths):
+        for b in paths[i + 1 :]:
+            best = min(best, _flight_gap(a, b, speed))
+    return best
+
+
+def _flight_gap(a: ObstaclePath, b: ObstaclePath, speed: float) -> float:
+    sa, sb = np.asarray(a.start, dtype=np.float64), np.asarray(b.start, dtype=np.float64)
+    ta, tb = a.length / speed, b.length / speed  # arrival times (paths are at least 0.5 m)
+    va = (np.asarray(a.target, dtype=np.float64) - sa) / ta
+    vb = (np.asarray(b.target, dtype=np.float64) - sb) / tb
+    cuts = sorted({0.0, ta, tb})
+    best = math.inf
+    for k, t0 in enumerate(cuts):
+        t1 = cuts[k + 1] if k + 1 < len(cuts) else math.inf
+        gap = (sa + va * min(t0, ta)) - (sb + vb * min(t0, tb))  # b to a at t0
+        rate = (va if t0 < ta else 0.0 * va) - (vb if t0 < tb else 0.0 * vb)
+        rr = float(rate @ rate)
+        tau = 0.0 if rr == 0.0 else min(max(-float(gap @ rate) / rr, 0.0), t1 - t0)
+        best = min(best, float(np.linalg.norm(gap + rate * tau)))
+    return best
+
+
 def _conflict(
     rng: np.random.Generator, kind: str, u: np.ndarray, meet: np.ndarray, run_up: float,
-    speed: float,
+    speed: float, rules: int,
 ) -> ObstaclePath:  # fmt: skip
-    """An obstacle path of ``kind`` through ``meet``, reached after ``run_up / nominal`` s."""
+    """An obstacle path of ``kind`` through ``meet``, reached after ``run_up / nominal`` s.
+
+    ``rules``: the crossing rules' version (``CROSSING_RULES``); it changes "from below" only,
+    and never the random numbers drawn.
+    """
     t_meet = run_up / UAV_NOMINAL_SPEED
     side = np.array([-u[1], u[0], 0.0]) * (1.0 if rng.random() < 0.5 else -1.0)
     if kind == "head-on":
@@ -311,7 +398,11 @@ def _conflict(
         d = side * rng.uniform(0.3, 0.8) + np.array([0.0, 0.0, sign])
         d /= np.linalg.norm(d)
         reach = speed * t_meet
-        if sign > 0:  # climbing from below: start no lower than 0.6 m
+        if sign > 0 and rules >= 2:  # climbing from below: start no lower than 0.6 m, on time
+            steepest = (meet[2] - 0.6) / reach
+            if d[2] > steepest:  # a shallower climb, the rest of the way along ``side``
+                d = side * math.sqrt(1.0 - steepest**2) + np.array([0.0, 0.0, steepest])
+        elif sign > 0:  # rule 1: the run-up cut short, so it arrives early
             reach = min(reach, (meet[2] - 0.6) / d[2])
         beyond = 3.0 if sign > 0 else min(3.0, (meet[2] - 0.6) / -d[2])
         return ObstaclePath(tuple(meet - d * reach), tuple(meet + d * beyond))

@@ -15,7 +15,9 @@ prism over its rectangle grown by ``SAFETY_MARGIN``, through all heights, that t
 inflates by the clearance as it does every solid. Random layouts
 (``random_navigation``) are proven at generation time; the moving UAVs are then timed to meet
 the UAV along that proven path. The moving UAVs are not part of the proof: their conflicts are
-meant to be avoided, as in the dynamic scenario.
+meant to be avoided, as in the dynamic scenario. Under the dynamic scenario's crossing rule 2
+(the default, ``CROSSING_RULES``) their "from below" climbs are timed as every other kind's,
+and no two of them come within ``MOVER_SEPARATION`` of each other, flying or hovering.
 """
 
 from __future__ import annotations
@@ -35,10 +37,13 @@ from uav_nav_env.scenarios.dynamic_obstacle import (
     CROSSING_KINDS,
     MAX_RANDOM_OBSTACLES,
     MIN_FLIGHT_HEIGHT,
+    MOVER_SEPARATION,
     DynamicObstacleScenario,
     ObstaclePath,
     _conflict,
     check_overtaking,
+    crossing_rules_of,
+    mover_gap,
     obstacle_speed_of,
     paths_of,
 )
@@ -309,7 +314,7 @@ def random_navigation(
     rng: np.random.Generator, difficulty: float = 0.5, max_zones: int = 4,
     density: str | float | None = None, movers: int | None = None,
     obstacle_speed: float = 1.0, crossing: str | None = None, clearance: float = 0.55,
-    max_attempts: int = 500,
+    max_attempts: int = 500, crossing_rules: int = 2,
 ) -> NavigationScenario:  # fmt: skip
     """A feasible random layout drawn from ``rng``.
 
@@ -322,7 +327,16 @@ def random_navigation(
     (or the movers' draws all meet an obstacle), up to ``max_attempts`` times: a dense layout
     with 4 movers took up to 79 draws over 200 seeds (median 12), so the default leaves room.
 
+    ``crossing_rules`` (1 or 2, default 2) is the dynamic scenario's version of the conflict
+    rules (``CROSSING_RULES``): under 2, a "from below" mover flies its whole timed run-up on a
+    climb made shallower where needed, and the movers are drawn again when two of them, each
+    flying its straight path at ``obstacle_speed`` from the start of the episode and then
+    hovering at its target (as the env flies them), would come within ``MOVER_SEPARATION``
+    (their radii plus 0.5 m) of each other, hovering included (``mover_gap``). Rule 1 is the
+    first generator, bit for bit.
+
     Raises:
+        ValueError: A bad argument, naming it.
         RuntimeError: No feasible layout in ``max_attempts`` draws.
     """
     fraction, default_movers = navigation_mix(difficulty)
@@ -335,6 +349,7 @@ def random_navigation(
     check_overtaking(crossing, n_movers)
     speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
     max_attempts = integer("max_attempts", max_attempts, 1, 10_000)
+    rules = crossing_rules_of("crossing_rules", crossing_rules)
     for _ in range(max_attempts):
         layout = random_restricted_area(rng, max_zones, difficulty=difficulty)
         start, target, zones = layout.start, layout.target, layout.zones
@@ -353,7 +368,9 @@ def random_navigation(
                 start, target, zones, still.boxes, still.cylinders, (), "random"
             )
         for _ in range(_MOVER_DRAWS):
-            paths = _movers(rng, path, n_movers, crossing, speed)
+            paths = _movers(rng, path, n_movers, crossing, speed, rules)
+            if rules >= 2 and mover_gap(paths, speed) < MOVER_SEPARATION:
+                continue  # two movers would fly (or hover) into each other: again
             try:
                 return NavigationScenario(
                     start, target, zones, still.boxes, still.cylinders, paths, "random"
@@ -365,9 +382,12 @@ def random_navigation(
 
 def _movers(
     rng: np.random.Generator, path: Sequence[Sequence[float]], n: int, kind: str | None,
-    speed: float,
+    speed: float, rules: int,
 ) -> tuple[ObstaclePath, ...]:  # fmt: skip
-    """``n`` conflicts with a UAV flying ``path``: each meets it at a point along the path."""
+    """``n`` conflicts with a UAV flying ``path``: each meets it at a point along the path.
+
+    ``rules``: the crossing rules' version (``CROSSING_RULES``), for each ``_conflict``.
+    """
     p = np.asarray(path, dtype=np.float64)
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
     along = np.concatenate([[0.0], np.cumsum(seg)])
@@ -386,7 +406,7 @@ def _movers(
         meet = p[i] + u * (s - along[i])
         # The UAV flies at about its target's height after take-off: meet it there.
         meet[2] = max(cruise, 1.0)
-        out.append(_conflict(rng, name, heading, meet, s, speed))
+        out.append(_conflict(rng, name, heading, meet, s, speed, rules))
     return tuple(out)
 
 
