@@ -462,7 +462,7 @@ class CognitionPolicy:
             m, h = self.obstacle_shape
             tracks = np.asarray(obs["obstacles"], dtype=np.float64).reshape(m, h, 4)
             offset = self.dynamic_avoidance.choose(
-                tracks, offset, self.step, seen.target - seen.position
+                tracks, offset, self.step, seen.target - seen.position, float(seen.position[2])
             )
             movers = self.dynamic_avoidance.conflict_test(tracks)
         if self.static_avoidance is not None:

@@ -104,6 +104,10 @@ class DynamicAvoidance:
         radius: The UAV's radius plus the obstacle's, m (two fireflies: 0.63 m).
         margin: Added to ``radius`` when the box is inflated, m.
         still_speed: Below this vertical speed the obstacle counts as level, m/s.
+        min_height: Beyond the paper, a corner waypoint's vertical step (away from the
+            obstacle's vertical motion) never takes the UAV below this height, m, unless the
+            target lies lower; it needs the UAV's height (``choose``'s ``height``). From
+            below, a climbing obstacle sent the UAV down into the ground.
     """
 
     window: float = 0.04
@@ -111,9 +115,12 @@ class DynamicAvoidance:
     radius: float = 0.63
     margin: float = 0.5
     still_speed: float = 0.1
+    min_height: float = 0.6
 
     def __post_init__(self) -> None:
-        check_non_negative_fields(self, ("window", "horizon", "radius", "margin", "still_speed"))
+        check_non_negative_fields(
+            self, ("window", "horizon", "radius", "margin", "still_speed", "min_height")
+        )
 
     def box(self, est: ObstacleEstimate) -> tuple[np.ndarray, np.ndarray]:
         """The obstacle's inflated box relative to the UAV: from now to ``horizon`` ahead."""
@@ -122,8 +129,9 @@ class DynamicAvoidance:
         return np.minimum(est.position, ahead) - grow, np.maximum(est.position, ahead) + grow
 
     def choose(
-        self, tracks: np.ndarray, proposed: np.ndarray, step: float, target: np.ndarray
-    ) -> np.ndarray:
+        self, tracks: np.ndarray, proposed: np.ndarray, step: float, target: np.ndarray,
+        height: float | None = None,
+    ) -> np.ndarray:  # fmt: skip
         """The proposed offset if no obstacle's box meets its leg, else a corner waypoint.
 
         Args:
@@ -131,6 +139,8 @@ class DynamicAvoidance:
             proposed: The next waypoint's offset from the UAV, m.
             step: The waypoint step, m.
             target: The target relative to the UAV, m (breaks ties between corners).
+            height: The UAV's height above the ground, m; with it a corner's vertical step
+                stops at ``min_height`` (or the target's height, if lower).
         """
         origin = np.zeros(3)
         estimates = estimate_obstacles(tracks, self.window)
@@ -151,6 +161,10 @@ class DynamicAvoidance:
         k = min(conflicts, key=lambda j: float(np.linalg.norm(estimates[j].position)))
         lo, hi = boxes[k]
         options = self._corners(estimates[k], lo, hi, proposed, step, np.asarray(target)[:2])
+        if height is not None:
+            floor = min(self.min_height, height + float(target[2])) - height
+            for leg in options:
+                leg[2] = max(leg[2], min(floor, 0.0))
         return next((leg for leg in options if not any(hits(leg))), options[0])
 
     def conflict_test(self, tracks: np.ndarray) -> Callable[[np.ndarray], bool] | None:

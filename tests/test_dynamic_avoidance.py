@@ -119,3 +119,23 @@ def test_two_obstacle_crossings_without_a_collision():
     )
     assert s["success_rate"] == 1.0 and s["collisions"] == 0, s["failures"]
     assert s["min_separation_m"] >= 2 * 0.315 + 0.3
+
+
+def test_a_dodge_away_from_a_climbing_obstacle_stops_at_the_floor():
+    # From below, a climbing obstacle's dodge steps down, away from its motion (the paper's
+    # rule); from 0.9 m up a full 1 m step took the UAV into the ground (UavDynamicObstacle-v2
+    # seed 3 dived from 1.85 m to 0.08 m). With the UAV's height the step stops at 0.6 m.
+    tracks_ = tracks((1.5, 0.0, -0.8), (0.0, 0.0, 1.0))
+    avoid = DynamicAvoidance()
+    proposed, target = np.array([1.0, 0.0, 0.0]), np.array([10.0, 0.0, 1.1])
+    free = avoid.choose(tracks_, proposed, 1.0, target)
+    assert free[2] == pytest.approx(-1.0)  # without the height: the paper's full step down
+    leg = avoid.choose(tracks_, proposed, 1.0, target, height=0.9)
+    assert leg[2] == pytest.approx(-0.3)
+    np.testing.assert_allclose(leg[:2], free[:2])
+    # Below the floor already: no step down at all; high up: the full step.
+    assert avoid.choose(tracks_, proposed, 1.0, target, height=0.5)[2] == 0.0
+    assert avoid.choose(tracks_, proposed, 1.0, target, height=3.0)[2] == pytest.approx(-1.0)
+    # A target lower than the floor lowers it.
+    low = avoid.choose(tracks_, proposed, 1.0, np.array([10.0, 0.0, -0.5]), height=0.9)
+    assert low[2] == pytest.approx(-0.5)
