@@ -276,3 +276,14 @@ def test_the_envs_draw_their_rules_layouts_and_the_named_cases_are_unchanged():
             finally:
                 env.close()
         assert scenarios[0] == scenarios[1]
+
+
+@pytest.mark.parametrize("rules", [1, 2])
+def test_two_overtaken_obstacles_are_drawn_for_every_seed(rules):
+    # 100 draws ran out on 28 of these 300 seeds (RuntimeError in reset); a layout kept within
+    # fewer draws is the same whatever the limit, so no other seed's layout moves.
+    for seed in range(300):
+        scenario = random_crossing(
+            np.random.default_rng(seed), "overtaking", 2, crossing_rules=rules
+        )
+        assert len(scenario.obstacles) == 2

@@ -71,6 +71,11 @@ RANDOM_TARGET_CLEARANCE = 3.0
 UAV_NOMINAL_SPEED = 1.3
 """The baseline's typical ground speed, m/s: random conflicts are timed with it."""
 
+CROSSING_DRAWS = 2000
+"""How many layouts ``random_crossing`` draws before it gives up. Each is kept or drawn again
+as a whole, so a seed whose layout came within fewer draws draws the same one whatever this
+is; two overtaken obstacles need the most (100 draws ran out on 28 of 300 seeds)."""
+
 MOVER_RADIUS = 0.315
 """The obstacles' airframe radius random layouts keep them apart with, m: the firefly's (the
 default ``obstacle_vehicle`` and the larger preset; the hummingbird's is 0.27 m)."""
@@ -290,7 +295,7 @@ def random_crossing(
     check_overtaking(kind, obstacles)
     speed = obstacle_speed_of("obstacle_speed", obstacle_speed)
     rules = crossing_rules_of("crossing_rules", crossing_rules)
-    for _ in range(100):
+    for _ in range(CROSSING_DRAWS):
         heading = rng.uniform(-math.pi, math.pi)
         u = np.array([math.cos(heading), math.sin(heading), 0.0])
         z = rng.uniform(1.5, 3.0)
@@ -312,7 +317,7 @@ def random_crossing(
             )
         except ValueError:
             continue  # starts too close: draw again
-    raise RuntimeError("could not draw a crossing in 100 tries")  # pragma: no cover
+    raise RuntimeError(f"could not draw a crossing in {CROSSING_DRAWS} tries")  # pragma: no cover
 
 
 def check_overtaking(kind: object, obstacles: int) -> None:
