@@ -81,6 +81,9 @@ ENVS = tuple(
     LATEST[name]
     for name in ("UavRestrictedArea", "UavStaticObstacles", "UavDynamicObstacle", "UavNavigation")
 )
+OLDER_ENVS = ("UavDynamicObstacle-v1", "UavNavigation-v1")
+"""Earlier ids ``--envs`` also takes: the ones the README's tables were measured on (v2 of
+these draws other random conflicts; the study's disturbances are the same)."""
 WINDS = (0.0, 2.5, 5.0, 7.5, 10.0)
 """Mean wind speeds, m/s."""
 MASS_ERRORS = (-30.0, -15.0, 0.0, 15.0, 30.0)
@@ -375,8 +378,10 @@ def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
 
 
 def _env_id(text: str) -> str:
-    if text not in ENVS:
-        raise argparse.ArgumentTypeError(f"unknown env {text!r}; choose from {list(ENVS)}")
+    if text not in ENVS + OLDER_ENVS:
+        raise argparse.ArgumentTypeError(
+            f"unknown env {text!r}; choose from {list(ENVS + OLDER_ENVS)}"
+        )
     return text
 
 

@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 from experiments.frames import main
+from uav_nav_env.envs.registration import LATEST
 
 
 def test_frames_writes_every_view_and_times_it(tmp_path, capsys):
@@ -28,7 +29,7 @@ def test_frames_writes_every_view_and_times_it(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--case", "9.9"], "unknown case '9.9' for UavNavigation-v1"),
+        (["--case", "9.9"], f"unknown case '9.9' for {LATEST['UavNavigation']}"),
         (["--size", "8", "48"], "--size must be two ints in [16, 4096], got 8 48"),
         (["--steps", "-1"], "--steps must be a non-negative int, got -1"),
         (["--repeat", "0"], "--repeat"),

@@ -24,7 +24,9 @@ CASE = {
     "UavStaticObstacles-v1": "pillars",
     "UavDynamicObstacle-v0": "4.1",
     "UavDynamicObstacle-v1": "4.1",
+    "UavDynamicObstacle-v2": "4.1",
     "UavNavigation-v1": "zone-wall",
+    "UavNavigation-v2": "zone-wall",
 }
 """A named layout per registered env."""
 SIZE = {"chase": (96, 72), "overview": (240, 180), "top": (120, 90)}
