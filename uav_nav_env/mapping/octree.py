@@ -478,7 +478,7 @@ def _insert_kernel(
             wk = math.floor(inv * ez) - kz0
         length = np.float32(math.sqrt(dx * dx + dy * dy + dz * dz))
         d0, d1, d2 = dx / length, dy / length, dz / length
-        if o_inside:
+        if o_inside or u_in * length * inv <= _FAST_FORWARD:
             o_key0 = math.floor(inv * ox)
             o_key1 = math.floor(inv * oy)
             o_key2 = math.floor(inv * oz)
@@ -487,27 +487,22 @@ def _insert_kernel(
             s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
             # Indices relative to the mapped region from here on.
             i, j, k = o_key0 - kx0, o_key1 - ky0, o_key2 - kz0
-        elif u_in * length * inv <= _FAST_FORWARD:
-            # From outside: the walk from the origin's cell, carried forward axis by axis.
-            # The walk takes its steps in the order of their boundary distances, each axis's
-            # summed one step at a time; so after all the steps at distances below ``t_stop``
-            # every axis has taken exactly those of its own below it, whatever the ties,
-            # and each distance is the same sum. Below ``t_stop`` (three cells before the
-            # grown region) no cell is in the region and none is the end cell.
-            o_key0 = math.floor(inv * ox)
-            o_key1 = math.floor(inv * oy)
-            o_key2 = math.floor(inv * oz)
-            s0, tm0, td0 = _axis_setup(o_key0, ox, d0, res, half)
-            s1, tm1, td1 = _axis_setup(o_key1, oy, d1, res, half)
-            s2, tm2, td2 = _axis_setup(o_key2, oz, d2, res, half)
-            i, j, k = o_key0 - kx0, o_key1 - ky0, o_key2 - kz0
-            t_stop = u_in * np.float64(length) - 3.0 * res
-            i, tm0, moved0 = _carry_forward(i, tm0, s0, td0, t_stop)
-            j, tm1, moved1 = _carry_forward(j, tm1, s1, td1, t_stop)
-            k, tm2, moved2 = _carry_forward(k, tm2, s2, td2, t_stop)
-            # The walk's test after its last step (every earlier one passed: t_stop < length).
-            if (moved0 or moved1 or moved2) and min(tm0, tm1, tm2) > length:
-                continue
+            if not o_inside:
+                # From outside: the walk from the origin's cell, carried forward axis by
+                # axis. The walk takes its steps in the order of their boundary distances,
+                # each axis's summed one step at a time; so after all the steps at distances
+                # below ``t_stop`` every axis has taken exactly those of its own below it,
+                # whatever the ties, and each distance is the same sum. Below ``t_stop``
+                # (three cells before the grown region) no cell is in the region and none is
+                # the end cell.
+                t_stop = u_in * np.float64(length) - 3.0 * res
+                i, tm0, moved0 = _carry_forward(i, tm0, s0, td0, t_stop)
+                j, tm1, moved1 = _carry_forward(j, tm1, s1, td1, t_stop)
+                k, tm2, moved2 = _carry_forward(k, tm2, s2, td2, t_stop)
+                # The walk's test after its last step (every earlier one passed: t_stop <
+                # length).
+                if (moved0 or moved1 or moved2) and min(tm0, tm1, tm2) > length:
+                    continue
         else:
             # From farther than OctoMap's keys reach: start at the cell where the ray enters,
             # with each axis's next boundary measured afresh from the origin (not summed step
